@@ -6,7 +6,7 @@ use crate::error::CoreError;
 use crate::validate;
 
 /// Mechanical and thermal properties of a particle material. All SI.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct SolidMaterial {
     /// Human-readable name, e.g. `"coke"`.
     pub name: String,

@@ -22,7 +22,10 @@ const TRACE: Real = 1e-12;
 
 /// An ordered set of distinct gas species. Per-cell or per-particle compositions are slices of
 /// mass fractions in this order.
-#[derive(Debug, Clone, PartialEq)]
+///
+/// Serialised as its species list (the cached prefactors are rebuilt on reading).
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(into = "Vec<Species>", try_from = "Vec<Species>")]
 pub struct GasMixture {
     species: Vec<Species>,
     /// Fuller prefactors A_ij of every species pair (row-major, `len × len`), so that
@@ -334,11 +337,37 @@ impl GasMixture {
     }
 }
 
+impl From<GasMixture> for Vec<Species> {
+    fn from(mixture: GasMixture) -> Self {
+        mixture.species
+    }
+}
+
+impl TryFrom<Vec<Species>> for GasMixture {
+    type Error = CoreError;
+    fn try_from(species: Vec<Species>) -> Result<Self, CoreError> {
+        GasMixture::new(&species)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
     use approx::assert_relative_eq;
     use proptest::prelude::*;
+
+    #[test]
+    fn serialises_as_its_species_and_rebuilds_the_cache() {
+        let mix = GasMixture::new(&[Species::CO2, Species::O2, Species::N2]).unwrap();
+        let mut bytes = Vec::new();
+        ciborium::into_writer(&mix, &mut bytes).unwrap();
+        let back: GasMixture = ciborium::from_reader(bytes.as_slice()).unwrap();
+        assert_eq!(back, mix);
+        let mut bytes = Vec::new();
+        ciborium::into_writer(&vec![Species::O2, Species::O2], &mut bytes).unwrap();
+        let err = ciborium::from_reader::<GasMixture, _>(bytes.as_slice()).unwrap_err();
+        assert!(err.to_string().contains("listed twice"), "{err}");
+    }
 
     fn air() -> (GasMixture, Vec<Real>) {
         let mix = GasMixture::new(&[Species::O2, Species::N2]).unwrap();

@@ -21,7 +21,9 @@ use crate::error::CoreError;
 
 /// The gas species xdem knows. The set covers air, coke combustion and gasification
 /// (C + ½O₂ → CO, C + CO₂ → 2CO, C + H₂O → CO + H₂) and methane.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+#[derive(
+    Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, serde::Serialize, serde::Deserialize,
+)]
 pub enum Species {
     /// Oxygen, O₂.
     O2,
@@ -42,7 +44,7 @@ pub enum Species {
 }
 
 /// Chemical elements tracked in conservation ledgers.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
 pub enum Element {
     /// Carbon.
     C,
@@ -76,7 +78,7 @@ impl Element {
 /// cp/R = a0 + a1 T + a2 T² + a3 T³ + a4 T⁴,
 /// h/(RT) = a0 + a1 T/2 + a2 T²/3 + a3 T³/4 + a4 T⁴/5 + a5/T,
 /// s/R = a0 ln T + a1 T + a2 T²/2 + a3 T³/3 + a4 T⁴/4 + a6.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Nasa7 {
     /// Lowest temperature of the fit, K.
     pub t_low: Real,
@@ -137,7 +139,7 @@ impl Nasa7 {
 }
 
 /// Sutherland's law constants: μ = μ_ref (T/T_ref)^{3/2} (T_ref + S)/(T + S).
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Sutherland {
     /// Viscosity at the reference temperature, Pa s.
     pub mu_ref: Real,

@@ -8,7 +8,7 @@ use crate::validate;
 ///
 /// `time` is accumulated as `start + step * dt` rather than by repeated addition, so that long
 /// runs and restarted runs land on the same bits.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct TimeStep {
     /// Time at which the run (or the current constant-`dt` segment) started, s.
     pub start: Real,

@@ -12,14 +12,14 @@ use xdem_core::{Mat3, Real, UnitQuat, Vec3};
 /// A rotational cyclic sector around the z axis: the domain is 0 ≤ φ ≤ `angle`
 /// (φ = atan2(y, x)); a particle leaving through φ = 0 re-enters through φ = `angle` and vice
 /// versa, rotated about z.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct CyclicSector {
     /// Sector opening angle, rad, in (0, π] (π/2 for the paper's quarter cylinder).
     pub angle: Real,
 }
 
 /// Boundary conditions other than walls.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize, serde::Deserialize)]
 pub struct Boundaries {
     /// Translational periodicity per axis x, y, z: `Some((lo, hi))` wraps [lo, hi), m.
     pub periodic: [Option<(Real, Real)>; 3],

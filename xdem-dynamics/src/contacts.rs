@@ -13,7 +13,7 @@ use xdem_core::{Real, Vec3};
 /// A particle–particle neighbour pair: `i` and `j` are current particle indices, with
 /// `id[i] < id[j]`; `image` is the boundary image of `j` seen from `i`
 /// ([`crate::boundary::IDENTITY_IMAGE`] without periodic or cyclic boundaries).
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub struct PairEntry {
     /// Index of the first particle (the one with the lower id).
     pub i: u32,
@@ -24,7 +24,7 @@ pub struct PairEntry {
 }
 
 /// A particle–wall neighbour pair.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub struct WallEntry {
     /// Particle index.
     pub particle: u32,
@@ -34,7 +34,7 @@ pub struct WallEntry {
 
 /// Neighbour pairs with their contact histories (`H` is the model's
 /// [`crate::ContactModel::History`]).
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct ContactSet<H> {
     /// Particle–particle neighbour pairs, grouped by `i` in index order.
     pub pairs: Vec<PairEntry>,
@@ -45,13 +45,18 @@ pub struct ContactSet<H> {
     /// History of each particle–wall pair.
     pub wall_history: Vec<H>,
     /// `pairs[i_start[p]..i_start[p+1]]` are the pairs with `i == p`.
+    #[serde(skip)]
     pub(crate) i_start: Vec<u32>,
     /// `j_pairs[j_start[p]..j_start[p+1]]` are the indices of the pairs with `j == p`, ascending.
+    #[serde(skip)]
     pub(crate) j_start: Vec<u32>,
+    #[serde(skip)]
     pub(crate) j_pairs: Vec<u32>,
     /// `j_slot[k]` is the position of pair `k` in `j_pairs` (the inverse permutation).
+    #[serde(skip)]
     pub(crate) j_slot: Vec<u32>,
     /// `wall_pairs[wall_start[p]..wall_start[p+1]]` belong to particle `p`.
+    #[serde(skip)]
     pub(crate) wall_start: Vec<u32>,
     /// Histories handed in by [`ContactSet::restore`], applied at the next rebuild.
     pub(crate) restored: Option<Restored<H>>,
@@ -79,7 +84,7 @@ pub(crate) type Restored<H> = (Vec<KeyedHistory<H>>, Vec<KeyedHistory<H>>);
 
 /// A contact history keyed by the ids of the bodies (for carrying across rebuilds and for
 /// restarts).
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct KeyedHistory<H> {
     /// (lower particle id, higher particle id), or (particle id, wall index) for walls.
     pub key: (u64, u64),
@@ -183,7 +188,7 @@ impl<H: ContactHistory> ContactSet<H> {
 
 /// A particle–particle contact with positive overlap, as exposed to other crates (contact heat
 /// conduction, force-chain output).
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct ParticleContact {
     /// Index of the first particle.
     pub i: usize,
@@ -204,7 +209,7 @@ pub struct ParticleContact {
 }
 
 /// A particle–wall contact with positive overlap.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct WallContact {
     /// Particle index.
     pub particle: usize,

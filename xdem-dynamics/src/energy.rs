@@ -6,7 +6,7 @@ use xdem_core::Real;
 ///
 /// For a closed system (fixed walls, no external forces) `total() + dissipated` is constant up
 /// to the integration error.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize, serde::Deserialize)]
 pub struct EnergyReport {
     /// Translational kinetic energy Σ ½ m v², J.
     pub kinetic: Real,

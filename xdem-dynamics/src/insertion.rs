@@ -11,7 +11,7 @@ use std::collections::HashMap;
 use xdem_core::{CoreError, Real, Vec3, validate};
 
 /// Where to insert. Spheres are placed entirely inside the region.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub enum InsertionRegion {
     /// Axis-aligned box [min, max], m.
     Box {
@@ -148,7 +148,7 @@ impl InsertionRegion {
 }
 
 /// How many spheres to insert.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub enum InsertionTarget {
     /// This many spheres.
     Count(usize),
@@ -157,7 +157,7 @@ pub enum InsertionTarget {
 }
 
 /// Properties of the inserted spheres.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct InsertionSpec {
     /// Smallest radius, m; radii are uniform in [radius_min, radius_max].
     pub radius_min: Real,

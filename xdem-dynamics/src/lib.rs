@@ -43,6 +43,7 @@
 #![warn(missing_docs)]
 
 pub mod boundary;
+pub mod checkpoint;
 pub mod contact;
 pub mod contacts;
 pub mod energy;
@@ -57,6 +58,7 @@ pub mod walls;
 pub mod world;
 
 pub use boundary::{Boundaries, CyclicSector};
+pub use checkpoint::{DYNAMICS_SECTION, DYNAMICS_SECTION_VERSION};
 pub use contact::{
     ConstantDirectionalTorque, ContactForce, ContactGeometry, ContactHistory, ContactModel,
     ElasticPlasticRolling, HertzMindlin, LinearSpringDashpot, NoRolling, RollingResistance,
@@ -68,7 +70,7 @@ pub use error::DemError;
 pub use insertion::{InsertionRegion, InsertionSpec, InsertionTarget, insert_random};
 pub use materials::{MaterialTable, PairParameters};
 pub use particles::{ParticleFlags, ParticleSet, SphereSpec};
-pub use pipeline::{DemParams, DemPipeline, PipelineStats, StepReport};
+pub use pipeline::{DemParams, DemPipeline, NeighbourState, PipelineStats, StepReport};
 pub use rng::Rng;
 pub use timestep::{TimeStepLimits, TimeStepReport, check_time_step};
 pub use walls::{CylinderSide, Wall, WallShape};

@@ -4,7 +4,7 @@ use crate::error::DemError;
 use xdem_core::{CoreError, Real, SolidMaterial, validate};
 
 /// Parameters of the contact between two materials (validation-data §6c).
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct PairParameters {
     /// Effective Young's modulus Y*, Pa: 1/Y* = (1−ν₁²)/E₁ + (1−ν₂²)/E₂.
     pub effective_youngs_modulus: Real,
@@ -119,7 +119,7 @@ pub fn beta_from_restitution(restitution: Real) -> Real {
 
 /// The materials of a simulation and the parameters of every pair of them, looked up by the
 /// material indices stored in [`crate::ParticleSet::material`] and [`crate::Wall::material`].
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct MaterialTable {
     materials: Vec<SolidMaterial>,
     pairs: Vec<PairParameters>,

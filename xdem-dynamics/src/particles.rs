@@ -6,10 +6,10 @@
 
 use crate::error::DemError;
 use std::collections::HashMap;
-use xdem_core::{Real, UnitQuat, Vec3};
+use xdem_core::{CoreError, Real, UnitQuat, Vec3};
 
 /// Bit flags of one particle.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
 pub struct ParticleFlags(pub u8);
 
 impl ParticleFlags {
@@ -42,7 +42,7 @@ impl ParticleFlags {
 
 /// Everything needed to add one sphere; mass and moment of inertia follow from radius and
 /// density.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct SphereSpec {
     /// Centre, m.
     pub position: Vec3,
@@ -82,7 +82,7 @@ impl Default for SphereSpec {
 /// The state lives here and only here: pipelines own scratch memory, so a restart needs only
 /// the sets. The moment of inertia is a scalar (spheres); non-spherical bodies will add a
 /// body-frame principal-moment column next to it, and the orientation column is already kept.
-#[derive(Debug, Clone, Default, PartialEq)]
+#[derive(Debug, Clone, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct ParticleSet {
     /// Persistent particle id (never reused, unchanged by re-sorting).
     pub id: Vec<u64>,
@@ -150,6 +150,42 @@ impl ParticleSet {
     /// Current index of the particle with persistent id `id` (linear search).
     pub fn index_of(&self, id: u64) -> Option<usize> {
         self.id.iter().position(|&x| x == id)
+    }
+
+    /// Checks that every column has one entry per particle (a set assembled by hand or read
+    /// from a file).
+    ///
+    /// # Errors
+    /// [`CoreError::LengthMismatch`] naming the first column of the wrong length.
+    pub fn check_columns(&self) -> Result<(), DemError> {
+        let n = self.id.len();
+        let lengths = [
+            ("position", self.position.len()),
+            ("velocity", self.velocity.len()),
+            ("orientation", self.orientation.len()),
+            ("angular_velocity", self.angular_velocity.len()),
+            ("force", self.force.len()),
+            ("torque", self.torque.len()),
+            ("radius", self.radius.len()),
+            ("mass", self.mass.len()),
+            ("inertia", self.inertia.len()),
+            ("material", self.material.len()),
+            ("flags", self.flags.len()),
+            ("external_force", self.external_force.len()),
+            ("external_torque", self.external_torque.len()),
+            ("heat_input", self.heat_input.len()),
+        ];
+        for (name, len) in lengths {
+            if len != n {
+                return Err(CoreError::LengthMismatch {
+                    name: name.into(),
+                    expected: n,
+                    actual: len,
+                }
+                .into());
+            }
+        }
+        Ok(())
     }
 
     /// The id the next added particle will get.

@@ -35,7 +35,7 @@ use std::time::Instant;
 use xdem_core::{CoreError, Location, Real, UnitQuat, Vec3, constants, nalgebra, validate};
 
 /// Parameters of the DEM step. All SI.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct DemParams {
     /// Time step, s. Default 1e-5 s.
     pub dt: Real,
@@ -103,7 +103,7 @@ pub struct StepReport {
 }
 
 /// Counters of a pipeline's work.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize, serde::Deserialize)]
 pub struct PipelineStats {
     /// Steps taken.
     pub steps: u64,
@@ -119,6 +119,20 @@ pub struct PipelineStats {
     pub contact_seconds: Real,
     /// Wall-clock time summing forces per particle and the second half kick, s.
     pub gather_seconds: Real,
+}
+
+/// The part of a [`DemPipeline`] that is state rather than scratch (see
+/// [`DemPipeline::neighbour_state`]).
+#[derive(Debug, Clone, PartialEq, Default, serde::Serialize, serde::Deserialize)]
+pub struct NeighbourState {
+    /// Whether a neighbour list had been built and the force columns are current.
+    pub built: bool,
+    /// Particle positions at the last rebuild, m.
+    pub reference_positions: Vec<Vec3>,
+    /// Wall origins at the last rebuild, m.
+    pub reference_wall_origins: Vec<Vec3>,
+    /// Work counters, including the cumulative dissipated energy.
+    pub stats: PipelineStats,
 }
 
 /// Pair slots per parallel task.
@@ -229,6 +243,52 @@ impl DemPipeline {
             resume: true,
             ..Self::default()
         }
+    }
+
+    /// What this pipeline must carry across a restart so the run continues on the same bits:
+    /// the positions the Verlet list was built at (they decide when it is rebuilt next) and
+    /// the work counters (the cumulative dissipation of the energy report).
+    pub fn neighbour_state(&self) -> NeighbourState {
+        NeighbourState {
+            built: self.built_for.is_some() && self.forces_valid,
+            reference_positions: self.reference_positions.clone(),
+            reference_wall_origins: self.reference_wall_origins.clone(),
+            stats: self.stats,
+        }
+    }
+
+    /// A pipeline continuing from a saved [`NeighbourState`]: when the state says the list was
+    /// built, the next step reuses `contacts` as they are (which must be the set saved with it)
+    /// and the saved `force` and `torque` columns instead of rebuilding and re-evaluating.
+    ///
+    /// # Errors
+    /// [`DemError::InvalidBoundary`] if `boundaries` is inconsistent, or
+    /// [`CoreError::LengthMismatch`] if the saved reference positions do not match the set.
+    pub fn restored(
+        state: NeighbourState,
+        particles: &ParticleSet,
+        boundaries: &Boundaries,
+    ) -> Result<Self, DemError> {
+        let mut pipeline = Self {
+            stats: state.stats,
+            ..Self::default()
+        };
+        pipeline.images = Some(ImageTable::new(*boundaries)?);
+        if state.built {
+            if state.reference_positions.len() != particles.len() {
+                return Err(CoreError::LengthMismatch {
+                    name: "reference_positions".into(),
+                    expected: particles.len(),
+                    actual: state.reference_positions.len(),
+                }
+                .into());
+            }
+            pipeline.reference_positions = state.reference_positions;
+            pipeline.reference_wall_origins = state.reference_wall_origins;
+            pipeline.built_for = Some((particles.len(), particles.layout_version()));
+            pipeline.forces_valid = true;
+        }
+        Ok(pipeline)
     }
 
     /// The time-step report of the last check, if one ran.

@@ -6,7 +6,7 @@
 use xdem_core::Real;
 
 /// xoshiro256** generator.
-#[derive(Debug, Clone, PartialEq, Eq)]
+#[derive(Debug, Clone, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub struct Rng {
     /// The generator state; any value except all zeros.
     pub state: [u64; 4],

@@ -42,7 +42,7 @@ pub fn hertz_max_overlap(
 }
 
 /// How strictly the time step is checked.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct TimeStepLimits {
     /// Admissible dt / t_R (Rayleigh time of the smallest particle); default 0.3
     /// (DEcalioc recommends 0.1–0.3).

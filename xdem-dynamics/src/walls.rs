@@ -6,7 +6,7 @@ use crate::error::DemError;
 use xdem_core::{CoreError, Real, Vec3, validate};
 
 /// Which side of a cylinder wall the particles are on.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub enum CylinderSide {
     /// Particles inside the tube (a container).
     Inside,
@@ -15,7 +15,7 @@ pub enum CylinderSide {
 }
 
 /// The geometry of a wall.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub enum WallShape {
     /// Infinite plane through `point` with unit `normal` pointing to the particle side.
     Plane {
@@ -42,7 +42,7 @@ pub enum WallShape {
 }
 
 /// A wall: a shape, a translation velocity and a material.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Wall {
     /// The geometry at the current time.
     pub shape: WallShape,

@@ -18,7 +18,7 @@ const SQRT_5_6: Real = 0.912_870_929_175_276_8;
 ///
 /// This is Tsuji's η = α√(m*K)δ^{1/4} with α = √5|β| (§6c–6d), which reproduces the set
 /// restitution to four digits independently of the impact speed.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct HertzMindlin {
     /// Multiplies γ_t; 1 is LIGGGHTS' default, 0 switches tangential damping off.
     pub tangential_damping_factor: Real,

@@ -11,7 +11,7 @@ use xdem_core::{CoreError, Real, validate};
 ///
 /// With this law the restitution equals e exactly and the contact lasts t_c = π/ω_d with
 /// ω_d = √(k_n/m* − (c_n/2m*)²).
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct LinearSpringDashpot {
     /// Normal stiffness k_n, N/m.
     pub normal_stiffness: Real,

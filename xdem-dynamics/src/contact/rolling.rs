@@ -36,7 +36,7 @@ fn rolling_velocity(geometry: &ContactGeometry) -> Vec3 {
 }
 
 /// No rolling resistance.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize, serde::Deserialize)]
 pub struct NoRolling;
 
 impl RollingResistance for NoRolling {
@@ -59,7 +59,7 @@ impl RollingResistance for NoRolling {
 
 /// Constant directional torque (Ai et al. model A, LIGGGHTS `rolling_friction cdt`):
 /// τᵢ = −μ_r R* |F_n| ω_roll/|ω_roll|.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize, serde::Deserialize)]
 pub struct ConstantDirectionalTorque;
 
 impl RollingResistance for ConstantDirectionalTorque {
@@ -89,7 +89,7 @@ impl RollingResistance for ConstantDirectionalTorque {
 }
 
 /// Rolling spring state of [`ElasticPlasticRolling`].
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct RollingSpring {
     /// Elastic rolling torque on `i`, N m.
     pub torque: Vec3,
@@ -116,7 +116,7 @@ impl ContactHistory for RollingSpring {
 /// k_r = 2.25 k_n μ_r² R*², the spring torque grows by −k_r ω_roll dt and is capped at
 /// μ_r R* |F_n|; below the cap a dashpot −C_r ω_roll acts, C_r = 2η_r√(I_r k_r) with
 /// I_r = [1/(Iᵢ + mᵢrᵢ²) + 1/(Iⱼ + mⱼrⱼ²)]⁻¹, and the total torque is capped at μ_r R* |F_n|.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct ElasticPlasticRolling {
     /// Rolling damping ratio η_r, dimensionless (Ai et al. use 0.3).
     pub damping_ratio: Real,
@@ -204,7 +204,7 @@ impl RollingResistance for ElasticPlasticRolling {
 
 /// A contact model `M` with rolling resistance `R` added: the rolling torque goes to `i` and
 /// its opposite to `j`, so the pair's angular momentum balance is kept.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize, serde::Deserialize)]
 pub struct WithRolling<M, R> {
     /// The normal/tangential law.
     pub model: M,

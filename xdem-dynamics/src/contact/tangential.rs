@@ -4,7 +4,7 @@ use super::ContactHistory;
 use xdem_core::{Mat3, Real, Vec3};
 
 /// Tangential spring elongation ξ of one contact, m (the "shear history" of LAMMPS/LIGGGHTS).
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct TangentialSpring {
     /// Accumulated tangential displacement, m, kept in the current tangent plane.
     pub displacement: Vec3,

@@ -1,0 +1,235 @@
+//! Checkpoint and restart of a DEM world (issue #10): N steps, checkpoint through the file
+//! format, restore, M more steps equals N + M uninterrupted steps bit for bit — on 1 and 2
+//! threads, with rebuilds, re-sorts, walls in motion, rolling springs and a cyclic seam.
+
+use xdem_core::checkpoint::{Checkpoint, CheckpointError};
+use xdem_core::{Real, SolidMaterial, Vec3};
+use xdem_dynamics::{
+    Boundaries, CyclicSector, CylinderSide, DemParams, DemWorld, ElasticPlasticRolling,
+    HertzMindlin, LinearSpringDashpot, MaterialTable, Rng, SphereSpec, Wall, WithRolling,
+};
+
+type Model = WithRolling<HertzMindlin, ElasticPlasticRolling>;
+
+fn material() -> SolidMaterial {
+    let mut m = SolidMaterial::coke_table1();
+    m.youngs_modulus = 1e7;
+    m.poisson_ratio = 0.3;
+    m.density = 1000.0;
+    m.restitution = 0.5;
+    m.friction = 0.5;
+    m.rolling_friction = 0.2;
+    m
+}
+
+/// A dense frictional box, periodic in x, with a lid moving down (walls in motion), loose
+/// spheres on a jittered lattice falling under gravity.
+fn periodic_box() -> DemWorld<Model> {
+    let params = DemParams {
+        dt: 2e-5,
+        gravity: Vec3::new(0.0, 0.0, -9.81),
+        skin: 0.001,
+        boundaries: Boundaries {
+            periodic: [Some((0.0, 0.1)), None, None],
+            cyclic: None,
+        },
+        ..Default::default()
+    };
+    let model = WithRolling {
+        model: HertzMindlin::default(),
+        rolling: ElasticPlasticRolling::new(0.3).unwrap(),
+    };
+    let mut w = DemWorld::new(model, MaterialTable::single(material()).unwrap(), params).unwrap();
+    w.walls = vec![
+        Wall::plane(Vec3::zeros(), Vec3::y(), 0).unwrap(),
+        Wall::plane(Vec3::new(0.0, 0.1, 0.0), -Vec3::y(), 0).unwrap(),
+        Wall::plane(Vec3::zeros(), Vec3::z(), 0).unwrap(),
+    ];
+    let mut lid = Wall::plane(Vec3::new(0.0, 0.0, 0.09), -Vec3::z(), 0).unwrap();
+    lid.velocity = Vec3::new(0.0, 0.0, -0.05);
+    w.walls.push(lid);
+    let mut rng = Rng::seed_from_u64(7);
+    let mut specs = Vec::new();
+    for k in 0..6 {
+        for j in 0..9 {
+            for i in 0..9 {
+                let jitter = Vec3::new(rng.range(-1.0, 1.0), rng.range(-1.0, 1.0), 0.0);
+                specs.push(SphereSpec {
+                    position: Vec3::new(
+                        0.0055 + 0.011 * i as Real,
+                        0.0055 + 0.011 * j as Real,
+                        0.0055 + 0.0105 * k as Real,
+                    ) + jitter * 2e-4,
+                    radius: 0.005 + rng.range(0.0, 4e-4),
+                    density: 1000.0,
+                    velocity: Vec3::new(
+                        rng.range(-0.3, 0.3),
+                        rng.range(-0.3, 0.3),
+                        rng.range(-0.3, 0.3),
+                    ),
+                    ..Default::default()
+                });
+            }
+        }
+    }
+    w.particles.overlap_tolerance = 1e-3;
+    w.particles.add_spheres(&specs).unwrap();
+    w
+}
+
+/// A quarter-cylinder sector with cyclic sides (the paper's geometry), linear spring–dashpot.
+fn cyclic_sector() -> DemWorld<LinearSpringDashpot> {
+    let params = DemParams {
+        dt: 2e-5,
+        gravity: Vec3::new(0.0, 0.0, -9.81),
+        skin: 0.001,
+        boundaries: Boundaries {
+            periodic: [None, None, None],
+            cyclic: Some(CyclicSector {
+                angle: std::f64::consts::FRAC_PI_2,
+            }),
+        },
+        ..Default::default()
+    };
+    let model = LinearSpringDashpot::new(2e3).unwrap();
+    let mut w = DemWorld::new(model, MaterialTable::single(material()).unwrap(), params).unwrap();
+    w.walls = vec![
+        Wall::plane(Vec3::zeros(), Vec3::z(), 0).unwrap(),
+        Wall::cylinder(
+            Vec3::zeros(),
+            Vec3::z(),
+            0.08,
+            CylinderSide::Inside,
+            None,
+            0,
+        )
+        .unwrap(),
+    ];
+    let mut rng = Rng::seed_from_u64(11);
+    let mut specs = Vec::new();
+    for k in 0..5 {
+        for j in 0..6 {
+            for i in 0..6 {
+                specs.push(SphereSpec {
+                    position: Vec3::new(
+                        0.006 + 0.0105 * i as Real,
+                        0.006 + 0.0105 * j as Real,
+                        0.006 + 0.0105 * k as Real,
+                    ),
+                    radius: 0.005,
+                    density: 1000.0,
+                    // Swirl about the axis so particles cross the seams.
+                    velocity: Vec3::new(-0.4 * (j as Real), 0.4 * (i as Real), 0.0) * 0.3
+                        + Vec3::new(rng.range(-0.1, 0.1), rng.range(-0.1, 0.1), 0.0),
+                    ..Default::default()
+                });
+            }
+        }
+    }
+    specs.retain(|s| s.position.xy().norm() < 0.07);
+    w.particles.add_spheres(&specs).unwrap();
+    w
+}
+
+fn in_pool<T: Send>(threads: usize, f: impl FnOnce() -> T + Send) -> T {
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .unwrap()
+        .install(f)
+}
+
+/// Runs `n` steps, saves through the byte format, restores, runs `m` more; and runs `n + m`
+/// uninterrupted; asserts the two end states are identical bit for bit.
+fn restart_is_exact<M>(make: impl Fn() -> DemWorld<M> + Sync, n: u64, m: u64, threads: usize)
+where
+    M: xdem_dynamics::ContactModel + serde::Serialize + serde::de::DeserializeOwned + Send,
+    M::History: serde::Serialize + serde::de::DeserializeOwned + Send,
+{
+    let (straight, restarted, rebuilds) = in_pool(threads, || {
+        let mut straight = make();
+        straight.run(n + m).unwrap();
+
+        let mut first = make();
+        first.run(n).unwrap();
+        let mut checkpoint = Checkpoint::new();
+        first.save_checkpoint(&mut checkpoint).unwrap();
+        let bytes = checkpoint.to_bytes().unwrap();
+        drop(first);
+        let mut restarted =
+            DemWorld::<M>::from_checkpoint(&Checkpoint::from_bytes(&bytes).unwrap()).unwrap();
+        let before = restarted.pipeline.stats.rebuilds;
+        restarted.run(m).unwrap();
+        let rebuilds = restarted.pipeline.stats.rebuilds - before;
+        (straight, restarted, rebuilds)
+    });
+    assert!(
+        rebuilds > 0,
+        "the continued segment crosses neighbour-list rebuilds"
+    );
+    assert!(straight.contacts.pair_count() > 100, "a dense bed");
+    let (a, b) = (&straight.particles, &restarted.particles);
+    assert_eq!(a.id, b.id, "same order after re-sorts");
+    assert_eq!(a.position, b.position);
+    assert_eq!(a.velocity, b.velocity);
+    assert_eq!(a.orientation, b.orientation);
+    assert_eq!(a.angular_velocity, b.angular_velocity);
+    assert_eq!(a.force, b.force);
+    assert_eq!(a.torque, b.torque);
+    assert_eq!(straight.contacts, restarted.contacts);
+    assert_eq!(straight.walls, restarted.walls);
+    assert_eq!(straight.clock, restarted.clock);
+    let (ea, eb) = (straight.energy(), restarted.energy());
+    assert_eq!(ea.dissipated.to_bits(), eb.dissipated.to_bits());
+    assert!(ea.dissipated > 0.0);
+}
+
+#[test]
+fn periodic_box_restart_is_bitwise_exact_on_one_thread() {
+    restart_is_exact(periodic_box, 700, 900, 1);
+}
+
+#[test]
+fn periodic_box_restart_is_bitwise_exact_on_two_threads() {
+    restart_is_exact(periodic_box, 700, 900, 2);
+}
+
+#[test]
+fn cyclic_sector_restart_is_bitwise_exact() {
+    restart_is_exact(cyclic_sector, 500, 1500, 2);
+}
+
+#[test]
+fn checkpoint_before_the_first_step_restarts_exactly() {
+    restart_is_exact(periodic_box, 0, 300, 1);
+}
+
+#[test]
+fn restarting_with_another_contact_model_is_refused() {
+    let mut w = periodic_box();
+    w.run(10).unwrap();
+    let mut checkpoint = Checkpoint::new();
+    w.save_checkpoint(&mut checkpoint).unwrap();
+    let err = DemWorld::<LinearSpringDashpot>::from_checkpoint(&checkpoint).unwrap_err();
+    assert!(matches!(err, CheckpointError::Decode { .. }), "{err}");
+    let err = DemWorld::<Model>::from_checkpoint(&Checkpoint::new()).unwrap_err();
+    assert!(
+        matches!(&err, CheckpointError::MissingSection(name) if name == "dynamics"),
+        "{err}"
+    );
+}
+
+#[test]
+fn metadata_records_time_and_step() {
+    let mut w = periodic_box();
+    w.run(25).unwrap();
+    let mut checkpoint = Checkpoint::new();
+    w.save_checkpoint(&mut checkpoint).unwrap();
+    assert_eq!(checkpoint.metadata("dynamics.step"), Some("25"));
+    let t: Real = checkpoint
+        .metadata("dynamics.time")
+        .unwrap()
+        .parse()
+        .unwrap();
+    assert_eq!(t.to_bits(), w.clock.time().to_bits());
+}
