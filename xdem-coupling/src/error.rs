@@ -1,6 +1,6 @@
 //! The error type of xdem-coupling.
 
-use xdem_core::{CoreError, Real};
+use xdem_core::{CoreError, Real, Vec3};
 
 /// Everything that can go wrong in the coupling closures.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -26,6 +26,57 @@ pub enum CouplingError {
         /// The returned value.
         value: Real,
     },
+    /// A particle centre lies outside the mesh (at the start of a run, or lost during it).
+    #[error("particle {particle} at ({:.6e}, {:.6e}, {:.6e}) m lies outside the mesh", position.x, position.y, position.z)]
+    ParticleOutsideMesh {
+        /// Persistent particle id.
+        particle: u64,
+        /// Its centre, m.
+        position: Vec3,
+    },
+    /// A cell is too small for the chosen void-fraction method.
+    #[error(
+        "cell {cell} (volume {cell_volume:e} m³) is too small for the {method} void-fraction method: \
+         particle {particle} has volume {particle_volume:e} m³ and the method needs cell/particle \
+         volume ≥ {minimum_ratio}"
+    )]
+    CellTooSmall {
+        /// Cell index.
+        cell: usize,
+        /// Its volume, m³.
+        cell_volume: Real,
+        /// The particle located in it, by persistent id.
+        particle: u64,
+        /// That particle's volume, m³.
+        particle_volume: Real,
+        /// The method's name.
+        method: &'static str,
+        /// The smallest cell-to-particle volume ratio the method supports.
+        minimum_ratio: Real,
+    },
+    /// The gas solver and the conversion model carry different species.
+    #[error("species sets differ: the gas solver has {gas:?}, the conversion model {conversion:?}")]
+    SpeciesMismatch {
+        /// Species names of the gas solver, in its order.
+        gas: Vec<String>,
+        /// Species names of the conversion model, in its order.
+        conversion: Vec<String>,
+    },
+    /// Two parts of the coupled world disagree on the particles (count or ids).
+    #[error("particle sets differ: {reason}")]
+    ParticleMismatch {
+        /// What differs.
+        reason: String,
+    },
+    /// The DEM failed.
+    #[error("DEM: {0}")]
+    Dynamics(#[from] xdem_dynamics::DemError),
+    /// The conversion model failed.
+    #[error("conversion: {0}")]
+    Conversion(#[from] xdem_conversion::ConversionError),
+    /// The gas solver failed.
+    #[error("gas solver: {0}")]
+    Fluid(#[from] xdem_cfd::CfdError),
     /// A root could not be bracketed (the residual never changed sign).
     #[error("could not bracket the root for {quantity}: residual keeps its sign up to {upper}")]
     NoBracket {

@@ -66,8 +66,10 @@ pub mod drag;
 pub mod error;
 pub mod fluidisation;
 pub mod heat_transfer;
+pub mod location;
 mod root;
 pub mod settling;
+pub mod void_fraction;
 
 pub use drag::{DragInput, DragLaw};
 pub use error::CouplingError;

@@ -1,0 +1,507 @@
+//! Particle-to-cell location on unstructured meshes.
+//!
+//! [`CellLocator`] is built once per mesh: a uniform bucket grid over the mesh's bounding box
+//! lists every cell whose bounding box touches a bucket, and the face adjacency (including the
+//! partner cells across cyclic patches) is kept for walking. A point is then located
+//!
+//! 1. incrementally, from the cell it was in before ([`CellLocator::update`]): the previous cell
+//!    first, then a face walk towards the point (step through the face the point lies furthest
+//!    beyond; across a cyclic face the point is mapped onto the partner side), which for a
+//!    particle that moved less than a cell costs one or two containment tests;
+//! 2. from scratch ([`CellLocator::locate`]): the cells listed in the point's bucket, in
+//!    ascending index order (so a point on a shared face always goes to the same cell).
+//!
+//! Points a little outside a wall (round-off, a soft particle pressed into the wall) within
+//! [`LocatorParams::boundary_tolerance`] are given the boundary cell they are closest to. Points
+//! beyond a cyclic patch (the DEM wraps positions only when it rebuilds its neighbour list) are
+//! mapped onto the partner side, and the [`Located`] result carries the rotation that brings the
+//! cell's vectors into the particle's frame.
+//!
+//! Containment is [`Mesh::cell_contains`]: exact for convex cells (all generated meshes and
+//! OpenFOAM hex/prism meshes).
+
+use crate::CouplingError;
+use xdem_cfd::mesh::{Mesh, PatchKind};
+use xdem_core::{Mat3, Real, Vec3, validate};
+
+/// Settings of the [`CellLocator`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LocatorParams {
+    /// Target number of cells per bucket of the search grid (> 0). Default 2.
+    pub cells_per_bucket: Real,
+    /// A point at most this far outside a non-cyclic boundary face is given that face's cell,
+    /// m (≥ 0). Default 1e-9 m.
+    pub boundary_tolerance: Real,
+    /// Longest face walk before falling back to the bucket search. Default 64.
+    pub max_walk: usize,
+}
+
+impl Default for LocatorParams {
+    fn default() -> Self {
+        Self {
+            cells_per_bucket: 2.0,
+            boundary_tolerance: 1e-9,
+            max_walk: 64,
+        }
+    }
+}
+
+/// Where a point was found.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Located {
+    /// Cell index.
+    pub cell: usize,
+    /// The point in the mesh frame (differs from the query only when it was mapped across a
+    /// cyclic patch), m.
+    pub point: Vec3,
+    /// Rotation that takes vectors of the cell's frame into the query point's frame (identity
+    /// unless the point was mapped across a rotational cyclic patch).
+    pub rotation: Mat3,
+}
+
+/// The neighbour of a cell across one of its faces.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Across {
+    /// An internal face: the other cell.
+    Cell(usize),
+    /// A cyclic face: the partner cell and the patch index (for the point map).
+    Cyclic(usize, usize),
+    /// Any other boundary face.
+    Boundary,
+}
+
+/// Spatial index of one mesh for locating points (see the module docs).
+#[derive(Debug, Clone)]
+pub struct CellLocator {
+    params: LocatorParams,
+    lower: Vec3,
+    bucket_size: Vec3,
+    buckets: [usize; 3],
+    /// CSR: bucket → cells.
+    bucket_offsets: Vec<usize>,
+    bucket_cells: Vec<u32>,
+    /// Per cell face (same order as `Mesh::cell_faces`): what lies across.
+    across: Vec<Vec<Across>>,
+    /// For each patch: maps a point beyond this patch onto the partner side, with the rotation
+    /// that takes partner-side vectors back to this side.
+    cyclic_maps: Vec<Option<(xdem_cfd::mesh::CyclicTransform, Mat3)>>,
+    n_cells: usize,
+}
+
+impl CellLocator {
+    /// Builds the index for `mesh`.
+    ///
+    /// # Errors
+    /// [`CouplingError::Core`] for bad parameters or a mesh without cells.
+    pub fn new(mesh: &Mesh, params: LocatorParams) -> Result<Self, CouplingError> {
+        validate::positive("cells_per_bucket", params.cells_per_bucket)?;
+        validate::non_negative("boundary_tolerance", params.boundary_tolerance)?;
+        let n_cells = mesh.n_cells();
+        if n_cells == 0 {
+            return Err(
+                xdem_core::CoreError::invalid("mesh cells", 0.0, "at least one cell").into(),
+            );
+        }
+        // Cell bounding boxes from their face points.
+        let mut boxes =
+            vec![(Vec3::repeat(Real::INFINITY), Vec3::repeat(-Real::INFINITY)); n_cells];
+        for (c, bounds) in boxes.iter_mut().enumerate() {
+            for &f in mesh.cell_faces(c) {
+                for &p in &mesh.faces()[f] {
+                    let x = mesh.points()[p];
+                    bounds.0 = bounds.0.inf(&x);
+                    bounds.1 = bounds.1.sup(&x);
+                }
+            }
+        }
+        let mut lower = Vec3::repeat(Real::INFINITY);
+        let mut upper = Vec3::repeat(-Real::INFINITY);
+        for (lo, hi) in &boxes {
+            lower = lower.inf(lo);
+            upper = upper.sup(hi);
+        }
+        let extent = upper - lower;
+        let scale = extent.max().max(Real::MIN_POSITIVE);
+        // Pad so points on the outer faces fall inside the grid.
+        let pad = 1e-9 * scale;
+        lower -= Vec3::repeat(pad);
+        let extent = extent + Vec3::repeat(2.0 * pad);
+        let n_buckets_target = (n_cells as Real / params.cells_per_bucket).max(1.0);
+        // Bucket edge h with Π ceil(extent/h) ≈ target; flat directions get one bucket.
+        let volume_like: Real = extent.iter().map(|e| e.max(1e-12 * scale)).product();
+        let h = (volume_like / n_buckets_target).cbrt();
+        let mut buckets = [1usize; 3];
+        let mut bucket_size = Vec3::zeros();
+        for a in 0..3 {
+            buckets[a] = ((extent[a] / h).ceil() as usize).clamp(1, 1 << 10);
+            bucket_size[a] = extent[a] / buckets[a] as Real;
+        }
+        let n_buckets = buckets[0] * buckets[1] * buckets[2];
+        let mut lists: Vec<Vec<u32>> = vec![Vec::new(); n_buckets];
+        for (c, (lo, hi)) in boxes.iter().enumerate() {
+            let a = bucket_coords(&lower, &bucket_size, &buckets, lo);
+            let b = bucket_coords(&lower, &bucket_size, &buckets, hi);
+            for k in a[2]..=b[2] {
+                for j in a[1]..=b[1] {
+                    for i in a[0]..=b[0] {
+                        lists[i + buckets[0] * (j + buckets[1] * k)].push(c as u32);
+                    }
+                }
+            }
+        }
+        let mut bucket_offsets = Vec::with_capacity(n_buckets + 1);
+        let mut bucket_cells = Vec::new();
+        bucket_offsets.push(0);
+        for list in lists {
+            bucket_cells.extend(list);
+            bucket_offsets.push(bucket_cells.len());
+        }
+
+        // Face adjacency.
+        let n_internal = mesh.n_internal_faces();
+        let mut patch_of_face = vec![usize::MAX; mesh.n_faces()];
+        for (p, patch) in mesh.patches().iter().enumerate() {
+            for f in patch.faces() {
+                patch_of_face[f] = p;
+            }
+        }
+        let across = (0..n_cells)
+            .map(|c| {
+                mesh.cell_faces(c)
+                    .iter()
+                    .map(|&f| {
+                        if f < n_internal {
+                            let other = if mesh.owner()[f] == c {
+                                mesh.neighbour()[f]
+                            } else {
+                                mesh.owner()[f]
+                            };
+                            Across::Cell(other)
+                        } else {
+                            let p = patch_of_face[f];
+                            match mesh.cyclic(p) {
+                                Some(coupling) => Across::Cyclic(
+                                    coupling.neighbour_cells[f - mesh.patches()[p].start],
+                                    p,
+                                ),
+                                None => Across::Boundary,
+                            }
+                        }
+                    })
+                    .collect()
+            })
+            .collect();
+        let cyclic_maps = mesh
+            .patches()
+            .iter()
+            .map(|patch| match &patch.kind {
+                // x_this = T(x_partner): a point beyond this patch sits at T⁻¹(x) on the partner
+                // side; vectors found there rotate back by R(T).
+                PatchKind::Cyclic { transform, .. } => {
+                    Some((transform.inverse(), transform.rotation()))
+                }
+                _ => None,
+            })
+            .collect();
+        Ok(Self {
+            params,
+            lower,
+            bucket_size,
+            buckets,
+            bucket_offsets,
+            bucket_cells,
+            across,
+            cyclic_maps,
+            n_cells,
+        })
+    }
+
+    /// Number of cells of the indexed mesh.
+    pub fn n_cells(&self) -> usize {
+        self.n_cells
+    }
+
+    /// The parameters.
+    pub fn params(&self) -> &LocatorParams {
+        &self.params
+    }
+
+    /// Locates `point` from scratch; `None` if it lies outside the mesh.
+    pub fn locate(&self, mesh: &Mesh, point: Vec3) -> Option<Located> {
+        if let Some(found) = self.locate_in_buckets(mesh, point, Mat3::identity()) {
+            return Some(found);
+        }
+        // Beyond a cyclic patch: try the partner side of every cyclic pair.
+        for (map, rotation) in self.cyclic_maps.iter().flatten() {
+            let mapped = map.apply_to_point(point);
+            if let Some(found) = self.locate_in_buckets(mesh, mapped, *rotation) {
+                return Some(found);
+            }
+        }
+        None
+    }
+
+    /// Locates `point` starting from the cell `previous` it was in before (incremental update);
+    /// falls back to [`Self::locate`] if the walk does not end in a cell. `None` if outside.
+    pub fn update(&self, mesh: &Mesh, previous: usize, point: Vec3) -> Option<Located> {
+        if previous < self.n_cells {
+            if let Some(found) = self.walk(mesh, previous, point) {
+                return Some(found);
+            }
+        }
+        self.locate(mesh, point)
+    }
+
+    /// Locates every point, with typed errors naming the particle (`ids[k]`) outside the mesh.
+    /// `previous` (same length, or empty) gives the cells of an earlier location.
+    ///
+    /// # Errors
+    /// [`CouplingError::ParticleOutsideMesh`] for the lowest-index point outside the mesh;
+    /// [`xdem_core::CoreError::LengthMismatch`] if the slices differ in length.
+    pub fn locate_all(
+        &self,
+        mesh: &Mesh,
+        points: &[Vec3],
+        ids: &[u64],
+        previous: &[usize],
+        out: &mut Vec<Located>,
+    ) -> Result<(), CouplingError> {
+        use rayon::prelude::*;
+        if ids.len() != points.len() || !(previous.is_empty() || previous.len() == points.len()) {
+            return Err(xdem_core::CoreError::LengthMismatch {
+                name: "particle ids / previous cells".into(),
+                expected: points.len(),
+                actual: if ids.len() != points.len() {
+                    ids.len()
+                } else {
+                    previous.len()
+                },
+            }
+            .into());
+        }
+        let results: Vec<Option<Located>> = points
+            .par_iter()
+            .enumerate()
+            .map(|(k, &x)| match previous.get(k) {
+                Some(&prev) => self.update(mesh, prev, x),
+                None => self.locate(mesh, x),
+            })
+            .collect();
+        out.clear();
+        for (k, r) in results.into_iter().enumerate() {
+            match r {
+                Some(l) => out.push(l),
+                None => {
+                    return Err(CouplingError::ParticleOutsideMesh {
+                        particle: ids[k],
+                        position: points[k],
+                    });
+                }
+            }
+        }
+        Ok(())
+    }
+
+    fn locate_in_buckets(&self, mesh: &Mesh, point: Vec3, rotation: Mat3) -> Option<Located> {
+        let inside_grid = (0..3).all(|a| {
+            let t = point[a] - self.lower[a];
+            t >= -self.params.boundary_tolerance
+                && t <= self.bucket_size[a] * self.buckets[a] as Real
+                    + self.params.boundary_tolerance
+        });
+        if !inside_grid || !point.iter().all(|v| v.is_finite()) {
+            return None;
+        }
+        let b = bucket_coords(&self.lower, &self.bucket_size, &self.buckets, &point);
+        let index = b[0] + self.buckets[0] * (b[1] + self.buckets[1] * b[2]);
+        let candidates =
+            &self.bucket_cells[self.bucket_offsets[index]..self.bucket_offsets[index + 1]];
+        for &c in candidates {
+            if mesh.cell_contains(c as usize, point) {
+                return Some(Located {
+                    cell: c as usize,
+                    point,
+                    rotation,
+                });
+            }
+        }
+        // Slightly outside a wall: the candidate whose worst face is closest.
+        let mut best: Option<(Real, usize)> = None;
+        for &c in candidates {
+            let c = c as usize;
+            let (excess, face_index) = self.largest_excess(mesh, c, point);
+            let boundary = matches!(self.across[c][face_index], Across::Boundary);
+            if boundary
+                && excess <= self.params.boundary_tolerance
+                && best.is_none_or(|(e, _)| excess < e)
+            {
+                best = Some((excess, c));
+            }
+        }
+        best.map(|(_, cell)| Located {
+            cell,
+            point,
+            rotation,
+        })
+    }
+
+    /// How far `point` lies beyond the faces of `cell`: the largest outward signed distance and
+    /// the local index of that face.
+    fn largest_excess(&self, mesh: &Mesh, cell: usize, point: Vec3) -> (Real, usize) {
+        let mut worst = (-Real::INFINITY, 0);
+        for (local, &f) in mesh.cell_faces(cell).iter().enumerate() {
+            let sign = if mesh.owner()[f] == cell { 1.0 } else { -1.0 };
+            let distance = sign * mesh.face_areas()[f].dot(&(point - mesh.face_centres()[f]))
+                / mesh.face_area_magnitudes()[f];
+            if distance > worst.0 {
+                worst = (distance, local);
+            }
+        }
+        worst
+    }
+
+    fn walk(&self, mesh: &Mesh, start: usize, point: Vec3) -> Option<Located> {
+        let mut cell = start;
+        let mut point = point;
+        let mut rotation = Mat3::identity();
+        let mut previous = usize::MAX;
+        for _ in 0..=self.params.max_walk {
+            if mesh.cell_contains(cell, point) {
+                return Some(Located {
+                    cell,
+                    point,
+                    rotation,
+                });
+            }
+            let (excess, local) = self.largest_excess(mesh, cell, point);
+            match self.across[cell][local] {
+                Across::Cell(next) => {
+                    // Bouncing between two cells (non-convex corner): give up the walk.
+                    if next == previous {
+                        return None;
+                    }
+                    previous = cell;
+                    cell = next;
+                }
+                Across::Cyclic(next, patch) => {
+                    let (map, r) = self.cyclic_maps[patch].as_ref()?;
+                    point = map.apply_to_point(point);
+                    rotation *= r;
+                    previous = usize::MAX;
+                    cell = next;
+                }
+                Across::Boundary => {
+                    return (excess <= self.params.boundary_tolerance).then_some(Located {
+                        cell,
+                        point,
+                        rotation,
+                    });
+                }
+            }
+        }
+        None
+    }
+}
+
+fn bucket_coords(lower: &Vec3, size: &Vec3, buckets: &[usize; 3], x: &Vec3) -> [usize; 3] {
+    let mut b = [0usize; 3];
+    for a in 0..3 {
+        let t = ((x[a] - lower[a]) / size[a]).floor();
+        b[a] = if t.is_finite() && t > 0.0 {
+            (t as usize).min(buckets[a] - 1)
+        } else {
+            0
+        };
+    }
+    b
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use xdem_cfd::mesh::block::BoxMesh;
+    use xdem_cfd::mesh::{CyclicTransform, PatchKind};
+
+    fn periodic_x_box() -> Mesh {
+        let mut b = BoxMesh {
+            lengths: Vec3::new(1.0, 0.5, 0.5),
+            cells: [10, 4, 3],
+            grading: [1.5, 1.0, 1.0],
+            ..BoxMesh::default()
+        };
+        b.sides[0] = (
+            "left".into(),
+            PatchKind::Cyclic {
+                neighbour_patch: "right".into(),
+                transform: CyclicTransform::Translation(Vec3::new(-1.0, 0.0, 0.0)),
+            },
+        );
+        b.sides[1] = (
+            "right".into(),
+            PatchKind::Cyclic {
+                neighbour_patch: "left".into(),
+                transform: CyclicTransform::Translation(Vec3::new(1.0, 0.0, 0.0)),
+            },
+        );
+        b.build().unwrap()
+    }
+
+    #[test]
+    fn locate_agrees_with_brute_force_and_walk_agrees_with_locate() {
+        let mesh = periodic_x_box();
+        let locator = CellLocator::new(&mesh, LocatorParams::default()).unwrap();
+        let mut state = 12345u64;
+        let mut next = || {
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (state >> 11) as Real / (1u64 << 53) as Real
+        };
+        for _ in 0..500 {
+            let x = Vec3::new(next(), 0.5 * next(), 0.5 * next());
+            let found = locator.locate(&mesh, x).unwrap();
+            assert!(mesh.cell_contains(found.cell, x));
+            let start = (next() * mesh.n_cells() as Real) as usize;
+            let walked = locator.update(&mesh, start, x).unwrap();
+            assert!(mesh.cell_contains(walked.cell, x));
+        }
+    }
+
+    #[test]
+    fn across_the_cyclic_seam_and_outside() {
+        let mesh = periodic_x_box();
+        let locator = CellLocator::new(&mesh, LocatorParams::default()).unwrap();
+        let inside = locator.locate(&mesh, Vec3::new(0.99, 0.2, 0.2)).unwrap();
+        // A particle that has just crossed x = 1 is found on the left side, mapped.
+        let beyond = Vec3::new(1.02, 0.2, 0.2);
+        let walked = locator.update(&mesh, inside.cell, beyond).unwrap();
+        assert!((walked.point - Vec3::new(0.02, 0.2, 0.2)).norm() < 1e-14);
+        assert!(mesh.cell_contains(walked.cell, walked.point));
+        let scratch = locator.locate(&mesh, beyond).unwrap();
+        assert_eq!(scratch.cell, walked.cell);
+        // Beyond a wall: outside, unless within the tolerance.
+        assert!(locator.locate(&mesh, Vec3::new(0.5, 0.2, 0.51)).is_none());
+        assert!(
+            locator
+                .update(&mesh, inside.cell, Vec3::new(0.5, 0.2, 0.51))
+                .is_none()
+        );
+        let grazing = Vec3::new(0.5, 0.2, 0.5 + 1e-10);
+        assert!(locator.locate(&mesh, grazing).is_some());
+        assert!(locator.update(&mesh, inside.cell, grazing).is_some());
+        let mut out = Vec::new();
+        let err = locator
+            .locate_all(
+                &mesh,
+                &[Vec3::new(0.5, 0.2, 0.2), Vec3::new(0.5, 0.2, 0.7)],
+                &[3, 9],
+                &[],
+                &mut out,
+            )
+            .unwrap_err();
+        assert!(matches!(
+            err,
+            CouplingError::ParticleOutsideMesh { particle: 9, .. }
+        ));
+    }
+}
