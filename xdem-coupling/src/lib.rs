@@ -64,9 +64,12 @@
 pub mod contact_heat;
 pub mod drag;
 pub mod error;
+pub mod exchange;
 pub mod fluidisation;
 pub mod heat_transfer;
+pub mod interpolation;
 pub mod location;
+pub mod prescribed_gas;
 mod root;
 pub mod settling;
 pub mod void_fraction;

@@ -1,0 +1,229 @@
+//! Particle to fluid: the per-cell source terms of the gas equations ([`Exchange`]).
+//!
+//! Every particle hands over, averaged over the coupling step,
+//! - its drag: coefficient β_p (kg/s) and force F_p = β_p (u_f,p − u_p) it received (N);
+//! - the heat it gave to the gas (W): convection α A (T_R − T_f) plus its radiation to the
+//!   surroundings (paper Eq. 22: the gas is what surrounds it);
+//! - its species mass flows into the gas (kg/s; O₂ consumed is negative, CO produced positive).
+//!
+//! They are spread over cells with the particle's void-fraction weights w_pc (the same kernel that
+//! made ε_f). The gas receives −F_p, split the way OpenFOAM's `forceSuSp` does into an implicit
+//! coefficient and an explicit part:
+//!
+//! β_c = Σ_p w_pc β_p / V_c,   S_c = Σ_p w_pc (β_p u_c − F_p) / V_c,
+//!
+//! so that at the current gas velocity u_c the gas force V_c (S_c − β_c u_c) summed over cells is
+//! exactly −Σ_p F_p (equal and opposite to round-off), whatever interpolation produced u_f,p;
+//! when the gas solver then treats β_c implicitly, the drag it feels follows its new velocity.
+//! The pressure-gradient (buoyancy) force on the particles is not handed over: the gas equation
+//! carries it as ε_f ∇p (CFDEM's "model A" split).
+
+use crate::CouplingError;
+use crate::interpolation::SpeciesMap;
+use crate::void_fraction::VoidFractionField;
+use xdem_cfd::fluid::Exchange;
+use xdem_cfd::mesh::Mesh;
+use xdem_core::{Mat3, Real, Species, Vec3};
+
+/// What one particle exchanged with the gas over one coupling step (step averages).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct ParticleExchange {
+    /// Mean drag coefficient β_p, kg/s.
+    pub drag_coefficient: Real,
+    /// Mean drag force on the particle, N (particle frame).
+    pub drag_force: Vec3,
+    /// Mean heat flow from the particle to the gas, W.
+    pub heat_to_gas: Real,
+    /// Mean species mass flows from the particle into the gas, kg/s (conversion order).
+    pub species_to_gas: [Real; Species::COUNT],
+}
+
+/// Totals of one assembled exchange, for the conservation ledger.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct ExchangeTotals {
+    /// Σ_p F_p: force the particles received, N (cell frames).
+    pub force_on_particles: Vec3,
+    /// Σ_c V_c (S_c − β_c u_c): force the gas receives at the current gas velocity, N.
+    pub force_on_gas: Vec3,
+    /// Σ_p Q_p: heat the particles gave, W.
+    pub heat_from_particles: Real,
+    /// Σ_c V_c q_c: heat the gas receives, W.
+    pub heat_to_gas: Real,
+    /// Σ_p ṁ_p,i per species (conversion order): mass the particles released, kg/s.
+    pub species_from_particles: [Real; Species::COUNT],
+    /// Σ_c V_c ṁ'''_c,i per species (conversion order): mass the gas receives, kg/s.
+    pub species_to_gas: [Real; Species::COUNT],
+}
+
+/// Assembles the [`Exchange`] for the gas.
+///
+/// * `field`: ε_f and the particle weights (particle order = `particles` order);
+/// * `rotations[p]`: the particle's [`crate::location::Located::rotation`] (cell → particle
+///   frame);
+/// * `gas_velocity`: u_c per cell, m/s (the velocity the linearisation is taken about);
+/// * `species`: the map to gas species (None: no species sources), `n_gas_species` their count;
+/// * `gas_volume_fraction_rate`: ∂ε_f/∂t per cell (empty: none).
+///
+/// # Errors
+/// [`xdem_core::CoreError::LengthMismatch`] if the slices disagree in length.
+#[allow(clippy::too_many_arguments)]
+pub fn assemble_exchange(
+    mesh: &Mesh,
+    field: &VoidFractionField,
+    rotations: &[Mat3],
+    gas_velocity: &[Vec3],
+    particles: &[ParticleExchange],
+    species: Option<&SpeciesMap>,
+    gas_volume_fraction_rate: Vec<Real>,
+) -> Result<(Exchange, ExchangeTotals), CouplingError> {
+    let n = mesh.n_cells();
+    let np = particles.len();
+    for (name, len, expected) in [
+        ("rotations", rotations.len(), np),
+        (
+            "particle weights",
+            field.weight_offsets.len().saturating_sub(1),
+            np,
+        ),
+        ("gas_velocity", gas_velocity.len(), n),
+        ("gas_volume_fraction", field.gas_volume_fraction.len(), n),
+    ] {
+        if len != expected {
+            return Err(xdem_core::CoreError::LengthMismatch {
+                name: name.into(),
+                expected,
+                actual: len,
+            }
+            .into());
+        }
+    }
+    let volumes = mesh.cell_volumes();
+    let mut beta = vec![0.0; n];
+    let mut explicit = vec![Vec3::zeros(); n];
+    let mut heat = vec![0.0; n];
+    let n_species = species.map_or(0, |m| m.gas_index.len());
+    let mut species_source = vec![vec![0.0; n]; n_species];
+    let mut totals = ExchangeTotals::default();
+    // Fixed particle order: the sums do not depend on the thread count.
+    for (p, x) in particles.iter().enumerate() {
+        // Into the cell frame.
+        let force = rotations[p].transpose() * x.drag_force;
+        totals.force_on_particles += force;
+        totals.heat_from_particles += x.heat_to_gas;
+        for i in 0..n_species {
+            totals.species_from_particles[i] += x.species_to_gas[i];
+        }
+        for (c, w) in field.weights_of(p) {
+            beta[c] += w * x.drag_coefficient;
+            explicit[c] += w * (x.drag_coefficient * gas_velocity[c] - force);
+            heat[c] += w * x.heat_to_gas;
+            for i in 0..n_species {
+                species_source[i][c] += w * x.species_to_gas[i];
+            }
+        }
+    }
+    for c in 0..n {
+        let inv = 1.0 / volumes[c];
+        beta[c] *= inv;
+        explicit[c] *= inv;
+        heat[c] *= inv;
+        for s in species_source.iter_mut() {
+            s[c] *= inv;
+        }
+        totals.force_on_gas += volumes[c] * (explicit[c] - beta[c] * gas_velocity[c]);
+        totals.heat_to_gas += volumes[c] * heat[c];
+        for (i, s) in species_source.iter().enumerate() {
+            totals.species_to_gas[i] += volumes[c] * s[c];
+        }
+    }
+    // Species sources in the gas solver's order.
+    let mut by_gas = vec![Vec::new(); n_species];
+    if let Some(map) = species {
+        for (i, s) in species_source.into_iter().enumerate() {
+            by_gas[map.gas_index[i]] = s;
+        }
+    }
+    Ok((
+        Exchange {
+            gas_volume_fraction: field.gas_volume_fraction.clone(),
+            gas_volume_fraction_rate,
+            momentum_implicit: beta,
+            momentum_explicit: explicit,
+            heat_source: heat,
+            species_mass_source: by_gas,
+        },
+        totals,
+    ))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::location::{CellLocator, LocatorParams};
+    use crate::void_fraction::{VoidFractionParams, compute_void_fraction};
+    use xdem_cfd::mesh::block::BoxMesh;
+
+    #[test]
+    fn gas_force_is_equal_and_opposite_and_heat_is_conserved() {
+        let mesh = BoxMesh {
+            cells: [5, 5, 5],
+            ..BoxMesh::default()
+        }
+        .build()
+        .unwrap();
+        let locator = CellLocator::new(&mesh, LocatorParams::default()).unwrap();
+        let centres: Vec<Vec3> = (0..20)
+            .map(|k| {
+                let t = k as Real / 20.0;
+                Vec3::new(
+                    0.1 + 0.8 * t,
+                    0.5 + 0.3 * (7.0 * t).sin(),
+                    0.2 + 0.6 * t * t,
+                )
+            })
+            .collect();
+        let ids: Vec<u64> = (0..20).collect();
+        let radii = vec![0.04; 20];
+        let mut located = Vec::new();
+        locator
+            .locate_all(&mesh, &centres, &ids, &[], &mut located)
+            .unwrap();
+        let field = compute_void_fraction(
+            &mesh,
+            &locator,
+            &VoidFractionParams::default(),
+            &radii,
+            &ids,
+            &located,
+        )
+        .unwrap();
+        let gas_velocity: Vec<Vec3> = mesh
+            .cell_centres()
+            .iter()
+            .map(|x| Vec3::new(x.y, -x.x, 0.3))
+            .collect();
+        let particles: Vec<ParticleExchange> = (0..20)
+            .map(|k| ParticleExchange {
+                drag_coefficient: 1e-3 * (1.0 + k as Real),
+                drag_force: Vec3::new(0.01 * k as Real, -0.02, 0.003),
+                heat_to_gas: 0.5 - 0.05 * k as Real,
+                species_to_gas: [0.0; Species::COUNT],
+            })
+            .collect();
+        let rotations = vec![Mat3::identity(); 20];
+        let (exchange, totals) = assemble_exchange(
+            &mesh,
+            &field,
+            &rotations,
+            &gas_velocity,
+            &particles,
+            None,
+            Vec::new(),
+        )
+        .unwrap();
+        exchange.validate(mesh.n_cells()).unwrap();
+        let scale = totals.force_on_particles.norm();
+        assert!((totals.force_on_gas + totals.force_on_particles).norm() < 1e-14 * scale.max(1.0));
+        assert!((totals.heat_to_gas - totals.heat_from_particles).abs() < 1e-14);
+    }
+}

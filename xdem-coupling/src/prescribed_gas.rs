@@ -1,0 +1,127 @@
+//! A gas phase whose fields are given, not solved: one-way coupling and tests.
+//!
+//! [`PrescribedGas`] implements [`FluidSolver`] with public per-cell fields that stay as set;
+//! [`FluidSolver::advance`] only checks the exchange terms, keeps a copy of them (so a test can
+//! verify what the gas would have received) and advances the clock. Use it for a single particle
+//! settling in still gas (the gas is not disturbed by the particle, as the analytic terminal
+//! velocity assumes), a bed in a prescribed flow, or any case where the particles must see a
+//! known gas.
+
+use std::sync::Arc;
+use xdem_cfd::CfdError;
+use xdem_cfd::fluid::{Exchange, FluidSolver, SolveReport};
+use xdem_cfd::mesh::Mesh;
+use xdem_core::{Real, Vec3, validate};
+
+/// Gas fields held fixed (see the module docs). All SI, one entry per cell.
+#[derive(Debug, Clone)]
+pub struct PrescribedGas {
+    /// The mesh.
+    pub mesh: Arc<Mesh>,
+    /// Interstitial velocity, m/s.
+    pub velocity: Vec<Vec3>,
+    /// Pressure, Pa.
+    pub pressure: Vec<Real>,
+    /// Pressure gradient, Pa/m.
+    pub pressure_gradient: Vec<Vec3>,
+    /// Temperature, K.
+    pub temperature: Vec<Real>,
+    /// Density, kg/m³.
+    pub density: Vec<Real>,
+    /// Dynamic viscosity, Pa s.
+    pub viscosity: Vec<Real>,
+    /// Species names (empty: no species).
+    pub species_names: Vec<String>,
+    /// Mass fractions per species, per cell.
+    pub mass_fractions: Vec<Vec<Real>>,
+    /// The exchange terms handed to the last [`FluidSolver::advance`].
+    pub last_exchange: Exchange,
+    /// Simulated time, s.
+    pub time: Real,
+}
+
+impl PrescribedGas {
+    /// Still gas of uniform density ρ (kg/m³), viscosity μ (Pa s), temperature T (K) and
+    /// pressure p (Pa), no species, zero pressure gradient.
+    pub fn uniform(
+        mesh: Arc<Mesh>,
+        density: Real,
+        viscosity: Real,
+        temperature: Real,
+        pressure: Real,
+    ) -> Self {
+        let n = mesh.n_cells();
+        Self {
+            velocity: vec![Vec3::zeros(); n],
+            pressure: vec![pressure; n],
+            pressure_gradient: vec![Vec3::zeros(); n],
+            temperature: vec![temperature; n],
+            density: vec![density; n],
+            viscosity: vec![viscosity; n],
+            species_names: Vec::new(),
+            mass_fractions: Vec::new(),
+            last_exchange: Exchange::default(),
+            time: 0.0,
+            mesh,
+        }
+    }
+
+    /// Sets the hydrostatic pressure gradient ∇p = ρ g of gas at rest under `gravity` (m/s²),
+    /// whose force on a particle, −V_p ∇p, is Archimedes' buoyancy.
+    pub fn with_hydrostatic_gradient(mut self, gravity: Vec3) -> Self {
+        for (g, rho) in self.pressure_gradient.iter_mut().zip(&self.density) {
+            *g = *rho * gravity;
+        }
+        self
+    }
+
+    /// Adds uniform species (names and mass fractions).
+    pub fn with_species(mut self, names: &[&str], mass_fractions: &[Real]) -> Self {
+        let n = self.mesh.n_cells();
+        self.species_names = names.iter().map(|s| s.to_string()).collect();
+        self.mass_fractions = mass_fractions.iter().map(|&y| vec![y; n]).collect();
+        self
+    }
+}
+
+impl FluidSolver for PrescribedGas {
+    fn mesh(&self) -> &Mesh {
+        &self.mesh
+    }
+    /// Validates and stores the exchange; the fields do not change.
+    fn advance(&mut self, dt: Real, exchange: &Exchange) -> Result<SolveReport, CfdError> {
+        validate::positive("dt", dt)?;
+        exchange.validate(self.mesh.n_cells())?;
+        self.last_exchange = exchange.clone();
+        self.time += dt;
+        Ok(SolveReport {
+            time: self.time,
+            converged: true,
+            ..SolveReport::default()
+        })
+    }
+    fn velocity(&self) -> &[Vec3] {
+        &self.velocity
+    }
+    fn pressure(&self) -> &[Real] {
+        &self.pressure
+    }
+    fn pressure_gradient(&self) -> &[Vec3] {
+        &self.pressure_gradient
+    }
+    fn temperature(&self) -> &[Real] {
+        &self.temperature
+    }
+    fn density(&self) -> &[Real] {
+        &self.density
+    }
+    fn viscosity(&self) -> &[Real] {
+        &self.viscosity
+    }
+    fn species_names(&self) -> &[String] {
+        &self.species_names
+    }
+    fn mass_fraction(&self, index: usize) -> Option<&[Real]> {
+        self.mass_fractions.get(index).map(|v| v.as_slice())
+    }
+}
