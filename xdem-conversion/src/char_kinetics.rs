@@ -18,7 +18,7 @@ use xdem_core::constants::GAS_CONSTANT;
 use xdem_core::{GasMixture, Species};
 
 /// Arrhenius constants of one rate law.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Arrhenius {
     /// Pre-exponential factor A: kg/(m² s Pa) for surface reactions, 1/s for drying.
     pub pre_exponential: Real,
@@ -35,7 +35,7 @@ impl Arrhenius {
 }
 
 /// Which built-in reactions to include, and their constants. `None` leaves a reaction out.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct CharKineticsParams {
     /// C + ½O₂ → CO (paper Eq. 23). Default: A = 0.002 kg/(m² s Pa), E = 79 kJ/mol, the
     /// kinetic constants of OpenFOAM's `COxidationKineticDiffusionLimitedRate` model in its
@@ -87,7 +87,7 @@ impl Default for CharKineticsParams {
     }
 }
 
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone, Copy, serde::Serialize, serde::Deserialize)]
 enum Law {
     /// Surface reaction on carbon, first order in the partial pressure of `reactant`.
     Surface {
@@ -104,7 +104,7 @@ enum Law {
 }
 
 /// The built-in char chemistry, resolved against a model's species and phases.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct CharKinetics {
     reactions: Vec<Reaction>,
     laws: Vec<Law>,

@@ -14,7 +14,7 @@
 use crate::Real;
 
 /// The body shape of paper Eq. 3, fixing the exponent n of r^n.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
 pub enum Geometry {
     /// Infinite plate (slab of thickness 2R, symmetric about its mid-plane), n = 0.
     Plate,

@@ -14,7 +14,7 @@ use xdem_core::{GasMixture, Species};
 
 /// Stoichiometry of one reaction, in mol per mol of reaction: negative for reactants, positive
 /// for products. Indices refer to the model's gas mixture (species order) and solid phase list.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Reaction {
     /// Name for reports, e.g. `"C + 1/2 O2 -> CO"`.
     pub name: String,
@@ -161,7 +161,7 @@ pub trait ReactionKinetics: Send + Sync {
 }
 
 /// No reactions: pure heat and mass transfer.
-#[derive(Debug, Clone, Copy, Default)]
+#[derive(Debug, Clone, Copy, Default, serde::Serialize, serde::Deserialize)]
 pub struct NoReactions;
 
 impl ReactionKinetics for NoReactions {

@@ -91,6 +91,7 @@
 mod assembly;
 mod block;
 pub mod char_kinetics;
+pub mod checkpoint;
 pub mod error;
 pub mod geometry;
 pub mod kinetics;
@@ -105,6 +106,7 @@ pub mod state;
 pub mod surroundings;
 
 pub use char_kinetics::{Arrhenius, CharKinetics, CharKineticsParams};
+pub use checkpoint::{CONVERSION_SECTION, CONVERSION_SECTION_VERSION};
 pub use error::ConversionError;
 pub use geometry::Geometry;
 pub use kinetics::{LocalState, NoReactions, Reaction, ReactionKinetics};

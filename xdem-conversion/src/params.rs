@@ -12,7 +12,7 @@ pub const MAX_SOLID_PHASES: usize = 6;
 pub const MAX_REACTIONS: usize = 32;
 
 /// Parameters of the resolved particle model (paper Eqs 1–12). All SI.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct ConversionParams {
     /// Body shape, sets n in Eq. 3. Default sphere.
     pub geometry: Geometry,

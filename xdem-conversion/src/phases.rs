@@ -12,7 +12,7 @@ use xdem_core::constants::REFERENCE_TEMPERATURE;
 use xdem_core::{CoreError, SolidMaterial, validate};
 
 /// One solid (or condensed) phase of the particle.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct SolidPhase {
     /// Name used in reports and by kinetics to find the phase, e.g. `"carbon"`.
     pub name: String,

@@ -81,7 +81,7 @@ pub(crate) struct Ambient {
 }
 
 /// Sums over the sub-steps of one step (whole-body amounts).
-#[derive(Default)]
+#[derive(Default, serde::Serialize, serde::Deserialize)]
 struct Ledger {
     heat_stored: Real,
     heat_of_reactions: Real,

@@ -7,9 +7,10 @@ use crate::Real;
 use crate::error::ConversionError;
 use crate::geometry::face_radius;
 use crate::params::ConversionParams;
+use xdem_core::CoreError;
 
 /// Initial state of one particle, uniform over its radius. All SI.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct ParticleInit {
     /// Persistent particle id (used in errors and by the coupling).
     pub id: u64,
@@ -30,7 +31,7 @@ pub struct ParticleInit {
 }
 
 /// Per-particle, per-cell state of a set of particles (structure of arrays).
-#[derive(Debug, Clone, Default)]
+#[derive(Debug, Clone, Default, serde::Serialize, serde::Deserialize)]
 pub struct ParticleStates {
     pub(crate) cells: usize,
     pub(crate) species: usize,
@@ -70,6 +71,45 @@ impl ParticleStates {
             phases: params.solid_phases.len(),
             ..Default::default()
         }
+    }
+
+    /// Checks that the set is laid out for `params` (cells, species, phases) and that every
+    /// column has the length that layout implies (a set read from a file).
+    ///
+    /// # Errors
+    /// [`CoreError::LengthMismatch`] naming the first column or layout figure that differs.
+    pub fn check_layout(&self, params: &ConversionParams) -> Result<(), CoreError> {
+        let np = self.id.len();
+        let (n, ns, nq) = (self.cells, self.species, self.phases);
+        let expected = [
+            ("radial cells", params.cells, n),
+            ("species", params.species.len(), ns),
+            ("solid phases", params.solid_phases.len(), nq),
+            ("radius", np, self.radius.len()),
+            ("initial_mass", np, self.initial_mass.len()),
+            (
+                "initial_solid_density",
+                np,
+                self.initial_solid_density.len(),
+            ),
+            ("surface_per_mass", np, self.surface_per_mass.len()),
+            ("surface_temperature", np, self.surface_temperature.len()),
+            ("surface_mass_flux", np, self.surface_mass_flux.len()),
+            ("temperature", np * n, self.temperature.len()),
+            ("porosity", np * n, self.porosity.len()),
+            ("gas_density", np * n * ns, self.gas_density.len()),
+            ("solid_density", np * n * nq, self.solid_density.len()),
+        ];
+        for (name, expected, actual) in expected {
+            if expected != actual {
+                return Err(CoreError::LengthMismatch {
+                    name: name.into(),
+                    expected,
+                    actual,
+                });
+            }
+        }
+        Ok(())
     }
 
     /// Number of particles.

@@ -5,7 +5,7 @@ use crate::error::ConversionError;
 use xdem_core::Species;
 
 /// How the species film transfer of paper Eq. 12 is specified.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub enum MassTransfer {
     /// Given coefficients β_i, m/s, in mixture order (entries past the mixture length ignored).
     /// Eq. 12: flux_i = β_i ρ_∞ (Y_i,R − Y_i,∞), which is β_i (ρ_i,R − ρ_i,∞) as written when
@@ -24,7 +24,7 @@ pub enum MassTransfer {
 }
 
 /// The surroundings of one particle during a step (boundary conditions of Eqs 11–12). All SI.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Surroundings {
     /// Gas temperature T_∞, K.
     pub gas_temperature: Real,
@@ -122,7 +122,7 @@ impl Surroundings {
 /// What one particle returns after a step, for the coupling. Fluxes are averages over the step
 /// (amount transferred = flux × dt, exactly). Whole-body values (see
 /// [`crate::Geometry::measure`]: per metre for a cylinder, per m² of face for a plate).
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize, serde::Deserialize)]
 pub struct ParticleOutputs {
     /// Surface temperature T_R at the end of the step, K.
     pub surface_temperature: Real,

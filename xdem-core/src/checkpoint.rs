@@ -305,6 +305,8 @@ impl Checkpoint {
 
     /// Writes the checkpoint to `path` atomically: temporary file, flush to disk, rename, sync
     /// the directory. An existing file at `path` is replaced only once the new one is complete.
+    /// A writer killed mid-write may leave its temporary `NAME.tmpPID` beside the target; it is
+    /// never read and can be deleted.
     ///
     /// # Errors
     /// [`CheckpointError::Io`] naming the file, or [`CheckpointError::Encode`].

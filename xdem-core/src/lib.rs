@@ -21,6 +21,7 @@ pub mod constants;
 pub mod error;
 pub mod material;
 pub mod mixture;
+pub mod run_progress;
 pub mod species;
 pub mod time;
 pub mod validate;
@@ -28,6 +29,7 @@ pub mod validate;
 pub use error::{CoreError, Location};
 pub use material::SolidMaterial;
 pub use mixture::GasMixture;
+pub use run_progress::{RunFailure, RunProgress};
 pub use species::Species;
 pub use time::TimeStep;
 

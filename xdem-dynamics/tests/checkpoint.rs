@@ -233,3 +233,89 @@ fn metadata_records_time_and_step() {
         .unwrap();
     assert_eq!(t.to_bits(), w.clock.time().to_bits());
 }
+
+/// A blow-up provoked on purpose: a time step 12× the Rayleigh limit, allowed explicitly, in a
+/// driver loop that checkpoints every 5 steps. The run stops with an error naming a particle,
+/// and the checkpoint on disk loads and holds a finite state that had not yet failed.
+#[test]
+fn blow_up_names_the_particle_and_the_saved_state_loads() {
+    use xdem_core::{CoreError, Location, RunFailure, RunProgress};
+    use xdem_dynamics::DemError;
+
+    let mut w = periodic_box();
+    w.params.time_step_limits.allow_unsafe = true;
+    let limit = w.pipeline.time_step_report().map_or_else(
+        || {
+            xdem_dynamics::check_time_step(
+                1e-9,
+                &w.particles,
+                &w.materials,
+                &w.params.time_step_limits,
+            )
+            .unwrap()
+            .rayleigh_time
+        },
+        |r| r.rayleigh_time,
+    );
+    w.params.dt = 12.0 * limit;
+    let dir = std::env::temp_dir().join(format!("xdem-blowup-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("dem.xdem");
+    let mut run = RunProgress::new(0.0, 5.0 * w.params.dt).unwrap();
+    let mut saved = None;
+    let failure = loop {
+        let time = w.clock.time();
+        if let Err(error) = w.step() {
+            break RunFailure {
+                error,
+                time,
+                saved: saved.clone(),
+            };
+        }
+        run.advance(w.clock.time());
+        if run.checkpoint_due() {
+            let mut c = Checkpoint::new();
+            run.save(&mut c).unwrap();
+            w.save_checkpoint(&mut c).unwrap();
+            c.write_atomic(&path).unwrap();
+            run.checkpoint_written();
+            saved = Some((path.clone(), w.clock.time()));
+        }
+        assert!(run.step < 100_000, "the run should blow up");
+    };
+    let DemError::Core(CoreError::NonFinite {
+        location: Location::Particle(id),
+        ..
+    }) = failure.error
+    else {
+        panic!(
+            "expected a non-finite particle state, got {}",
+            failure.error
+        );
+    };
+    let message = failure.to_string();
+    eprintln!("{message}");
+    assert!(message.contains(&format!("particle {id}")), "{message}");
+    let (saved_path, saved_time) = failure.saved.clone().expect("a checkpoint was written");
+    assert!(
+        message.contains(&saved_path.display().to_string()),
+        "{message}"
+    );
+
+    let c = Checkpoint::read(&saved_path).unwrap();
+    let restored = DemWorld::<Model>::from_checkpoint(&c).unwrap();
+    assert_eq!(restored.clock.time().to_bits(), saved_time.to_bits());
+    assert!(
+        restored
+            .particles
+            .position
+            .iter()
+            .chain(&restored.particles.velocity)
+            .all(|v| v.iter().all(|x| x.is_finite()))
+    );
+    assert_eq!(
+        RunProgress::load(&c).unwrap().time.to_bits(),
+        saved_time.to_bits()
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}
