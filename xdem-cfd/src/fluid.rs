@@ -127,4 +127,16 @@ pub trait FluidSolver {
     fn species_names(&self) -> &[String];
     /// Mass fractions of species `index` per cell, if it exists.
     fn mass_fraction(&self, index: usize) -> Option<&[Real]>;
+    /// Gas volume fraction ε_f in force per cell, if the solver tracks one (porous solvers).
+    fn gas_volume_fraction(&self) -> Option<&[Real]> {
+        None
+    }
+    /// Specific heat capacity c_p per cell (J/(kg·K)), if the solver has a thermal model.
+    fn heat_capacity(&self) -> Option<&[Real]> {
+        None
+    }
+    /// Thermal conductivity per cell (W/(m·K)), if the solver has a thermal model.
+    fn thermal_conductivity(&self) -> Option<&[Real]> {
+        None
+    }
 }

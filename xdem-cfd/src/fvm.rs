@@ -396,3 +396,23 @@ pub fn has_fixed_level<T: FieldValue>(field: &VolField<T>) -> bool {
         )
     })
 }
+
+/// `ddt(ρ ψ)` in conservative two-level (implicit Euler) form: `(ρ ψ − ρ⁰ ψ⁰) V / Δt`, with the
+/// new coefficient `rho` and the old one `rho_old` per cell (for the porous gas: ε_f ρ and
+/// ε_f⁰ ρ⁰, kg/m³). Summed over cells with a conservative flux, the content `Σ ρ ψ V` changes
+/// exactly by the boundary fluxes and sources, even while ρ changes in time.
+pub fn ddt_conservative<T: FieldValue>(
+    mesh: &Mesh,
+    rho: &[Real],
+    rho_old: &[Real],
+    field: &VolField<T>,
+    dt: Real,
+) -> FvMatrix<T> {
+    let mut m = FvMatrix::new(mesh, &field.name);
+    let volumes = mesh.cell_volumes();
+    for c in 0..mesh.n_cells() {
+        m.diag[c] = rho[c] * volumes[c] / dt;
+        m.source[c] = field.old[c] * (rho_old[c] * volumes[c] / dt);
+    }
+    m
+}

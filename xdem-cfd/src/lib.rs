@@ -24,6 +24,10 @@
 //! - [`pimple`]: incompressible PIMPLE/SIMPLE(C) with Rhie–Chow fluxes (including the
 //!   transient `ddtCorr` term), behind the [`fluid::FluidSolver`] trait the coupling crate
 //!   uses; [`fluid::Exchange`] carries the particle sources.
+//! - [`reacting`]: the paper's gas phase (Eqs 16–21): compressible porous PIMPLE with ε_f,
+//!   Ergun resistance (Eqs 20–21), enthalpy with pressure work, species transport with mass
+//!   sources, ideal-gas mixture thermo from xdem-core, reactor boundary conditions, Courant
+//!   sub-stepping and a per-step conservation report.
 //! - [`vtk`]: `.vtu` output and `.pvd` time series for ParaView; [`sample`]: probes and the
 //!   Ghia et al. cavity data.
 //!
@@ -32,6 +36,7 @@
 //! | solver | ε_f | ∂ε_f/∂t | β (implicit momentum) | explicit momentum | heat | species |
 //! |---|---|---|---|---|---|---|
 //! | [`pimple::PimpleSolver`] (incompressible) | no | no | yes | yes | no | no |
+| [`reacting::PorousReactingSolver`] (compressible, porous, multi-species) | yes | yes (switch) | yes | yes | yes | yes |
 //!
 //! ## Building the porous compressible solver (Eqs 16–21) on this layer
 //!
@@ -62,6 +67,7 @@ pub mod fvm;
 pub mod linear;
 pub mod matrix;
 pub mod pimple;
+pub mod reacting;
 pub mod sample;
 pub mod value;
 pub mod vtk;

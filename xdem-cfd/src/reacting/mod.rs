@@ -1,0 +1,19 @@
+//! The paper's gas phase: a compressible, multi-species gas in the void space of a packed bed
+//! (Eqs 16–21), solved by PIMPLE on the finite-volume core.
+//!
+//! - [`solver::PorousReactingSolver`]: the solver, implementing [`crate::fluid::FluidSolver`];
+//! - [`params`]: controls ([`params::PorousReactingParams`]), the initial state and the
+//!   reactor's boundary conditions ([`params::GasBoundary`]);
+//! - [`resistance`]: the porous resistance seam ([`resistance::PorousResistance`]) with Ergun's
+//!   law of Eqs 20–21;
+//! - [`ledger`]: the per-step conservation report (gas mass, elements C, H, O, N, Ar, energy).
+
+pub mod ledger;
+pub mod params;
+pub mod resistance;
+pub mod solver;
+
+pub use ledger::{Balance, ConservationReport, EnergyBalance};
+pub use params::{GasBoundary, InitialGas, PorousReactingParams, TimeStepControl};
+pub use resistance::{ErgunResistance, PorousResistance};
+pub use solver::PorousReactingSolver;

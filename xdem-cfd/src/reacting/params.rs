@@ -1,0 +1,211 @@
+//! Controls, initial state and reactor boundary conditions of the porous reacting solver.
+
+use crate::fvc::GradScheme;
+use crate::fvm::{ConvectionScheme, DivScheme};
+use crate::linear::{LinearSolverParams, Preconditioner, SolverKind};
+use xdem_core::{Real, Vec3};
+
+/// How the solver chooses its time step inside one [`crate::fluid::FluidSolver::advance`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum TimeStepControl {
+    /// One step of the requested Δt.
+    Fixed,
+    /// The requested Δt is split into equal sub-steps so that the largest face Courant number
+    /// `0.5 Σ_f |φ_f| Δt / (ε ρ V)` of the current flow stays below `max_courant`
+    /// (evaluated before each sub-step, so the count adapts as the flow develops).
+    Courant {
+        /// Courant limit (–), e.g. 0.5–5 for this implicit scheme.
+        max_courant: Real,
+    },
+}
+
+/// PIMPLE controls of the compressible porous solver (OpenFOAM `fvSolution`/`fvSchemes`).
+#[derive(Debug, Clone, PartialEq)]
+pub struct PorousReactingParams {
+    /// Convection scheme of momentum.
+    pub momentum_convection: DivScheme,
+    /// Convection scheme of enthalpy and species.
+    pub scalar_convection: DivScheme,
+    /// Gradient scheme for ∇p.
+    pub pressure_gradient: GradScheme,
+    /// Outer iterations per time step (nOuterCorrectors).
+    pub n_outer_correctors: usize,
+    /// Pressure corrections per outer iteration (nCorrectors).
+    pub n_correctors: usize,
+    /// Solve momentum with the old pressure gradient before the pressure correction.
+    pub momentum_predictor: bool,
+    /// Implicit relaxation of momentum in non-final outer iterations (0, 1].
+    pub relaxation_u: Real,
+    /// Implicit relaxation of enthalpy and species in non-final outer iterations (0, 1].
+    pub relaxation_scalars: Real,
+    /// Linear solver for the momentum components.
+    pub u_solver: LinearSolverParams,
+    /// Linear solver for pressure.
+    pub p_solver: LinearSolverParams,
+    /// Linear solver for pressure in the last corrector of the last outer iteration.
+    pub p_final_solver: LinearSolverParams,
+    /// Linear solver for enthalpy and species.
+    pub scalar_solver: LinearSolverParams,
+    /// Stop the outer loop early when the initial residuals of U, p, h are all below this.
+    pub outer_tolerance: Real,
+    /// Apply the porous resistance of Eqs 17, 20–21 from the local ε_f. Switch off when the
+    /// particle drag arrives through [`crate::fluid::Exchange::momentum_implicit`] instead.
+    pub porous_resistance: bool,
+    /// Keep the ∂ε_f/∂t contribution in ∂(ε_f ρ)/∂t (and in the other time derivatives). Off,
+    /// the old time level is taken at the current ε_f, as practitioners do for stability with
+    /// moving particles (gas mass is then not conserved while ε_f changes).
+    pub porosity_rate: bool,
+    /// Time-step control.
+    pub time_step: TimeStepControl,
+    /// Correct Laplacians for mesh non-orthogonality.
+    pub non_orthogonal_correction: bool,
+    /// Transient Rhie–Chow term (OpenFOAM `ddtCorr`).
+    pub ddt_flux_correction: bool,
+    /// Heat conduction in the gas (`laplacian(ε λ/c_p, h)`); off for models that neglect it
+    /// (the Schumann bed).
+    pub heat_conduction: bool,
+    /// Molecular (mixture-averaged) species diffusion.
+    pub species_diffusion: bool,
+    /// The pressure-work terms `ε ∂p/∂t + ε u·∇p` of Eq. 18.
+    pub pressure_work: bool,
+}
+
+impl Default for PorousReactingParams {
+    /// Transient PIMPLE as rhoPimpleFoam's tutorials: 1 outer × 2 correctors, momentum
+    /// predictor, limited-linear convection (k = 1), no relaxation, CG+DIC for p (1e-8 / 0.01,
+    /// final 0), BiCGStab+DILU (1e-10 / 0.01) otherwise; porous resistance on, ∂ε/∂t kept,
+    /// fixed Δt.
+    fn default() -> Self {
+        let scheme = DivScheme {
+            interpolation: ConvectionScheme::LimitedLinear(1.0),
+            bounded: false,
+            gradient: GradScheme::GaussLinear,
+        };
+        let p_solver = LinearSolverParams {
+            kind: SolverKind::Cg(Preconditioner::Incomplete),
+            tolerance: 1e-10,
+            rel_tol: 0.01,
+            ..LinearSolverParams::default()
+        };
+        PorousReactingParams {
+            momentum_convection: scheme,
+            scalar_convection: scheme,
+            pressure_gradient: GradScheme::GaussLinear,
+            n_outer_correctors: 1,
+            n_correctors: 2,
+            momentum_predictor: true,
+            relaxation_u: 1.0,
+            relaxation_scalars: 1.0,
+            u_solver: LinearSolverParams {
+                tolerance: 1e-10,
+                rel_tol: 0.01,
+                ..LinearSolverParams::default()
+            },
+            p_solver,
+            p_final_solver: LinearSolverParams {
+                rel_tol: 0.0,
+                ..p_solver
+            },
+            scalar_solver: LinearSolverParams {
+                tolerance: 1e-12,
+                rel_tol: 0.0,
+                ..LinearSolverParams::default()
+            },
+            outer_tolerance: 0.0,
+            porous_resistance: true,
+            porosity_rate: true,
+            time_step: TimeStepControl::Fixed,
+            non_orthogonal_correction: true,
+            ddt_flux_correction: true,
+            heat_conduction: true,
+            species_diffusion: true,
+            pressure_work: true,
+        }
+    }
+}
+
+/// The uniform initial gas state.
+#[derive(Debug, Clone, PartialEq)]
+pub struct InitialGas {
+    /// Pressure (Pa).
+    pub pressure: Real,
+    /// Temperature (K).
+    pub temperature: Real,
+    /// Interstitial velocity (m/s).
+    pub velocity: Vec3,
+    /// Mass fractions in the mixture's species order (sum 1).
+    pub mass_fractions: Vec<Real>,
+}
+
+/// A boundary condition of the reactor, per patch, setting all gas fields at once.
+///
+/// `cyclic`, `empty` and `symmetry` patches need no entry (they get their own conditions).
+#[derive(Debug, Clone, PartialEq)]
+pub enum GasBoundary {
+    /// Fixed interstitial velocity with temperature and composition (the paper's tuyere: air at
+    /// 1200 K, Y_O2 = 0.21, Y_N2 = 0.79, 20 m/s). Pressure zero-gradient. The inflow mass flux
+    /// is `ε_f ρ u·S` with ε_f of the adjacent cell.
+    VelocityInlet {
+        /// Velocity on the patch (m/s), pointing into the domain.
+        velocity: Vec3,
+        /// Temperature (K).
+        temperature: Real,
+        /// Mass fractions (species order of the mixture).
+        mass_fractions: Vec<Real>,
+    },
+    /// Fixed total mass flow through the patch, spread uniformly per area and directed along
+    /// the inward normal (OpenFOAM `flowRateInletVelocity`). Pressure zero-gradient.
+    MassFlowInlet {
+        /// Mass flow into the domain (kg/s).
+        mass_flow: Real,
+        /// Temperature (K).
+        temperature: Real,
+        /// Mass fractions.
+        mass_fractions: Vec<Real>,
+    },
+    /// Fixed static pressure; velocity, enthalpy and species extrapolated (zero gradient).
+    PressureOutlet {
+        /// Pressure (Pa).
+        pressure: Real,
+    },
+    /// No-slip wall, adiabatic (`None`) or at a fixed temperature (K).
+    Wall {
+        /// Wall temperature (K), `None` for adiabatic.
+        temperature: Option<Real>,
+    },
+    /// Slip wall (zero normal velocity, no shear), adiabatic or at a fixed temperature.
+    SlipWall {
+        /// Wall temperature (K), `None` for adiabatic.
+        temperature: Option<Real>,
+    },
+    /// Wall moving tangentially (a cavity lid), adiabatic or at a fixed temperature.
+    MovingWall {
+        /// Wall velocity (m/s).
+        velocity: Vec3,
+        /// Wall temperature (K), `None` for adiabatic.
+        temperature: Option<Real>,
+    },
+}
+
+impl GasBoundary {
+    /// The temperature the condition imposes, if it imposes one.
+    pub fn fixed_temperature(&self) -> Option<Real> {
+        match self {
+            GasBoundary::VelocityInlet { temperature, .. }
+            | GasBoundary::MassFlowInlet { temperature, .. } => Some(*temperature),
+            GasBoundary::Wall { temperature }
+            | GasBoundary::SlipWall { temperature }
+            | GasBoundary::MovingWall { temperature, .. } => *temperature,
+            GasBoundary::PressureOutlet { .. } => None,
+        }
+    }
+
+    /// The composition the condition imposes, if it imposes one.
+    pub fn fixed_mass_fractions(&self) -> Option<&[Real]> {
+        match self {
+            GasBoundary::VelocityInlet { mass_fractions, .. }
+            | GasBoundary::MassFlowInlet { mass_fractions, .. } => Some(mass_fractions),
+            _ => None,
+        }
+    }
+}

@@ -1,0 +1,123 @@
+//! Porous column: the steady pressure gradient through a uniform packed zone (paper Eqs 17,
+//! 20–21) against Ergun's equation, particle Reynolds number Re = ρ u_s D_p/μ from 1 to 1000,
+//! within 2 %. The gas is compressible, so the local Ergun gradient is evaluated with the
+//! column's mean density and viscosity and the mass flux G = ρ u_s through the column.
+
+use std::sync::Arc;
+use xdem_cfd::fluid::{Exchange, FluidSolver};
+use xdem_cfd::mesh::PatchKind;
+use xdem_cfd::mesh::block::BoxMesh;
+use xdem_cfd::reacting::{GasBoundary, InitialGas, PorousReactingParams, PorousReactingSolver};
+use xdem_core::{GasMixture, Species, Vec3};
+
+const LENGTH: f64 = 0.1; // m
+const CELLS: usize = 40;
+const POROSITY: f64 = 0.4;
+const DIAMETER: f64 = 0.01; // m
+const PRESSURE: f64 = 1.0e5;
+
+fn column(inlet_speed: f64) -> PorousReactingSolver {
+    let side = |name: &str, kind: PatchKind| (name.to_string(), kind);
+    let mesh = Arc::new(
+        BoxMesh {
+            origin: Vec3::zeros(),
+            lengths: Vec3::new(LENGTH, 0.01, 0.01),
+            cells: [CELLS, 1, 1],
+            grading: [1.0; 3],
+            sides: [
+                side("inlet", PatchKind::Patch),
+                side("outlet", PatchKind::Patch),
+                side("sides", PatchKind::Empty),
+                side("sides", PatchKind::Empty),
+                side("sides", PatchKind::Empty),
+                side("sides", PatchKind::Empty),
+            ],
+        }
+        .build()
+        .unwrap(),
+    );
+    let mixture = GasMixture::new(&[Species::O2, Species::N2]).unwrap();
+    let y = vec![0.23, 0.77];
+    let params = PorousReactingParams {
+        n_outer_correctors: 2,
+        ..PorousReactingParams::default()
+    };
+    let mut solver = PorousReactingSolver::new(
+        mesh,
+        mixture,
+        InitialGas {
+            pressure: PRESSURE,
+            temperature: 300.0,
+            velocity: Vec3::new(inlet_speed, 0.0, 0.0),
+            mass_fractions: y.clone(),
+        },
+        vec![
+            (
+                "inlet",
+                GasBoundary::VelocityInlet {
+                    velocity: Vec3::new(inlet_speed, 0.0, 0.0),
+                    temperature: 300.0,
+                    mass_fractions: y,
+                },
+            ),
+            ("outlet", GasBoundary::PressureOutlet { pressure: PRESSURE }),
+        ],
+        params,
+        DIAMETER,
+    )
+    .unwrap();
+    let n = solver.mesh().n_cells();
+    solver.set_porosity(&vec![POROSITY; n]).unwrap();
+    solver
+}
+
+#[test]
+fn pressure_gradient_matches_ergun_from_re_1_to_1000() {
+    let mixture = GasMixture::new(&[Species::O2, Species::N2]).unwrap();
+    let y = [0.23, 0.77];
+    let rho_inlet = mixture.density(PRESSURE, 300.0, &y);
+    let mu = mixture.viscosity(300.0, &y);
+    for reynolds in [1.0, 10.0, 100.0, 1000.0] {
+        let superficial = reynolds * mu / (rho_inlet * DIAMETER);
+        let interstitial = superficial / POROSITY;
+        let mut solver = column(interstitial);
+        let dx = LENGTH / CELLS as f64;
+        let dt = 2.0 * dx / interstitial;
+        let mut converged = false;
+        let mut previous = f64::NAN;
+        for _ in 0..400 {
+            solver.advance(dt, &Exchange::default()).unwrap();
+            let p = solver.pressure();
+            let drop = p[0] - p[CELLS - 1];
+            if ((drop - previous) / drop).abs() < 1e-9 {
+                converged = true;
+                break;
+            }
+            previous = drop;
+        }
+        assert!(converged, "Re = {reynolds}: no steady state");
+        let p = solver.pressure();
+        let centres = solver.mesh().cell_centres();
+        let gradient = (p[0] - p[CELLS - 1]) / (centres[CELLS - 1].x - centres[0].x);
+        let n = CELLS as f64;
+        let rho_mean = solver.density().iter().sum::<f64>() / n;
+        let mu_mean = solver.viscosity().iter().sum::<f64>() / n;
+        // G = ε ρ u per area, kg/(m² s): the inlet fixes u, so G follows the inlet density.
+        let area = 0.01 * 0.01;
+        let mass_flux = -solver.flux()
+            [solver.mesh().patches()[solver.mesh().patch_index("inlet").unwrap()].start]
+            / area;
+        assert!((mass_flux / (rho_inlet * superficial) - 1.0).abs() < 0.01);
+        let solid = 1.0 - POROSITY;
+        let ergun = 150.0 * mu_mean * solid * solid * mass_flux
+            / (rho_mean * POROSITY.powi(3) * DIAMETER * DIAMETER)
+            + 1.75 * solid * mass_flux * mass_flux / (rho_mean * POROSITY.powi(3) * DIAMETER);
+        let error = (gradient - ergun).abs() / ergun;
+        println!(
+            "Re = {reynolds}: dp/dx = {gradient:.6e} Pa/m, Ergun {ergun:.6e}, error {error:.2e}"
+        );
+        assert!(error < 0.02, "Re = {reynolds}: error {error}");
+        let report = solver.conservation();
+        assert!(report.worst_relative_imbalance() < 1e-8, "{report:?}");
+    }
+}
