@@ -117,8 +117,8 @@ pub fn assemble_exchange(
             beta[c] += w * x.drag_coefficient;
             explicit[c] += w * (x.drag_coefficient * gas_velocity[c] - force);
             heat[c] += w * x.heat_to_gas;
-            for i in 0..n_species {
-                species_source[i][c] += w * x.species_to_gas[i];
+            for (source, flow) in species_source.iter_mut().zip(&x.species_to_gas) {
+                source[c] += w * flow;
             }
         }
     }

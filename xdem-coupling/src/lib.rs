@@ -68,12 +68,16 @@ pub mod exchange;
 pub mod fluidisation;
 pub mod heat_transfer;
 pub mod interpolation;
+pub mod ledger;
 pub mod location;
 pub mod prescribed_gas;
 mod root;
 pub mod settling;
 pub mod void_fraction;
+pub mod world;
 
 pub use drag::{DragInput, DragLaw};
 pub use error::CouplingError;
 pub use heat_transfer::{HeatTransferCorrelation, MassTransferCorrelation, SherwoodAnalogy};
+pub use ledger::StepLedger;
+pub use world::{Ambient, CoupledWorld, CouplingParams, CouplingReport};
