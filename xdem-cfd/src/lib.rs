@@ -36,7 +36,7 @@
 //! | solver | ε_f | ∂ε_f/∂t | β (implicit momentum) | explicit momentum | heat | species |
 //! |---|---|---|---|---|---|---|
 //! | [`pimple::PimpleSolver`] (incompressible) | no | no | yes | yes | no | no |
-| [`reacting::PorousReactingSolver`] (compressible, porous, multi-species) | yes | yes (switch) | yes | yes | yes | yes |
+//! | [`reacting::PorousReactingSolver`] (compressible, porous, multi-species) | yes | yes (switch) | yes | yes | yes | yes |
 //!
 //! ## Building the porous compressible solver (Eqs 16–21) on this layer
 //!
