@@ -20,6 +20,20 @@
 //!   contact conduction (Batchelor–O'Brien), particle–fluid–particle conduction across the gas
 //!   gap (Rong–Horio) and grey-body radiation between neighbours.
 //!
+//! The coupling itself:
+//!
+//! - [`location`]: particle-to-cell location on unstructured meshes ([`location::CellLocator`]:
+//!   bucket grid built once, incremental face walk, cyclic seams, wall tolerance);
+//! - [`void_fraction`]: ε_f per cell by the centre or divided method, conservative smoothing,
+//!   reported clamp, ∂ε_f/∂t;
+//! - [`interpolation`]: the gas at the particles (cell value or bounded gradient correction) and
+//!   the species map between gas and conversion;
+//! - [`exchange`]: the particles' drag, heat and species assembled into
+//!   [`xdem_cfd::fluid::Exchange`] (implicit β and explicit part, equal and opposite);
+//! - [`world`]: [`CoupledWorld`], one gas step with N DEM sub-steps and the conversion step,
+//!   decoupled modes in [`CouplingParams`]; [`ledger`]: the per-step conservation ledger;
+//! - [`prescribed_gas`]: a gas with given fields (one-way coupling, tests).
+//!
 //! All quantities are SI.
 //!
 //! ```
