@@ -52,7 +52,7 @@ pub struct EnergyBalance {
     /// Enthalpy content (J) before/after, outflow through patches (convection + conduction)
     /// and all sources together (J).
     pub enthalpy: Balance,
-    /// Heat from the particles, Σ q V Δt (J).
+    /// Heat from the particles (and from an attached static bed), Σ q V Δt (J).
     pub heat_source: Real,
     /// Enthalpy carried by the species mass sources, Σ ṁ_i h_i(T) V Δt (J).
     pub species_enthalpy: Real,

@@ -6,13 +6,17 @@
 //!   reactor's boundary conditions ([`params::GasBoundary`]);
 //! - [`resistance`]: the porous resistance seam ([`resistance::PorousResistance`]) with Ergun's
 //!   law of Eqs 20–21;
+//! - [`bed`]: a static bed's solid temperature as a cell field, exchanging heat with the gas
+//!   through a volumetric coefficient (the Schumann model), implicit with the gas enthalpy;
 //! - [`ledger`]: the per-step conservation report (gas mass, elements C, H, O, N, Ar, energy).
 
+pub mod bed;
 pub mod ledger;
 pub mod params;
 pub mod resistance;
 pub mod solver;
 
+pub use bed::StaticBedHeat;
 pub use ledger::{Balance, ConservationReport, EnergyBalance};
 pub use params::{GasBoundary, InitialGas, PorousReactingParams, TimeStepControl};
 pub use resistance::{ErgunResistance, PorousResistance};

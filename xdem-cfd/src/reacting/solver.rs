@@ -1,5 +1,6 @@
 //! The compressible porous reacting PIMPLE solver (paper Eqs 16–21).
 
+use super::bed::StaticBedHeat;
 use super::ledger::{Balance, ConservationReport, EnergyBalance};
 use super::params::{GasBoundary, InitialGas, PorousReactingParams, TimeStepControl};
 use super::resistance::{ErgunResistance, PorousResistance};
@@ -93,6 +94,10 @@ pub struct PorousReactingSolver<R: PorousResistance = ErgunResistance> {
     diffusivities: Vec<Vec<Real>>,
     pressure_gradient: Vec<Vec3>,
     species_names: Vec<String>,
+    /// Optional static bed exchanging heat with the gas, and its solid temperature at the old
+    /// time level.
+    bed: Option<StaticBedHeat>,
+    bed_temperature_old: Vec<Real>,
     time: Real,
     steps: u64,
     report: ConservationReport,
@@ -303,6 +308,8 @@ impl<R: PorousResistance> PorousReactingSolver<R> {
             diffusivities: vec![vec![0.0; n]; n_species],
             pressure_gradient: vec![Vec3::zeros(); n],
             species_names,
+            bed: None,
+            bed_temperature_old: Vec::new(),
             time: 0.0,
             steps: 0,
             report: ConservationReport::default(),
@@ -385,6 +392,25 @@ impl<R: PorousResistance> PorousReactingSolver<R> {
         self.porosity.copy_from_slice(porosity);
         self.porosity_previous.copy_from_slice(porosity);
         self.reinitialise()
+    }
+
+    /// Attaches (or with `None` removes) a static bed whose solid temperature exchanges heat
+    /// with the gas (see [`StaticBedHeat`]).
+    ///
+    /// # Errors
+    /// Invalid bed data, naming the cell.
+    pub fn set_static_bed(&mut self, bed: Option<StaticBedHeat>) -> CfdResult<()> {
+        if let Some(b) = &bed {
+            b.validate(self.mesh.n_cells())?;
+            self.bed_temperature_old.clone_from(&b.temperature);
+        }
+        self.bed = bed;
+        Ok(())
+    }
+
+    /// The static bed, if one is attached.
+    pub fn static_bed(&self) -> Option<&StaticBedHeat> {
+        self.bed.as_ref()
     }
 
     /// Sets the velocity field (m/s, interstitial) per cell; fluxes follow.
@@ -670,6 +696,9 @@ impl<R: PorousResistance> PorousReactingSolver<R> {
     // One time step
     // ----------------------------------------------------------------------------------
 
+    /// ε_f at the start and at the end of an advance of `dt`: the end value from the exchange
+    /// (or the fixed zone); the start value from ε − Δt ∂ε/∂t if the rate is given, else the
+    /// value of the previous step, else (rate dropped) the end value.
     fn porosity_for_step(
         &self,
         dt: Real,
@@ -705,10 +734,16 @@ impl<R: PorousResistance> PorousReactingSolver<R> {
         Ok((now, old))
     }
 
-    fn step(&mut self, dt: Real, exchange: &Exchange) -> CfdResult<SolveReport> {
+    /// One time step of `dt` from porosity `porosity_old` to `porosity_now`.
+    fn step(
+        &mut self,
+        dt: Real,
+        exchange: &Exchange,
+        porosity_old: Vec<Real>,
+        porosity_now: Vec<Real>,
+    ) -> CfdResult<SolveReport> {
         let mesh = Arc::clone(&self.mesh);
         let n = mesh.n_cells();
-        let (porosity_now, porosity_old) = self.porosity_for_step(dt, exchange)?;
         self.velocity.store_old_time();
         self.pressure.store_old_time();
         self.enthalpy.store_old_time();
@@ -716,6 +751,9 @@ impl<R: PorousResistance> PorousReactingSolver<R> {
             y.store_old_time();
         }
         self.flux_old.clone_from(&self.flux);
+        if let Some(bed) = &self.bed {
+            self.bed_temperature_old.clone_from(&bed.temperature);
+        }
         self.content_old = (0..n).map(|c| porosity_old[c] * self.density[c]).collect();
         let mut ledger = StepLedger {
             species_outflow: vec![0.0; self.mixture.len()],
@@ -746,6 +784,16 @@ impl<R: PorousResistance> PorousReactingSolver<R> {
             self.solve_species(dt, exchange, final_outer, &mut ledger, &mut residuals)?;
             self.solve_enthalpy(dt, exchange, final_outer, &mut ledger, &mut residuals)?;
             self.update_thermo()?;
+            if let Some(bed) = &mut self.bed {
+                for c in 0..n {
+                    bed.temperature[c] = bed.updated_temperature(
+                        c,
+                        self.bed_temperature_old[c],
+                        self.temperature[c],
+                        dt,
+                    );
+                }
+            }
             let worst = residuals.iter().map(|(_, r)| *r).fold(0.0, Real::max);
             if !worst.is_finite() {
                 return Err(CfdError::Diverged {
@@ -1118,6 +1166,24 @@ impl<R: PorousResistance> PorousReactingSolver<R> {
             + convection.clone()
             - conduction.clone())
         .equals_field(mesh, &total);
+        // Static bed: q = h_eff (T_s⁰ − T_f), with T_f linearised about the current state,
+        // T_f ≈ T* + (h − h*)/c_p, so the exchange is implicit in h.
+        let bed_linearisation: Option<(Vec<Real>, Vec<Real>)> = self.bed.as_ref().map(|bed| {
+            let implicit: Vec<Real> = (0..n)
+                .map(|c| bed.effective_coefficient(c, dt) / self.heat_capacity[c])
+                .collect();
+            let explicit: Vec<Real> = (0..n)
+                .map(|c| {
+                    bed.effective_coefficient(c, dt)
+                        * (self.bed_temperature_old[c] - self.temperature[c])
+                        + implicit[c] * self.enthalpy.values[c]
+                })
+                .collect();
+            (implicit, explicit)
+        });
+        if let Some((implicit, explicit)) = &bed_linearisation {
+            eqn = (eqn + fvm::sp(mesh, implicit, field)).equals_field(mesh, explicit);
+        }
         if !final_outer {
             eqn.relax(mesh, field, self.params.relaxation_scalars);
         }
@@ -1130,6 +1196,12 @@ impl<R: PorousResistance> PorousReactingSolver<R> {
         )?;
         residuals.push(("h".into(), performance[0].initial_residual));
         self.enthalpy.check_finite()?;
+        if let Some((implicit, explicit)) = &bed_linearisation {
+            let bed_heat: Vec<Real> = (0..n)
+                .map(|c| explicit[c] - implicit[c] * self.enthalpy.values[c])
+                .collect();
+            ledger.heat_source += integrate(&bed_heat);
+        }
         let convective = self.boundary_sum(&convection.flux(mesh, &self.enthalpy));
         let conductive = -self.boundary_sum(&conduction.flux(mesh, &self.enthalpy));
         ledger.enthalpy_outflow = dt * (convective + conductive);
@@ -1276,6 +1348,7 @@ impl<R: PorousResistance> FluidSolver for PorousReactingSolver<R> {
         validate::positive("dt", dt)?;
         self.validate_exchange(exchange)?;
         self.report = ConservationReport::default();
+        let (porosity_end, porosity_start) = self.porosity_for_step(dt, exchange)?;
         let mut remaining = dt;
         let mut report = SolveReport::default();
         let mut courant = 0.0 as Real;
@@ -1292,7 +1365,24 @@ impl<R: PorousResistance> FluidSolver for PorousReactingSolver<R> {
                     }
                 }
             };
-            report = self.step(step, exchange)?;
+            // ε varies linearly over the advance, so sub-steps chain without jumps.
+            let fraction_done = (dt - remaining) / dt;
+            let fraction_after = (dt - remaining + step) / dt;
+            let at = |fraction: Real| -> Vec<Real> {
+                porosity_start
+                    .iter()
+                    .zip(&porosity_end)
+                    .map(|(a, b)| a + fraction * (b - a))
+                    .collect()
+            };
+            let last = remaining - step <= 1e-12 * dt;
+            let old = at(fraction_done);
+            let new = if last {
+                porosity_end.clone()
+            } else {
+                at(fraction_after)
+            };
+            report = self.step(step, exchange, old, new)?;
             courant = courant.max(report.max_courant);
             remaining -= step;
         }
