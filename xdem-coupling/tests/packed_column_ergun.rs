@@ -182,3 +182,28 @@ fn pressure_drop_matches_ergun() {
         assert!(error < 0.05, "Re = {reynolds}: error {error}");
     }
 }
+
+#[test]
+fn same_bits_on_one_and_two_threads() {
+    let run = |threads: usize| -> (Vec<f64>, Vec<f64>) {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
+        pool.install(|| {
+            let mut world = column(0.2);
+            world.params.fluid_dt = 0.05;
+            for _ in 0..5 {
+                world.step().unwrap();
+            }
+            (
+                world.fluid.pressure().to_vec(),
+                world.void_fraction().solid_volume.clone(),
+            )
+        })
+    };
+    let (p1, s1) = run(1);
+    let (p2, s2) = run(2);
+    assert!(p1.iter().zip(&p2).all(|(a, b)| a.to_bits() == b.to_bits()));
+    assert!(s1.iter().zip(&s2).all(|(a, b)| a.to_bits() == b.to_bits()));
+}
