@@ -14,8 +14,10 @@
 //! | [`cfd`] | `xdem-cfd` | unstructured finite-volume gas phase (Eqs 16–21) |
 //! | [`coupling`] | `xdem-coupling` | void fraction, drag, heat and mass exchange, the coupled step (Eq. 22) |
 //!
-//! The bundled examples (`cargo run --release --example NAME`) run the paper's cases and the
-//! benchmarks; `tests/` holds the cross-crate validation.
+//! [`run`] holds what a case needs around the solvers: the shared command line, a progress
+//! bar, VTK/CSV/PNG output and the raceway analysis. The bundled examples
+//! (`cargo run --release --example NAME`) run the paper's cases and the benchmarks with it;
+//! `tests/` holds the cross-crate validation.
 #![warn(missing_docs)]
 
 pub use xdem_cfd as cfd;
@@ -23,3 +25,5 @@ pub use xdem_conversion as conversion;
 pub use xdem_core as core;
 pub use xdem_coupling as coupling;
 pub use xdem_dynamics as dynamics;
+
+pub mod run;

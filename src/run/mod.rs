@@ -1,0 +1,62 @@
+//! Support for running cases: what every bundled example uses, and what a user building a
+//! case of their own with xdem needs around the solvers.
+//!
+//! | module | what it does |
+//! |---|---|
+//! | [`options`] | the shared command line (`--end-time`, `--output`, `--output-interval`, `--threads`, `--quick`, `--checkpoint-interval`, `--restart`, `--help`) with typed errors |
+//! | [`progress`] | a progress bar with simulated time, wall time and ETA (stderr, terminals only) and an end-of-run [`RunSummary`](progress::RunSummary) |
+//! | [`vtk`] | ParaView output: particles as point polydata (`.vtp`), the gas through [`crate::cfd::vtk`] (`.vtu`), one `.pvd` collection per series |
+//! | [`csv`] | time series as CSV, one row per output time, flushed as it goes |
+//! | [`plot`] | PNG line plots (plotters, labelled with a built-in bitmap font: no system fonts needed) |
+//! | [`raceway`] | the raceway cavity and its penetration from the inlet; the particles in front of the inlet |
+//!
+//! Every file is written to a temporary name in the same folder and renamed into place, so a run
+//! that fails or is killed never leaves a half-written file behind and never loses what was
+//! written before ([`atomic_write`]).
+//!
+//! A minimal case loop:
+//!
+//! ```no_run
+//! use xdem::run::{CaseSpec, Progress, RunOptions};
+//!
+//! const CASE: CaseSpec = CaseSpec {
+//!     name: "my_case",
+//!     about: "A bed of my own.",
+//!     end_time: 10.0,
+//!     quick_end_time: 1.0,
+//!     output_interval: 1.0,
+//!     quick_output_interval: 0.1,
+//!     default_output: Some("output/my_case"),
+//!     default_threads: None,
+//!     extra: &[],
+//! };
+//!
+//! # fn main() -> Result<(), Box<dyn std::error::Error>> {
+//! let options = RunOptions::from_env_or_exit(&CASE);
+//! let pool = options.thread_pool()?;
+//! let mut progress = Progress::new(CASE.name, 0.0, options.end_time);
+//! let (mut time, dt) = (0.0, 0.01);
+//! pool.install(|| {
+//!     while time < options.end_time {
+//!         time += dt; // advance the solvers here
+//!         progress.step(time);
+//!     }
+//! });
+//! println!("{}", progress.finish());
+//! # Ok(())
+//! # }
+//! ```
+
+pub mod csv;
+mod error;
+mod files;
+pub mod options;
+pub mod plot;
+pub mod progress;
+pub mod raceway;
+pub mod vtk;
+
+pub use error::RunError;
+pub use files::atomic_write;
+pub use options::{CaseSpec, ExtraOption, OptionError, Parsed, RunOptions};
+pub use progress::{Progress, RunSummary};
