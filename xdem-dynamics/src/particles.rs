@@ -27,14 +27,17 @@ impl ParticleFlags {
         Self(Self::ACTIVE | Self::FIXED)
     }
     /// Whether the particle takes part in the simulation.
+    #[inline]
     pub const fn is_active(self) -> bool {
         self.0 & Self::ACTIVE != 0
     }
     /// Whether the particle is held in place.
+    #[inline]
     pub const fn is_fixed(self) -> bool {
         self.0 & Self::FIXED != 0
     }
     /// Whether the integrator moves the particle (active and not fixed).
+    #[inline]
     pub const fn is_moving(self) -> bool {
         self.0 & (Self::ACTIVE | Self::FIXED) == Self::ACTIVE
     }

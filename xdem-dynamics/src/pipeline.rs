@@ -461,8 +461,10 @@ impl DemPipeline {
                 pair_blocks.push(h);
             }
         }
+        check_pair_indices(&contacts.pairs, n)?;
         {
-            let p: &ParticleSet = particles;
+            let p = PairColumns::new(particles)?;
+            let p = &p;
             let pairs = &contacts.pairs;
             let j_slot = &contacts.j_slot;
             let reaction = ReactionSlots::new(&mut self.reaction);
@@ -530,16 +532,31 @@ impl DemPipeline {
                 let wall_offset = wall_start[first] as usize;
                 let mut dissipated = 0.0;
                 let mut bad = None;
-                for m in 0..v.len() {
+                // The block's share of each column, cut to the block length, so that indexing
+                // by `m < len` needs no bounds checks.
+                let len = v.len();
+                let block = |range: std::ops::Range<usize>| range.start + first..range.end + first;
+                let (flags_b, mass_b, inertia_b) = (
+                    &flags[block(0..len)],
+                    &mass[block(0..len)],
+                    &inertia[block(0..len)],
+                );
+                let (external_force_b, external_torque_b, own_b) = (
+                    &external_force[block(0..len)],
+                    &external_torque[block(0..len)],
+                    &own[block(0..len)],
+                );
+                let j_start_b = &j_start[block(0..len + 1)];
+                for m in 0..len {
                     let k = first + m;
-                    if !flags[k].is_active() {
+                    if !flags_b[m].is_active() {
                         continue;
                     }
-                    let mut fk = external_force[k] + gravity * mass[k] + own[k].force;
-                    let mut tk = external_torque[k] + own[k].torque;
+                    let mut fk = external_force_b[m] + gravity * mass_b[m] + own_b[m].force;
+                    let mut tk = external_torque_b[m] + own_b[m].torque;
                     // Stored by pass 1 in this particle's own slots, in ascending pair order
                     // and already in its frame.
-                    for o in &reaction[j_start[k] as usize..j_start[k + 1] as usize] {
+                    for o in &reaction[j_start_b[m] as usize..j_start_b[m + 1] as usize] {
                         fk += o.force;
                         tk += o.torque;
                     }
@@ -571,9 +588,9 @@ impl DemPipeline {
                     }
                     f[m] = fk;
                     t[m] = tk;
-                    if kick && flags[k].is_moving() {
-                        vk += fk * (half / mass[k]);
-                        wk += tk * (half / inertia[k]);
+                    if kick && flags_b[m].is_moving() {
+                        vk += fk * (half / mass_b[m]);
+                        wk += tk * (half / inertia_b[m]);
                         v[m] = vk;
                         w[m] = wk;
                     }
@@ -1016,19 +1033,31 @@ fn kick_drift(particles: &mut ParticleSet, reference: &[Vec3], dt: Real, orient:
         .enumerate()
         .map(|(chunk, (((x, v), q), w))| {
             let base = chunk * PARTICLE_CHUNK;
+            let block = base..base + x.len();
+            // Cut to the block so that indexing by `m` needs no bounds checks.
+            let (v, q, w) = (&mut v[..x.len()], &mut q[..x.len()], &mut w[..x.len()]);
+            let (flags, force, torque) = (
+                &flags[block.clone()],
+                &force[block.clone()],
+                &torque[block.clone()],
+            );
+            let (mass, inertia, reference) = (
+                &mass[block.clone()],
+                &inertia[block.clone()],
+                &reference[block],
+            );
             let mut max_disp2: Real = 0.0;
             for m in 0..x.len() {
-                let k = base + m;
-                if !flags[k].is_moving() {
+                if !flags[m].is_moving() {
                     continue;
                 }
-                v[m] += force[k] * (half / mass[k]);
-                w[m] += torque[k] * (half / inertia[k]);
+                v[m] += force[m] * (half / mass[m]);
+                w[m] += torque[m] * (half / inertia[m]);
                 x[m] += v[m] * dt;
                 if orient {
                     q[m] = rotate_orientation(&q[m], &w[m], dt);
                 }
-                max_disp2 = max_disp2.max((x[m] - reference[k]).norm_squared());
+                max_disp2 = max_disp2.max((x[m] - reference[m]).norm_squared());
             }
             max_disp2
         })
@@ -1039,6 +1068,11 @@ fn kick_drift(particles: &mut ParticleSet, reference: &[Vec3], dt: Real, orient:
 #[inline(always)]
 fn pair_geometry(p: &ParticleSet, images: &ImageTable, e: &PairEntry) -> Option<ContactGeometry> {
     let (i, j) = (e.i as usize, e.j as usize);
+    let columns = PairColumns::new(p).expect("particle columns of equal length");
+    assert!(
+        i.max(j) < columns.len,
+        "neighbour pair past the particle set"
+    );
     let xj = if e.image == IDENTITY_IMAGE {
         p.position[j]
     } else {
@@ -1056,7 +1090,7 @@ fn pair_geometry(p: &ParticleSet, images: &ImageTable, e: &PairEntry) -> Option<
     let effective_radius = ri * rj / sum;
     let (mi, mj) = (p.mass[i], p.mass[j]);
     Some(pair_geometry_from(
-        p,
+        &columns,
         images,
         e,
         d * (1.0 / dist),
@@ -1072,7 +1106,7 @@ fn pair_geometry(p: &ParticleSet, images: &ImageTable, e: &PairEntry) -> Option<
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
 fn pair_geometry_from(
-    p: &ParticleSet,
+    p: &PairColumns<'_>,
     images: &ImageTable,
     e: &PairEntry,
     normal: Vec3,
@@ -1085,20 +1119,23 @@ fn pair_geometry_from(
     let (vj, wj) = if e.image != IDENTITY_IMAGE && images.get(e.image).rotates {
         let t = images.get(e.image);
         (
-            t.rotation * p.velocity[j],
-            t.rotation * p.angular_velocity[j],
+            t.rotation * p.velocity(j),
+            t.rotation * p.angular_velocity(j),
         )
     } else {
-        (p.velocity[j], p.angular_velocity[j])
+        (p.velocity(j), p.angular_velocity(j))
     };
-    let (ri, rj) = (p.radius[i], p.radius[j]);
-    let (vi, wi) = (p.velocity[i], p.angular_velocity[i]);
-    let arm_i = normal * (ri - 0.5 * overlap);
-    let arm_j = normal * -(rj - 0.5 * overlap);
+    let (ri, rj) = (p.radius(i), p.radius(j));
+    let (vi, wi) = (p.velocity(i), p.angular_velocity(i));
+    let (lever_i, lever_j) = (ri - 0.5 * overlap, rj - 0.5 * overlap);
+    let arm_i = normal * lever_i;
+    let arm_j = normal * -lever_j;
+    // ωᵢ × armᵢ − ωⱼ × armⱼ with both arms along the normal: one cross product.
+    let spin = (wi * lever_i + wj * lever_j).cross(&normal);
     ContactGeometry {
         normal,
         overlap,
-        relative_velocity: vi + wi.cross(&arm_i) - vj - wj.cross(&arm_j),
+        relative_velocity: vi - vj + spin,
         relative_angular_velocity: wi - wj,
         effective_radius,
         effective_mass,
@@ -1107,11 +1144,83 @@ fn pair_geometry_from(
         arm_j,
         radius_i: ri,
         radius_j: rj,
-        mass_i: p.mass[i],
-        mass_j: p.mass[j],
-        inertia_i: p.inertia[i],
-        inertia_j: p.inertia[j],
+        mass_i: p.mass(i),
+        mass_j: p.mass(j),
+        inertia_i: p.inertia(i),
+        inertia_j: p.inertia(j),
     }
+}
+
+/// The particle columns the pair pass reads, indexed without per-access bounds checks: the
+/// pair loop reads about a dozen of them per pair, and the checks were a tenth of its
+/// instructions. Built only after checking that the columns have equal length; every index
+/// passed to the accessors must be below [`PairColumns::len`] — the pair pass checks all pair
+/// indices once per step ([`check_pair_indices`]).
+#[derive(Clone, Copy)]
+struct PairColumns<'a> {
+    len: usize,
+    position: &'a [Vec3],
+    velocity: &'a [Vec3],
+    angular_velocity: &'a [Vec3],
+    radius: &'a [Real],
+    mass: &'a [Real],
+    inertia: &'a [Real],
+    material: &'a [u32],
+}
+
+macro_rules! unchecked_column {
+    ($name:ident, $ty:ty) => {
+        #[inline(always)]
+        fn $name(&self, k: usize) -> $ty {
+            debug_assert!(k < self.len);
+            // SAFETY: `k < self.len` (the contract of this type, checked per step for the pair
+            // indices), and every column has `self.len` entries (checked in `new`).
+            unsafe { *self.$name.get_unchecked(k) }
+        }
+    };
+}
+
+impl<'a> PairColumns<'a> {
+    fn new(p: &'a ParticleSet) -> Result<Self, DemError> {
+        p.check_columns()?;
+        Ok(Self {
+            len: p.len(),
+            position: &p.position,
+            velocity: &p.velocity,
+            angular_velocity: &p.angular_velocity,
+            radius: &p.radius,
+            mass: &p.mass,
+            inertia: &p.inertia,
+            material: &p.material,
+        })
+    }
+    unchecked_column!(position, Vec3);
+    unchecked_column!(velocity, Vec3);
+    unchecked_column!(angular_velocity, Vec3);
+    unchecked_column!(radius, Real);
+    unchecked_column!(mass, Real);
+    unchecked_column!(inertia, Real);
+    unchecked_column!(material, u32);
+}
+
+/// Checks that every pair refers to particles below `n` (the contract of [`PairColumns`]);
+/// the pair list is public, so it is checked every step, branch-free, before the pair pass.
+fn check_pair_indices(pairs: &[PairEntry], n: usize) -> Result<(), DemError> {
+    let out_of_range = |e: &PairEntry| e.i as usize >= n || e.j as usize >= n;
+    // Checked without branches; the offender is looked up only if there is one.
+    let n32 = u32::try_from(n).unwrap_or(u32::MAX);
+    let all_in_range = pairs
+        .iter()
+        .fold(true, |ok, e| ok & (e.i < n32) & (e.j < n32));
+    if !all_in_range && let Some(e) = pairs.iter().find(|e| out_of_range(e)) {
+        return Err(CoreError::invalid(
+            "neighbour pair index",
+            Real::from(e.i.max(e.j)),
+            format!("below the particle count {n}"),
+        )
+        .into());
+    }
+    Ok(())
 }
 
 /// Geometry of a particle–wall pair, `None` if not overlapping.
@@ -1223,17 +1332,17 @@ impl Default for BatchGeometry {
 impl BatchGeometry {
     /// Gathers positions, radii and masses of the pairs `batch` (at most [`PAIR_BATCH`]).
     #[inline(always)]
-    fn load(&mut self, p: &ParticleSet, images: &ImageTable, batch: &[PairEntry]) {
+    fn load(&mut self, p: &PairColumns<'_>, images: &ImageTable, batch: &[PairEntry]) {
         for (s, e) in batch.iter().enumerate() {
             let (i, j) = (e.i as usize, e.j as usize);
             let xj = if e.image == IDENTITY_IMAGE {
-                p.position[j]
+                p.position(j)
             } else {
-                images.apply_point(e.image, &p.position[j])
+                images.apply_point(e.image, &p.position(j))
             };
-            let d = xj - p.position[i];
-            let (ri, rj) = (p.radius[i], p.radius[j]);
-            let (mi, mj) = (p.mass[i], p.mass[j]);
+            let d = xj - p.position(i);
+            let (ri, rj) = (p.radius(i), p.radius(j));
+            let (mi, mj) = (p.mass(i), p.mass(j));
             self.normal_x[s] = d.x;
             self.normal_y[s] = d.y;
             self.normal_z[s] = d.z;
@@ -1289,7 +1398,7 @@ impl BatchGeometry {
 #[allow(clippy::too_many_arguments)]
 fn pair_block<M: ContactModel>(
     model: &M,
-    p: &ParticleSet,
+    p: &PairColumns<'_>,
     materials: &MaterialTable,
     images: &ImageTable,
     pairs: &[PairEntry],
@@ -1324,13 +1433,31 @@ fn pair_block<M: ContactModel>(
             contact_radius,
             ..
         } = &batch_geometry;
-        // Laws, for the pairs in contact.
-        for (s, ((e, h), &slot)) in batch.iter().zip(history.iter_mut()).zip(slots).enumerate() {
-            if touching[s] == 0.0 {
-                *h = M::History::default();
-                reaction.write(slot, Reaction::default());
-                continue;
-            }
+        // Lanes split into touching and separated ones without a branch per pair (whether a
+        // neighbour pair touches is close to a coin toss in a settled bed, so a branch would
+        // be mispredicted on about a third of the pairs).
+        let (mut lanes, mut touching_count, mut separated_from) =
+            ([0u8; PAIR_BATCH], 0, batch.len());
+        for (s, &touch) in touching.iter().enumerate().take(batch.len()) {
+            let touches = touch != 0.0;
+            let index = if touches {
+                touching_count
+            } else {
+                separated_from - 1
+            };
+            lanes[index] = s as u8;
+            touching_count += usize::from(touches);
+            separated_from -= usize::from(!touches);
+        }
+        for &s in &lanes[separated_from..batch.len()] {
+            let s = usize::from(s);
+            history[s] = M::History::default();
+            reaction.write(slots[s], Reaction::default());
+        }
+        // Laws, for the pairs in contact, in pair order.
+        for &s in &lanes[..touching_count] {
+            let s = usize::from(s);
+            let (e, h, slot) = (&batch[s], &mut history[s], slots[s]);
             let (i, j) = (e.i as usize, e.j as usize);
             let g = pair_geometry_from(
                 p,
@@ -1342,7 +1469,7 @@ fn pair_block<M: ContactModel>(
                 effective_mass[s],
                 contact_radius[s],
             );
-            let pair = materials.pair(p.material[i], p.material[j]);
+            let pair = materials.pair(p.material(i), p.material(j));
             let c = model.contact(pair, &g, h, dt);
             let o = &mut own[i - first];
             o.force += c.force;

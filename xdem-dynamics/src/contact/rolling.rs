@@ -98,6 +98,7 @@ pub struct RollingSpring {
 }
 
 impl Default for RollingSpring {
+    #[inline]
     fn default() -> Self {
         Self {
             torque: Vec3::zeros(),
@@ -107,6 +108,7 @@ impl Default for RollingSpring {
 }
 
 impl ContactHistory for RollingSpring {
+    #[inline]
     fn rotate(&mut self, rotation: &Mat3) {
         self.torque = rotation * self.torque;
     }

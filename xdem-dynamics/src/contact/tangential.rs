@@ -11,6 +11,7 @@ pub struct TangentialSpring {
 }
 
 impl Default for TangentialSpring {
+    #[inline]
     fn default() -> Self {
         Self {
             displacement: Vec3::zeros(),
@@ -19,6 +20,7 @@ impl Default for TangentialSpring {
 }
 
 impl ContactHistory for TangentialSpring {
+    #[inline]
     fn rotate(&mut self, rotation: &Mat3) {
         self.displacement = rotation * self.displacement;
     }
