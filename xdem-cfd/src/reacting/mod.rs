@@ -8,6 +8,7 @@
 //!   law of Eqs 20–21;
 //! - [`bed`]: a static bed's solid temperature as a cell field, exchanging heat with the gas
 //!   through a volumetric coefficient (the Schumann model), implicit with the gas enthalpy;
+//! - [`turbulence`]: standard k–ε with wall functions, or laminar;
 //! - [`ledger`]: the per-step conservation report (gas mass, elements C, H, O, N, Ar, energy).
 
 pub mod bed;
@@ -15,9 +16,11 @@ pub mod ledger;
 pub mod params;
 pub mod resistance;
 pub mod solver;
+pub mod turbulence;
 
 pub use bed::StaticBedHeat;
 pub use ledger::{Balance, ConservationReport, EnergyBalance};
 pub use params::{GasBoundary, InitialGas, PorousReactingParams, TimeStepControl};
 pub use resistance::{ErgunResistance, PorousResistance};
 pub use solver::PorousReactingSolver;
+pub use turbulence::{KEpsilonParams, TurbulenceModel};

@@ -68,13 +68,15 @@ pub struct PorousReactingParams {
     pub species_diffusion: bool,
     /// The pressure-work terms `ε ∂p/∂t + ε u·∇p` of Eq. 18.
     pub pressure_work: bool,
+    /// Turbulence model (laminar by default).
+    pub turbulence: super::turbulence::TurbulenceModel,
 }
 
 impl Default for PorousReactingParams {
     /// Transient PIMPLE as rhoPimpleFoam's tutorials: 1 outer × 2 correctors, momentum
     /// predictor, limited-linear convection (k = 1), no relaxation, CG+DIC for p (1e-8 / 0.01,
     /// final 0), BiCGStab+DILU (1e-10 / 0.01) otherwise; porous resistance on, ∂ε/∂t kept,
-    /// fixed Δt.
+    /// fixed Δt, laminar.
     fn default() -> Self {
         let scheme = DivScheme {
             interpolation: ConvectionScheme::LimitedLinear(1.0),
@@ -120,6 +122,7 @@ impl Default for PorousReactingParams {
             heat_conduction: true,
             species_diffusion: true,
             pressure_work: true,
+            turbulence: super::turbulence::TurbulenceModel::Laminar,
         }
     }
 }

@@ -4,6 +4,7 @@ use super::bed::StaticBedHeat;
 use super::ledger::{Balance, ConservationReport, EnergyBalance};
 use super::params::{GasBoundary, InitialGas, PorousReactingParams, TimeStepControl};
 use super::resistance::{ErgunResistance, PorousResistance};
+use super::turbulence::TurbulenceModel;
 use crate::boundary::BoundaryCondition;
 use crate::error::{CfdError, CfdResult};
 use crate::field::{VolScalarField, VolVectorField};
@@ -98,12 +99,24 @@ pub struct PorousReactingSolver<R: PorousResistance = ErgunResistance> {
     /// time level.
     bed: Option<StaticBedHeat>,
     bed_temperature_old: Vec<Real>,
+    turbulence: Option<TurbulenceFields>,
     time: Real,
     steps: u64,
     report: ConservationReport,
     u_workspaces: Vec<SolverWorkspace>,
     p_workspace: Vec<SolverWorkspace>,
     scalar_workspace: Vec<SolverWorkspace>,
+}
+
+/// The k–ε state: fields, eddy viscosity per cell and on wall faces.
+#[derive(Debug, Clone)]
+struct TurbulenceFields {
+    k: VolScalarField,
+    epsilon: VolScalarField,
+    /// μ_t per cell (Pa·s).
+    mu_t: Vec<Real>,
+    /// μ_t,w per face (Pa·s), non-zero only on wall faces.
+    mu_t_wall: Vec<Real>,
 }
 
 /// Per-step data the balances need, filled by the equations as they are solved.
@@ -286,6 +299,47 @@ impl<R: PorousResistance> PorousReactingSolver<R> {
                 conditions,
             )?);
         }
+        let turbulence = match params.turbulence {
+            TurbulenceModel::Laminar => None,
+            TurbulenceModel::KEpsilon(tp) => {
+                tp.validate()?;
+                let mut k_conditions = Vec::new();
+                let mut epsilon_conditions = Vec::new();
+                for (patch, condition) in mesh.patches().iter().zip(&per_patch) {
+                    let Some(condition) = condition else { continue };
+                    let (k, e) = match condition {
+                        GasBoundary::VelocityInlet { velocity, .. } => {
+                            let k = tp.inlet_k(velocity.norm());
+                            (
+                                BoundaryCondition::FixedValue(k),
+                                BoundaryCondition::FixedValue(tp.inlet_epsilon(k)),
+                            )
+                        }
+                        GasBoundary::MassFlowInlet { .. } => (
+                            BoundaryCondition::FixedValues(vec![tp.initial_k; patch.size]),
+                            BoundaryCondition::FixedValues(vec![tp.initial_epsilon; patch.size]),
+                        ),
+                        _ => (
+                            BoundaryCondition::ZeroGradient,
+                            BoundaryCondition::ZeroGradient,
+                        ),
+                    };
+                    k_conditions.push((patch.name.as_str(), k));
+                    epsilon_conditions.push((patch.name.as_str(), e));
+                }
+                Some(TurbulenceFields {
+                    k: VolScalarField::new("k", &mesh, tp.initial_k, k_conditions)?,
+                    epsilon: VolScalarField::new(
+                        "epsilon",
+                        &mesh,
+                        tp.initial_epsilon,
+                        epsilon_conditions,
+                    )?,
+                    mu_t: vec![0.0; mesh.n_cells()],
+                    mu_t_wall: vec![0.0; mesh.n_faces()],
+                })
+            }
+        };
         let n = mesh.n_cells();
         let species_names = mixture
             .species()
@@ -310,6 +364,7 @@ impl<R: PorousResistance> PorousReactingSolver<R> {
             species_names,
             bed: None,
             bed_temperature_old: Vec::new(),
+            turbulence,
             time: 0.0,
             steps: 0,
             report: ConservationReport::default(),
@@ -357,6 +412,11 @@ impl<R: PorousResistance> PorousReactingSolver<R> {
         }
         self.enthalpy.correct_boundary(&mesh, Some(&flux));
         self.pressure_gradient = fvc::grad(&mesh, &self.pressure, self.params.pressure_gradient);
+        if let Some(t) = &mut self.turbulence {
+            t.k.correct_boundary(&mesh, Some(&flux));
+            t.epsilon.correct_boundary(&mesh, Some(&flux));
+        }
+        self.update_eddy_viscosity();
         Ok(())
     }
 
@@ -482,7 +542,7 @@ impl<R: PorousResistance> PorousReactingSolver<R> {
     }
 
     /// A cell field by name for output: `U`, `p`, `gradp`, `T`, `rho`, `mu`, `h`, `porosity`,
-    /// or a species name (its mass fraction). Unknown names give [`CfdError::MissingField`].
+    /// with k–ε also `k`, `epsilon`, `mut` (μ_t), or a species name (its mass fraction). Unknown names give [`CfdError::MissingField`].
     pub fn cell_field(&self, name: &str) -> CfdResult<crate::vtk::CellData<'_>> {
         use crate::vtk::CellData;
         Ok(match name {
@@ -494,6 +554,15 @@ impl<R: PorousResistance> PorousReactingSolver<R> {
             "mu" => CellData::Scalar(&self.viscosity),
             "h" => CellData::Scalar(&self.enthalpy.values),
             "porosity" => CellData::Scalar(&self.porosity),
+            "k" if self.turbulence.is_some() => {
+                CellData::Scalar(&self.turbulence.as_ref().unwrap().k.values)
+            }
+            "epsilon" if self.turbulence.is_some() => {
+                CellData::Scalar(&self.turbulence.as_ref().unwrap().epsilon.values)
+            }
+            "mut" if self.turbulence.is_some() => {
+                CellData::Scalar(&self.turbulence.as_ref().unwrap().mu_t)
+            }
             other => match self.species_names.iter().position(|s| s == other) {
                 Some(i) => CellData::Scalar(&self.mass_fractions[i].values),
                 None => return Err(CfdError::MissingField(other.to_string())),
@@ -661,6 +730,14 @@ impl<R: PorousResistance> PorousReactingSolver<R> {
                     inward * (mass_flux_per_area / content[f])
                 })
                 .collect();
+            if let (Some(t), TurbulenceModel::KEpsilon(tp)) =
+                (&mut self.turbulence, self.params.turbulence)
+            {
+                let k: Vec<Real> = values.iter().map(|u| tp.inlet_k(u.norm())).collect();
+                let e: Vec<Real> = k.iter().map(|&k| tp.inlet_epsilon(k)).collect();
+                t.k.boundary[p].condition = BoundaryCondition::FixedValues(k);
+                t.epsilon.boundary[p].condition = BoundaryCondition::FixedValues(e);
+            }
             self.velocity.boundary[p].condition = BoundaryCondition::FixedValues(values);
         }
     }
@@ -751,6 +828,10 @@ impl<R: PorousResistance> PorousReactingSolver<R> {
             y.store_old_time();
         }
         self.flux_old.clone_from(&self.flux);
+        if let Some(t) = &mut self.turbulence {
+            t.k.store_old_time();
+            t.epsilon.store_old_time();
+        }
         if let Some(bed) = &self.bed {
             self.bed_temperature_old.clone_from(&bed.temperature);
         }
@@ -784,6 +865,9 @@ impl<R: PorousResistance> PorousReactingSolver<R> {
             self.solve_species(dt, exchange, final_outer, &mut ledger, &mut residuals)?;
             self.solve_enthalpy(dt, exchange, final_outer, &mut ledger, &mut residuals)?;
             self.update_thermo()?;
+            if final_outer && self.turbulence.is_some() {
+                self.solve_turbulence(dt, &mut residuals)?;
+            }
             if let Some(bed) = &mut self.bed {
                 for c in 0..n {
                     bed.temperature[c] = bed.updated_temperature(
@@ -833,10 +917,7 @@ impl<R: PorousResistance> PorousReactingSolver<R> {
         let params = &self.params;
         let content: Vec<Real> = (0..n).map(|c| self.porosity[c] * self.density[c]).collect();
         let content_old = &self.content_old;
-        let eps_mu: Vec<Real> = (0..n)
-            .map(|c| self.porosity[c] * self.viscosity[c])
-            .collect();
-        let eps_mu_faces = self.interpolate_cells(&eps_mu);
+        let eps_mu_faces = self.momentum_diffusivity();
         let mut implicit = vec![0.0; n];
         if params.porous_resistance {
             for c in 0..n {
@@ -1055,8 +1136,15 @@ impl<R: PorousResistance> PorousReactingSolver<R> {
         let mut diffusive_outflow_of_solved = 0.0;
         for i in 0..ns - 1 {
             let gamma = if self.params.species_diffusion {
+                let schmidt_t = match self.params.turbulence {
+                    TurbulenceModel::KEpsilon(tp) => tp.schmidt_turbulent,
+                    TurbulenceModel::Laminar => 1.0,
+                };
                 let cells: Vec<Real> = (0..n)
-                    .map(|c| content[c] * self.diffusivities[i][c])
+                    .map(|c| {
+                        content[c] * self.diffusivities[i][c]
+                            + self.porosity[c] * self.eddy_viscosity(c) / schmidt_t
+                    })
                     .collect();
                 self.interpolate_cells(&cells)
             } else {
@@ -1128,8 +1216,16 @@ impl<R: PorousResistance> PorousReactingSolver<R> {
         self.enthalpy.correct_boundary(mesh, Some(&self.flux));
         let content: Vec<Real> = (0..n).map(|c| self.porosity[c] * self.density[c]).collect();
         let gamma = if self.params.heat_conduction {
+            let prandtl_t = match self.params.turbulence {
+                TurbulenceModel::KEpsilon(tp) => tp.prandtl_turbulent,
+                TurbulenceModel::Laminar => 1.0,
+            };
             let cells: Vec<Real> = (0..n)
-                .map(|c| self.porosity[c] * self.conductivity[c] / self.heat_capacity[c])
+                .map(|c| {
+                    self.porosity[c]
+                        * (self.conductivity[c] / self.heat_capacity[c]
+                            + self.eddy_viscosity(c) / prandtl_t)
+                })
                 .collect();
             self.interpolate_cells(&cells)
         } else {
@@ -1333,6 +1429,243 @@ impl<R: PorousResistance> PorousReactingSolver<R> {
         for (c, &r) in exchange.gas_volume_fraction_rate.iter().enumerate() {
             validate::finite_at("gas_volume_fraction_rate", r, Location::Cell(c))?;
         }
+        Ok(())
+    }
+}
+
+impl<R: PorousResistance> PorousReactingSolver<R> {
+    /// Turbulent kinetic energy k (m²/s²) per cell, with k–ε.
+    pub fn turbulent_kinetic_energy(&self) -> Option<&[Real]> {
+        self.turbulence.as_ref().map(|t| t.k.values.as_slice())
+    }
+
+    /// Dissipation rate ϵ (m²/s³) per cell, with k–ε.
+    pub fn dissipation_rate(&self) -> Option<&[Real]> {
+        self.turbulence
+            .as_ref()
+            .map(|t| t.epsilon.values.as_slice())
+    }
+
+    /// Eddy viscosity μ_t (Pa·s) of cell `c` (0 when laminar).
+    fn eddy_viscosity(&self, c: usize) -> Real {
+        self.turbulence.as_ref().map_or(0.0, |t| t.mu_t[c])
+    }
+
+    /// Whether patch `p` is a no-slip wall (wall functions apply).
+    fn is_wall(&self, p: usize) -> bool {
+        matches!(
+            self.boundaries[p],
+            Some(GasBoundary::Wall { .. } | GasBoundary::MovingWall { .. })
+        )
+    }
+
+    /// ε (μ + μ_t) per face: interpolated inside; on walls with the wall-function viscosity.
+    fn momentum_diffusivity(&self) -> Vec<Real> {
+        let mesh = &*self.mesh;
+        let n = mesh.n_cells();
+        let cells: Vec<Real> = (0..n)
+            .map(|c| self.porosity[c] * (self.viscosity[c] + self.eddy_viscosity(c)))
+            .collect();
+        let mut faces = self.interpolate_cells(&cells);
+        if let Some(t) = &self.turbulence {
+            for (p, patch) in mesh.patches().iter().enumerate() {
+                if !self.is_wall(p) {
+                    continue;
+                }
+                for f in patch.faces() {
+                    let o = mesh.owner()[f];
+                    faces[f] = self.porosity[o] * (self.viscosity[o] + t.mu_t_wall[f]);
+                }
+            }
+        }
+        faces
+    }
+
+    /// μ_t = ρ C_μ k²/ϵ per cell and the wall-function μ_t,w per wall face.
+    fn update_eddy_viscosity(&mut self) {
+        let TurbulenceModel::KEpsilon(tp) = self.params.turbulence else {
+            return;
+        };
+        let mesh = Arc::clone(&self.mesh);
+        let y_plus_lam = tp.y_plus_laminar();
+        let walls: Vec<bool> = (0..mesh.patches().len()).map(|p| self.is_wall(p)).collect();
+        let Some(t) = &mut self.turbulence else {
+            return;
+        };
+        for c in 0..mesh.n_cells() {
+            let k = t.k.values[c];
+            let e = t.epsilon.values[c];
+            t.mu_t[c] = self.density[c] * tp.c_mu * k * k / e;
+        }
+        for (p, patch) in mesh.patches().iter().enumerate() {
+            if !walls[p] {
+                continue;
+            }
+            for f in patch.faces() {
+                let o = mesh.owner()[f];
+                let y = 1.0 / mesh.delta_coeffs()[f];
+                t.mu_t_wall[f] = tp.wall_viscosity(
+                    t.k.values[o],
+                    y,
+                    self.viscosity[o],
+                    self.density[o],
+                    y_plus_lam,
+                );
+            }
+        }
+    }
+
+    /// One pass of the k and ϵ equations, then μ_t.
+    fn solve_turbulence(&mut self, dt: Real, residuals: &mut Vec<(String, Real)>) -> CfdResult<()> {
+        let TurbulenceModel::KEpsilon(tp) = self.params.turbulence else {
+            return Ok(());
+        };
+        let mesh = Arc::clone(&self.mesh);
+        let mesh = &*mesh;
+        let n = mesh.n_cells();
+        const K_MIN: Real = 1e-15;
+        const EPSILON_MIN: Real = 1e-15;
+        let grad_u = fvc::grad(mesh, &self.velocity, crate::fvc::GradScheme::GaussLinear);
+        let Some(turbulence) = self.turbulence.as_ref() else {
+            return Ok(());
+        };
+        let k_now = turbulence.k.values.clone();
+        let epsilon_now = turbulence.epsilon.values.clone();
+        let mu_t = turbulence.mu_t.clone();
+        let mu_t_wall = turbulence.mu_t_wall.clone();
+        let mut production = vec![0.0; n];
+        let mut divergence = vec![0.0; n];
+        for c in 0..n {
+            let g = &grad_u[c];
+            let trace = g.trace();
+            let two_symm_dot = (g + g.transpose()).component_mul(g).sum();
+            production[c] = mu_t[c] * (two_symm_dot - 2.0 / 3.0 * trace * trace);
+            divergence[c] = trace;
+        }
+        // Wall cells: G and ϵ from the log law, averaged over the cell's wall faces.
+        let mut wall_faces_of_cell = vec![0usize; n];
+        for (p, patch) in mesh.patches().iter().enumerate() {
+            if self.is_wall(p) {
+                for f in patch.faces() {
+                    wall_faces_of_cell[mesh.owner()[f]] += 1;
+                }
+            }
+        }
+        let mut wall_production = vec![0.0; n];
+        let mut wall_epsilon = vec![0.0; n];
+        let c_mu_quarter = tp.c_mu.powf(0.25);
+        for (p, patch) in mesh.patches().iter().enumerate() {
+            if !self.is_wall(p) {
+                continue;
+            }
+            for (i, f) in patch.faces().enumerate() {
+                let o = mesh.owner()[f];
+                let weight = 1.0 / wall_faces_of_cell[o] as Real;
+                let y = 1.0 / mesh.delta_coeffs()[f];
+                let normal = mesh.face_areas()[f] / mesh.face_area_magnitudes()[f];
+                let relative = self.velocity.values[o] - self.velocity.boundary[p].values[i];
+                let tangential = relative - normal * relative.dot(&normal);
+                let shear_rate = tangential.norm() / y;
+                let k = k_now[o].max(K_MIN);
+                wall_production[o] += weight
+                    * (self.viscosity[o] + mu_t_wall[f])
+                    * shear_rate
+                    * c_mu_quarter
+                    * k.sqrt()
+                    / (tp.kappa * y);
+                wall_epsilon[o] += weight * tp.c_mu.powf(0.75) * k.powf(1.5) / (tp.kappa * y);
+            }
+        }
+        for c in 0..n {
+            if wall_faces_of_cell[c] > 0 {
+                production[c] = wall_production[c];
+            }
+        }
+        let content: Vec<Real> = (0..n).map(|c| self.porosity[c] * self.density[c]).collect();
+        let diffusivity = |sigma: Real| -> Vec<Real> {
+            let cells: Vec<Real> = (0..n)
+                .map(|c| self.porosity[c] * (self.viscosity[c] + mu_t[c] / sigma))
+                .collect();
+            self.interpolate_cells(&cells)
+        };
+        let gamma_epsilon = diffusivity(tp.sigma_epsilon);
+        let gamma_k = diffusivity(tp.sigma_k);
+
+        // ϵ equation.
+        let mut implicit = vec![0.0; n];
+        let mut explicit = vec![0.0; n];
+        for c in 0..n {
+            let ratio = epsilon_now[c] / k_now[c].max(K_MIN);
+            explicit[c] = self.porosity[c] * tp.c1 * production[c] * ratio;
+            implicit[c] = self.porosity[c] * tp.c2 * self.density[c] * ratio;
+            let compression = 2.0 / 3.0 * tp.c1 * content[c] * divergence[c];
+            if compression > 0.0 {
+                implicit[c] += compression;
+            } else {
+                explicit[c] -= compression * epsilon_now[c];
+            }
+        }
+        let turbulence = self.turbulence.as_mut().expect("checked above");
+        let scheme = self.params.scalar_convection;
+        let corrected = self.params.non_orthogonal_correction;
+        let mut eqn =
+            (fvm::ddt_conservative(mesh, &content, &self.content_old, &turbulence.epsilon, dt)
+                + fvm::div(mesh, &self.flux, &turbulence.epsilon, scheme)
+                - fvm::laplacian(mesh, &gamma_epsilon, &turbulence.epsilon, corrected)
+                + fvm::sp(mesh, &implicit, &turbulence.epsilon))
+            .equals_field(mesh, &explicit);
+        // Wall cells: ϵ fixed to its log-law value by a dominant implicit source.
+        for c in 0..n {
+            if wall_faces_of_cell[c] > 0 {
+                let penalty = 1e10 * eqn.diag[c].abs().max(Real::MIN_POSITIVE);
+                eqn.diag[c] += penalty;
+                eqn.source[c] += penalty * wall_epsilon[c];
+            }
+        }
+        let performance = eqn.solve(
+            mesh,
+            &mut turbulence.epsilon,
+            &self.params.scalar_solver,
+            &mut self.scalar_workspace,
+            Some(&self.flux),
+        )?;
+        residuals.push(("epsilon".into(), performance[0].initial_residual));
+        for v in &mut turbulence.epsilon.values {
+            *v = v.max(EPSILON_MIN);
+        }
+        turbulence.epsilon.check_finite()?;
+
+        // k equation (ϵ/k from the new ϵ, implicit in k).
+        for c in 0..n {
+            explicit[c] = self.porosity[c] * production[c];
+            implicit[c] = content[c] * turbulence.epsilon.values[c] / k_now[c].max(K_MIN);
+            let compression = 2.0 / 3.0 * content[c] * divergence[c];
+            if compression > 0.0 {
+                implicit[c] += compression;
+            } else {
+                explicit[c] -= compression * k_now[c];
+            }
+        }
+        let eqn = (fvm::ddt_conservative(mesh, &content, &self.content_old, &turbulence.k, dt)
+            + fvm::div(mesh, &self.flux, &turbulence.k, scheme)
+            - fvm::laplacian(mesh, &gamma_k, &turbulence.k, corrected)
+            + fvm::sp(mesh, &implicit, &turbulence.k))
+        .equals_field(mesh, &explicit);
+        let performance = eqn.solve(
+            mesh,
+            &mut turbulence.k,
+            &self.params.scalar_solver,
+            &mut self.scalar_workspace,
+            Some(&self.flux),
+        )?;
+        residuals.push(("k".into(), performance[0].initial_residual));
+        for v in &mut turbulence.k.values {
+            *v = v.max(K_MIN);
+        }
+        turbulence.k.check_finite()?;
+        turbulence.k.correct_boundary(mesh, Some(&self.flux));
+        turbulence.epsilon.correct_boundary(mesh, Some(&self.flux));
+        self.update_eddy_viscosity();
         Ok(())
     }
 }
