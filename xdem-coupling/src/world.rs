@@ -17,14 +17,15 @@
 //!    sub-steps** (arithmetic mean, equal sub-steps): the gas receives exactly the impulse the
 //!    particles were given. Dynamics off (static bed): particles stay put, the drag is evaluated
 //!    once at their (zero or fixed) velocity and handed to the gas.
-//! 3. **Relocation and void fraction** at the new positions (incremental location), and
-//!    ∂ε_f/∂t = (ε_f,new − ε_f,old)/Δt.
+//! 3. **Relocation** at the new positions (incremental location).
 //! 4. **Conversion** (conversion on): every particle steps Δt with surroundings from the sampled
 //!    gas (T, p, Y, α from `H`, Sherwood from the analogy with the mass-fraction-weighted mean
 //!    diffusivity, radiation temperature = gas temperature) and the contact heat of its
 //!    neighbours ([`crate::contact_heat`], evaluated from the surface temperatures at the start
 //!    of the step on the DEM's neighbour list, or on a fixed list built once when dynamics is
-//!    off). The DEM radius, mass and inertia follow the shrinking particle.
+//!    off). The DEM radius, mass and inertia follow the shrinking particle. Then the **void
+//!    fraction** is recomputed (when the particles moved or shrank) and
+//!    ∂ε_f/∂t = (ε_f,new − ε_f,old)/Δt, which carries the volume freed by shrinking.
 //! 5. **Particles → gas** (gas on): drag (implicit β and explicit part), heat (convection plus
 //!    radiation, Eq. 22), species mass sources and ε_f, ∂ε_f/∂t go into an
 //!    [`xdem_cfd::fluid::Exchange`] ([`crate::exchange`]), and the gas advances Δt. Gas off: the
@@ -163,6 +164,9 @@ pub struct CouplingReport {
     pub fluid: Option<SolveReport>,
     /// Cells where the ε_f clamp bit: (cell, unclamped ε_f).
     pub clamped_cells: Vec<(usize, Real)>,
+    /// Particle volume freed by shrinking in this step, m³ (it reaches the gas through ε_f and
+    /// ∂ε_f/∂t).
+    pub solid_volume_freed: Real,
     /// The conservation ledger.
     pub ledger: StepLedger,
 }
@@ -435,12 +439,12 @@ where
             })
             .fold(Vec3::zeros(), |a, b| a + b);
 
-        // 3. Relocate and recompute ε_f.
+        // 3. Relocate (ε_f is recomputed after the conversion step, so it also sees shrinking).
         let old_fraction = self.void_fraction.gas_volume_fraction.clone();
         if self.params.dynamics {
             self.relocate(true)?;
-            self.void_fraction = self.compute_void_fraction()?;
         }
+        let mut shrunk = false;
 
         // 4. Conversion.
         let mut heat_to_gas_by_id: HashMap<u64, (Real, [Real; Species::COUNT])> = HashMap::new();
@@ -479,7 +483,12 @@ where
                     ledger.heat_to_ambient += q * dt;
                 }
             }
-            self.follow_shrinking();
+            let freed = self.follow_shrinking();
+            shrunk = freed != 0.0;
+            report.solid_volume_freed = freed;
+        }
+        if self.params.dynamics || shrunk {
+            self.void_fraction = self.compute_void_fraction()?;
         }
 
         // 5. Particles → gas.
@@ -789,19 +798,23 @@ where
             .collect()
     }
 
-    /// The DEM particle takes the conversion's equivalent radius and solid mass.
-    fn follow_shrinking(&mut self) {
+    /// The DEM particle takes the conversion's equivalent radius and solid mass; returns the
+    /// particle volume freed, Σ (V_old − V_new), m³.
+    fn follow_shrinking(&mut self) -> Real {
         let p = &mut self.dem.particles;
+        let mut freed = 0.0;
         for k in 0..p.len() {
             let c = self.conversion_index[&p.id[k]];
             let out = &self.conversion_outputs[c];
             if out.equivalent_radius > 0.0 && out.mass > 0.0 && out.equivalent_radius != p.radius[k]
             {
+                freed += sphere_volume(p.radius[k]) - sphere_volume(out.equivalent_radius);
                 p.radius[k] = out.equivalent_radius;
                 p.mass[k] = out.mass;
                 p.inertia[k] = 0.4 * out.mass * out.equivalent_radius * out.equivalent_radius;
             }
         }
+        freed
     }
 
     /// Pairs with a surface gap below `static_neighbour_gap` (ids; periodic images included).

@@ -134,6 +134,21 @@ fn ledgers_close_for_a_reacting_bed() {
         let exchange = &world.fluid.last_exchange;
         assert_eq!(exchange.species_mass_source.len(), 4);
         assert!(exchange.momentum_implicit.iter().any(|&b| b > 0.0));
+        // The volume freed by shrinking reaches the gas as ∂ε_f/∂t: Σ_c V_c ∂ε_f/∂t Δt.
+        let volumes = world.fluid.mesh.cell_volumes();
+        let opened: f64 = exchange
+            .gas_volume_fraction_rate
+            .iter()
+            .zip(volumes)
+            .map(|(r, v)| r * v * 0.05)
+            .sum();
+        assert!(report.solid_volume_freed > 0.0);
+        let error = (opened - report.solid_volume_freed).abs() / report.solid_volume_freed;
+        assert!(
+            error < 1e-6,
+            "freed {} vs opened {opened}: {error}",
+            report.solid_volume_freed
+        );
     }
     let lost = c0 - carbon_inventory(&world);
     let error = (lost - released_carbon).abs() / released_carbon;

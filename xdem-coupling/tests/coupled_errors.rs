@@ -1,0 +1,130 @@
+//! Bad input to the coupled world is a typed error naming it: a particle outside the mesh at
+//! the start, mismatched species sets between conversion and gas, DEM particles without a
+//! conversion state, a coupling step that is not a whole multiple of the DEM step.
+
+use std::sync::Arc;
+use xdem_cfd::mesh::block::BoxMesh;
+use xdem_conversion::{ConversionModel, ConversionParams, NoReactions, ParticleStates};
+use xdem_core::{SolidMaterial, Vec3};
+use xdem_coupling::drag::DiFelice;
+use xdem_coupling::heat_transfer::RanzMarshall;
+use xdem_coupling::prescribed_gas::PrescribedGas;
+use xdem_coupling::{CoupledWorld, CouplingError, CouplingParams};
+use xdem_dynamics::{DemParams, DemWorld, HertzMindlin, MaterialTable, SphereSpec};
+
+fn parts(
+    position: Vec3,
+) -> (
+    DemWorld<HertzMindlin>,
+    ConversionModel<NoReactions>,
+    ParticleStates,
+    PrescribedGas,
+) {
+    let mesh = Arc::new(BoxMesh::default().build().unwrap()); // unit cube
+    let gas = PrescribedGas::uniform(mesh, 1.2, 1.8e-5, 300.0, 101_325.0);
+    let materials = MaterialTable::single(SolidMaterial::coke_table1()).unwrap();
+    let mut dem = DemWorld::new(HertzMindlin::default(), materials, DemParams::default()).unwrap();
+    dem.particles
+        .add_sphere(SphereSpec {
+            position,
+            radius: 0.01,
+            density: 1050.0,
+            ..SphereSpec::default()
+        })
+        .unwrap();
+    let model = ConversionModel::new(ConversionParams::default(), NoReactions).unwrap();
+    let states = model.new_states();
+    (dem, model, states, gas)
+}
+
+fn off() -> CouplingParams {
+    CouplingParams {
+        conversion: false,
+        ..CouplingParams::default()
+    }
+}
+
+#[test]
+fn particle_outside_the_mesh_at_start() {
+    let (dem, model, states, gas) = parts(Vec3::new(0.5, 0.5, 1.5));
+    let id = dem.particles.id[0];
+    let err = CoupledWorld::new(
+        dem,
+        model,
+        states,
+        gas,
+        DiFelice::default(),
+        RanzMarshall::default(),
+        off(),
+    )
+    .err()
+    .unwrap();
+    assert!(
+        matches!(err, CouplingError::ParticleOutsideMesh { particle, .. } if particle == id),
+        "{err}"
+    );
+}
+
+#[test]
+fn species_sets_must_agree() {
+    let (dem, model, states, gas) = parts(Vec3::new(0.5, 0.5, 0.5));
+    let gas = gas.with_species(&["O2", "N2", "H2O"], &[0.2, 0.7, 0.1]);
+    let err = CoupledWorld::new(
+        dem,
+        model,
+        states,
+        gas,
+        DiFelice::default(),
+        RanzMarshall::default(),
+        off(),
+    )
+    .err()
+    .unwrap();
+    assert!(
+        matches!(err, CouplingError::SpeciesMismatch { .. }),
+        "{err}"
+    );
+    println!("{err}");
+}
+
+#[test]
+fn every_dem_particle_needs_a_conversion_state() {
+    let (dem, model, states, gas) = parts(Vec3::new(0.5, 0.5, 0.5));
+    let err = CoupledWorld::new(
+        dem,
+        model,
+        states,
+        gas,
+        DiFelice::default(),
+        RanzMarshall::default(),
+        CouplingParams::default(),
+    )
+    .err()
+    .unwrap();
+    assert!(
+        matches!(err, CouplingError::ParticleMismatch { .. }),
+        "{err}"
+    );
+}
+
+#[test]
+fn coupling_step_must_be_a_whole_number_of_dem_steps() {
+    let (dem, model, states, gas) = parts(Vec3::new(0.5, 0.5, 0.5));
+    let params = CouplingParams {
+        fluid_dt: 2.5e-5, // DEM dt is 1e-5
+        ..off()
+    };
+    let mut world = CoupledWorld::new(
+        dem,
+        model,
+        states,
+        gas,
+        DiFelice::default(),
+        RanzMarshall::default(),
+        params,
+    )
+    .unwrap();
+    let err = world.step().unwrap_err();
+    assert!(matches!(err, CouplingError::Core(_)), "{err}");
+    assert!(err.to_string().contains("fluid_dt"), "{err}");
+}
