@@ -13,54 +13,69 @@
 //! - 20 radial cells, Δt = 1 s.
 //!
 //! Writes `conversion_single_particle.csv` (time, mass fraction and equivalent radius of both
-//! particles, [`ParticleOutputs::equivalent_radius`])
-//! and `conversion_single_particle.png` (upper panel: mass fraction, lower panel: radius
-//! over initial radius, both against time; red 10 mm, blue 15 mm; no text, the plot backend has
-//! no fonts here) into the output directory (default `output/conversion_single_particle`).
+//! particles, [`ParticleOutputs::equivalent_radius`], one row per output interval, written as
+//! the run goes) and `conversion_single_particle.png` (upper panel: mass fraction, lower panel:
+//! radius over initial radius, both against time) into the output directory (default
+//! `output/conversion_single_particle`).
 //!
 //! ```text
 //! cargo run --release --example conversion_single_particle -- --end-time 3000 --output out
 //! ```
-//! The last line is `mass_fraction_10mm=VALUE mass_fraction_15mm=VALUE`.
+//! Options (see `--help`): `--end-time` (default 3000 s; `--quick` 600 s), `--output`,
+//! `--output-interval` (default 1 s = every step), `--threads`, `--checkpoint-interval`,
+//! `--restart`. The last line is `mass_fraction_10mm=VALUE mass_fraction_15mm=VALUE`.
 
-use plotters::prelude::*;
-use std::io::Write;
-use std::path::PathBuf;
 use xdem::conversion::{
     CharKinetics, CharKineticsParams, ConversionModel, ConversionParams, MassTransfer,
     ParticleInit, ParticleOutputs, Surroundings,
 };
 use xdem::core::{GasMixture, Species};
+use xdem::run::csv::CsvSeries;
+use xdem::run::plot::{LinePlot, write_png};
+use xdem::run::{CaseSpec, Progress, RunOptions};
 
 const PRESSURE: f64 = 101_325.0;
 const GAS_TEMPERATURE: f64 = 773.0;
 
-fn parse_args() -> Result<(f64, PathBuf), String> {
-    let mut end_time: f64 = 3000.0;
-    let mut output = PathBuf::from("output/conversion_single_particle");
-    let mut args = std::env::args().skip(1);
-    while let Some(flag) = args.next() {
-        let value = args.next().ok_or(format!("{flag} needs a value"))?;
-        match flag.as_str() {
-            "--end-time" => {
-                end_time = value
-                    .parse()
-                    .map_err(|e| format!("--end-time {value}: {e}"))?
-            }
-            "--output" => output = PathBuf::from(value),
-            other => return Err(format!("unknown option {other}")),
-        }
-    }
-    if end_time.is_nan() || end_time <= 0.0 {
-        return Err(format!("--end-time must be > 0, got {end_time}"));
-    }
-    Ok((end_time, output))
-}
+const CASE: CaseSpec = CaseSpec {
+    name: "conversion_single_particle",
+    about: "The paper's Fig. 5 case: char spheres of 10 mm and 15 mm at 773 K in air, converted \
+            with the resolved particle model; writes the mass fraction and radius against time.",
+    end_time: 3000.0,
+    quick_end_time: 600.0,
+    output_interval: 1.0,
+    quick_output_interval: 1.0,
+    default_output: Some("output/conversion_single_particle"),
+    default_threads: None,
+    extra: &[],
+};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
-    let (end_time, output) = parse_args()?;
-    std::fs::create_dir_all(&output)?;
+    let options = RunOptions::from_env_or_exit(&CASE);
+    let end_time = options.end_time;
+    let output = options
+        .output
+        .clone()
+        .unwrap_or_else(|| "output/conversion_single_particle".into());
+    if let Some(restart) = &options.restart {
+        // checkpoint: load the conversion states from `restart` here (and resume the CSV with
+        // CsvSeries::resume at the checkpoint's time) once xdem-conversion has checkpoints.
+        return Err(format!(
+            "--restart {}: this example cannot restart yet (conversion checkpoints pending)",
+            restart.display()
+        )
+        .into());
+    }
+    let pool = options.thread_pool()?;
+    pool.install(|| run(&options, end_time, &output))
+        .map_err(|e| e as Box<dyn std::error::Error>)
+}
 
+fn run(
+    options: &RunOptions,
+    end_time: f64,
+    output: &std::path::Path,
+) -> Result<(), Box<dyn std::error::Error + Send + Sync>> {
     let params = ConversionParams {
         cells: 20,
         species: vec![Species::O2, Species::N2, Species::CO, Species::CO2],
@@ -108,7 +123,23 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let dt = 1.0;
     let steps = (end_time / dt).ceil() as usize;
     let mut outputs = vec![ParticleOutputs::default(); diameters.len()];
-    let mut rows: Vec<[f64; 5]> = vec![[0.0, 1.0, 0.5 * diameters[0], 1.0, 0.5 * diameters[1]]];
+    let csv_path = output.join("conversion_single_particle.csv");
+    let mut csv = CsvSeries::create(
+        &csv_path,
+        &[
+            "time_s",
+            "mass_fraction_10mm",
+            "radius_10mm_m",
+            "mass_fraction_15mm",
+            "radius_15mm_m",
+        ],
+    )?;
+    let first = [0.0, 1.0, 0.5 * diameters[0], 1.0, 0.5 * diameters[1]];
+    csv.push(&first)?;
+    let mut rows: Vec<[f64; 5]> = vec![first];
+    let mut progress = Progress::new(CASE.name, 0.0, end_time);
+    let mut next_output = options.output_interval;
+    let mut next_checkpoint = options.checkpoint_interval;
     for step in 1..=steps {
         let h = dt.min(end_time - (step - 1) as f64 * dt);
         // Nu = 2 follows the shrinking diameter (Sh = 2 is applied inside the model).
@@ -117,28 +148,44 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 2.0 * mixture.thermal_conductivity(GAS_TEMPERATURE, &air) / (2.0 * r);
         }
         model.step(&mut states, &surroundings, h, &mut outputs)?;
-        rows.push([
-            step as f64 * dt,
-            outputs[0].mass_fraction,
-            outputs[0].equivalent_radius,
-            outputs[1].mass_fraction,
-            outputs[1].equivalent_radius,
-        ]);
+        let time = (step - 1) as f64 * dt + h;
+        progress.step(time);
+        // Output times are hit within half a step; the last step is always written.
+        if time >= next_output - 0.5 * dt || step == steps {
+            let row = [
+                time,
+                outputs[0].mass_fraction,
+                outputs[0].equivalent_radius,
+                outputs[1].mass_fraction,
+                outputs[1].equivalent_radius,
+            ];
+            csv.push(&row)?;
+            rows.push(row);
+            while next_output <= time + 0.5 * dt {
+                next_output += options.output_interval;
+            }
+        }
+        if let Some(at) = next_checkpoint.as_mut()
+            && time >= *at - 0.5 * dt
+        {
+            // checkpoint: save `states` (and the time) here once xdem-conversion has
+            // checkpoints; the interval bookkeeping is already in place.
+            *at += options.checkpoint_interval.unwrap_or(f64::INFINITY);
+        }
     }
-
-    let csv_path = output.join("conversion_single_particle.csv");
-    let mut csv = std::io::BufWriter::new(std::fs::File::create(&csv_path)?);
-    writeln!(
-        csv,
-        "time_s,mass_fraction_10mm,radius_10mm_m,mass_fraction_15mm,radius_15mm_m"
-    )?;
-    for r in &rows {
-        writeln!(csv, "{},{},{},{},{}", r[0], r[1], r[2], r[3], r[4])?;
-    }
-    csv.flush()?;
 
     let png_path = output.join("conversion_single_particle.png");
     plot(&png_path, &rows, end_time, &diameters)?;
+    progress.note("csv", csv_path.display().to_string());
+    progress.note("plot", png_path.display().to_string());
+    progress.note(
+        "final mass fractions (10 mm, 15 mm)",
+        format!(
+            "{:.6}, {:.6}",
+            outputs[0].mass_fraction, outputs[1].mass_fraction
+        ),
+    );
+    println!("{}", progress.finish());
     println!("wrote {} and {}", csv_path.display(), png_path.display());
     println!(
         "mass_fraction_10mm={:.6} mass_fraction_15mm={:.6}",
@@ -147,54 +194,28 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     Ok(())
 }
 
-/// Two panels without text: mass fraction (top) and R/R₀ (bottom) against time, both on
-/// [0, 1] × [0, end time], with grid lines at tenths.
+/// Two panels: mass fraction (top) and R/R₀ (bottom) against time, both on [0, 1.05] ×
+/// [0, end time].
 fn plot(
     path: &std::path::Path,
     rows: &[[f64; 5]],
     end_time: f64,
     diameters: &[f64; 2],
-) -> Result<(), Box<dyn std::error::Error>> {
-    let root = BitMapBackend::new(path, (900, 900)).into_drawing_area();
-    root.fill(&WHITE)?;
-    let panels = root.split_evenly((2, 1));
-    for (panel, columns) in panels.iter().zip([[1usize, 3], [2, 4]]) {
-        let mut chart = ChartBuilder::on(panel)
-            .margin(20)
-            .build_cartesian_2d(0.0..end_time, 0.0..1.05)?;
-        for k in 0..=10 {
-            let y = k as f64 / 10.0;
-            let x = end_time * k as f64 / 10.0;
-            let grey = RGBColor(220, 220, 220);
-            chart.draw_series(std::iter::once(PathElement::new(
-                vec![(0.0, y), (end_time, y)],
-                grey,
-            )))?;
-            chart.draw_series(std::iter::once(PathElement::new(
-                vec![(x, 0.0), (x, 1.0)],
-                grey,
-            )))?;
-        }
-        chart.draw_series(std::iter::once(PathElement::new(
-            vec![(0.0, 0.0), (end_time, 0.0)],
-            BLACK,
-        )))?;
-        chart.draw_series(std::iter::once(PathElement::new(
-            vec![(0.0, 0.0), (0.0, 1.05)],
-            BLACK,
-        )))?;
-        for (k, (&column, colour)) in columns.iter().zip([RED, BLUE]).enumerate() {
-            let scale = if column == 2 || column == 4 {
-                0.5 * diameters[k]
-            } else {
-                1.0
-            };
-            chart.draw_series(LineSeries::new(
-                rows.iter().map(|r| (r[0], r[column] / scale)),
-                colour.stroke_width(2),
-            ))?;
-        }
-    }
-    root.present()?;
+) -> Result<(), xdem::run::RunError> {
+    let curve = |column: usize, scale: f64| -> Vec<(f64, f64)> {
+        rows.iter().map(|r| (r[0], r[column] / scale)).collect()
+    };
+    let labels = diameters.map(|d| format!("d0 = {} mm", d * 1e3));
+    let mass = LinePlot::new("particle mass / initial mass", "time (s)", "m / m0")
+        .line(&labels[0], curve(1, 1.0))
+        .line(&labels[1], curve(3, 1.0))
+        .x_range(0.0, end_time)
+        .y_range(0.0, 1.05);
+    let radius = LinePlot::new("equivalent radius / initial radius", "time (s)", "R / R0")
+        .line(&labels[0], curve(2, 0.5 * diameters[0]))
+        .line(&labels[1], curve(4, 0.5 * diameters[1]))
+        .x_range(0.0, end_time)
+        .y_range(0.0, 1.05);
+    write_png(path, &[mass, radius], 900, 900)?;
     Ok(())
 }

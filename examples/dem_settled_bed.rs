@@ -10,8 +10,14 @@
 //! ```text
 //! cargo run --release --example dem_settled_bed -- --threads 2
 //! ```
-//! Options: `--threads N` (default 1), `--settle-steps N` (60000), `--timed-steps N` (5000),
-//! `--orientation` (integrate the orientation quaternions in the headline segment).
+//! Options (see `--help`): `--threads N` (default 1), `--end-time SECONDS` (end of settling,
+//! default 0.6 s = 60,000 steps; `--quick` 0.1 s), `--settle-steps N` (overrides
+//! `--end-time`), `--timed-steps N` (5000; `--quick` 1000), `--orientation` (integrate the
+//! orientation quaternions in the headline segment), `--output DIR` (particle VTK series
+//! `DIR/particles.pvd` every `--output-interval` seconds of settling, default 0.05 s, and once
+//! after the timed segments; none by default), `--checkpoint-interval`, `--restart`.
+//! Output and progress happen only between settling chunks: the timed segments run without
+//! any per-step overhead.
 //!
 //! Like LAMMPS `fix nve/sphere`, the headline segment does not integrate the orientations of
 //! the spheres (they do not enter sphere dynamics); a second segment of the same length with
@@ -21,35 +27,67 @@
 use std::time::Instant;
 use xdem::core::{Real, SolidMaterial, Vec3, constants::BOLTZMANN};
 use xdem::dynamics::{DemParams, DemWorld, HertzMindlin, MaterialTable, Rng, SphereSpec, Wall};
+use xdem::run::vtk::{ParticleFields, ParticleSeries};
+use xdem::run::{CaseSpec, ExtraOption, Progress, RunOptions};
 
-fn parse_args() -> Result<(usize, u64, u64, bool), String> {
-    let mut orientation = false;
-    let mut threads = 1;
-    let mut settle = 60_000;
-    let mut timed = 5_000;
-    let mut args = std::env::args().skip(1);
-    while let Some(flag) = args.next() {
-        if flag == "--orientation" {
-            orientation = true;
-            continue;
-        }
-        let value = args.next().ok_or(format!("{flag} needs a value"))?;
-        let bad = |e: std::num::ParseIntError| format!("{flag} {value}: {e}");
-        match flag.as_str() {
-            "--threads" => threads = value.parse().map_err(bad)?,
-            "--settle-steps" => settle = value.parse().map_err(bad)?,
-            "--timed-steps" => timed = value.parse().map_err(bad)?,
-            other => return Err(format!("unknown option {other}")),
-        }
-    }
-    Ok((threads, settle, timed, orientation))
-}
+/// Time step (s), as in the LAMMPS input.
+const DT: Real = 1e-5;
+
+const CASE: CaseSpec = CaseSpec {
+    name: "dem_settled_bed",
+    about: "DEM benchmark against LAMMPS (shared/bench/README.md §1): 12,636 Hertz-Mindlin \
+            spheres settle in a box, then 5,000 steps are timed; prints particle_steps_per_s.",
+    end_time: 0.6,
+    quick_end_time: 0.1,
+    output_interval: 0.05,
+    quick_output_interval: 0.01,
+    default_output: None,
+    default_threads: Some(1),
+    extra: &[
+        ExtraOption {
+            name: "settle-steps",
+            value: Some("N"),
+            help: "settling steps before the timed segment (overrides --end-time)",
+        },
+        ExtraOption {
+            name: "timed-steps",
+            value: Some("N"),
+            help: "steps in each timed segment (default 5000, quick 1000)",
+        },
+        ExtraOption {
+            name: "orientation",
+            value: None,
+            help: "integrate the orientation quaternions in the headline segment",
+        },
+    ],
+};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
-    let (threads, settle_steps, timed_steps, orientation) = parse_args()?;
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .build()?;
+    let mut settle_steps: Option<u64> = None;
+    let mut timed_steps: Option<u64> = None;
+    let mut orientation = false;
+    let options = RunOptions::from_env_or_exit_with(&CASE, |name, value| {
+        match name {
+            "settle-steps" => settle_steps = Some(value.parse()?),
+            "timed-steps" => timed_steps = Some(value.parse()?),
+            _ => orientation = true,
+        }
+        Ok(())
+    });
+    let settle_steps = settle_steps.unwrap_or((options.end_time / DT).round() as u64);
+    let timed_steps = timed_steps.unwrap_or(if options.quick { 1_000 } else { 5_000 });
+    let threads = options.threads;
+    let pool = options.thread_pool()?;
+    if let Some(restart) = &options.restart {
+        // checkpoint: restore the world with DemWorld::from_checkpoint (xdem-dynamics
+        // checkpoint) here and continue settling from its step; resume the VTK series with
+        // ParticleSeries::resume at the checkpoint's time.
+        return Err(format!(
+            "--restart {}: this example does not restart yet",
+            restart.display()
+        )
+        .into());
+    }
 
     let diameter = 0.020;
     let density = 1050.0;
@@ -61,7 +99,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     material.friction = 0.5;
     material.rolling_friction = 0.0;
     let params = DemParams {
-        dt: 1e-5,
+        dt: DT,
         gravity: Vec3::new(0.0, 0.0, -9.81),
         skin: 0.002,
         integrate_orientation: orientation,
@@ -118,23 +156,64 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let n = world.particles.len();
     println!("particles={n} threads={threads} orientation={orientation}");
 
-    pool.install(|| -> Result<(), xdem::dynamics::DemError> {
+    let mut series = match &options.output {
+        Some(dir) => Some(ParticleSeries::new(dir, "particles")?),
+        None => None,
+    };
+    let steps_per_output = ((options.output_interval / DT).round() as u64).max(1);
+    let steps_per_checkpoint = options
+        .checkpoint_interval
+        .map(|t| ((t / DT).round() as u64).max(1));
+    let mut progress = Progress::new(CASE.name, 0.0, settle_steps as Real * DT);
+    if let Some(series) = series.as_mut() {
+        series.write(
+            world.clock.time(),
+            &ParticleFields::from_particles(&world.particles),
+        )?;
+    }
+    pool.install(|| -> Result<(), Box<dyn std::error::Error + Send + Sync>> {
         let start = Instant::now();
         let mut done = 0;
         while done < settle_steps {
-            let chunk = 10_000.min(settle_steps - done);
+            // Run to the next report (every 10,000 steps), output or checkpoint, whichever
+            // comes first; all bookkeeping happens between chunks.
+            let mut next = (done / 10_000 + 1) * 10_000;
+            if series.is_some() {
+                next = next.min((done / steps_per_output + 1) * steps_per_output);
+            }
+            if let Some(every) = steps_per_checkpoint {
+                next = next.min((done / every + 1) * every);
+            }
+            let chunk = next.min(settle_steps) - done;
             world.run(chunk)?;
             done += chunk;
-            println!(
-                "settle step {done}: kinetic energy {:.4e} J, pairs {}, rebuilds {}, {:.1} s",
-                world.kinetic_energy(),
-                world.contacts.pair_count(),
-                world.pipeline.stats.rebuilds,
-                start.elapsed().as_secs_f64()
-            );
+            progress.steps(chunk, world.clock.time());
+            if let Some(series) = series.as_mut()
+                && done % steps_per_output == 0
+            {
+                series.write(
+                    world.clock.time(),
+                    &ParticleFields::from_particles(&world.particles),
+                )?;
+            }
+            if steps_per_checkpoint.is_some_and(|every| done % every == 0) {
+                // checkpoint: world.save_checkpoint(...) to options.output (or the working
+                // folder) here, written atomically by the xdem-core checkpoint container.
+            }
+            if done % 10_000 == 0 || done == settle_steps {
+                progress.println(format!(
+                    "settle step {done}: kinetic energy {:.4e} J, pairs {}, rebuilds {}, {:.1} s",
+                    world.kinetic_energy(),
+                    world.contacts.pair_count(),
+                    world.pipeline.stats.rebuilds,
+                    start.elapsed().as_secs_f64()
+                ));
+            }
         }
         Ok(())
-    })?;
+    })
+    .map_err(|e| e as Box<dyn std::error::Error>)?;
+    let summary = progress.finish();
     // The headline segment, then the same number of steps with the other orientation setting
     // (for information).
     let headline = timed_segment(&mut world, &pool, timed_steps, orientation)?;
@@ -144,6 +223,19 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         !orientation,
         n as Real * timed_steps as Real / other.0
     );
+    if let Some(series) = series.as_mut() {
+        let path = series.write(
+            world.clock.time(),
+            &ParticleFields::from_particles(&world.particles),
+        )?;
+        println!(
+            "wrote {} ({} frames, last {})",
+            series.pvd_path().display(),
+            series.collection().entries.len(),
+            path.display()
+        );
+    }
+    println!("{summary}");
     println!("neighbour_pairs_per_particle={:.3}", headline.1);
     // All digits, to compare trajectories between thread counts and code versions.
     println!("final_kinetic_energy={:.17e}", world.kinetic_energy());

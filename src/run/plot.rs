@@ -154,7 +154,8 @@ pub fn nice_ticks(low: Real, high: Real, target: usize) -> Vec<Real> {
     let step = [1.0, 2.0, 5.0, 10.0]
         .iter()
         .map(|m| m * power)
-        .find(|s| *s >= raw)
+        // Allow a step somewhat below the ideal: more, rounder ticks read better than too few.
+        .find(|s| *s >= 0.7 * raw)
         .unwrap_or(10.0 * power);
     let first = (low / step).ceil() as i64;
     let last = (high / step).floor() as i64;
@@ -425,10 +426,15 @@ mod tests {
 
     #[test]
     fn ticks_are_round_and_inside() {
-        assert_eq!(nice_ticks(0.0, 800.0, 6), [0.0, 200.0, 400.0, 600.0, 800.0]);
+        assert_eq!(nice_ticks(0.0, 800.0, 4), [0.0, 200.0, 400.0, 600.0, 800.0]);
         let t = nice_ticks(593.0, 1207.0, 5);
-        // 614 / 5 = 123 rounds up to a step of 200.
-        assert_eq!(t, [600.0, 800.0, 1000.0, 1200.0]);
+        // 614 / 5 = 123: a step of 100 (≥ 0.7 × 123).
+        assert_eq!(t, [600.0, 700.0, 800.0, 900.0, 1000.0, 1100.0, 1200.0]);
+        let labels: Vec<String> = nice_ticks(0.0, 1.05, 5)
+            .iter()
+            .map(|&v| tick_label(v, 0.2))
+            .collect();
+        assert_eq!(labels, ["0", "0.2", "0.4", "0.6", "0.8", "1.0"]);
         assert!(nice_ticks(1.0, 1.0, 5).is_empty());
         assert_eq!(tick_label(0.25, 0.05), "0.25");
         assert_eq!(tick_label(1200.0, 100.0), "1200");
