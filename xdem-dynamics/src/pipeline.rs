@@ -476,7 +476,7 @@ impl DemPipeline {
                 .for_each(|(b, ((history, own), sum))| {
                     let first = b * PARTICLE_CHUNK;
                     let offset = set_i_start[first] as usize;
-                    *sum = pair_block(
+                    *sum = pair_block_dispatch(
                         model, p, materials, images, pairs, j_slot, first, offset, history,
                         &reaction, own, dt,
                     );
@@ -1394,7 +1394,7 @@ impl BatchGeometry {
 /// The pairs of the block are contiguous and grouped by first body in ascending order, so the
 /// block is walked in batches of [`PAIR_BATCH`] pairs regardless of which particle they
 /// belong to; each particle's own total is summed in pair order, as before.
-#[inline(never)]
+#[inline(always)]
 #[allow(clippy::too_many_arguments)]
 fn pair_block<M: ContactModel>(
     model: &M,
@@ -1492,6 +1492,77 @@ fn pair_block<M: ContactModel>(
     dissipated
 }
 
+/// [`pair_block`] compiled for the processor it runs on: with AVX2 (three-operand VEX
+/// encoding, 4-lane batch geometry) where the processor has it, else for the baseline target.
+/// Only IEEE-exact operations are used (no fused multiply–add), so both give the same bits.
+#[allow(clippy::too_many_arguments)]
+#[inline(never)]
+fn pair_block_dispatch<M: ContactModel>(
+    model: &M,
+    p: &PairColumns<'_>,
+    materials: &MaterialTable,
+    images: &ImageTable,
+    pairs: &[PairEntry],
+    j_slot: &[u32],
+    first: usize,
+    offset: usize,
+    history: &mut [M::History],
+    reaction: &ReactionSlots<'_>,
+    own: &mut [Reaction],
+    dt: Real,
+) -> Real {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx2") && !baseline_only() {
+        // SAFETY: the processor supports AVX2 (checked just above).
+        return unsafe {
+            pair_block_avx2(
+                model, p, materials, images, pairs, j_slot, first, offset, history, reaction, own,
+                dt,
+            )
+        };
+    }
+    pair_block(
+        model, p, materials, images, pairs, j_slot, first, offset, history, reaction, own, dt,
+    )
+}
+
+/// Tests switch the AVX2 path off to compare it with the baseline one.
+#[cfg(test)]
+static BASELINE_ONLY: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
+
+#[cfg(all(test, target_arch = "x86_64"))]
+fn baseline_only() -> bool {
+    BASELINE_ONLY.load(std::sync::atomic::Ordering::Relaxed)
+}
+
+#[cfg(all(not(test), target_arch = "x86_64"))]
+#[inline(always)]
+fn baseline_only() -> bool {
+    false
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+#[allow(clippy::too_many_arguments)]
+fn pair_block_avx2<M: ContactModel>(
+    model: &M,
+    p: &PairColumns<'_>,
+    materials: &MaterialTable,
+    images: &ImageTable,
+    pairs: &[PairEntry],
+    j_slot: &[u32],
+    first: usize,
+    offset: usize,
+    history: &mut [M::History],
+    reaction: &ReactionSlots<'_>,
+    own: &mut [Reaction],
+    dt: Real,
+) -> Real {
+    pair_block(
+        model, p, materials, images, pairs, j_slot, first, offset, history, reaction, own, dt,
+    )
+}
+
 /// The reaction buffer of pass 1, ordered by second body (`ContactSet::j_pairs` order), written
 /// from several threads at once: pass 2 then reads each particle's reactions contiguously.
 struct ReactionSlots<'a> {
@@ -1521,5 +1592,72 @@ impl<'a> ReactionSlots<'a> {
         assert!(slot < self.len, "reaction slot out of range");
         // SAFETY: in bounds (checked above) and written by this pair only (see the Sync impl).
         unsafe { self.start.add(slot).write(value) }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::contact::HertzMindlin;
+    use crate::particles::SphereSpec;
+    use crate::rng::Rng;
+    use xdem_core::SolidMaterial;
+
+    /// A dense, randomly jittered lattice stepped 400 times (many rebuilds, sliding and
+    /// sticking contacts); returns the final positions and angular velocities.
+    fn run(baseline: bool) -> (Vec<Vec3>, Vec<Vec3>) {
+        BASELINE_ONLY.store(baseline, std::sync::atomic::Ordering::Relaxed);
+        let mut m = SolidMaterial::coke_table1();
+        m.youngs_modulus = 1e7;
+        m.density = 1000.0;
+        let materials = MaterialTable::single(m).unwrap();
+        let params = DemParams {
+            dt: 2e-5,
+            skin: 0.001,
+            ..Default::default()
+        };
+        let mut particles = ParticleSet::new();
+        particles.overlap_tolerance = 1e-3;
+        let mut rng = Rng::seed_from_u64(5);
+        for k in 0..6 {
+            for j in 0..10 {
+                for i in 0..10 {
+                    particles
+                        .add_sphere(SphereSpec {
+                            position: Vec3::new(i as Real, j as Real, k as Real) * 0.0099
+                                + Vec3::new(rng.range(0.0, 1e-4), rng.range(0.0, 1e-4), 0.0),
+                            radius: 0.005,
+                            density: 1000.0,
+                            velocity: Vec3::new(rng.normal(), rng.normal(), rng.normal()) * 0.2,
+                            ..Default::default()
+                        })
+                        .unwrap();
+                }
+            }
+        }
+        let mut contacts = ContactSet::new();
+        let mut walls = vec![Wall::plane(Vec3::new(0.0, 0.0, -0.005), Vec3::z(), 0).unwrap()];
+        let mut pipeline = DemPipeline::new();
+        for _ in 0..400 {
+            pipeline
+                .step(
+                    &HertzMindlin::default(),
+                    &mut particles,
+                    &mut contacts,
+                    &mut walls,
+                    &materials,
+                    &params,
+                )
+                .unwrap();
+        }
+        assert!(pipeline.stats.rebuilds > 1);
+        (particles.position, particles.angular_velocity)
+    }
+
+    #[test]
+    fn processor_specific_pair_pass_gives_the_baseline_bits() {
+        let baseline = run(true);
+        let dispatched = run(false);
+        assert_eq!(baseline, dispatched);
     }
 }
