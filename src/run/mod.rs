@@ -5,6 +5,8 @@
 //! |---|---|
 //! | [`options`] | the shared command line (`--end-time`, `--output`, `--output-interval`, `--threads`, `--quick`, `--checkpoint-interval`, `--restart`, `--help`) with typed errors |
 //! | [`progress`] | a progress bar with simulated time, wall time and ETA (stderr, terminals only) and an end-of-run [`RunSummary`](progress::RunSummary) |
+//! | [`schedule`] | output and checkpoint times: every interval, or at listed times, robust to rounding and restarts |
+//! | [`frame`] | per-particle output gathered from the DEM and the conversion model (matched by id) |
 //! | [`vtk`] | ParaView output: particles as point polydata (`.vtp`), the gas through [`crate::cfd::vtk`] (`.vtu`), one `.pvd` collection per series |
 //! | [`csv`] | time series as CSV, one row per output time, flushed as it goes |
 //! | [`plot`] | PNG line plots (plotters, labelled with a built-in bitmap font: no system fonts needed) |
@@ -50,13 +52,17 @@
 pub mod csv;
 mod error;
 mod files;
+pub mod frame;
 pub mod options;
 pub mod plot;
 pub mod progress;
 pub mod raceway;
+pub mod schedule;
 pub mod vtk;
 
 pub use error::RunError;
 pub use files::atomic_write;
+pub use frame::ParticleFrame;
 pub use options::{CaseSpec, ExtraOption, OptionError, Parsed, RunOptions};
 pub use progress::{Progress, RunSummary};
+pub use schedule::OutputSchedule;
