@@ -8,7 +8,7 @@ use crate::value::FieldValue;
 use xdem_core::{Real, Vec3};
 
 /// A boundary condition of one patch of a field of `T`.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub enum BoundaryCondition<T> {
     /// Uniform fixed value (Dirichlet).
     FixedValue(T),

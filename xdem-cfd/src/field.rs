@@ -12,7 +12,7 @@ pub type VolScalarField = VolField<Real>;
 pub type VolVectorField = VolField<Vec3>;
 
 /// The boundary part of a field on one patch.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct PatchField<T> {
     /// Condition imposed on the patch.
     pub condition: BoundaryCondition<T>,
@@ -22,7 +22,7 @@ pub struct PatchField<T> {
 
 /// A cell-centred field: one value per cell plus boundary values per patch face, and the
 /// values of the two previous time levels for the time derivative.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct VolField<T> {
     /// Field name (used in error messages and output).
     pub name: String,

@@ -9,7 +9,7 @@ use crate::value::FieldValue;
 use xdem_core::{Mat3, Real, Vec3};
 
 /// Gradient schemes (`gradSchemes`).
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize, serde::Deserialize)]
 pub enum GradScheme {
     /// Gauss theorem with linear face interpolation (`Gauss linear`).
     #[default]

@@ -15,7 +15,7 @@ use crate::value::FieldValue;
 use xdem_core::Real;
 
 /// Time schemes (`ddtSchemes`).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
 pub enum DdtScheme {
     /// No time derivative (steady SIMPLE iterations).
     Steady,
@@ -27,7 +27,7 @@ pub enum DdtScheme {
 }
 
 /// Face interpolation of the convected value (`divSchemes`).
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize, serde::Deserialize)]
 pub enum ConvectionScheme {
     /// First-order upwind.
     Upwind,
@@ -44,7 +44,7 @@ pub enum ConvectionScheme {
 }
 
 /// A convection scheme with OpenFOAM's `bounded` option.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize, serde::Deserialize)]
 pub struct DivScheme {
     /// Face interpolation.
     pub interpolation: ConvectionScheme,

@@ -19,7 +19,7 @@ use crate::error::{CfdError, CfdResult};
 use xdem_core::Real;
 
 /// Preconditioners of the Krylov solvers.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
 pub enum Preconditioner {
     /// Diagonal scaling.
     Jacobi,
@@ -33,7 +33,7 @@ pub enum Preconditioner {
 }
 
 /// Which linear solver to use for an equation.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
 pub enum SolverKind {
     /// Sparse LU (faer), symbolic factorisation reused.
     Direct,
@@ -45,7 +45,7 @@ pub enum SolverKind {
 }
 
 /// Per-equation solver controls, as in OpenFOAM's `fvSolution`.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct LinearSolverParams {
     /// Solver.
     pub kind: SolverKind,

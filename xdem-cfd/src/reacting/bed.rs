@@ -11,7 +11,7 @@ use xdem_core::{CoreError, Location, Real};
 /// Each step the pair is integrated by backward Euler: the gas enthalpy equation gets the
 /// solid's response implicitly, `q = h_eff (T_s⁰ − T_f)` with `h_eff = h_v C_s/(C_s + h_v Δt)`
 /// (Δt absorbed into C_s/Δt), and afterwards `T_s = (C_s T_s⁰/Δt + h_v T_f)/(C_s/Δt + h_v)`.
-#[derive(Debug, Clone, PartialEq, Default)]
+#[derive(Debug, Clone, PartialEq, Default, serde::Serialize, serde::Deserialize)]
 pub struct StaticBedHeat {
     /// Volumetric heat-transfer coefficient h a_v per cell (W/(m³·K)).
     pub heat_transfer: Vec<Real>,

@@ -23,4 +23,5 @@ pub use ledger::{Balance, ConservationReport, EnergyBalance};
 pub use params::{GasBoundary, InitialGas, PorousReactingParams, TimeStepControl};
 pub use resistance::{ErgunResistance, PorousResistance};
 pub use solver::PorousReactingSolver;
+pub use solver::checkpoint::{GAS_SECTION, GAS_SECTION_VERSION};
 pub use turbulence::{KEpsilonParams, TurbulenceModel};

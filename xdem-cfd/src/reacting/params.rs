@@ -6,7 +6,7 @@ use crate::linear::{LinearSolverParams, Preconditioner, SolverKind};
 use xdem_core::{Real, Vec3};
 
 /// How the solver chooses its time step inside one [`crate::fluid::FluidSolver::advance`].
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub enum TimeStepControl {
     /// One step of the requested Δt.
     Fixed,
@@ -20,7 +20,7 @@ pub enum TimeStepControl {
 }
 
 /// PIMPLE controls of the compressible porous solver (OpenFOAM `fvSolution`/`fvSchemes`).
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct PorousReactingParams {
     /// Convection scheme of momentum.
     pub momentum_convection: DivScheme,
@@ -128,7 +128,7 @@ impl Default for PorousReactingParams {
 }
 
 /// The uniform initial gas state.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct InitialGas {
     /// Pressure (Pa).
     pub pressure: Real,
@@ -143,7 +143,7 @@ pub struct InitialGas {
 /// A boundary condition of the reactor, per patch, setting all gas fields at once.
 ///
 /// `cyclic`, `empty` and `symmetry` patches need no entry (they get their own conditions).
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub enum GasBoundary {
     /// Fixed interstitial velocity with temperature and composition (the paper's tuyere: air at
     /// 1200 K, Y_O2 = 0.21, Y_N2 = 0.79, 20 m/s). Pressure zero-gradient. The inflow mass flux

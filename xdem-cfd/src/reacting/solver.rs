@@ -1,5 +1,7 @@
 //! The compressible porous reacting PIMPLE solver (paper Eqs 16–21).
 
+pub mod checkpoint;
+
 use super::bed::StaticBedHeat;
 use super::ledger::{Balance, ConservationReport, EnergyBalance};
 use super::params::{GasBoundary, InitialGas, PorousReactingParams, TimeStepControl};
@@ -109,7 +111,7 @@ pub struct PorousReactingSolver<R: PorousResistance = ErgunResistance> {
 }
 
 /// The k–ε state: fields, eddy viscosity per cell and on wall faces.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 struct TurbulenceFields {
     k: VolScalarField,
     epsilon: VolScalarField,

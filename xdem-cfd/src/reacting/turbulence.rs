@@ -15,7 +15,7 @@
 use xdem_core::Real;
 
 /// Constants and inlet values of the standard k–ε model.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct KEpsilonParams {
     /// C_μ (–).
     pub c_mu: Real,
@@ -122,7 +122,7 @@ impl KEpsilonParams {
 }
 
 /// Which turbulence model the gas uses.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize, serde::Deserialize)]
 pub enum TurbulenceModel {
     /// No model: μ_eff = μ.
     #[default]
