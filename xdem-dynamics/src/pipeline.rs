@@ -495,13 +495,6 @@ impl DemPipeline {
                 wall_blocks.push(h);
             }
         }
-        let reaction = &self.reaction;
-        let own = &self.own;
-        let j_start = &contacts.j_start;
-        let wall_pairs = &contacts.wall_pairs;
-        let wall_start = &contacts.wall_start;
-        let gravity = params.gravity;
-        let half = 0.5 * dt;
         let ParticleSet {
             velocity,
             angular_velocity,
@@ -518,7 +511,27 @@ impl DemPipeline {
             radius,
             ..
         } = particles;
-        let (position, radius): (&[Vec3], &[Real]) = (position, radius);
+        let inputs = GatherInputs {
+            model,
+            materials,
+            walls,
+            reaction: &self.reaction,
+            own: &self.own,
+            j_start: &contacts.j_start,
+            wall_pairs: &contacts.wall_pairs,
+            wall_start: &contacts.wall_start,
+            gravity: params.gravity,
+            dt,
+            kick,
+            flags,
+            mass,
+            inertia,
+            external_force,
+            external_torque,
+            material,
+            position,
+            radius,
+        };
         let bad = velocity
             .par_chunks_mut(PARTICLE_CHUNK)
             .zip(angular_velocity.par_chunks_mut(PARTICLE_CHUNK))
@@ -528,78 +541,12 @@ impl DemPipeline {
             .zip(wall_sums.par_iter_mut())
             .enumerate()
             .filter_map(|(b, (((((v, w), f), t), wall_history), wall_sum))| {
-                let first = b * PARTICLE_CHUNK;
-                let wall_offset = wall_start[first] as usize;
-                let mut dissipated = 0.0;
-                let mut bad = None;
-                // The block's share of each column, cut to the block length, so that indexing
-                // by `m < len` needs no bounds checks.
-                let len = v.len();
-                let block = |range: std::ops::Range<usize>| range.start + first..range.end + first;
-                let (flags_b, mass_b, inertia_b) = (
-                    &flags[block(0..len)],
-                    &mass[block(0..len)],
-                    &inertia[block(0..len)],
+                let (dissipated, bad) = gather_block_dispatch(
+                    &inputs,
+                    b * PARTICLE_CHUNK,
+                    BlockColumns { v, w, f, t },
+                    wall_history,
                 );
-                let (external_force_b, external_torque_b, own_b) = (
-                    &external_force[block(0..len)],
-                    &external_torque[block(0..len)],
-                    &own[block(0..len)],
-                );
-                let j_start_b = &j_start[block(0..len + 1)];
-                for m in 0..len {
-                    let k = first + m;
-                    if !flags_b[m].is_active() {
-                        continue;
-                    }
-                    let mut fk = external_force_b[m] + gravity * mass_b[m] + own_b[m].force;
-                    let mut tk = external_torque_b[m] + own_b[m].torque;
-                    // Stored by pass 1 in this particle's own slots, in ascending pair order
-                    // and already in its frame.
-                    for o in &reaction[j_start_b[m] as usize..j_start_b[m + 1] as usize] {
-                        fk += o.force;
-                        tk += o.torque;
-                    }
-                    // Held in registers: storing v and w and reading them back for the
-                    // probe below would stall on store forwarding.
-                    let (mut vk, mut wk) = (v[m], w[m]);
-                    for slot in wall_start[k] as usize..wall_start[k + 1] as usize {
-                        let e = &wall_pairs[slot];
-                        let h = &mut wall_history[slot - wall_offset];
-                        let wall = &walls[e.wall as usize];
-                        match wall_contact_geometry(
-                            &position[k],
-                            &vk,
-                            &wk,
-                            radius[k],
-                            mass[k],
-                            inertia[k],
-                            wall,
-                        ) {
-                            Some(g) => {
-                                let pair = materials.pair(material[k], wall.material);
-                                let c = model.contact(pair, &g, h, dt);
-                                fk += c.force;
-                                tk += c.torque_i;
-                                dissipated += c.dissipation;
-                            }
-                            None => *h = M::History::default(),
-                        }
-                    }
-                    f[m] = fk;
-                    t[m] = tk;
-                    if kick && flags_b[m].is_moving() {
-                        vk += fk * (half / mass_b[m]);
-                        wk += tk * (half / inertia_b[m]);
-                        v[m] = vk;
-                        w[m] = wk;
-                    }
-                    // NaN and infinities propagate through the sum.
-                    let probe = vk.sum() + wk.sum() + fk.sum();
-                    if !probe.is_finite() && bad.is_none() {
-                        bad = Some(k);
-                    }
-                }
                 *wall_sum = dissipated;
                 bad
             })
@@ -1561,6 +1508,173 @@ fn pair_block_avx2<M: ContactModel>(
     pair_block(
         model, p, materials, images, pairs, j_slot, first, offset, history, reaction, own, dt,
     )
+}
+
+/// What pass 2 reads: the contact law, the reactions of pass 1 and the particle columns.
+struct GatherInputs<'a, M: ContactModel> {
+    model: &'a M,
+    materials: &'a MaterialTable,
+    walls: &'a [Wall],
+    reaction: &'a [Reaction],
+    own: &'a [Reaction],
+    j_start: &'a [u32],
+    wall_pairs: &'a [WallEntry],
+    wall_start: &'a [u32],
+    gravity: Vec3,
+    dt: Real,
+    kick: bool,
+    flags: &'a [crate::particles::ParticleFlags],
+    mass: &'a [Real],
+    inertia: &'a [Real],
+    external_force: &'a [Vec3],
+    external_torque: &'a [Vec3],
+    material: &'a [u32],
+    position: &'a [Vec3],
+    radius: &'a [Real],
+}
+
+/// The columns pass 2 writes for one block of particles.
+struct BlockColumns<'a> {
+    v: &'a mut [Vec3],
+    w: &'a mut [Vec3],
+    f: &'a mut [Vec3],
+    t: &'a mut [Vec3],
+}
+
+/// [`gather_block`] compiled for the processor it runs on (see [`pair_block_dispatch`]).
+#[inline(never)]
+fn gather_block_dispatch<M: ContactModel>(
+    inputs: &GatherInputs<'_, M>,
+    first: usize,
+    out: BlockColumns<'_>,
+    wall_history: &mut [M::History],
+) -> (Real, Option<usize>) {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx2") && !baseline_only() {
+        // SAFETY: the processor supports AVX2 (checked just above).
+        return unsafe { gather_block_avx2(inputs, first, out, wall_history) };
+    }
+    gather_block(inputs, first, out, wall_history)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn gather_block_avx2<M: ContactModel>(
+    inputs: &GatherInputs<'_, M>,
+    first: usize,
+    out: BlockColumns<'_>,
+    wall_history: &mut [M::History],
+) -> (Real, Option<usize>) {
+    gather_block(inputs, first, out, wall_history)
+}
+
+/// Pass 2 for the particles `first..first + out.v.len()`: sums each particle's own total, its
+/// reactions from pass 1, its wall contacts, gravity and external forces; applies the second
+/// half kick. Returns the block's wall dissipation and the first particle whose state is not
+/// finite.
+#[inline(always)]
+fn gather_block<M: ContactModel>(
+    inputs: &GatherInputs<'_, M>,
+    first: usize,
+    out: BlockColumns<'_>,
+    wall_history: &mut [M::History],
+) -> (Real, Option<usize>) {
+    let GatherInputs {
+        model,
+        materials,
+        walls,
+        reaction,
+        own,
+        j_start,
+        wall_pairs,
+        wall_start,
+        gravity,
+        dt,
+        kick,
+        flags,
+        mass,
+        inertia,
+        external_force,
+        external_torque,
+        material,
+        position,
+        radius,
+    } = inputs;
+    let (gravity, dt, half) = (*gravity, *dt, 0.5 * *dt);
+    let BlockColumns { v, w, f, t } = out;
+    let wall_offset = wall_start[first] as usize;
+    let mut dissipated = 0.0;
+    let mut bad = None;
+    // The block's share of each column, cut to the block length, so that indexing by
+    // `m < len` needs no bounds checks.
+    let len = v.len();
+    let (w, f, t) = (&mut w[..len], &mut f[..len], &mut t[..len]);
+    let block = first..first + len;
+    let (flags_b, mass_b, inertia_b) = (
+        &flags[block.clone()],
+        &mass[block.clone()],
+        &inertia[block.clone()],
+    );
+    let (external_force_b, external_torque_b, own_b) = (
+        &external_force[block.clone()],
+        &external_torque[block.clone()],
+        &own[block],
+    );
+    let j_start_b = &j_start[first..first + len + 1];
+    for m in 0..len {
+        let k = first + m;
+        if !flags_b[m].is_active() {
+            continue;
+        }
+        let mut fk = external_force_b[m] + gravity * mass_b[m] + own_b[m].force;
+        let mut tk = external_torque_b[m] + own_b[m].torque;
+        // Stored by pass 1 in this particle's own slots, in ascending pair order and already
+        // in its frame.
+        for o in &reaction[j_start_b[m] as usize..j_start_b[m + 1] as usize] {
+            fk += o.force;
+            tk += o.torque;
+        }
+        // Held in registers: storing v and w and reading them back for the probe below would
+        // stall on store forwarding.
+        let (mut vk, mut wk) = (v[m], w[m]);
+        for slot in wall_start[k] as usize..wall_start[k + 1] as usize {
+            let e = &wall_pairs[slot];
+            let h = &mut wall_history[slot - wall_offset];
+            let wall = &walls[e.wall as usize];
+            match wall_contact_geometry(
+                &position[k],
+                &vk,
+                &wk,
+                radius[k],
+                mass_b[m],
+                inertia_b[m],
+                wall,
+            ) {
+                Some(g) => {
+                    let pair = materials.pair(material[k], wall.material);
+                    let c = model.contact(pair, &g, h, dt);
+                    fk += c.force;
+                    tk += c.torque_i;
+                    dissipated += c.dissipation;
+                }
+                None => *h = M::History::default(),
+            }
+        }
+        f[m] = fk;
+        t[m] = tk;
+        if *kick && flags_b[m].is_moving() {
+            vk += fk * (half / mass_b[m]);
+            wk += tk * (half / inertia_b[m]);
+            v[m] = vk;
+            w[m] = wk;
+        }
+        // NaN and infinities propagate through the sum.
+        let probe = vk.sum() + wk.sum() + fk.sum();
+        if !probe.is_finite() && bad.is_none() {
+            bad = Some(k);
+        }
+    }
+    (dissipated, bad)
 }
 
 /// The reaction buffer of pass 1, ordered by second body (`ContactSet::j_pairs` order), written
