@@ -77,6 +77,9 @@ pub enum CouplingError {
     /// The gas solver failed.
     #[error("gas solver: {0}")]
     Fluid(#[from] xdem_cfd::CfdError),
+    /// A checkpoint section could not be read.
+    #[error("checkpoint: {0}")]
+    Checkpoint(String),
     /// A root could not be bracketed (the residual never changed sign).
     #[error("could not bracket the root for {quantity}: residual keeps its sign up to {upper}")]
     NoBracket {

@@ -23,7 +23,7 @@ use xdem_cfd::mesh::Mesh;
 use xdem_core::{Mat3, Real, Species, Vec3};
 
 /// How gas values are evaluated at a particle.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
 pub enum InterpolationMethod {
     /// The value of the particle's cell.
     #[default]

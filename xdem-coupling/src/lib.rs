@@ -32,7 +32,8 @@
 //!   [`xdem_cfd::fluid::Exchange`] (implicit β and explicit part, equal and opposite);
 //! - [`world`]: [`CoupledWorld`], one gas step with N DEM sub-steps and the conversion step,
 //!   decoupled modes in [`CouplingParams`]; [`ledger`]: the per-step conservation ledger;
-//! - [`prescribed_gas`]: a gas with given fields (one-way coupling, tests).
+//! - [`prescribed_gas`]: a gas with given fields (one-way coupling, tests);
+//! - [`checkpoint`]: the coupled world's own checkpoint section.
 //!
 //! All quantities are SI.
 //!
@@ -75,6 +76,7 @@
 //! ```
 #![warn(missing_docs)]
 
+pub mod checkpoint;
 pub mod contact_heat;
 pub mod drag;
 pub mod error;

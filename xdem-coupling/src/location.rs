@@ -25,7 +25,7 @@ use xdem_cfd::mesh::{Mesh, PatchKind};
 use xdem_core::{Mat3, Real, Vec3, validate};
 
 /// Settings of the [`CellLocator`].
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct LocatorParams {
     /// Target number of cells per bucket of the search grid (> 0). Default 2.
     pub cells_per_bucket: Real,
@@ -47,7 +47,7 @@ impl Default for LocatorParams {
 }
 
 /// Where a point was found.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Located {
     /// Cell index.
     pub cell: usize,

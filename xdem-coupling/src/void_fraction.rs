@@ -30,7 +30,7 @@ use xdem_cfd::mesh::Mesh;
 use xdem_core::{Real, Vec3, validate};
 
 /// How the particles' volume is assigned to cells.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub enum VoidFractionMethod {
     /// The whole particle in the cell of its centre.
     Centre,
@@ -75,7 +75,7 @@ impl VoidFractionMethod {
 }
 
 /// Settings of the void-fraction computation. All SI.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct VoidFractionParams {
     /// The method. Default [`VoidFractionMethod::divided`].
     pub method: VoidFractionMethod,
@@ -162,7 +162,7 @@ impl SpherePoints {
 }
 
 /// ε_f per cell and how each particle was split over cells.
-#[derive(Debug, Clone, Default, PartialEq)]
+#[derive(Debug, Clone, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct VoidFractionField {
     /// ε_f per cell after smoothing and clamping.
     pub gas_volume_fraction: Vec<Real>,

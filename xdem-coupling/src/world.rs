@@ -62,7 +62,7 @@ use xdem_dynamics::{ContactModel, DemWorld};
 
 /// The fixed gas the particles see when the gas is off, or the composition used when the gas
 /// solver carries no species.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Ambient {
     /// Temperature, K. Default 293.15 K.
     pub temperature: Real,
@@ -87,7 +87,7 @@ impl Default for Ambient {
 }
 
 /// Parameters of the coupled step. All SI.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct CouplingParams {
     /// Coupling (gas) time step Δt_CFD, s; a whole multiple of the DEM step. Default 1e-3 s.
     pub fluid_dt: Real,
@@ -172,7 +172,7 @@ pub struct CouplingReport {
 }
 
 /// A neighbour pair of the fixed (static-bed) contact list, by persistent ids.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct FixedPair {
     /// First particle id.
     pub first: u64,
@@ -323,6 +323,16 @@ where
     /// Where each DEM particle is (DEM order).
     pub fn locations(&self) -> &[Located] {
         &self.located
+    }
+
+    /// Puts back saved locations and void fraction (checkpoint restart).
+    pub(crate) fn restore_coupling_state(
+        &mut self,
+        located: Vec<Located>,
+        void_fraction: VoidFractionField,
+    ) {
+        self.located = located;
+        self.void_fraction = void_fraction;
     }
 
     /// The species map between conversion and gas (None: the gas has no species).

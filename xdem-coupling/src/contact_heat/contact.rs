@@ -22,7 +22,7 @@ use crate::CouplingError;
 use xdem_core::{Real, validate};
 
 /// How the contact radius a follows from the overlap.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
 pub enum ContactRadiusModel {
     /// Radius of the circle where the two sphere surfaces intersect (law of cosines).
     #[default]

@@ -27,7 +27,7 @@ use std::f64::consts::PI;
 use xdem_core::{Real, validate};
 
 /// Parameters of the gas lens.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct FluidLens {
     /// Lens thickness as a fraction c of the larger radius (MFiX `FLPC`), default 0.2.
     pub thickness_ratio: Real,

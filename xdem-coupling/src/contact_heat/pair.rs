@@ -13,7 +13,7 @@ use crate::CouplingError;
 use xdem_core::{Real, validate};
 
 /// Which inter-particle mechanisms to evaluate, and how.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct PairHeatParams {
     /// Contact radius from the overlap (default [`ContactRadiusModel::Geometric`]).
     pub contact_radius: ContactRadiusModel,
