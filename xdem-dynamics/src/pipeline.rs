@@ -138,7 +138,7 @@ pub struct NeighbourState {
 /// Pair slots per parallel task.
 const PAIR_CHUNK: usize = 1024;
 /// Particles per parallel task.
-const PARTICLE_CHUNK: usize = 512;
+const PARTICLE_CHUNK: usize = 256;
 
 /// Scratch memory and bookkeeping for the DEM step; see the module documentation.
 #[derive(Debug, Clone, Default)]
@@ -1156,9 +1156,12 @@ fn check_pair_indices(pairs: &[PairEntry], n: usize) -> Result<(), DemError> {
     let out_of_range = |e: &PairEntry| e.i as usize >= n || e.j as usize >= n;
     // Checked without branches; the offender is looked up only if there is one.
     let n32 = u32::try_from(n).unwrap_or(u32::MAX);
-    let all_in_range = pairs
-        .iter()
-        .fold(true, |ok, e| ok & (e.i < n32) & (e.j < n32));
+    // In parallel: a serial pass here would cap the two-thread speed-up (Amdahl).
+    let all_in_range = pairs.par_chunks(PAIR_CHUNK).all(|chunk| {
+        chunk
+            .iter()
+            .fold(true, |ok, e| ok & (e.i < n32) & (e.j < n32))
+    });
     if !all_in_range && let Some(e) = pairs.iter().find(|e| out_of_range(e)) {
         return Err(CoreError::invalid(
             "neighbour pair index",
