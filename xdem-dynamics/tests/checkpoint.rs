@@ -261,7 +261,7 @@ fn blow_up_names_the_particle_and_the_saved_state_loads() {
     let dir = std::env::temp_dir().join(format!("xdem-blowup-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let path = dir.join("dem.xdem");
-    let mut run = RunProgress::new(0.0, 5.0 * w.params.dt).unwrap();
+    let mut run = RunProgress::default();
     let mut saved = None;
     let failure = loop {
         let time = w.clock.time();
@@ -273,12 +273,12 @@ fn blow_up_names_the_particle_and_the_saved_state_loads() {
             };
         }
         run.advance(w.clock.time());
-        if run.checkpoint_due() {
+        if run.step % 5 == 0 {
             let mut c = Checkpoint::new();
+            run.checkpoints_written += 1;
             run.save(&mut c).unwrap();
             w.save_checkpoint(&mut c).unwrap();
             c.write_atomic(&path).unwrap();
-            run.checkpoint_written();
             saved = Some((path.clone(), w.clock.time()));
         }
         assert!(run.step < 100_000, "the run should blow up");
