@@ -1,0 +1,92 @@
+//! Time integration of the particles: the first half kick and drift of velocity Verlet and the
+//! exact exponential map for the orientation quaternions.
+
+use super::*;
+
+/// Exact exponential map of a rotation by `omega · dt` applied to `q` (the orientation update
+/// of a rigid body with world-frame angular velocity ω, valid for any shape).
+#[inline]
+fn rotate_orientation(q: &UnitQuat, omega: &Vec3, dt: Real) -> UnitQuat {
+    let theta2 = omega.norm_squared() * dt * dt;
+    if theta2 == 0.0 {
+        return *q;
+    }
+    // cos(θ/2) and sin(θ/2)/θ; Taylor series below θ = 0.01 (error < 1e-17).
+    let (c, s_over_theta) = if theta2 < 1e-4 {
+        (
+            1.0 - theta2 * (1.0 / 8.0) + theta2 * theta2 * (1.0 / 384.0),
+            0.5 - theta2 * (1.0 / 48.0) + theta2 * theta2 * (1.0 / 3840.0),
+        )
+    } else {
+        let theta = theta2.sqrt();
+        ((0.5 * theta).cos(), (0.5 * theta).sin() / theta)
+    };
+    let v = omega * (dt * s_over_theta);
+    // Hamilton product (c, v) ⊗ (w, u), written out: (c w − v·u, c u + w v + v × u).
+    let (w, u) = (q.w, q.imag());
+    let scalar = c * w - v.dot(&u);
+    let vector = u * c + v * w + v.cross(&u);
+    let increment = nalgebra::Quaternion::from_parts(scalar, vector);
+    UnitQuat::new_unchecked(increment)
+}
+
+/// First half kick and drift of every moving particle; returns the largest squared
+/// displacement since the last rebuild.
+#[inline(never)]
+pub(super) fn kick_drift(
+    particles: &mut ParticleSet,
+    reference: &[Vec3],
+    dt: Real,
+    orient: bool,
+) -> Real {
+    let half = 0.5 * dt;
+    let ParticleSet {
+        position,
+        velocity,
+        orientation,
+        angular_velocity,
+        force,
+        torque,
+        mass,
+        inertia,
+        flags,
+        ..
+    } = particles;
+    position
+        .par_chunks_mut(PARTICLE_CHUNK)
+        .zip(velocity.par_chunks_mut(PARTICLE_CHUNK))
+        .zip(orientation.par_chunks_mut(PARTICLE_CHUNK))
+        .zip(angular_velocity.par_chunks_mut(PARTICLE_CHUNK))
+        .enumerate()
+        .map(|(chunk, (((x, v), q), w))| {
+            let base = chunk * PARTICLE_CHUNK;
+            let block = base..base + x.len();
+            // Cut to the block so that indexing by `m` needs no bounds checks.
+            let (v, q, w) = (&mut v[..x.len()], &mut q[..x.len()], &mut w[..x.len()]);
+            let (flags, force, torque) = (
+                &flags[block.clone()],
+                &force[block.clone()],
+                &torque[block.clone()],
+            );
+            let (mass, inertia, reference) = (
+                &mass[block.clone()],
+                &inertia[block.clone()],
+                &reference[block],
+            );
+            let mut max_disp2: Real = 0.0;
+            for m in 0..x.len() {
+                if !flags[m].is_moving() {
+                    continue;
+                }
+                v[m] += force[m] * (half / mass[m]);
+                w[m] += torque[m] * (half / inertia[m]);
+                x[m] += v[m] * dt;
+                if orient {
+                    q[m] = rotate_orientation(&q[m], &w[m], dt);
+                }
+                max_disp2 = max_disp2.max((x[m] - reference[m]).norm_squared());
+            }
+            max_disp2
+        })
+        .reduce(|| 0.0, Real::max)
+}

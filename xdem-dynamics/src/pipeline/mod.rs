@@ -1,0 +1,474 @@
+//! [`DemPipeline`]: one DEM time step (paper Eqs 13–15) over state held in sets.
+//!
+//! Each step is velocity Verlet:
+//! 1. half kick and drift: v ← v + ½dt F/m, ω ← ω + ½dt T/I, x ← x + dt v, q ← exp(½dt ω) q;
+//! 2. walls move by their prescribed velocity;
+//! 3. if some particle or wall moved more than half the skin since the last rebuild, the
+//!    neighbour list is rebuilt (particles are wrapped through periodic/cyclic boundaries,
+//!    re-sorted by grid cell, and histories carried over by particle id);
+//! 4. contact forces, in two parallel passes over fixed blocks of particles: first each
+//!    particle evaluates the pairs it is the first body of (contiguous in the list; distances
+//!    in batches of 16 pairs ahead of the laws), keeps its own share and writes the reaction on
+//!    the other body into that body's slot of a buffer ordered by second body; then each
+//!    particle adds its contiguous run of reactions, in ascending pair order, and its wall
+//!    contacts. Every sum has a fixed order, so one and two threads
+//!    give the same bits;
+//! 5. second half kick (fused with the second pass).
+//!
+//! The pipeline owns only scratch (buffers, reference positions); it can be dropped and rebuilt
+//! at any time, at the price of one neighbour-list rebuild.
+//!
+//! Files: this one holds the parameters, the step and the queries (contacts, energy);
+//! `integrate.rs` the kick–drift and orientation update (1), `neighbours.rs` the rebuild (3),
+//! `forces.rs` the two force passes (4–5).
+
+use crate::boundary::Boundaries;
+use crate::boundary::{IDENTITY_IMAGE, ImageTable};
+use crate::contact::{ContactGeometry, ContactHistory, ContactModel};
+use crate::contacts::{
+    ContactSet, KeyedHistory, PairEntry, ParticleContact, WallContact, WallEntry,
+};
+use crate::energy::EnergyReport;
+use crate::error::DemError;
+use crate::materials::MaterialTable;
+use crate::particles::ParticleSet;
+use crate::timestep::{TimeStepLimits, TimeStepReport, check_time_step};
+use crate::walls::Wall;
+use rayon::prelude::*;
+use std::time::Instant;
+use xdem_core::{CoreError, Location, Real, UnitQuat, Vec3, constants, nalgebra, validate};
+
+mod forces;
+mod integrate;
+mod neighbours;
+
+use forces::{pair_geometry, wall_geometry};
+use integrate::kick_drift;
+
+/// Parameters of the DEM step. All SI.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct DemParams {
+    /// Time step, s. Default 1e-5 s.
+    pub dt: Real,
+    /// Gravitational acceleration, m/s². Default (0, 0, −9.80665).
+    pub gravity: Vec3,
+    /// Verlet skin: pairs closer than this (surface to surface) are listed, m. The list is
+    /// rebuilt when something moved more than half of it. Default 1e-3 m.
+    pub skin: Real,
+    /// Periodic and cyclic boundaries. Default none.
+    pub boundaries: Boundaries,
+    /// Time-step safety check applied at the first step and whenever the particle count or
+    /// `dt` changes.
+    pub time_step_limits: TimeStepLimits,
+    /// Integrate the orientation quaternions. Default true. Spheres' orientation does not enter
+    /// their dynamics, so a pure-sphere run that never reads it may switch this off (LAMMPS
+    /// `fix nve/sphere` and LIGGGHTS do not track it either); keep it on for anything that
+    /// reads orientations.
+    pub integrate_orientation: bool,
+}
+
+impl Default for DemParams {
+    fn default() -> Self {
+        Self {
+            dt: 1e-5,
+            gravity: Vec3::new(0.0, 0.0, -constants::STANDARD_GRAVITY),
+            skin: 1e-3,
+            boundaries: Boundaries::default(),
+            time_step_limits: TimeStepLimits::default(),
+            integrate_orientation: true,
+        }
+    }
+}
+
+impl DemParams {
+    /// Checks dt > 0, skin > 0, finite gravity and the boundaries.
+    ///
+    /// # Errors
+    /// [`DemError::Core`] or [`DemError::InvalidBoundary`] naming the parameter.
+    pub fn validate(&self) -> Result<(), DemError> {
+        validate::positive("dt", self.dt)?;
+        validate::positive("skin", self.skin)?;
+        validate::finite_vec_at(
+            "gravity",
+            &self.gravity,
+            Location::Other("DemParams".into()),
+        )?;
+        self.boundaries.validate()
+    }
+}
+
+/// Action of one contact on its second body for one step, in the frame of the first body.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+struct Reaction {
+    force: Vec3,
+    torque: Vec3,
+}
+
+/// What one step did.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StepReport {
+    /// Whether the neighbour list was rebuilt in this step.
+    pub rebuilt: bool,
+    /// Energy dissipated by contacts in this step, J.
+    pub dissipation: Real,
+}
+
+/// Counters of a pipeline's work.
+#[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize, serde::Deserialize)]
+pub struct PipelineStats {
+    /// Steps taken.
+    pub steps: u64,
+    /// Neighbour-list rebuilds.
+    pub rebuilds: u64,
+    /// Energy dissipated by contacts since the pipeline was created, J.
+    pub dissipated_energy: Real,
+    /// Wall-clock time in the first half kick and drift, s.
+    pub drift_seconds: Real,
+    /// Wall-clock time in neighbour-list rebuilds (wrap, re-sort, search, history carry), s.
+    pub neighbour_seconds: Real,
+    /// Wall-clock time evaluating contact laws, s.
+    pub contact_seconds: Real,
+    /// Wall-clock time summing forces per particle and the second half kick, s.
+    pub gather_seconds: Real,
+}
+
+/// The part of a [`DemPipeline`] that is state rather than scratch (see
+/// [`DemPipeline::neighbour_state`]).
+#[derive(Debug, Clone, PartialEq, Default, serde::Serialize, serde::Deserialize)]
+pub struct NeighbourState {
+    /// Whether a neighbour list had been built and the force columns are current.
+    pub built: bool,
+    /// Particle positions at the last rebuild, m.
+    pub reference_positions: Vec<Vec3>,
+    /// Wall origins at the last rebuild, m.
+    pub reference_wall_origins: Vec<Vec3>,
+    /// Work counters, including the cumulative dissipated energy.
+    pub stats: PipelineStats,
+}
+
+/// Pair slots per parallel task.
+const PAIR_CHUNK: usize = 1024;
+/// Particles per parallel task.
+const PARTICLE_CHUNK: usize = 256;
+
+/// Scratch memory and bookkeeping for the DEM step; see the module documentation.
+#[derive(Debug, Clone, Default)]
+pub struct DemPipeline {
+    images: Option<ImageTable>,
+    reaction: Vec<Reaction>,
+    own: Vec<Reaction>,
+    reference_positions: Vec<Vec3>,
+    reference_wall_origins: Vec<Vec3>,
+    /// (particle count, layout version) the contact set was built for.
+    built_for: Option<(usize, u64)>,
+    forces_valid: bool,
+    checked_for: Option<(usize, u64)>,
+    time_step_report: Option<TimeStepReport>,
+    chunk_dissipation: Vec<Real>,
+    /// Trust the force columns at the first step (restart).
+    resume: bool,
+    /// Work counters.
+    pub stats: PipelineStats,
+}
+
+impl DemPipeline {
+    /// A fresh pipeline; the first step builds the neighbour list.
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// A fresh pipeline for a restarted run: the first step trusts the `force` and `torque`
+    /// columns of the particle set (saved with it) instead of re-evaluating the contacts, so
+    /// the run continues on the same bits as one that never stopped.
+    pub fn resuming() -> Self {
+        Self {
+            resume: true,
+            ..Self::default()
+        }
+    }
+
+    /// What this pipeline must carry across a restart so the run continues on the same bits:
+    /// the positions the Verlet list was built at (they decide when it is rebuilt next) and
+    /// the work counters (the cumulative dissipation of the energy report).
+    pub fn neighbour_state(&self) -> NeighbourState {
+        NeighbourState {
+            built: self.built_for.is_some() && self.forces_valid,
+            reference_positions: self.reference_positions.clone(),
+            reference_wall_origins: self.reference_wall_origins.clone(),
+            stats: self.stats,
+        }
+    }
+
+    /// A pipeline continuing from a saved [`NeighbourState`]: when the state says the list was
+    /// built, the next step reuses `contacts` as they are (which must be the set saved with it)
+    /// and the saved `force` and `torque` columns instead of rebuilding and re-evaluating.
+    ///
+    /// # Errors
+    /// [`DemError::InvalidBoundary`] if `boundaries` is inconsistent, or
+    /// [`CoreError::LengthMismatch`] if the saved reference positions do not match the set.
+    pub fn restored(
+        state: NeighbourState,
+        particles: &ParticleSet,
+        boundaries: &Boundaries,
+    ) -> Result<Self, DemError> {
+        let mut pipeline = Self {
+            stats: state.stats,
+            ..Self::default()
+        };
+        pipeline.images = Some(ImageTable::new(*boundaries)?);
+        if state.built {
+            if state.reference_positions.len() != particles.len() {
+                return Err(CoreError::LengthMismatch {
+                    name: "reference_positions".into(),
+                    expected: particles.len(),
+                    actual: state.reference_positions.len(),
+                }
+                .into());
+            }
+            pipeline.reference_positions = state.reference_positions;
+            pipeline.reference_wall_origins = state.reference_wall_origins;
+            pipeline.built_for = Some((particles.len(), particles.layout_version()));
+            pipeline.forces_valid = true;
+        }
+        Ok(pipeline)
+    }
+
+    /// The time-step report of the last check, if one ran.
+    pub fn time_step_report(&self) -> Option<TimeStepReport> {
+        self.time_step_report
+    }
+
+    /// Forgets the neighbour list so the next step rebuilds it (call after moving particles by
+    /// hand or changing walls or boundaries).
+    pub fn invalidate(&mut self) {
+        self.built_for = None;
+        self.forces_valid = false;
+    }
+
+    fn images(&mut self, boundaries: &Boundaries) -> Result<&ImageTable, DemError> {
+        let stale = self
+            .images
+            .as_ref()
+            .is_none_or(|t| t.boundaries() != boundaries);
+        if stale {
+            self.images = Some(ImageTable::new(*boundaries)?);
+            self.built_for = None;
+        }
+        Ok(self.images.as_ref().expect("image table just built"))
+    }
+
+    /// Advances the particles and walls by one step of `params.dt`.
+    ///
+    /// # Errors
+    /// [`DemError::UnsafeTimeStep`] (first step, or after the particle count or `dt` changed),
+    /// [`DemError::UnknownMaterial`], [`DemError::InvalidBoundary`], or
+    /// [`DemError::Core`] with [`CoreError::NonFinite`] naming the particle whose state became
+    /// non-finite.
+    pub fn step<M: ContactModel>(
+        &mut self,
+        model: &M,
+        particles: &mut ParticleSet,
+        contacts: &mut ContactSet<M::History>,
+        walls: &mut [Wall],
+        materials: &MaterialTable,
+        params: &DemParams,
+    ) -> Result<StepReport, DemError> {
+        params.validate()?;
+        self.images(&params.boundaries)?;
+        if self.checked_for != Some((particles.len(), params.dt.to_bits())) {
+            self.time_step_report = Some(check_time_step(
+                params.dt,
+                particles,
+                materials,
+                &params.time_step_limits,
+            )?);
+            self.checked_for = Some((particles.len(), params.dt.to_bits()));
+        }
+        let layout = (particles.len(), particles.layout_version());
+        if self.built_for != Some(layout) || self.reference_wall_origins.len() != walls.len() {
+            self.forces_valid = false;
+        }
+        let mut rebuilt = false;
+        if !self.forces_valid {
+            self.rebuild(particles, contacts, walls, materials, params)?;
+            rebuilt = true;
+            // Forces at the start of the very first step; dt = 0 leaves the histories unchanged.
+            // A resumed run trusts the force and torque columns it was handed instead.
+            if !std::mem::take(&mut self.resume) {
+                self.compute_forces(
+                    model, particles, contacts, walls, materials, params, 0.0, false,
+                )?;
+            }
+            self.forces_valid = true;
+        }
+        let dt = params.dt;
+        let clock = Instant::now();
+        let max_disp2 = kick_drift(
+            particles,
+            &self.reference_positions,
+            dt,
+            params.integrate_orientation,
+        );
+        self.stats.drift_seconds += clock.elapsed().as_secs_f64();
+        let mut max_wall2: Real = 0.0;
+        for (w, origin) in walls.iter_mut().zip(&self.reference_wall_origins) {
+            w.advance(dt);
+            max_wall2 = max_wall2.max((w.origin() - origin).norm_squared());
+        }
+        let trigger = 0.25 * params.skin * params.skin;
+        if !(max_disp2 <= trigger && max_wall2 <= trigger) {
+            if !max_disp2.is_finite() {
+                return Err(self.non_finite(particles));
+            }
+            self.rebuild(particles, contacts, walls, materials, params)?;
+            rebuilt = true;
+        }
+        let dissipation = self.compute_forces(
+            model, particles, contacts, walls, materials, params, dt, true,
+        )?;
+        self.stats.steps += 1;
+        self.stats.dissipated_energy += dissipation;
+        Ok(StepReport {
+            rebuilt,
+            dissipation,
+        })
+    }
+
+    fn non_finite(&self, particles: &ParticleSet) -> DemError {
+        for k in 0..particles.len() {
+            for (quantity, v) in [
+                ("position", particles.position[k]),
+                ("velocity", particles.velocity[k]),
+                ("angular velocity", particles.angular_velocity[k]),
+            ] {
+                if let Some(&c) = v.iter().find(|c| !c.is_finite()) {
+                    return CoreError::NonFinite {
+                        quantity: quantity.into(),
+                        value: c,
+                        location: Location::Particle(particles.id[k]),
+                    }
+                    .into();
+                }
+            }
+        }
+        CoreError::NonFinite {
+            quantity: "displacement".into(),
+            value: Real::NAN,
+            location: Location::Other("particle set".into()),
+        }
+        .into()
+    }
+
+    /// The particle–particle contacts with positive overlap at the current positions (for
+    /// contact heat conduction and output). Valid after a step.
+    pub fn particle_contacts<H>(
+        &self,
+        particles: &ParticleSet,
+        contacts: &ContactSet<H>,
+    ) -> Vec<ParticleContact> {
+        let Some(images) = self.images.as_ref() else {
+            return Vec::new();
+        };
+        contacts
+            .pairs
+            .iter()
+            .filter_map(|e| {
+                let (i, j) = (e.i as usize, e.j as usize);
+                let d = images.apply_point(e.image, &particles.position[j]) - particles.position[i];
+                let dist = d.norm();
+                let overlap = particles.radius[i] + particles.radius[j] - dist;
+                (overlap > 0.0).then(|| {
+                    let r_eff = particles.radius[i] * particles.radius[j]
+                        / (particles.radius[i] + particles.radius[j]);
+                    ParticleContact {
+                        i,
+                        j,
+                        id_i: particles.id[i],
+                        id_j: particles.id[j],
+                        normal: d / dist,
+                        overlap,
+                        contact_radius: (r_eff * overlap).sqrt(),
+                        image: e.image,
+                    }
+                })
+            })
+            .collect()
+    }
+
+    /// The particle–wall contacts with positive overlap at the current positions.
+    pub fn wall_contacts<H>(
+        &self,
+        particles: &ParticleSet,
+        contacts: &ContactSet<H>,
+        walls: &[Wall],
+    ) -> Vec<WallContact> {
+        contacts
+            .wall_pairs
+            .iter()
+            .filter_map(|e| {
+                let k = e.particle as usize;
+                let (distance, normal) = walls
+                    .get(e.wall as usize)?
+                    .distance(&particles.position[k])?;
+                let overlap = particles.radius[k] - distance;
+                (overlap > 0.0).then(|| WallContact {
+                    particle: k,
+                    id: particles.id[k],
+                    wall: e.wall as usize,
+                    normal,
+                    overlap,
+                    contact_radius: (particles.radius[k] * overlap).sqrt(),
+                })
+            })
+            .collect()
+    }
+
+    /// Kinetic, rotational, gravitational and elastic energy now, and the dissipation so far.
+    ///
+    /// The potential energy is −Σ m g·x (zero at the origin); with periodicity along gravity
+    /// it jumps at wraps.
+    pub fn energy<M: ContactModel>(
+        &self,
+        model: &M,
+        particles: &ParticleSet,
+        contacts: &ContactSet<M::History>,
+        walls: &[Wall],
+        materials: &MaterialTable,
+        params: &DemParams,
+    ) -> EnergyReport {
+        let mut report = EnergyReport {
+            dissipated: self.stats.dissipated_energy,
+            ..EnergyReport::default()
+        };
+        for k in 0..particles.len() {
+            if !particles.flags[k].is_active() {
+                continue;
+            }
+            report.kinetic += 0.5 * particles.mass[k] * particles.velocity[k].norm_squared();
+            report.rotational +=
+                0.5 * particles.inertia[k] * particles.angular_velocity[k].norm_squared();
+            report.potential -= particles.mass[k] * params.gravity.dot(&particles.position[k]);
+        }
+        let Some(images) = self.images.as_ref() else {
+            return report;
+        };
+        for (e, h) in contacts.pairs.iter().zip(&contacts.history) {
+            if let Some(g) = pair_geometry(particles, images, e) {
+                let pair = materials.pair(
+                    particles.material[e.i as usize],
+                    particles.material[e.j as usize],
+                );
+                report.elastic += model.elastic_energy(pair, &g, h);
+            }
+        }
+        for (e, h) in contacts.wall_pairs.iter().zip(&contacts.wall_history) {
+            if let Some(wall) = walls.get(e.wall as usize)
+                && let Some(g) = wall_geometry(particles, wall, e.particle as usize)
+            {
+                let pair = materials.pair(particles.material[e.particle as usize], wall.material);
+                report.elastic += model.elastic_energy(pair, &g, h);
+            }
+        }
+        report
+    }
+}
