@@ -504,4 +504,26 @@ mod tests {
             CouplingError::ParticleOutsideMesh { particle: 9, .. }
         ));
     }
+
+    #[test]
+    fn across_a_rotational_cyclic_seam() {
+        // The paper's quarter cylinder: rotational cyclic side walls at φ = 0 and φ = π/2.
+        let sector = xdem_cfd::mesh::cylinder::CylinderSector::paper_geometry_1();
+        let mesh = sector.build().unwrap();
+        let locator = CellLocator::new(&mesh, LocatorParams::default()).unwrap();
+        let (r, z) = (0.15, 0.12);
+        let at = |phi: Real| Vec3::new(r * phi.cos(), r * phi.sin(), z);
+        let beyond = at(sector.angle + 0.02);
+        let found = locator.locate(&mesh, beyond).unwrap();
+        assert!(mesh.cell_contains(found.cell, found.point));
+        // Mapped onto the other side, at φ = 0.02 (same radius and height).
+        assert!((found.point - at(0.02)).norm() < 1e-12, "{:?}", found.point);
+        // The rotation takes the cell frame back to the particle's: R x_mapped = x.
+        assert!((found.rotation * found.point - beyond).norm() < 1e-12);
+        // The incremental walk from the cell next to the seam gets there too.
+        let near = locator.locate(&mesh, at(sector.angle - 0.01)).unwrap();
+        let walked = locator.update(&mesh, near.cell, beyond).unwrap();
+        assert_eq!(walked.cell, found.cell);
+        assert!((walked.rotation * walked.point - beyond).norm() < 1e-12);
+    }
 }

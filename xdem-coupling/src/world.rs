@@ -408,7 +408,6 @@ where
             .copied()
             .zip(self.located.iter().map(|l| l.rotation))
             .collect();
-        let surface_before = self.surface_temperatures_by_dem_order();
 
         // 2. DEM sub-steps with the drag re-evaluated each sub-step and averaged.
         let mut beta_sum: HashMap<u64, Real> = HashMap::with_capacity(n);
@@ -460,7 +459,10 @@ where
         let mut heat_to_gas_by_id: HashMap<u64, (Real, [Real; Species::COUNT])> = HashMap::new();
         if self.params.conversion && !self.conversion_states.is_empty() {
             let contact = if self.params.contact_heat {
-                self.contact_heat(&surface_before, &sample_of)?
+                // Surface temperatures at the start of the step, in the DEM's order after its
+                // sub-steps (it may have re-sorted).
+                let surface = self.surface_temperatures_by_dem_order();
+                self.contact_heat(&surface, &sample_of)?
             } else {
                 vec![0.0; n]
             };
