@@ -1,0 +1,453 @@
+//! The paper's first case (geometry 1, Fig. 3 and Fig. 6): a static bed of coke heated and
+//! burnt by hot air blown in through an inlet on the outer wall.
+//!
+//! - Quarter cylinder, 300 mm high, radius 225 mm, cyclic side walls
+//!   ([`CylinderSector::paper_geometry_1`]: 3,168 cells, the paper's 3,176), the inlet on the
+//!   outer wall one cell above the bottom; outlet (fixed pressure) at the top.
+//! - 300 coke spheres of 20 mm (Table 1), packed by pouring (random insertion) and settling
+//!   under gravity with the DEM, then held fixed (dynamics off, the paper's static mode).
+//! - Air at 1200 K, Y_O2 = 0.21, 20 m/s through the inlet, standard k–ε with 3 % inlet
+//!   turbulence; gas and particles initially at 600 K; conversion and gas on; 800 s simulated.
+//!
+//! **Assumptions** where the paper gives no value: the DEM packing uses a softened Young's
+//! modulus (5e7 Pa, packing only); char kinetics C + ½O₂ → CO with Boudouard as in
+//! [`CharKineticsParams`] (no steam, no moisture); initial specific inner surface 1e6 m²/m³;
+//! porosity 0.2; upwind convection of enthalpy and species (bounded); Di Felice drag, Wakao–Kaguei heat transfer; coupling step 2 ms.
+//!
+//! Writes particle (`particles.pvd`) and gas (`gas.pvd`) VTK series at t = 0, 120, 400, 800 s
+//! (those not beyond `--end-time`, plus the end), a CSV time series every `--output-interval`
+//! (maximum particle surface temperature, mass loss of the particles in front of the inlet,
+//! maximum and outlet-mean CO mass fraction) and its PNG plot, into `--output` (default
+//! `output/packed_bed_heatup`). "In front of the inlet" = particle centres within three
+//! diameters of the inlet centre along its axis and within its half width plus one radius of
+//! the axis ([`particles_in_front_of_inlet`]).
+//!
+//! ```text
+//! cargo run --release --example packed_bed_heatup -- --quick
+//! ```
+//!
+//! **Cost — not yet practical at full length.** The gas is advanced at the coupling step
+//! (`--coupling-dt`, default 2 ms, with Courant sub-steps ≤ 2 for the 20 m/s jet); a step costs
+//! about 0.15–0.26 s of CPU on this machine, so the paper's 800 s (400,000 steps) would take
+//! more than a day. A 10 ms coupling step runs but is not cheaper (the sub-steps take over).
+//! `--quick` simulates the first 0.2 s (about a minute): at that point the surface of the
+//! particles facing the jet has heated by about 100 K (max 699 K at 2 ms and at 10 ms
+//! coupling steps) while the bed interior is still at 600 K.
+//!
+//! The species are ordered O2, CO, CO2, N2: the gas solver closes the last species as
+//! 1 − Σ Y_i, and with CO2 last its round-off (−6e-10) was refused by the particle model.
+//! The last line is `max_particle_temperature_K=VALUE inlet_mass_loss_fraction=VALUE`.
+
+use std::collections::HashMap;
+use std::sync::Arc;
+use xdem::cfd::fluid::FluidSolver;
+use xdem::cfd::fvm::{ConvectionScheme, DivScheme};
+use xdem::cfd::linear::{LinearSolverParams, SolverKind};
+use xdem::cfd::mesh::cylinder::CylinderSector;
+use xdem::cfd::reacting::{
+    GasBoundary, InitialGas, KEpsilonParams, PorousReactingParams, PorousReactingSolver,
+    TimeStepControl, TurbulenceModel,
+};
+use xdem::conversion::{
+    CharKinetics, CharKineticsParams, ConversionModel, ConversionParams, ParticleInit,
+};
+use xdem::core::{GasMixture, Real, SolidMaterial, Species, Vec3};
+use xdem::coupling::drag::DiFelice;
+use xdem::coupling::heat_transfer::WakaoKaguei;
+use xdem::coupling::{CoupledWorld, CouplingParams};
+use xdem::dynamics::boundary::{Boundaries, CyclicSector};
+use xdem::dynamics::insertion::{InsertionRegion, InsertionSpec, InsertionTarget, insert_random};
+use xdem::dynamics::walls::CylinderSide;
+use xdem::dynamics::{DemParams, DemWorld, HertzMindlin, MaterialTable, Rng, Wall};
+use xdem::run::csv::CsvSeries;
+use xdem::run::plot::{LinePlot, write_png};
+use xdem::run::raceway::{InletGeometry, mass_loss_fraction, particles_in_front_of_inlet};
+use xdem::run::vtk::{GasSeries, ParticleSeries};
+use xdem::run::{
+    CaseSpec, ExtraOption, OptionError, OutputSchedule, ParticleFrame, Progress, RunOptions,
+};
+
+type Error = Box<dyn std::error::Error + Send + Sync>;
+
+const PRESSURE: Real = 101_325.0;
+const INITIAL_TEMPERATURE: Real = 600.0;
+const INLET_TEMPERATURE: Real = 1200.0;
+const INLET_SPEED: Real = 20.0;
+const DIAMETER: Real = 0.020;
+const PARTICLES: usize = 300;
+/// Default coupling (gas) step (s).
+const COUPLING_DT: Real = 2e-3;
+/// The paper's output times (s).
+const PAPER_TIMES: [Real; 4] = [0.0, 120.0, 400.0, 800.0];
+
+const CASE: CaseSpec = CaseSpec {
+    name: "packed_bed_heatup",
+    about: "The paper's geometry 1: 300 coke spheres in a quarter cylinder heated by air at \\
+            1200 K blown in at 20 m/s (static bed, conversion and gas on, k-epsilon).",
+    end_time: 800.0,
+    quick_end_time: 0.2,
+    output_interval: 10.0,
+    quick_output_interval: 0.02,
+    default_output: Some("output/packed_bed_heatup"),
+    default_threads: None,
+    extra: &[ExtraOption {
+        name: "coupling-dt",
+        value: Some("SECONDS"),
+        help: "coupling (gas) time step (default 0.002 s)",
+    }],
+};
+
+fn main() -> Result<(), Box<dyn std::error::Error>> {
+    let mut coupling_dt = COUPLING_DT;
+    let options = RunOptions::from_env_or_exit_with(&CASE, |_, value| {
+        let dt: Real = value.parse()?;
+        if !(dt.is_finite() && dt > 0.0) {
+            return Err(OptionError::InvalidValue {
+                option: value.option().to_string(),
+                value: dt.to_string(),
+                reason: "expected a finite number of seconds > 0".into(),
+            });
+        }
+        coupling_dt = dt;
+        Ok(())
+    });
+    if let Some(restart) = &options.restart {
+        // checkpoint: restore the coupled world (DEM, conversion, gas sections) from `restart`
+        // here and resume the series with ParticleSeries/GasSeries/CsvSeries::resume.
+        return Err(format!(
+            "--restart {}: this example does not restart yet",
+            restart.display()
+        )
+        .into());
+    }
+    let pool = options.thread_pool()?;
+    pool.install(|| run(&options, coupling_dt))
+        .map_err(|e| e as Box<dyn std::error::Error>)
+}
+
+/// Pours the spheres into the quarter cylinder and lets them settle; returns the DEM world with
+/// the particles at rest.
+fn packed_bed(geometry: &CylinderSector) -> Result<DemWorld<HertzMindlin>, Error> {
+    let mut material = SolidMaterial::coke_table1();
+    material.youngs_modulus = 5e7; // packing only: the bed is static afterwards
+    let density = material.density;
+    let params = DemParams {
+        dt: 2e-5,
+        gravity: Vec3::new(0.0, 0.0, -9.81),
+        boundaries: Boundaries {
+            cyclic: Some(CyclicSector {
+                angle: geometry.angle,
+            }),
+            ..Boundaries::default()
+        },
+        ..DemParams::default()
+    };
+    let mut dem = DemWorld::new(
+        HertzMindlin::default(),
+        MaterialTable::single(material)?,
+        params,
+    )?;
+    dem.walls.push(Wall::plane(Vec3::zeros(), Vec3::z(), 0)?);
+    dem.walls.push(Wall::cylinder(
+        Vec3::zeros(),
+        Vec3::z(),
+        geometry.radius,
+        CylinderSide::Inside,
+        None,
+        0,
+    )?);
+    let mut rng = Rng::seed_from_u64(20_260_214);
+    insert_random(
+        &mut dem.particles,
+        &InsertionRegion::Sector {
+            radius: geometry.radius,
+            angle: geometry.angle,
+            z_min: 0.0,
+            z_max: geometry.height,
+        },
+        InsertionTarget::Count(PARTICLES),
+        &InsertionSpec {
+            radius_min: 0.5 * DIAMETER,
+            radius_max: 0.5 * DIAMETER,
+            density,
+            ..InsertionSpec::default()
+        },
+        &mut rng,
+    )?;
+    // Settle until the kinetic energy per particle is below 1e-9 J (mm/s speeds).
+    dem.settle(1e-9 * PARTICLES as Real, 20_000, 200_000, 1_000)?;
+    for v in dem.particles.velocity.iter_mut() {
+        *v = Vec3::zeros();
+    }
+    for w in dem.particles.angular_velocity.iter_mut() {
+        *w = Vec3::zeros();
+    }
+    Ok(dem)
+}
+
+fn run(options: &RunOptions, coupling_dt: Real) -> Result<(), Error> {
+    let output = options
+        .output
+        .clone()
+        .unwrap_or_else(|| "output/packed_bed_heatup".into());
+    let geometry = CylinderSector::paper_geometry_1();
+    let mesh = Arc::new(geometry.build()?);
+    let inlet = InletGeometry::from_patch(&mesh, "inlet")?;
+    // N2 last: the gas solver gives the last species 1 − Σ Y_i (the inert carrier).
+    let species = [Species::O2, Species::CO, Species::CO2, Species::N2];
+    let mixture = GasMixture::new(&species)?;
+    let air = mixture.mass_fractions_of(&[(Species::O2, 0.21), (Species::N2, 0.79)])?;
+
+    let dem = packed_bed(&geometry)?;
+    let top = dem
+        .particles
+        .position
+        .iter()
+        .map(|p| p.z)
+        .fold(0.0, Real::max);
+    println!(
+        "packed {} spheres, bed top at {:.0} mm, {} cells",
+        dem.particles.len(),
+        top * 1e3,
+        mesh.n_cells()
+    );
+
+    let gas = PorousReactingSolver::new(
+        mesh.clone(),
+        mixture.clone(),
+        InitialGas {
+            pressure: PRESSURE,
+            temperature: INITIAL_TEMPERATURE,
+            velocity: Vec3::zeros(),
+            mass_fractions: air.clone(),
+        },
+        vec![
+            (
+                "inlet",
+                GasBoundary::VelocityInlet {
+                    velocity: inlet.direction * INLET_SPEED,
+                    temperature: INLET_TEMPERATURE,
+                    mass_fractions: air.clone(),
+                },
+            ),
+            ("top", GasBoundary::PressureOutlet { pressure: PRESSURE }),
+            ("bottom", GasBoundary::Wall { temperature: None }),
+            ("outer_wall", GasBoundary::Wall { temperature: None }),
+        ],
+        PorousReactingParams {
+            porous_resistance: false, // the particles' drag carries the bed resistance
+            // Sub-steps keep the jet's Courant number bounded when the coupling step is long.
+            time_step: TimeStepControl::Courant { max_courant: 2.0 },
+            // Upwind species and enthalpy: bounded, so no mass fraction undershoots below 0
+            // (the particle model refuses negative surroundings).
+            scalar_solver: LinearSolverParams {
+                kind: SolverKind::Direct,
+                ..PorousReactingParams::default().scalar_solver
+            },
+            scalar_convection: DivScheme {
+                interpolation: ConvectionScheme::Upwind,
+                ..PorousReactingParams::default().scalar_convection
+            },
+            turbulence: TurbulenceModel::KEpsilon(KEpsilonParams {
+                inlet_intensity: 0.03,
+                ..KEpsilonParams::default()
+            }),
+            ..PorousReactingParams::default()
+        },
+        DIAMETER,
+    )?;
+
+    let params = ConversionParams {
+        species: species.to_vec(),
+        ..ConversionParams::default()
+    };
+    let kinetics = CharKinetics::new(
+        &CharKineticsParams {
+            steam_gasification: None,
+            drying: None,
+            ..Default::default()
+        },
+        &mixture,
+        &params.solid_phases,
+    )?;
+    let model = ConversionModel::new(params, kinetics)?;
+    let mut states = model.new_states();
+    for &id in &dem.particles.id {
+        model.add_particle(
+            &mut states,
+            &ParticleInit {
+                id,
+                radius: 0.5 * DIAMETER,
+                temperature: INITIAL_TEMPERATURE,
+                pressure: PRESSURE,
+                porosity: 0.2,
+                solid_density: vec![1050.0],
+                gas_mass_fractions: air.clone(),
+                inner_surface: 1e6,
+            },
+        )?;
+    }
+    let coupling = CouplingParams {
+        fluid_dt: coupling_dt,
+        dynamics: false,
+        ..CouplingParams::default()
+    };
+    let mut world = CoupledWorld::new(
+        dem,
+        model,
+        states,
+        gas,
+        DiFelice::default(),
+        WakaoKaguei::default(),
+        coupling,
+    )?;
+
+    // The particles in front of the inlet (fixed: the bed does not move).
+    let front = particles_in_front_of_inlet(
+        &inlet,
+        &world.dem.particles.position,
+        3.0 * DIAMETER,
+        inlet.half_width + 0.5 * DIAMETER,
+    )?;
+    let conversion_index: HashMap<u64, usize> = world
+        .conversion_states
+        .id
+        .iter()
+        .enumerate()
+        .map(|(k, &id)| (id, k))
+        .collect();
+    let dem_to_conversion: Vec<usize> = world
+        .dem
+        .particles
+        .id
+        .iter()
+        .map(|id| conversion_index[id])
+        .collect();
+    let initial_mass: Vec<Real> = dem_to_conversion
+        .iter()
+        .map(|&k| world.conversion_outputs[k].mass)
+        .collect();
+    println!("{} particles in front of the inlet", front.len());
+    let co = world
+        .fluid
+        .species_names()
+        .iter()
+        .position(|s| s == "CO")
+        .ok_or("the gas carries no CO")?;
+    let top_patch = &mesh.patches()[mesh.patch_index("top").ok_or("no top patch")?];
+    let outlet_cells: Vec<usize> = top_patch.faces().map(|f| mesh.owner()[f]).collect();
+
+    let mut vtk_times: Vec<Real> = PAPER_TIMES
+        .iter()
+        .copied()
+        .filter(|&t| t < options.end_time)
+        .collect();
+    vtk_times.push(options.end_time);
+    let mut vtk_schedule = OutputSchedule::at(&vtk_times, 0.0)?;
+    let mut csv_schedule = OutputSchedule::every(options.output_interval, 0.0, true)?;
+    let mut particle_series = ParticleSeries::new(&output, "particles")?;
+    let mut gas_series = GasSeries::new(&output, "gas")?;
+    let mut csv = CsvSeries::create(
+        output.join("packed_bed_heatup.csv"),
+        &[
+            "time_s",
+            "max_particle_temperature_K",
+            "inlet_mass_loss_fraction",
+            "max_co_mass_fraction",
+            "outlet_co_mass_fraction",
+        ],
+    )?;
+    let gas_fields = [
+        "T", "U", "p", "rho", "porosity", "k", "epsilon", "O2", "CO", "CO2",
+    ];
+    let mut rows: Vec<[Real; 5]> = Vec::new();
+    let mut progress = Progress::new(CASE.name, 0.0, options.end_time);
+    let steps = (options.end_time / coupling_dt).round() as u64;
+    let mut last = (0.0, 0.0);
+    for step in 0..=steps {
+        if step > 0 {
+            world.step()?;
+            progress.step(world.time);
+        }
+        let time = world.time;
+        let write_vtk = vtk_schedule.due(time, coupling_dt);
+        let write_row = csv_schedule.due(time, coupling_dt) || step == steps;
+        if !(write_vtk || write_row) {
+            continue;
+        }
+        let frame = ParticleFrame::from_dem_and_conversion(
+            &world.dem.particles,
+            &world.conversion,
+            &world.conversion_states,
+        )?;
+        if write_vtk {
+            particle_series.write(time, &frame.fields())?;
+            let mut fields = Vec::new();
+            for name in gas_fields {
+                fields.push((name, world.fluid.cell_field(name)?));
+            }
+            gas_series.write(time, &mesh, &fields)?;
+            progress.println(format!("t = {time:.3} s: wrote VTK"));
+        }
+        if write_row {
+            let mass: Vec<Real> = dem_to_conversion
+                .iter()
+                .map(|&k| world.conversion_outputs[k].mass)
+                .collect();
+            let loss = mass_loss_fraction(&initial_mass, &mass, &front)?;
+            let max_temperature = frame.max_surface_temperature().map_or(0.0, |(t, _)| t);
+            let y_co = world.fluid.mass_fraction(co).ok_or("no CO field")?;
+            let max_co = y_co.iter().copied().fold(0.0, Real::max);
+            let outlet_co =
+                outlet_cells.iter().map(|&c| y_co[c]).sum::<Real>() / outlet_cells.len() as Real;
+            let row = [time, max_temperature, loss, max_co, outlet_co];
+            csv.push(&row)?;
+            rows.push(row);
+            last = (max_temperature, loss);
+        }
+        if let Some(every) = options.checkpoint_interval {
+            // checkpoint: save the coupled world here every `every` seconds once the coupled
+            // checkpoint lands (xdem-dynamics/-conversion/-cfd sections).
+            let _ = every;
+        }
+    }
+    let png = output.join("packed_bed_heatup.png");
+    let column = |k: usize, scale: Real| -> Vec<(Real, Real)> {
+        rows.iter().map(|r| (r[0], r[k] * scale)).collect()
+    };
+    write_png(
+        &png,
+        &[
+            LinePlot::new("maximum particle temperature", "time (s)", "T (K)")
+                .line("surface", column(1, 1.0)),
+            LinePlot::new("mass loss in front of the inlet", "time (s)", "percent")
+                .line("particles in front of the inlet", column(2, 100.0)),
+            LinePlot::new("CO in the gas", "time (s)", "mass fraction")
+                .line("maximum", column(3, 1.0))
+                .line("outlet mean", column(4, 1.0)),
+        ],
+        900,
+        1100,
+    )?;
+    progress.note(
+        "particles",
+        particle_series.pvd_path().display().to_string(),
+    );
+    progress.note("gas", gas_series.pvd_path().display().to_string());
+    progress.note(
+        "time series",
+        format!("{} and {}", csv.path().display(), png.display()),
+    );
+    if let Some(r) = rows.last() {
+        progress.note(
+            "CO mass fraction at the end (max, outlet mean)",
+            format!("{:.4e}, {:.4e}", r[3], r[4]),
+        );
+    }
+    println!("{}", progress.finish());
+    println!(
+        "max_particle_temperature_K={:.2} inlet_mass_loss_fraction={:.6}",
+        last.0, last.1
+    );
+    Ok(())
+}
