@@ -70,6 +70,9 @@ pub struct PorousReactingParams {
     pub pressure_work: bool,
     /// Turbulence model (laminar by default).
     pub turbulence: super::turbulence::TurbulenceModel,
+    /// Constant gas properties instead of the mixture's temperature-dependent ones (`None`:
+    /// the mixture's, the default).
+    pub constant_properties: Option<ConstantGas>,
 }
 
 impl Default for PorousReactingParams {
@@ -123,6 +126,7 @@ impl Default for PorousReactingParams {
             species_diffusion: true,
             pressure_work: true,
             turbulence: super::turbulence::TurbulenceModel::Laminar,
+            constant_properties: None,
         }
     }
 }
@@ -210,5 +214,92 @@ impl GasBoundary {
             | GasBoundary::MassFlowInlet { mass_fractions, .. } => Some(mass_fractions),
             _ => None,
         }
+    }
+}
+
+/// Constant gas properties replacing the mixture's NASA-7 thermo and kinetic-theory transport
+/// (OpenFOAM's perfect gas with `hConst` thermo and `const` transport): `h = c_p (T − T_std)`,
+/// `T_std` = 298.15 K, `p = ρ (R/M) T`, `λ = μ c_p/Pr`. The composition then only labels the
+/// gas (species still transport, with the mixture's diffusivities).
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct ConstantGas {
+    /// Molar mass M (kg/mol).
+    pub molar_mass: Real,
+    /// Specific heat capacity c_p (J/(kg·K)).
+    pub heat_capacity: Real,
+    /// Dynamic viscosity μ (Pa·s).
+    pub viscosity: Real,
+    /// Prandtl number (–).
+    pub prandtl: Real,
+}
+
+/// Reference temperature of the constant-c_p enthalpy (K).
+const STANDARD_TEMPERATURE: Real = 298.15;
+
+impl ConstantGas {
+    /// Specific enthalpy (J/kg) at temperature `t` (K).
+    pub fn enthalpy(&self, t: Real) -> Real {
+        self.heat_capacity * (t - STANDARD_TEMPERATURE)
+    }
+
+    /// Temperature (K) at specific enthalpy `h` (J/kg).
+    pub fn temperature(&self, h: Real) -> Real {
+        STANDARD_TEMPERATURE + h / self.heat_capacity
+    }
+
+    /// Specific gas constant R/M (J/(kg·K)).
+    pub fn gas_constant(&self) -> Real {
+        xdem_core::constants::GAS_CONSTANT / self.molar_mass
+    }
+
+    /// Thermal conductivity μ c_p/Pr (W/(m·K)).
+    pub fn conductivity(&self) -> Real {
+        self.viscosity * self.heat_capacity / self.prandtl
+    }
+
+    /// Checks every property is positive.
+    pub fn validate(&self) -> Result<(), xdem_core::CoreError> {
+        use xdem_core::validate::positive;
+        positive("molar_mass", self.molar_mass)?;
+        positive("heat_capacity", self.heat_capacity)?;
+        positive("viscosity", self.viscosity)?;
+        positive("prandtl", self.prandtl)?;
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    proptest! {
+        #[test]
+        fn constant_gas_temperature_inverts_enthalpy(t in 100.0f64..3000.0, cp in 500.0f64..3000.0) {
+            let gas = ConstantGas { molar_mass: 0.029, heat_capacity: cp, viscosity: 1.8e-5, prandtl: 0.7 };
+            let back = gas.temperature(gas.enthalpy(t));
+            prop_assert!((back - t).abs() < 1e-9 * t);
+        }
+    }
+
+    #[test]
+    fn constant_gas_matches_openfoam_air() {
+        let air = ConstantGas {
+            molar_mass: 28.9e-3,
+            heat_capacity: 1007.0,
+            viscosity: 1.84e-5,
+            prandtl: 0.7,
+        };
+        assert!((air.gas_constant() - 287.697).abs() < 1e-3);
+        assert!((air.conductivity() - 1.84e-5 * 1007.0 / 0.7).abs() < 1e-15);
+        assert_eq!(air.enthalpy(298.15), 0.0);
+        assert!(
+            ConstantGas {
+                prandtl: 0.0,
+                ..air
+            }
+            .validate()
+            .is_err()
+        );
     }
 }

@@ -92,4 +92,19 @@ mod tests {
         );
         assert_eq!(ergun.coefficient(1.0, density, viscosity, 3.0), 0.0);
     }
+
+    proptest::proptest! {
+        #[test]
+        fn resistance_is_positive_and_grows_with_speed_and_packing(
+            porosity in 0.2f64..0.99,
+            speed in 0.0f64..50.0,
+            extra in 0.001f64..5.0,
+        ) {
+            let ergun = ErgunResistance::default();
+            let a = ergun.coefficient(porosity, 1.2, 1.8e-5, speed);
+            proptest::prop_assert!(a > 0.0);
+            proptest::prop_assert!(ergun.coefficient(porosity, 1.2, 1.8e-5, speed + extra) > a);
+            proptest::prop_assert!(ergun.coefficient(porosity * 0.99, 1.2, 1.8e-5, speed) > a);
+        }
+    }
 }

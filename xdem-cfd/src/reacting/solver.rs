@@ -4,7 +4,7 @@ pub mod checkpoint;
 
 use super::bed::StaticBedHeat;
 use super::ledger::{Balance, ConservationReport, EnergyBalance};
-use super::params::{GasBoundary, InitialGas, PorousReactingParams, TimeStepControl};
+use super::params::{ConstantGas, GasBoundary, InitialGas, PorousReactingParams, TimeStepControl};
 use super::resistance::{ErgunResistance, PorousResistance};
 use super::turbulence::TurbulenceModel;
 use crate::boundary::BoundaryCondition;
@@ -155,6 +155,22 @@ impl PorousReactingSolver<ErgunResistance> {
     }
 }
 
+/// Specific enthalpy (J/kg) at `t` (K) and composition `y`, by the thermo in force.
+fn enthalpy_at(mixture: &GasMixture, constant: Option<&ConstantGas>, t: Real, y: &[Real]) -> Real {
+    match constant {
+        Some(gas) => gas.enthalpy(t),
+        None => mixture.enthalpy_mass(t, y),
+    }
+}
+
+/// Specific gas constant (J/(kg·K)) of composition `y`, by the thermo in force.
+fn gas_constant_of(mixture: &GasMixture, constant: Option<&ConstantGas>, y: &[Real]) -> Real {
+    match constant {
+        Some(gas) => gas.gas_constant(),
+        None => mixture.gas_constant(y),
+    }
+}
+
 fn invalid_at(name: &str, value: Real, location: Location, expected: &str) -> CfdError {
     CoreError::InvalidValueAt {
         name: name.into(),
@@ -241,7 +257,13 @@ impl<R: PorousResistance> PorousReactingSolver<R> {
         let mut h_conditions = Vec::new();
         let mut y_conditions: Vec<Vec<(&str, BoundaryCondition<Real>)>> =
             vec![Vec::new(); n_species];
-        let initial_enthalpy = mixture.enthalpy_mass(initial.temperature, &initial.mass_fractions);
+        let constant = params.constant_properties.as_ref();
+        let initial_enthalpy = enthalpy_at(
+            &mixture,
+            constant,
+            initial.temperature,
+            &initial.mass_fractions,
+        );
         for (patch, condition) in mesh.patches().iter().zip(&per_patch) {
             let Some(condition) = condition else { continue };
             let name = patch.name.as_str();
@@ -274,7 +296,9 @@ impl<R: PorousResistance> PorousReactingSolver<R> {
                 condition.fixed_temperature(),
                 condition.fixed_mass_fractions(),
             ) {
-                (Some(t), Some(y)) => BoundaryCondition::FixedValue(mixture.enthalpy_mass(t, y)),
+                (Some(t), Some(y)) => {
+                    BoundaryCondition::FixedValue(enthalpy_at(&mixture, constant, t, y))
+                }
                 (Some(_), None) => {
                     BoundaryCondition::FixedValues(vec![initial_enthalpy; patch.size])
                 }
@@ -435,7 +459,12 @@ impl<R: PorousResistance> PorousReactingSolver<R> {
         let ns = self.mixture.len();
         for (c, &t) in temperature.iter().enumerate() {
             self.composition(c, &mut y);
-            self.enthalpy.values[c] = self.mixture.enthalpy_mass(t, &y[..ns]);
+            self.enthalpy.values[c] = enthalpy_at(
+                &self.mixture,
+                self.params.constant_properties.as_ref(),
+                t,
+                &y[..ns],
+            );
             self.temperature[c] = t;
         }
         self.reinitialise()
@@ -603,6 +632,7 @@ impl<R: PorousResistance> PorousReactingSolver<R> {
             &self.temperature,
         );
         let fractions = &self.mass_fractions;
+        let constant = self.params.constant_properties.as_ref();
         let results: Vec<CfdResult<CellThermo>> = (0..n)
             .into_par_iter()
             .map(|c| {
@@ -612,6 +642,27 @@ impl<R: PorousResistance> PorousReactingSolver<R> {
                 }
                 let y = &y[..ns];
                 let h = enthalpy[c];
+                if let Some(gas) = constant {
+                    let temperature = gas.temperature(h);
+                    check_positive_at("temperature", temperature, Location::Cell(c))?;
+                    let mut diffusivities = [0.0; MAX_SPECIES];
+                    if ns > 1 {
+                        mixture.diffusivities(
+                            temperature,
+                            pressure[c].max(1.0),
+                            y,
+                            &mut diffusivities[..ns],
+                        );
+                    }
+                    return Ok(CellThermo {
+                        temperature,
+                        gas_constant: gas.gas_constant(),
+                        viscosity: gas.viscosity,
+                        conductivity: gas.conductivity(),
+                        heat_capacity: gas.heat_capacity,
+                        diffusivities,
+                    });
+                }
                 let temperature = mixture
                     .temperature_from_enthalpy(h, y, previous[c])
                     .map_err(|_| {
@@ -701,7 +752,12 @@ impl<R: PorousResistance> PorousReactingSolver<R> {
                 }
                 let t = fixed_t.unwrap_or(self.temperature[o]);
                 let p_face = self.pressure.boundary[p].values[i];
-                faces[f] = self.porosity[o] * p_face / (self.mixture.gas_constant(&y[..ns]) * t);
+                let r = gas_constant_of(
+                    &self.mixture,
+                    self.params.constant_properties.as_ref(),
+                    &y[..ns],
+                );
+                faces[f] = self.porosity[o] * p_face / (r * t);
             }
         }
         faces
@@ -764,7 +820,12 @@ impl<R: PorousResistance> PorousReactingSolver<R> {
                     for (k, field) in self.mass_fractions.iter().enumerate() {
                         y[k] = field.boundary[p].values[i];
                     }
-                    self.mixture.enthalpy_mass(t_wall, &y[..ns])
+                    enthalpy_at(
+                        &self.mixture,
+                        self.params.constant_properties.as_ref(),
+                        t_wall,
+                        &y[..ns],
+                    )
                 })
                 .collect();
             self.enthalpy.boundary[p].condition = BoundaryCondition::FixedValues(values);
@@ -1242,7 +1303,11 @@ impl<R: PorousResistance> PorousReactingSolver<R> {
                 heat[c] = exchange.heat_source[c];
             }
             for (i, source) in exchange.species_mass_source.iter().enumerate() {
-                species_enthalpy[c] += source[c] * species[i].enthalpy_mass(self.temperature[c]);
+                let h = match &self.params.constant_properties {
+                    Some(gas) => gas.enthalpy(self.temperature[c]),
+                    None => species[i].enthalpy_mass(self.temperature[c]),
+                };
+                species_enthalpy[c] += source[c] * h;
             }
             if self.params.pressure_work {
                 let dp_dt = (self.pressure.values[c] - self.pressure.old[c]) / dt;
@@ -1812,6 +1877,9 @@ fn validate_params(params: &PorousReactingParams) -> CfdResult<()> {
     }
     if params.n_correctors == 0 {
         return Err(CoreError::invalid("n_correctors", 0.0, "at least 1").into());
+    }
+    if let Some(gas) = &params.constant_properties {
+        gas.validate()?;
     }
     if let TimeStepControl::Courant { max_courant } = params.time_step {
         validate::positive("max_courant", max_courant)?;

@@ -1,0 +1,205 @@
+//! Gas-phase benchmark against OpenFOAM's rhoPimpleFoam (`shared/bench/README.md` §2): the 3-D
+//! lid-driven cavity, a cube of side 0.1 m with N³ uniform hexahedra (N = 40), the lid (y = 0.1
+//! m) moving at 1 m/s along x, the other walls at rest; air as a perfect gas with constant
+//! properties (M = 28.9 g/mol, c_p = 1007 J/(kg K), μ = 1.84·10⁻⁵ Pa s, Pr = 0.7), initially
+//! p = 10⁵ Pa, T = 300 K, at rest, k = 0.00325 m²/s², ϵ = 0.000765 m²/s³; standard k–ε with wall
+//! functions; implicit Euler, Δt = 0.01 s, 20 steps; PIMPLE with 1 outer corrector, 2 pressure
+//! correctors, momentum predictor; limited-linear convection; the linear tolerances of the
+//! OpenFOAM case (p: 10⁻⁶ absolute, 0.01 relative, 0 on the final corrector; U, h, k, ϵ:
+//! 10⁻⁵ absolute, relative 0 since the only outer iteration is the final one).
+//!
+//! Writes the centre-line profile u_x(y) at x = z = 0.05 m as CSV (`y,u`) and prints
+//! `seconds_per_step=VALUE` last: the process's CPU time (all threads, set-up included) divided
+//! by the 20 steps — the same measure as the `ExecutionTime` of OpenFOAM that
+//! `openfoam-cavity3d.sh` reports, which stays meaningful on a loaded machine. The wall time of
+//! the stepping loop is printed on the line before. For the comparison with the serial
+//! OpenFOAM run use `RAYON_NUM_THREADS=1`.
+//!
+//! Run: `cargo run --release --example cfd_cavity3d_bench [N] [CSV]`
+//! (defaults 40 and `output/cfd_cavity3d_centreline.csv`).
+
+use std::sync::Arc;
+use std::time::Instant;
+use xdem_cfd::fluid::{Exchange, FluidSolver};
+use xdem_cfd::fvc::GradScheme;
+use xdem_cfd::fvm::{ConvectionScheme, DivScheme};
+use xdem_cfd::linear::{LinearSolverParams, Preconditioner, SolverKind};
+use xdem_cfd::mesh::PatchKind;
+use xdem_cfd::mesh::block::BoxMesh;
+use xdem_cfd::reacting::{
+    ConstantGas, GasBoundary, InitialGas, KEpsilonParams, PorousReactingParams,
+    PorousReactingSolver, TurbulenceModel,
+};
+use xdem_core::{GasMixture, Species, Vec3};
+
+const SIDE: f64 = 0.1;
+
+/// CPU time of this process so far (user + system, all threads), in seconds, from
+/// `/proc/self/stat` (Linux; clock ticks of 1/100 s, the fixed user-space `USER_HZ`).
+fn process_cpu_seconds() -> Option<f64> {
+    let stat = std::fs::read_to_string("/proc/self/stat").ok()?;
+    // Fields after the parenthesised command name: state is field 3, utime 14, stime 15.
+    let rest = &stat[stat.rfind(')')? + 2..];
+    let fields: Vec<&str> = rest.split_whitespace().collect();
+    let user: f64 = fields.get(11)?.parse().ok()?;
+    let system: f64 = fields.get(12)?.parse().ok()?;
+    Some((user + system) / 100.0)
+}
+const STEPS: usize = 20;
+const DT: f64 = 0.01;
+
+fn main() -> Result<(), Box<dyn std::error::Error>> {
+    let n: usize = std::env::args().nth(1).map_or(Ok(40), |s| s.parse())?;
+    let csv = std::env::args()
+        .nth(2)
+        .unwrap_or_else(|| "output/cfd_cavity3d_centreline.csv".into());
+    let wall = || ("fixedWalls".to_string(), PatchKind::Wall);
+    let mesh = Arc::new(
+        BoxMesh {
+            origin: Vec3::zeros(),
+            lengths: Vec3::new(SIDE, SIDE, SIDE),
+            cells: [n, n, n],
+            grading: [1.0; 3],
+            sides: [
+                wall(),
+                wall(),
+                wall(),
+                ("movingWall".to_string(), PatchKind::Wall),
+                wall(),
+                wall(),
+            ],
+        }
+        .build()?,
+    );
+    let scheme = DivScheme {
+        interpolation: ConvectionScheme::LimitedLinear(1.0),
+        bounded: false,
+        gradient: GradScheme::GaussLinear,
+    };
+    let p_solver = LinearSolverParams {
+        kind: SolverKind::Cg(Preconditioner::Incomplete),
+        tolerance: 1e-6,
+        rel_tol: 0.01,
+        ..LinearSolverParams::default()
+    };
+    let final_solver = LinearSolverParams {
+        kind: SolverKind::BiCgStab,
+        preconditioner: Preconditioner::Incomplete,
+        tolerance: 1e-5,
+        rel_tol: 0.0,
+        ..LinearSolverParams::default()
+    };
+    let params = PorousReactingParams {
+        momentum_convection: scheme,
+        scalar_convection: scheme,
+        n_outer_correctors: 1,
+        n_correctors: 2,
+        momentum_predictor: true,
+        u_solver: final_solver,
+        p_solver,
+        p_final_solver: LinearSolverParams {
+            rel_tol: 0.0,
+            ..p_solver
+        },
+        scalar_solver: final_solver,
+        porous_resistance: false,
+        non_orthogonal_correction: false,
+        species_diffusion: false,
+        constant_properties: Some(ConstantGas {
+            molar_mass: 28.9e-3,
+            heat_capacity: 1007.0,
+            viscosity: 1.84e-5,
+            prandtl: 0.7,
+        }),
+        turbulence: TurbulenceModel::KEpsilon(KEpsilonParams {
+            initial_k: 0.00325,
+            initial_epsilon: 0.000765,
+            ..KEpsilonParams::default()
+        }),
+        ..PorousReactingParams::default()
+    };
+    let mut solver = PorousReactingSolver::new(
+        Arc::clone(&mesh),
+        GasMixture::new(&[Species::N2])?,
+        InitialGas {
+            pressure: 1.0e5,
+            temperature: 300.0,
+            velocity: Vec3::zeros(),
+            mass_fractions: vec![1.0],
+        },
+        vec![
+            (
+                "movingWall",
+                GasBoundary::MovingWall {
+                    velocity: Vec3::new(1.0, 0.0, 0.0),
+                    temperature: None,
+                },
+            ),
+            ("fixedWalls", GasBoundary::Wall { temperature: None }),
+        ],
+        params,
+        1.0,
+    )?;
+    let exchange = Exchange::default();
+    let start = Instant::now();
+    for step in 0..STEPS {
+        let report = solver.advance(DT, &exchange)?;
+        println!(
+            "step {:>2}: t = {:.2} s, Co = {:.3}, continuity {:.2e}, residuals {}",
+            step + 1,
+            report.time,
+            report.max_courant,
+            report.continuity_error,
+            report
+                .residuals
+                .iter()
+                .map(|(name, r)| format!("{name} {r:.2e}"))
+                .collect::<Vec<_>>()
+                .join(", ")
+        );
+    }
+    let wall = start.elapsed().as_secs_f64();
+    let cpu = process_cpu_seconds().ok_or("cannot read /proc/self/stat for the CPU time")?;
+
+    // Centre line x = z = 0.05 m: average of the four cells around it per layer in y.
+    let centres = mesh.cell_centres();
+    let h = SIDE / n as f64;
+    let mut profile: Vec<(f64, f64, usize)> = Vec::new();
+    for (c, centre) in centres.iter().enumerate() {
+        // Even N: the four cells touching the line; odd N: the one column on it.
+        let reach = if n % 2 == 0 { 0.51 * h } else { 0.01 * h };
+        if (centre.x - 0.5 * SIDE).abs() < reach && (centre.z - 0.5 * SIDE).abs() < reach {
+            let u = solver.velocity()[c].x;
+            match profile
+                .iter_mut()
+                .find(|(y, _, _)| (y - centre.y).abs() < 1e-9)
+            {
+                Some(entry) => {
+                    entry.1 += u;
+                    entry.2 += 1;
+                }
+                None => profile.push((centre.y, u, 1)),
+            }
+        }
+    }
+    profile.sort_by(|a, b| a.0.total_cmp(&b.0));
+    if let Some(parent) = std::path::Path::new(&csv).parent() {
+        std::fs::create_dir_all(parent)?;
+    }
+    let mut text = String::from("y,u\n");
+    for (y, sum, count) in &profile {
+        text.push_str(&format!("{y:.6},{:.8}\n", sum / *count as f64));
+    }
+    std::fs::write(&csv, text)?;
+    println!(
+        "cells={} steps={STEPS} centre-line profile: {csv}",
+        mesh.n_cells()
+    );
+    println!(
+        "threads={} wall_seconds_per_step={:.4} (stepping loop only)",
+        rayon::current_num_threads(),
+        wall / STEPS as f64
+    );
+    println!("seconds_per_step={:.4}", cpu / STEPS as f64);
+    Ok(())
+}
