@@ -59,6 +59,9 @@ pub enum DemError {
     /// Boundary conditions that cannot be combined or are geometrically inconsistent.
     #[error("invalid boundary setup: {0}")]
     InvalidBoundary(String),
+    /// A shape that cannot be built or integrated (degenerate hull, unsupported clump).
+    #[error("invalid shape: {0}")]
+    InvalidShape(String),
     /// Random insertion could not place the requested particles.
     #[error("insertion placed {placed} of {requested} particles after {attempts} attempts")]
     InsertionIncomplete {
