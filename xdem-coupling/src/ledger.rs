@@ -1,5 +1,11 @@
 //! The conservation ledger of one coupling step: what the particles and the gas exchanged,
-//! measured on both sides, so a test (or a user) can see that it closes.
+//! measured on both sides, so a test (or a user) can see that it closes. Print it with `{}`
+//! (or set [`crate::CouplingParams::print_ledger`]).
+//!
+//! The particles' drag impulse is Σ over the DEM sub-steps of the force written to
+//! `external_force` times the sub-step; the DEM's velocity-Verlet integrator applies each such
+//! force half in the sub-step it is set for and half in the next, so over a run the two agree
+//! up to the half sub-step at the ends.
 
 use std::fmt;
 use xdem_core::species::Element;

@@ -116,6 +116,8 @@ pub struct CouplingParams {
     pub interpolation: InterpolationMethod,
     /// What the particles see when the gas is off.
     pub ambient: Ambient,
+    /// Print every step's conservation ledger to standard output. Default off.
+    pub print_ledger: bool,
 }
 
 impl Default for CouplingParams {
@@ -134,6 +136,7 @@ impl Default for CouplingParams {
             locator: LocatorParams::default(),
             interpolation: InterpolationMethod::CellValue,
             ambient: Ambient::default(),
+            print_ledger: false,
         }
     }
 }
@@ -557,6 +560,9 @@ where
         self.time += dt;
         ledger.time = self.time;
         report.clamped_cells = self.void_fraction.clamped.clone();
+        if self.params.print_ledger {
+            println!("{ledger}");
+        }
         report.ledger = ledger;
         Ok(report)
     }
