@@ -10,9 +10,11 @@ use xdem_core::{Real, Vec3};
 pub enum TimeStepControl {
     /// One step of the requested Δt.
     Fixed,
-    /// The requested Δt is split into equal sub-steps so that the largest face Courant number
-    /// `0.5 Σ_f |φ_f| Δt / (ε ρ V)` of the current flow stays below `max_courant`
-    /// (evaluated before each sub-step, so the count adapts as the flow develops).
+    /// The requested Δt is split into equal sub-steps so that the largest cell Courant number
+    /// `0.5 Σ_f |φ_f| Δt / (ε ρ V)` of the current flow stays below `max_courant` and no
+    /// sub-step is more than 1.2 times the previous one (evaluated before each sub-step, so
+    /// the count adapts as the flow develops; a flow that accelerates within a sub-step can
+    /// exceed the limit in that sub-step).
     Courant {
         /// Courant limit (–), e.g. 0.5–5 for this implicit scheme.
         max_courant: Real,

@@ -21,6 +21,9 @@ use std::sync::Arc;
 use xdem_core::species::Element;
 use xdem_core::{CoreError, GasMixture, Location, Real, Species, Vec3, validate};
 
+/// Largest growth factor of one sub-step over the previous one under Courant control.
+const MAX_STEP_GROWTH: Real = 1.2;
+
 /// Largest number of species a mixture can hold (stack buffers per cell).
 const MAX_SPECIES: usize = Species::COUNT;
 
@@ -102,6 +105,9 @@ pub struct PorousReactingSolver<R: PorousResistance = ErgunResistance> {
     bed: Option<StaticBedHeat>,
     bed_temperature_old: Vec<Real>,
     turbulence: Option<TurbulenceFields>,
+    /// Length of the last (sub-)step (s), which bounds the growth of the next under Courant
+    /// control; `None` before the first step.
+    last_step: Option<Real>,
     time: Real,
     steps: u64,
     report: ConservationReport,
@@ -391,6 +397,7 @@ impl<R: PorousResistance> PorousReactingSolver<R> {
             bed: None,
             bed_temperature_old: Vec::new(),
             turbulence,
+            last_step: None,
             time: 0.0,
             steps: 0,
             report: ConservationReport::default(),
@@ -1469,6 +1476,35 @@ impl<R: PorousResistance> PorousReactingSolver<R> {
             .fold(0.0, Real::max)
     }
 
+    /// Courant number `0.5 u Σ_f |S_f| Δt / V` if the fastest speed of the current velocity
+    /// field (cells and boundary faces) were everywhere.
+    fn speed_courant(&self, dt: Real) -> Real {
+        let mesh = &*self.mesh;
+        let boundary_speed = self
+            .velocity
+            .boundary
+            .iter()
+            .flat_map(|b| b.values.iter())
+            .map(|u| u.norm())
+            .fold(0.0, Real::max);
+        let speed = self
+            .velocity
+            .values
+            .iter()
+            .map(|u| u.norm())
+            .fold(boundary_speed, Real::max);
+        let mut area = vec![0.0; mesh.n_cells()];
+        for f in 0..mesh.n_faces() {
+            area[mesh.owner()[f]] += mesh.face_area_magnitudes()[f];
+            if f < mesh.n_internal_faces() {
+                area[mesh.neighbour()[f]] += mesh.face_area_magnitudes()[f];
+            }
+        }
+        (0..mesh.n_cells())
+            .map(|c| 0.5 * speed * area[c] * dt / mesh.cell_volumes()[c])
+            .fold(0.0, Real::max)
+    }
+
     fn validate_exchange(&self, exchange: &Exchange) -> CfdResult<()> {
         let n = self.mesh.n_cells();
         exchange.validate(n)?;
@@ -1756,13 +1792,27 @@ impl<R: PorousResistance> FluidSolver for PorousReactingSolver<R> {
             let step = match self.params.time_step {
                 TimeStepControl::Fixed => remaining,
                 TimeStepControl::Courant { max_courant } => {
-                    let at_remaining = self.max_courant(remaining);
-                    if at_remaining <= max_courant {
-                        remaining
+                    // Courant number of the current flow, and at most 20 % growth over the
+                    // last sub-step (the flow may speed up within a step, as OpenFOAM's
+                    // adjustTimeStep also assumes); equal sub-steps fill the rest.
+                    let at_remaining = match self.last_step {
+                        Some(_) => self.max_courant(remaining),
+                        // First step: the flow may still be at rest inside; assume the fastest
+                        // speed on any face or cell everywhere.
+                        None => self
+                            .max_courant(remaining)
+                            .max(self.speed_courant(remaining)),
+                    };
+                    let mut limit = if at_remaining > max_courant {
+                        remaining * max_courant / at_remaining
                     } else {
-                        let sub_steps = (at_remaining / max_courant).ceil();
-                        remaining / sub_steps
+                        remaining
+                    };
+                    if let Some(last) = self.last_step {
+                        limit = limit.min(MAX_STEP_GROWTH * last);
                     }
+                    let sub_steps = (remaining / limit * (1.0 - 1e-12)).ceil().max(1.0);
+                    remaining / sub_steps
                 }
             };
             // ε varies linearly over the advance, so sub-steps chain without jumps.
@@ -1783,6 +1833,7 @@ impl<R: PorousResistance> FluidSolver for PorousReactingSolver<R> {
                 at(fraction_after)
             };
             report = self.step(step, exchange, old, new)?;
+            self.last_step = Some(step);
             courant = courant.max(report.max_courant);
             remaining -= step;
         }

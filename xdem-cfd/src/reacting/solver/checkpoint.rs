@@ -52,6 +52,7 @@ struct SavedGas {
     bed: Option<StaticBedHeat>,
     bed_temperature_old: Vec<Real>,
     turbulence: Option<TurbulenceFields>,
+    last_step: Option<Real>,
     time: Real,
     steps: u64,
 }
@@ -97,6 +98,7 @@ impl<R: PorousResistance> PorousReactingSolver<R> {
             bed: self.bed.clone(),
             bed_temperature_old: self.bed_temperature_old.clone(),
             turbulence: self.turbulence.clone(),
+            last_step: self.last_step,
             time: self.time,
             steps: self.steps,
         };
@@ -204,6 +206,7 @@ impl<R: PorousResistance> PorousReactingSolver<R> {
         self.bed = saved.bed;
         self.bed_temperature_old = saved.bed_temperature_old;
         self.turbulence = saved.turbulence;
+        self.last_step = saved.last_step;
         self.time = saved.time;
         self.steps = saved.steps;
         Ok(())
