@@ -261,25 +261,11 @@ where
             .map(|(k, &id)| (id, k))
             .collect();
         if params.conversion {
-            if conversion_states.len() != dem.particles.len() {
-                return Err(CouplingError::ParticleMismatch {
-                    reason: format!(
-                        "{} DEM particles but {} conversion states",
-                        dem.particles.len(),
-                        conversion_states.len()
-                    ),
-                });
-            }
-            if let Some(id) = dem
-                .particles
-                .id
-                .iter()
-                .find(|id| !conversion_index.contains_key(id))
-            {
-                return Err(CouplingError::ParticleMismatch {
-                    reason: format!("DEM particle {id} has no conversion state"),
-                });
-            }
+            check_particle_sets(
+                &dem.particles.id,
+                &conversion_index,
+                conversion_states.len(),
+            )?;
         }
         let mesh = fluid.mesh();
         let locator = CellLocator::new(mesh, params.locator)?;
@@ -392,6 +378,30 @@ where
         let mut report = CouplingReport::default();
         let mut ledger = StepLedger::default();
         let n = self.dem.particles.len();
+        // The parts are public: particles may have been added or removed since the last step.
+        if self.dem.particles.len() != self.located.len() {
+            self.relocate(false)?;
+            self.void_fraction = self.compute_void_fraction()?;
+        }
+        if self.params.conversion {
+            self.conversion_index = self
+                .conversion_states
+                .id
+                .iter()
+                .enumerate()
+                .map(|(k, &id)| (id, k))
+                .collect();
+            check_particle_sets(
+                &self.dem.particles.id,
+                &self.conversion_index,
+                self.conversion_states.len(),
+            )?;
+            if self.conversion_outputs.len() != self.conversion_states.len() {
+                self.conversion_outputs = (0..self.conversion_states.len())
+                    .map(|p| self.conversion.snapshot(&self.conversion_states, p))
+                    .collect();
+            }
+        }
 
         // 1. Gas at the particles, keyed by id (the DEM may re-sort during the sub-steps).
         let samples = self.gas_at_particles();
@@ -876,4 +886,26 @@ where
         pairs.sort_by_key(|f| (f.first, f.second, f.image));
         pairs
     }
+}
+
+/// Every DEM particle has a conversion state and the counts agree.
+fn check_particle_sets(
+    dem_ids: &[u64],
+    conversion_index: &HashMap<u64, usize>,
+    conversion_count: usize,
+) -> Result<(), CouplingError> {
+    if conversion_count != dem_ids.len() {
+        return Err(CouplingError::ParticleMismatch {
+            reason: format!(
+                "{} DEM particles but {conversion_count} conversion states",
+                dem_ids.len()
+            ),
+        });
+    }
+    if let Some(id) = dem_ids.iter().find(|id| !conversion_index.contains_key(id)) {
+        return Err(CouplingError::ParticleMismatch {
+            reason: format!("DEM particle {id} has no conversion state"),
+        });
+    }
+    Ok(())
 }

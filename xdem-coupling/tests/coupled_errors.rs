@@ -128,3 +128,45 @@ fn coupling_step_must_be_a_whole_number_of_dem_steps() {
     assert!(matches!(err, CouplingError::Core(_)), "{err}");
     assert!(err.to_string().contains("fluid_dt"), "{err}");
 }
+
+#[test]
+fn removing_a_conversion_state_mid_run_is_an_error_not_a_panic() {
+    let (dem, model, mut states, gas) = parts(Vec3::new(0.5, 0.5, 0.5));
+    model
+        .add_particle(
+            &mut states,
+            &xdem_conversion::ParticleInit {
+                id: dem.particles.id[0],
+                radius: 0.01,
+                temperature: 300.0,
+                pressure: 101_325.0,
+                porosity: 0.2,
+                solid_density: vec![800.0],
+                gas_mass_fractions: vec![0.233, 0.767, 0.0, 0.0],
+                inner_surface: 0.0,
+            },
+        )
+        .unwrap();
+    let params = CouplingParams {
+        fluid_dt: 1e-2,
+        dynamics: false,
+        ..CouplingParams::default()
+    };
+    let mut world = CoupledWorld::new(
+        dem,
+        model,
+        states,
+        gas,
+        DiFelice::default(),
+        RanzMarshall::default(),
+        params,
+    )
+    .unwrap();
+    world.step().unwrap();
+    world.conversion_states.swap_remove(0);
+    let err = world.step().unwrap_err();
+    assert!(
+        matches!(err, CouplingError::ParticleMismatch { .. }),
+        "{err}"
+    );
+}
