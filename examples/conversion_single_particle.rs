@@ -22,14 +22,17 @@
 //! cargo run --release --example conversion_single_particle -- --end-time 3000 --output out
 //! ```
 //! Options (see `--help`): `--end-time` (default 3000 s; `--quick` 600 s), `--output`,
-//! `--output-interval` (default 1 s = every step), `--threads`, `--checkpoint-interval`,
-//! `--restart`. The last line is `mass_fraction_10mm=VALUE mass_fraction_15mm=VALUE`.
+//! `--output-interval` (default 1 s = every step), `--threads`, `--checkpoint-interval
+//! SECONDS` (the particle states in `OUTPUT/checkpoint.xdem`), `--restart FILE` (continue from
+//! a checkpoint, bit for bit; the CSV keeps its rows up to the checkpoint's time).
+//! The last line is `mass_fraction_10mm=VALUE mass_fraction_15mm=VALUE`.
 
 use xdem::conversion::{
     CharKinetics, CharKineticsParams, ConversionModel, ConversionParams, MassTransfer,
     ParticleInit, ParticleOutputs, Surroundings,
 };
-use xdem::core::{GasMixture, Species};
+use xdem::core::checkpoint::Checkpoint;
+use xdem::core::{GasMixture, RunFailure, RunProgress, Species};
 use xdem::run::csv::CsvSeries;
 use xdem::run::plot::{LinePlot, write_png};
 use xdem::run::{CaseSpec, Progress, RunOptions};
@@ -57,15 +60,6 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         .output
         .clone()
         .unwrap_or_else(|| "output/conversion_single_particle".into());
-    if let Some(restart) = &options.restart {
-        // checkpoint: load the conversion states from `restart` here (and resume the CSV with
-        // CsvSeries::resume at the checkpoint's time) once xdem-conversion has checkpoints.
-        return Err(format!(
-            "--restart {}: this example cannot restart yet (conversion checkpoints pending)",
-            restart.display()
-        )
-        .into());
-    }
     let pool = options.thread_pool()?;
     pool.install(|| run(&options, end_time, &output))
         .map_err(|e| e as Box<dyn std::error::Error>)
@@ -91,7 +85,7 @@ fn run(
         &mixture,
         &params.solid_phases,
     )?;
-    let model = ConversionModel::new(params, kinetics)?;
+    let mut model = ConversionModel::new(params, kinetics)?;
     let air = mixture.mass_fractions_of(&[(Species::O2, 0.233), (Species::N2, 0.767)])?;
 
     let diameters = [0.010, 0.015];
@@ -122,33 +116,67 @@ fn run(
 
     let dt = 1.0;
     let steps = (end_time / dt).ceil() as usize;
-    let mut outputs = vec![ParticleOutputs::default(); diameters.len()];
+    let columns = [
+        "time_s",
+        "mass_fraction_10mm",
+        "radius_10mm_m",
+        "mass_fraction_15mm",
+        "radius_15mm_m",
+    ];
     let csv_path = output.join("conversion_single_particle.csv");
-    let mut csv = CsvSeries::create(
-        &csv_path,
-        &[
-            "time_s",
-            "mass_fraction_10mm",
-            "radius_10mm_m",
-            "mass_fraction_15mm",
-            "radius_15mm_m",
-        ],
-    )?;
-    let first = [0.0, 1.0, 0.5 * diameters[0], 1.0, 0.5 * diameters[1]];
-    csv.push(&first)?;
-    let mut rows: Vec<[f64; 5]> = vec![first];
-    let mut progress = Progress::new(CASE.name, 0.0, end_time);
+    let checkpoint_path = output.join("checkpoint.xdem");
+    // A restart continues the saved particle states (all radial fields, radius) and progress;
+    // the CSV keeps its rows up to the checkpoint's time.
+    let mut run = RunProgress::default();
+    let (mut csv, mut rows) = if let Some(restart) = &options.restart {
+        let saved = Checkpoint::read(restart)?;
+        (model, states) = ConversionModel::from_checkpoint(&saved)?;
+        run = RunProgress::load(&saved)?;
+        println!(
+            "restarting from {} at t = {} s",
+            restart.display(),
+            run.time
+        );
+        let csv = CsvSeries::resume(&csv_path, &columns, run.time)?;
+        (csv, read_rows(&csv_path)?)
+    } else {
+        let mut csv = CsvSeries::create(&csv_path, &columns)?;
+        let first = [0.0, 1.0, 0.5 * diameters[0], 1.0, 0.5 * diameters[1]];
+        csv.push(&first)?;
+        (csv, vec![first])
+    };
+    let mut outputs: Vec<ParticleOutputs> = (0..states.len())
+        .map(|p| model.snapshot(&states, p))
+        .collect();
+    let mut progress = Progress::new(CASE.name, run.time, end_time);
     let mut next_output = options.output_interval;
-    let mut next_checkpoint = options.checkpoint_interval;
-    for step in 1..=steps {
+    while next_output <= run.time + 0.5 * dt {
+        next_output += options.output_interval;
+    }
+    let mut next_checkpoint = options.checkpoint_interval.map(|interval| {
+        let mut at = interval;
+        while at <= run.time + 0.5 * dt {
+            at += interval;
+        }
+        at
+    });
+    for step in run.step as usize + 1..=steps {
         let h = dt.min(end_time - (step - 1) as f64 * dt);
         // Nu = 2 follows the shrinking diameter (Sh = 2 is applied inside the model).
         for (s, &r) in surroundings.iter_mut().zip(&states.radius) {
             s.heat_transfer_coefficient =
                 2.0 * mixture.thermal_conductivity(GAS_TEMPERATURE, &air) / (2.0 * r);
         }
-        model.step(&mut states, &surroundings, h, &mut outputs)?;
+        if let Err(error) = model.step(&mut states, &surroundings, h, &mut outputs) {
+            let saved = (run.checkpoints_written > 0).then(|| (checkpoint_path.clone(), run.time));
+            return Err(Box::new(RunFailure {
+                error,
+                time: run.time,
+                saved,
+            }));
+        }
         let time = (step - 1) as f64 * dt + h;
+        run.advance(time);
         progress.step(time);
         // Output times are hit within half a step; the last step is always written.
         if time >= next_output - 0.5 * dt || step == steps {
@@ -168,8 +196,13 @@ fn run(
         if let Some(at) = next_checkpoint.as_mut()
             && time >= *at - 0.5 * dt
         {
-            // checkpoint: save `states` (and the time) here once xdem-conversion has
-            // checkpoints; the interval bookkeeping is already in place.
+            run.checkpoints_written += 1;
+            let mut checkpoint = Checkpoint::new();
+            checkpoint.set_metadata("program", CASE.name);
+            run.save(&mut checkpoint)?;
+            model.save_checkpoint(&states, &mut checkpoint)?;
+            // Temporary file, flush, rename: a kill leaves the previous checkpoint or this one.
+            checkpoint.write_atomic(&checkpoint_path)?;
             *at += options.checkpoint_interval.unwrap_or(f64::INFINITY);
         }
     }
@@ -192,6 +225,22 @@ fn run(
         outputs[0].mass_fraction, outputs[1].mass_fraction
     );
     Ok(())
+}
+
+/// The rows of the CSV written so far (a restarted run plots the whole history).
+fn read_rows(
+    path: &std::path::Path,
+) -> Result<Vec<[f64; 5]>, Box<dyn std::error::Error + Send + Sync>> {
+    let text = std::fs::read_to_string(path)?;
+    let mut rows = Vec::new();
+    for line in text.lines().skip(1) {
+        let mut row = [0.0; 5];
+        for (value, cell) in row.iter_mut().zip(line.split(',')) {
+            *value = cell.parse()?;
+        }
+        rows.push(row);
+    }
+    Ok(rows)
 }
 
 /// Two panels: mass fraction (top) and R/R₀ (bottom) against time, both on [0, 1.05] ×

@@ -15,7 +15,9 @@
 //! `--end-time`), `--timed-steps N` (5000; `--quick` 1000), `--orientation` (integrate the
 //! orientation quaternions in the headline segment), `--output DIR` (particle VTK series
 //! `DIR/particles.pvd` every `--output-interval` seconds of settling, default 0.05 s, and once
-//! after the timed segments; none by default), `--checkpoint-interval`, `--restart`.
+//! after the timed segments; none by default), `--checkpoint-interval SECONDS` (a checkpoint
+//! of the settling bed, `DIR/checkpoint.xdem`, default `output/dem_settled_bed/`), `--restart
+//! FILE` (continue settling from a checkpoint, bit for bit as if never stopped).
 //! Output and progress happen only between settling chunks: the timed segments run without
 //! any per-step overhead.
 //!
@@ -25,7 +27,9 @@
 //! The last line is `particle_steps_per_s=VALUE`.
 
 use std::time::Instant;
+use xdem::core::checkpoint::Checkpoint;
 use xdem::core::{Real, SolidMaterial, Vec3, constants::BOLTZMANN};
+use xdem::core::{RunFailure, RunProgress};
 use xdem::dynamics::{DemParams, DemWorld, HertzMindlin, MaterialTable, Rng, SphereSpec, Wall};
 use xdem::run::vtk::{ParticleFields, ParticleSeries};
 use xdem::run::{CaseSpec, ExtraOption, Progress, RunOptions};
@@ -78,16 +82,12 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let timed_steps = timed_steps.unwrap_or(if options.quick { 1_000 } else { 5_000 });
     let threads = options.threads;
     let pool = options.thread_pool()?;
-    if let Some(restart) = &options.restart {
-        // checkpoint: restore the world with DemWorld::from_checkpoint (xdem-dynamics
-        // checkpoint) here and continue settling from its step; resume the VTK series with
-        // ParticleSeries::resume at the checkpoint's time.
-        return Err(format!(
-            "--restart {}: this example does not restart yet",
-            restart.display()
-        )
-        .into());
-    }
+    // Checkpoints go beside the output (or into output/dem_settled_bed without --output).
+    let checkpoint_path = options
+        .output
+        .clone()
+        .unwrap_or_else(|| "output/dem_settled_bed".into())
+        .join("checkpoint.xdem");
 
     let diameter = 0.020;
     let density = 1050.0;
@@ -153,27 +153,45 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         s.velocity.z = -0.5;
     }
     world.particles.add_spheres(&specs)?;
+    // A restart continues the saved world (particles, contact histories, neighbour list,
+    // walls, parameters) and the saved progress, on the same bits as a run that never stopped.
+    let mut run = RunProgress::default();
+    if let Some(restart) = &options.restart {
+        let saved = Checkpoint::read(restart)?;
+        world = DemWorld::from_checkpoint(&saved)?;
+        run = RunProgress::load(&saved)?;
+        println!(
+            "restarting from {} at settle step {} (t = {} s)",
+            restart.display(),
+            run.step,
+            run.time
+        );
+    }
     let n = world.particles.len();
     println!("particles={n} threads={threads} orientation={orientation}");
 
-    let mut series = match &options.output {
-        Some(dir) => Some(ParticleSeries::new(dir, "particles")?),
-        None => None,
+    let mut series = match (&options.output, &options.restart) {
+        (Some(dir), None) => Some(ParticleSeries::new(dir, "particles")?),
+        (Some(dir), Some(_)) => Some(ParticleSeries::resume(dir, "particles", run.time)?),
+        (None, _) => None,
     };
     let steps_per_output = ((options.output_interval / DT).round() as u64).max(1);
     let steps_per_checkpoint = options
         .checkpoint_interval
         .map(|t| ((t / DT).round() as u64).max(1));
-    let mut progress = Progress::new(CASE.name, 0.0, settle_steps as Real * DT);
-    if let Some(series) = series.as_mut() {
+    let mut progress = Progress::new(CASE.name, run.time, settle_steps as Real * DT);
+    if let Some(series) = series.as_mut()
+        && options.restart.is_none()
+    {
         series.write(
             world.clock.time(),
             &ParticleFields::from_particles(&world.particles),
         )?;
     }
+    let mut last_checkpoint: Option<(std::path::PathBuf, Real)> = None;
     pool.install(|| -> Result<(), Box<dyn std::error::Error + Send + Sync>> {
         let start = Instant::now();
-        let mut done = 0;
+        let mut done = run.step;
         while done < settle_steps {
             // Run to the next report (every 10,000 steps), output or checkpoint, whichever
             // comes first; all bookkeeping happens between chunks.
@@ -185,8 +203,18 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 next = next.min((done / every + 1) * every);
             }
             let chunk = next.min(settle_steps) - done;
-            world.run(chunk)?;
+            let time = world.clock.time();
+            if let Err(error) = world.run(chunk) {
+                // The last good state is the last checkpoint; everything written stays.
+                return Err(Box::new(RunFailure {
+                    error,
+                    time,
+                    saved: last_checkpoint.clone(),
+                }));
+            }
             done += chunk;
+            run.time = world.clock.time();
+            run.step = done;
             progress.steps(chunk, world.clock.time());
             if let Some(series) = series.as_mut()
                 && done % steps_per_output == 0
@@ -195,10 +223,21 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                     world.clock.time(),
                     &ParticleFields::from_particles(&world.particles),
                 )?;
+                run.outputs_written += 1;
             }
             if steps_per_checkpoint.is_some_and(|every| done % every == 0) {
-                // checkpoint: world.save_checkpoint(...) to options.output (or the working
-                // folder) here, written atomically by the xdem-core checkpoint container.
+                run.checkpoints_written += 1;
+                let mut checkpoint = Checkpoint::new();
+                checkpoint.set_metadata("program", CASE.name);
+                run.save(&mut checkpoint)?;
+                world.save_checkpoint(&mut checkpoint)?;
+                if let Some(dir) = checkpoint_path.parent() {
+                    std::fs::create_dir_all(dir)?;
+                }
+                // Temporary file, flush, rename: a kill at any moment leaves the previous
+                // checkpoint or this one, never a torn file.
+                checkpoint.write_atomic(&checkpoint_path)?;
+                last_checkpoint = Some((checkpoint_path.clone(), run.time));
             }
             if done % 10_000 == 0 || done == settle_steps {
                 progress.println(format!(
