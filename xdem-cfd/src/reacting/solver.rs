@@ -64,8 +64,9 @@ struct CellThermo {
 /// Deviations from the paper as typeset: Eq. 18's `∂p/∂t` is taken as `ε ∂p/∂t` (the gas
 /// occupies only ε of the volume; with it, the gas internal energy is conserved); species
 /// mass sources enter at the local gas temperature (their heat of reaction belongs in the
-/// particle heat source); the viscous stress is `ε μ ∇u` (the transpose and dilatation parts of
-/// τ are neglected, as in low-Mach porous-media codes).
+/// particle heat source); the viscous stress `ε τ` has the Laplacian part implicit and the
+/// transpose and dilatation parts explicit, as OpenFOAM's `divDevRhoReff`; the enthalpy
+/// equation carries no kinetic-energy terms (low Mach number).
 ///
 /// From [`Exchange`] it honours every field: ε_f, ∂ε_f/∂t, β, the explicit momentum source, the
 /// heat source and the species mass sources (one vector per species in mixture order).
@@ -1013,6 +1014,10 @@ impl<R: PorousResistance> PorousReactingSolver<R> {
                 params.non_orthogonal_correction,
             )
             + fvm::sp(mesh, &implicit, &self.velocity);
+        let transpose = self.viscous_transpose(&eps_mu_faces);
+        for (s, t) in u_eqn.source.iter_mut().zip(&transpose) {
+            *s += *t;
+        }
         if !exchange.momentum_explicit.is_empty() {
             u_eqn = u_eqn.equals_field(mesh, &exchange.momentum_explicit);
         }
@@ -1161,6 +1166,54 @@ impl<R: PorousResistance> PorousReactingSolver<R> {
             let c = 1.0 - (difference.abs() / (self.flux_old[f].abs() + 1e-300)).min(1.0);
             phi[f] += c * coefficient_faces[f] * difference / dt;
         }
+    }
+
+    /// The explicit part of `∇·(ε τ)` beyond the Laplacian, volume-integrated per cell:
+    /// `Σ_f Γ_f (∇u_f^T − ⅔ (∇·u)_f I)·S_f` with `Γ_f = ε (μ + μ_t)` per face (OpenFOAM's
+    /// `fvc::div((rho*nuEff)*dev2(T(grad(U))))`). Face gradients: linear interpolation inside
+    /// and across cyclic faces (the far gradient rotated), the owner gradient with its normal
+    /// part replaced by the face-normal difference on the other patches.
+    fn viscous_transpose(&self, gamma: &[Real]) -> Vec<Vec3> {
+        let mesh = &*self.mesh;
+        let grad = fvc::grad(mesh, &self.velocity, crate::fvc::GradScheme::GaussLinear);
+        let mut out = vec![Vec3::zeros(); mesh.n_cells()];
+        // With g_ij = ∂u_j/∂x_i, (∇uᵀ)·S has components Σ_i S_i ∂u_i/∂x_j = (g S)_j.
+        let term = |g: &xdem_core::Mat3, s: &Vec3, gamma: Real| -> Vec3 {
+            (g * s - s * (2.0 / 3.0 * g.trace())) * gamma
+        };
+        let (owner, neighbour, weights) = (mesh.owner(), mesh.neighbour(), mesh.weights());
+        for f in 0..mesh.n_internal_faces() {
+            let (o, nb) = (owner[f], neighbour[f]);
+            let g = grad[o] * weights[f] + grad[nb] * (1.0 - weights[f]);
+            let t = term(&g, &mesh.face_areas()[f], gamma[f]);
+            out[o] += t;
+            out[nb] -= t;
+        }
+        for (p, patch) in mesh.patches().iter().enumerate() {
+            if matches!(patch.kind, PatchKind::Empty) {
+                continue;
+            }
+            let coupling = mesh.cyclic(p);
+            for (i, f) in patch.faces().enumerate() {
+                let o = owner[f];
+                let g = match coupling {
+                    Some(c) => {
+                        let r = &c.rotation;
+                        let far = r * grad[c.neighbour_cells[i]] * r.transpose();
+                        grad[o] * c.weights[i] + far * (1.0 - c.weights[i])
+                    }
+                    None => {
+                        let normal = mesh.face_areas()[f] / mesh.face_area_magnitudes()[f];
+                        let sn = (self.velocity.boundary[p].values[i] - self.velocity.values[o])
+                            * mesh.delta_coeffs()[f];
+                        let along = grad[o].transpose() * normal;
+                        grad[o] + normal * (sn - along).transpose()
+                    }
+                };
+                out[o] += term(&g, &mesh.face_areas()[f], gamma[f]);
+            }
+        }
+        out
     }
 
     /// Outflow through the non-coupled patches of the flux of an operator (per face), summed.
