@@ -26,8 +26,10 @@
 //!   uses; [`fluid::Exchange`] carries the particle sources.
 //! - [`reacting`]: the paper's gas phase (Eqs 16–21): compressible porous PIMPLE with ε_f,
 //!   Ergun resistance (Eqs 20–21), enthalpy with pressure work, species transport with mass
-//!   sources, ideal-gas mixture thermo from xdem-core, reactor boundary conditions, Courant
-//!   sub-stepping and a per-step conservation report.
+//!   sources, ideal-gas mixture thermo from xdem-core (or constant properties), reactor
+//!   boundary conditions, standard k–ε with wall functions, Courant sub-stepping, a static
+//!   bed's solid temperature (Schumann), a per-step conservation report (mass, elements,
+//!   energy) and a checkpoint section that restarts bit for bit.
 //! - [`vtk`]: `.vtu` output and `.pvd` time series for ParaView; [`sample`]: probes and the
 //!   Ghia et al. cavity data.
 //!
