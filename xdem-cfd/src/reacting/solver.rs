@@ -68,6 +68,10 @@ struct CellThermo {
 /// transpose and dilatation parts explicit, as OpenFOAM's `divDevRhoReff`; the enthalpy
 /// equation carries no kinetic-energy terms (low Mach number).
 ///
+/// [`FluidSolver::velocity`] is the interstitial (physical) gas velocity u; the superficial
+/// velocity is ε_f u and the face fluxes are ε_f ρ u·S. The drag coefficient β of the exchange
+/// multiplies u (the gas feels −β u + S).
+///
 /// From [`Exchange`] it honours every field: ε_f, ∂ε_f/∂t, β, the explicit momentum source, the
 /// heat source and the species mass sources (one vector per species in mixture order).
 #[derive(Debug)]
