@@ -1,7 +1,8 @@
 //! Porous column: the steady pressure gradient through a uniform packed zone (paper Eqs 17,
 //! 20–21) against Ergun's equation, particle Reynolds number Re = ρ u_s D_p/μ from 1 to 1000,
 //! within 2 %. The gas is compressible, so the local Ergun gradient is evaluated with the
-//! column's mean density and viscosity and the mass flux G = ρ u_s through the column.
+//! column's mean density and viscosity and the mass flux G = ρ u_s through the column. The
+//! gradient inside the zone and over the whole column (end cells included) are both checked.
 
 use std::sync::Arc;
 use xdem_cfd::fluid::{Exchange, FluidSolver};
@@ -98,7 +99,11 @@ fn pressure_gradient_matches_ergun_from_re_1_to_1000() {
         assert!(converged, "Re = {reynolds}: no steady state");
         let p = solver.pressure();
         let centres = solver.mesh().cell_centres();
-        let gradient = (p[0] - p[CELLS - 1]) / (centres[CELLS - 1].x - centres[0].x);
+        // Inside the zone (cells 10..30), away from the first and last cell, whose
+        // cell-centred ∇p feels the zero-gradient inlet pressure (as in OpenFOAM without
+        // fixedFluxPressure); the whole column is checked too.
+        let gradient = (p[10] - p[30]) / (centres[30].x - centres[10].x);
+        let whole = (p[0] - p[CELLS - 1]) / (centres[CELLS - 1].x - centres[0].x);
         let n = CELLS as f64;
         let rho_mean = solver.density().iter().sum::<f64>() / n;
         let mu_mean = solver.viscosity().iter().sum::<f64>() / n;
@@ -113,10 +118,15 @@ fn pressure_gradient_matches_ergun_from_re_1_to_1000() {
             / (rho_mean * POROSITY.powi(3) * DIAMETER * DIAMETER)
             + 1.75 * solid * mass_flux * mass_flux / (rho_mean * POROSITY.powi(3) * DIAMETER);
         let error = (gradient - ergun).abs() / ergun;
+        let error_whole = (whole - ergun).abs() / ergun;
         println!(
-            "Re = {reynolds}: dp/dx = {gradient:.6e} Pa/m, Ergun {ergun:.6e}, error {error:.2e}"
+            "Re = {reynolds}: dp/dx = {gradient:.6e} Pa/m, Ergun {ergun:.6e}, error {error:.2e} (whole column {error_whole:.2e})"
         );
         assert!(error < 0.02, "Re = {reynolds}: error {error}");
+        assert!(
+            error_whole < 0.02,
+            "Re = {reynolds}: whole-column error {error_whole}"
+        );
         let report = solver.conservation();
         assert!(report.worst_relative_imbalance() < 1e-8, "{report:?}");
     }
