@@ -16,8 +16,9 @@
 //!   does not see it) keeps particle centres r_p √2 from the axis, where in a cyclic quarter a
 //!   particle would overlap its own images. The settled bed is cached in the output folder (`settled_bed.xdem`, a
 //!   checkpoint with the DEM section) and reused by the next run with the same settings.
-//! - Gas: air at 1200 K, Y_O2 = 0.21, Y_N2 = 0.79, uniform 20 m/s along the inlet's inward
-//!   normal; fixed pressure 101,325 Pa with extrapolated (zero-gradient) velocity, enthalpy and
+//! - Gas: air at 1200 K, Y_O2 = 0.21, Y_N2 = 0.79, uniform 20 m/s through the inlet: the
+//!   mass flow ρ(1200 K) × 20 m/s × inlet area spread uniformly along the inward normal (a
+//!   velocity inlet would scale the flow by the porosity of the cell in front of it); fixed pressure 101,325 Pa with extrapolated (zero-gradient) velocity, enthalpy and
 //!   species at the top; adiabatic no-slip bottom and outer wall (temperature extrapolated);
 //!   standard k–ε with 3 % turbulence intensity at the inlet and initially (mixing length
 //!   0.07 × the inlet's hydraulic diameter); gas and particles initially at 600 K in air.
@@ -499,8 +500,7 @@ fn run(options: &RunOptions, settings: &Settings, last: &mut LastOutput) -> Resu
         format!(
             "{} cells, {:.3} l",
             final_row[2] as usize,
-            // (an empty sum is −0.0)
-            final_row[3].max(0.0) * 1e3
+            final_row[3] * 1e3
         ),
     ));
     if let Some((t, id)) = hottest {
@@ -787,6 +787,7 @@ fn air(mixture: &GasMixture) -> Result<Vec<Real>, Error> {
 fn gas_solver(mesh: &Arc<Mesh>, inlet: &InletGeometry) -> Result<TimedGas, Error> {
     let mixture = GasMixture::new(&gas_species())?;
     let air = air(&mixture)?;
+    let blast_density = mixture.density(PRESSURE, BLAST_TEMPERATURE, &air);
     // 3 % intensity; mixing length 0.07 × hydraulic diameter of the inlet rectangle.
     let layer_height = CylinderSector::paper_geometry_2().height
         / CylinderSector::paper_geometry_2().axial_cells as Real;
@@ -817,8 +818,10 @@ fn gas_solver(mesh: &Arc<Mesh>, inlet: &InletGeometry) -> Result<TimedGas, Error
         vec![
             (
                 "inlet",
-                GasBoundary::VelocityInlet {
-                    velocity: inlet.direction * BLAST_SPEED,
+                // The tuyere delivers ρ u A at u = 20 m/s whatever the packing in front of it
+                // (a velocity inlet would scale the flow by the adjacent cell's ε_f ≈ 0.45).
+                GasBoundary::MassFlowInlet {
+                    mass_flow: blast_density * BLAST_SPEED * inlet.area,
                     temperature: BLAST_TEMPERATURE,
                     mass_fractions: air,
                 },
@@ -1018,7 +1021,7 @@ fn write_output(
         world.time,
         raceway.penetration * 1e3,
         raceway.cells.len() as Real,
-        raceway.volume,
+        raceway.volume.max(0.0), // an empty sum is −0.0
         max_t,
         mean_t,
         max_gas_t,
