@@ -51,7 +51,8 @@ use xdem::cfd::reacting::{
 use xdem::conversion::{
     CharKinetics, CharKineticsParams, ConversionModel, ConversionParams, ParticleInit,
 };
-use xdem::core::{GasMixture, Real, SolidMaterial, Species, Vec3};
+use xdem::core::checkpoint::Checkpoint;
+use xdem::core::{GasMixture, Real, RunFailure, RunProgress, SolidMaterial, Species, Vec3};
 use xdem::coupling::drag::DiFelice;
 use xdem::coupling::heat_transfer::WakaoKaguei;
 use xdem::coupling::{CoupledWorld, CouplingParams};
@@ -59,6 +60,7 @@ use xdem::dynamics::boundary::{Boundaries, CyclicSector};
 use xdem::dynamics::insertion::{InsertionRegion, InsertionSpec, InsertionTarget, insert_random};
 use xdem::dynamics::walls::CylinderSide;
 use xdem::dynamics::{DemParams, DemWorld, HertzMindlin, MaterialTable, Rng, Wall};
+use xdem::run::checkpoint::{restore_coupled, save_coupled};
 use xdem::run::csv::CsvSeries;
 use xdem::run::plot::{LinePlot, write_png};
 use xdem::run::raceway::{InletGeometry, mass_loss_fraction, particles_in_front_of_inlet};
@@ -111,15 +113,6 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         coupling_dt = dt;
         Ok(())
     });
-    if let Some(restart) = &options.restart {
-        // checkpoint: restore the coupled world (DEM, conversion, gas sections) from `restart`
-        // here and resume the series with ParticleSeries/GasSeries/CsvSeries::resume.
-        return Err(format!(
-            "--restart {}: this example does not restart yet",
-            restart.display()
-        )
-        .into());
-    }
     let pool = options.thread_pool()?;
     pool.install(|| run(&options, coupling_dt))
         .map_err(|e| e as Box<dyn std::error::Error>)
@@ -198,7 +191,15 @@ fn run(options: &RunOptions, coupling_dt: Real) -> Result<(), Error> {
     let mixture = GasMixture::new(&species)?;
     let air = mixture.mass_fractions_of(&[(Species::O2, 0.21), (Species::N2, 0.79)])?;
 
-    let dem = packed_bed(&geometry)?;
+    // A restart takes the bed from the checkpoint; a fresh run pours and settles it.
+    let saved = match &options.restart {
+        Some(path) => Some(Checkpoint::read(path)?),
+        None => None,
+    };
+    let dem = match &saved {
+        Some(checkpoint) => DemWorld::from_checkpoint(checkpoint)?,
+        None => packed_bed(&geometry)?,
+    };
     let top = dem
         .particles
         .position
@@ -292,15 +293,38 @@ fn run(options: &RunOptions, coupling_dt: Real) -> Result<(), Error> {
         dynamics: false,
         ..CouplingParams::default()
     };
-    let mut world = CoupledWorld::new(
-        dem,
-        model,
-        states,
-        gas,
-        DiFelice::default(),
-        WakaoKaguei::default(),
-        coupling,
-    )?;
+    // Masses at t = 0 (the reference of the mass loss), also for a restarted run.
+    let initial_mass_by_id: HashMap<u64, Real> = states
+        .id
+        .iter()
+        .enumerate()
+        .map(|(k, &id)| (id, model.snapshot(&states, k).mass))
+        .collect();
+    let checkpoint_path = output.join("checkpoint.xdem");
+    let (mut world, mut run) = match &saved {
+        Some(checkpoint) => {
+            let (world, run) =
+                restore_coupled(checkpoint, gas, DiFelice::default(), WakaoKaguei::default())?;
+            println!(
+                "restarting from {} at t = {} s",
+                checkpoint_path.display(),
+                run.time
+            );
+            (world, run)
+        }
+        None => (
+            CoupledWorld::new(
+                dem,
+                model,
+                states,
+                gas,
+                DiFelice::default(),
+                WakaoKaguei::default(),
+                coupling,
+            )?,
+            RunProgress::default(),
+        ),
+    };
 
     // The particles in front of the inlet (fixed: the bed does not move).
     let front = particles_in_front_of_inlet(
@@ -323,9 +347,12 @@ fn run(options: &RunOptions, coupling_dt: Real) -> Result<(), Error> {
         .iter()
         .map(|id| conversion_index[id])
         .collect();
-    let initial_mass: Vec<Real> = dem_to_conversion
+    let initial_mass: Vec<Real> = world
+        .dem
+        .particles
+        .id
         .iter()
-        .map(|&k| world.conversion_outputs[k].mass)
+        .map(|id| initial_mass_by_id[id])
         .collect();
     println!("{} particles in front of the inlet", front.len());
     let co = world
@@ -345,34 +372,68 @@ fn run(options: &RunOptions, coupling_dt: Real) -> Result<(), Error> {
     vtk_times.push(options.end_time);
     let mut vtk_schedule = OutputSchedule::at(&vtk_times, 0.0)?;
     let mut csv_schedule = OutputSchedule::every(options.output_interval, 0.0, true)?;
-    let mut particle_series = ParticleSeries::new(&output, "particles")?;
-    let mut gas_series = GasSeries::new(&output, "gas")?;
-    let mut csv = CsvSeries::create(
-        output.join("packed_bed_heatup.csv"),
-        &[
-            "time_s",
-            "max_particle_temperature_K",
-            "inlet_mass_loss_fraction",
-            "max_co_mass_fraction",
-            "outlet_co_mass_fraction",
-        ],
-    )?;
+    let mut checkpoint_schedule = match options.checkpoint_interval {
+        Some(every) => Some(OutputSchedule::every(every, 0.0, false)?),
+        None => None,
+    };
+    let columns = [
+        "time_s",
+        "max_particle_temperature_K",
+        "inlet_mass_loss_fraction",
+        "max_co_mass_fraction",
+        "outlet_co_mass_fraction",
+    ];
+    let csv_path = output.join("packed_bed_heatup.csv");
+    let (mut particle_series, mut gas_series, mut csv, mut rows) = if saved.is_some() {
+        // Continue the series: keep what was written up to the checkpoint, and move the
+        // schedules past it exactly as the interrupted run had.
+        let t = run.time;
+        for schedule in [&mut vtk_schedule, &mut csv_schedule] {
+            schedule.due(t, coupling_dt);
+        }
+        if let Some(schedule) = checkpoint_schedule.as_mut() {
+            schedule.due(t, coupling_dt);
+        }
+        let csv = CsvSeries::resume(&csv_path, &columns, t)?;
+        (
+            ParticleSeries::resume(&output, "particles", t)?,
+            GasSeries::resume(&output, "gas", t)?,
+            csv,
+            read_rows(&csv_path)?,
+        )
+    } else {
+        (
+            ParticleSeries::new(&output, "particles")?,
+            GasSeries::new(&output, "gas")?,
+            CsvSeries::create(&csv_path, &columns)?,
+            Vec::new(),
+        )
+    };
     let gas_fields = [
         "T", "U", "p", "rho", "porosity", "k", "epsilon", "O2", "CO", "CO2",
     ];
-    let mut rows: Vec<[Real; 5]> = Vec::new();
-    let mut progress = Progress::new(CASE.name, 0.0, options.end_time);
+    let mut progress = Progress::new(CASE.name, run.time, options.end_time);
     let steps = (options.end_time / coupling_dt).round() as u64;
-    let mut last = (0.0, 0.0);
-    for step in 0..=steps {
+    let mut last = rows.last().map_or((0.0, 0.0), |r| (r[1], r[2]));
+    let first_step = if saved.is_some() { run.step + 1 } else { 0 };
+    for step in first_step..=steps {
         if step > 0 {
-            world.step()?;
+            let time = world.time;
+            if let Err(error) = world.step() {
+                let saved =
+                    (run.checkpoints_written > 0).then(|| (checkpoint_path.clone(), run.time));
+                return Err(Box::new(RunFailure { error, time, saved }));
+            }
+            run.advance(world.time);
             progress.step(world.time);
         }
         let time = world.time;
         let write_vtk = vtk_schedule.due(time, coupling_dt);
         let write_row = csv_schedule.due(time, coupling_dt) || step == steps;
-        if !(write_vtk || write_row) {
+        let write_checkpoint = checkpoint_schedule
+            .as_mut()
+            .is_some_and(|s| s.due(time, coupling_dt));
+        if !(write_vtk || write_row || write_checkpoint) {
             continue;
         }
         let frame = ParticleFrame::from_dem_and_conversion(
@@ -405,10 +466,13 @@ fn run(options: &RunOptions, coupling_dt: Real) -> Result<(), Error> {
             rows.push(row);
             last = (max_temperature, loss);
         }
-        if let Some(every) = options.checkpoint_interval {
-            // checkpoint: save the coupled world here every `every` seconds once the coupled
-            // checkpoint lands (xdem-dynamics/-conversion/-cfd sections).
-            let _ = every;
+        if write_checkpoint {
+            run.checkpoints_written += 1;
+            save_coupled(&world, &run, &checkpoint_path)?;
+            progress.println(format!(
+                "t = {time:.3} s: wrote {}",
+                checkpoint_path.display()
+            ));
         }
     }
     let png = output.join("packed_bed_heatup.png");
@@ -450,4 +514,18 @@ fn run(options: &RunOptions, coupling_dt: Real) -> Result<(), Error> {
         last.0, last.1
     );
     Ok(())
+}
+
+/// The rows of the CSV written so far (a restarted run plots the whole history).
+fn read_rows(path: &std::path::Path) -> Result<Vec<[Real; 5]>, Error> {
+    let text = std::fs::read_to_string(path)?;
+    let mut rows = Vec::new();
+    for line in text.lines().skip(1) {
+        let mut row = [0.0; 5];
+        for (value, cell) in row.iter_mut().zip(line.split(',')) {
+            *value = cell.parse()?;
+        }
+        rows.push(row);
+    }
+    Ok(rows)
 }

@@ -10,6 +10,7 @@
 //! | [`vtk`] | ParaView output: particles as point polydata (`.vtp`), the gas through [`crate::cfd::vtk`] (`.vtu`), one `.pvd` collection per series |
 //! | [`csv`] | time series as CSV, one row per output time, flushed as it goes |
 //! | [`plot`] | PNG line plots (plotters, labelled with a built-in bitmap font: no system fonts needed) |
+//! | [`checkpoint`] | checkpoints of a coupled run with the porous gas (every part's section plus the run progress), written atomically, and their restoration |
 //! | [`raceway`] | the raceway cavity and its penetration from the inlet; the particles in front of the inlet |
 //!
 //! Every file is written to a temporary name in the same folder and renamed into place, so a run
@@ -49,6 +50,7 @@
 //! # }
 //! ```
 
+pub mod checkpoint;
 pub mod csv;
 mod error;
 mod files;

@@ -1,0 +1,116 @@
+//! Checkpoints of a coupled run with the porous reacting gas: every part's section (`dynamics`,
+//! `conversion`, `gas`, `coupling`) plus the driver's `run` progress in one file, written
+//! atomically, and the inverse that rebuilds the world from freshly constructed parts.
+//!
+//! ```no_run
+//! # use xdem::run::checkpoint::{restore_coupled, save_coupled};
+//! # fn demo<M, D, H, K>(world: &mut xdem::coupling::CoupledWorld<M, D, H, K, xdem::cfd::reacting::PorousReactingSolver>)
+//! # -> Result<(), Box<dyn std::error::Error>>
+//! # where M: xdem::dynamics::ContactModel + serde::Serialize + serde::de::DeserializeOwned,
+//! #       M::History: serde::Serialize + serde::de::DeserializeOwned,
+//! #       D: xdem::coupling::DragLaw, H: xdem::coupling::HeatTransferCorrelation,
+//! #       K: xdem::conversion::ReactionKinetics + serde::Serialize + serde::de::DeserializeOwned {
+//! let progress = xdem::core::RunProgress::default();
+//! save_coupled(world, &progress, "output/case/checkpoint.xdem")?;
+//! # Ok(()) }
+//! ```
+
+use crate::cfd::reacting::PorousReactingSolver;
+use crate::conversion::{ConversionModel, ReactionKinetics};
+use crate::core::RunProgress;
+use crate::core::checkpoint::{Checkpoint, CheckpointError};
+use crate::coupling::{CoupledWorld, CouplingError, DragLaw, HeatTransferCorrelation};
+use crate::dynamics::{ContactModel, DemWorld};
+use serde::Serialize;
+use serde::de::DeserializeOwned;
+use std::path::Path;
+
+/// Why a coupled checkpoint could not be written or restored.
+#[derive(Debug, thiserror::Error)]
+pub enum CoupledCheckpointError {
+    /// The file or one of its sections.
+    #[error(transparent)]
+    Checkpoint(#[from] CheckpointError),
+    /// The coupled world refused the restored parts.
+    #[error(transparent)]
+    Coupling(#[from] CouplingError),
+    /// The folder of the checkpoint could not be created.
+    #[error("{path}: {source}")]
+    Folder {
+        /// The folder.
+        path: std::path::PathBuf,
+        /// The operating system's error.
+        source: std::io::Error,
+    },
+}
+
+/// Writes `world` and `progress` to `path` (temporary file, flush, rename): a run killed at any
+/// moment leaves the previous checkpoint or this one.
+///
+/// # Errors
+/// [`CoupledCheckpointError`] naming the part or file that failed.
+pub fn save_coupled<M, D, H, K>(
+    world: &CoupledWorld<M, D, H, K, PorousReactingSolver>,
+    progress: &RunProgress,
+    path: impl AsRef<Path>,
+) -> Result<(), CoupledCheckpointError>
+where
+    M: ContactModel + Serialize + DeserializeOwned,
+    M::History: Serialize + DeserializeOwned,
+    D: DragLaw,
+    H: HeatTransferCorrelation,
+    K: ReactionKinetics + Serialize + DeserializeOwned,
+{
+    let path = path.as_ref();
+    let mut checkpoint = Checkpoint::new();
+    progress.save(&mut checkpoint)?;
+    world.dem.save_checkpoint(&mut checkpoint)?;
+    world
+        .conversion
+        .save_checkpoint(&world.conversion_states, &mut checkpoint)?;
+    world.fluid.save_checkpoint(&mut checkpoint)?;
+    world.save_checkpoint(&mut checkpoint)?;
+    if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir).map_err(|source| CoupledCheckpointError::Folder {
+            path: dir.to_path_buf(),
+            source,
+        })?;
+    }
+    checkpoint.write_atomic(path)?;
+    Ok(())
+}
+
+/// The coupled world saved in `checkpoint` by [`save_coupled`], rebuilt around a freshly
+/// constructed gas solver `fluid` (same mesh, species and boundaries; its state is replaced by
+/// the saved one) and the given closures; with the saved progress.
+///
+/// # Errors
+/// [`CoupledCheckpointError`] if a section is missing, corrupt or does not fit the parts.
+pub fn restore_coupled<M, D, H, K>(
+    checkpoint: &Checkpoint,
+    mut fluid: PorousReactingSolver,
+    drag: D,
+    heat_transfer: H,
+) -> Result<(CoupledWorld<M, D, H, K, PorousReactingSolver>, RunProgress), CoupledCheckpointError>
+where
+    M: ContactModel + Serialize + DeserializeOwned,
+    M::History: Serialize + DeserializeOwned,
+    D: DragLaw,
+    H: HeatTransferCorrelation,
+    K: ReactionKinetics + Serialize + DeserializeOwned,
+{
+    let progress = RunProgress::load(checkpoint)?;
+    let dem = DemWorld::<M>::from_checkpoint(checkpoint)?;
+    let (conversion, states) = ConversionModel::<K>::from_checkpoint(checkpoint)?;
+    fluid.restore_checkpoint(checkpoint)?;
+    let world = CoupledWorld::from_checkpoint(
+        checkpoint,
+        dem,
+        conversion,
+        states,
+        fluid,
+        drag,
+        heat_transfer,
+    )?;
+    Ok((world, progress))
+}
