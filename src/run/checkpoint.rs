@@ -25,6 +25,9 @@ use serde::Serialize;
 use serde::de::DeserializeOwned;
 use std::path::Path;
 
+/// A coupled world whose gas is the porous reacting solver (the bundled cases).
+pub type PorousCoupledWorld<M, D, H, K> = CoupledWorld<M, D, H, K, PorousReactingSolver>;
+
 /// Why a coupled checkpoint could not be written or restored.
 #[derive(Debug, thiserror::Error)]
 pub enum CoupledCheckpointError {
@@ -50,7 +53,7 @@ pub enum CoupledCheckpointError {
 /// # Errors
 /// [`CoupledCheckpointError`] naming the part or file that failed.
 pub fn save_coupled<M, D, H, K>(
-    world: &CoupledWorld<M, D, H, K, PorousReactingSolver>,
+    world: &PorousCoupledWorld<M, D, H, K>,
     progress: &RunProgress,
     path: impl AsRef<Path>,
 ) -> Result<(), CoupledCheckpointError>
@@ -91,7 +94,7 @@ pub fn restore_coupled<M, D, H, K>(
     mut fluid: PorousReactingSolver,
     drag: D,
     heat_transfer: H,
-) -> Result<(CoupledWorld<M, D, H, K, PorousReactingSolver>, RunProgress), CoupledCheckpointError>
+) -> Result<(PorousCoupledWorld<M, D, H, K>, RunProgress), CoupledCheckpointError>
 where
     M: ContactModel + Serialize + DeserializeOwned,
     M::History: Serialize + DeserializeOwned,
