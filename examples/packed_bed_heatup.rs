@@ -303,8 +303,9 @@ fn run(options: &RunOptions, coupling_dt: Real) -> Result<(), Error> {
     let checkpoint_path = output.join("checkpoint.xdem");
     let (mut world, mut run) = match &saved {
         Some(checkpoint) => {
-            let (world, run) =
+            let restored =
                 restore_coupled(checkpoint, gas, DiFelice::default(), WakaoKaguei::default())?;
+            let (world, run) = (restored.world, restored.progress);
             println!(
                 "restarting from {} at t = {} s",
                 checkpoint_path.display(),

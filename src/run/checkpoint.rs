@@ -28,6 +28,20 @@ use std::path::Path;
 /// A coupled world whose gas is the porous reacting solver (the bundled cases).
 pub type PorousCoupledWorld<M, D, H, K> = CoupledWorld<M, D, H, K, PorousReactingSolver>;
 
+/// What [`restore_coupled`] gives back: the world and the driver's progress.
+pub struct RestoredRun<M, D, H, K>
+where
+    M: ContactModel,
+    D: DragLaw,
+    H: HeatTransferCorrelation,
+    K: ReactionKinetics,
+{
+    /// The coupled world, ready for its next step.
+    pub world: PorousCoupledWorld<M, D, H, K>,
+    /// Time, step and output counts at the checkpoint.
+    pub progress: RunProgress,
+}
+
 /// Why a coupled checkpoint could not be written or restored.
 #[derive(Debug, thiserror::Error)]
 pub enum CoupledCheckpointError {
@@ -94,7 +108,7 @@ pub fn restore_coupled<M, D, H, K>(
     mut fluid: PorousReactingSolver,
     drag: D,
     heat_transfer: H,
-) -> Result<(PorousCoupledWorld<M, D, H, K>, RunProgress), CoupledCheckpointError>
+) -> Result<RestoredRun<M, D, H, K>, CoupledCheckpointError>
 where
     M: ContactModel + Serialize + DeserializeOwned,
     M::History: Serialize + DeserializeOwned,
@@ -115,5 +129,5 @@ where
         drag,
         heat_transfer,
     )?;
-    Ok((world, progress))
+    Ok(RestoredRun { world, progress })
 }

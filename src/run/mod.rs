@@ -4,7 +4,7 @@
 //! | module | what it does |
 //! |---|---|
 //! | [`options`] | the shared command line (`--end-time`, `--output`, `--output-interval`, `--threads`, `--quick`, `--checkpoint-interval`, `--restart`, `--help`) with typed errors |
-//! | [`progress`] | a progress bar with simulated time, wall time and ETA (stderr, terminals only) and an end-of-run [`RunSummary`](progress::RunSummary) |
+//! | [`progress`] | a progress bar with simulated time, wall time and ETA (stderr, terminals only) and an end-of-run [`RunSummary`] |
 //! | [`schedule`] | output and checkpoint times: every interval, or at listed times, robust to rounding and restarts |
 //! | [`frame`] | per-particle output gathered from the DEM and the conversion model (matched by id) |
 //! | [`vtk`] | ParaView output: particles as point polydata (`.vtp`), the gas through [`crate::cfd::vtk`] (`.vtu`), one `.pvd` collection per series |
