@@ -635,13 +635,13 @@ fn pair_block_dispatch<M: ContactModel>(
 static BASELINE_ONLY: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
 
 #[cfg(all(test, target_arch = "x86_64"))]
-fn baseline_only() -> bool {
+pub(super) fn baseline_only() -> bool {
     BASELINE_ONLY.load(std::sync::atomic::Ordering::Relaxed)
 }
 
 #[cfg(all(not(test), target_arch = "x86_64"))]
 #[inline(always)]
-fn baseline_only() -> bool {
+pub(super) fn baseline_only() -> bool {
     false
 }
 

@@ -39,7 +39,6 @@ pub(super) fn kick_drift(
     dt: Real,
     orient: bool,
 ) -> Real {
-    let half = 0.5 * dt;
     let ParticleSet {
         position,
         velocity,
@@ -59,34 +58,94 @@ pub(super) fn kick_drift(
         .zip(angular_velocity.par_chunks_mut(PARTICLE_CHUNK))
         .enumerate()
         .map(|(chunk, (((x, v), q), w))| {
-            let base = chunk * PARTICLE_CHUNK;
-            let block = base..base + x.len();
-            // Cut to the block so that indexing by `m` needs no bounds checks.
-            let (v, q, w) = (&mut v[..x.len()], &mut q[..x.len()], &mut w[..x.len()]);
-            let (flags, force, torque) = (
-                &flags[block.clone()],
-                &force[block.clone()],
-                &torque[block.clone()],
-            );
-            let (mass, inertia, reference) = (
-                &mass[block.clone()],
-                &inertia[block.clone()],
-                &reference[block],
-            );
-            let mut max_disp2: Real = 0.0;
-            for m in 0..x.len() {
-                if !flags[m].is_moving() {
-                    continue;
-                }
-                v[m] += force[m] * (half / mass[m]);
-                w[m] += torque[m] * (half / inertia[m]);
-                x[m] += v[m] * dt;
-                if orient {
-                    q[m] = rotate_orientation(&q[m], &w[m], dt);
-                }
-                max_disp2 = max_disp2.max((x[m] - reference[m]).norm_squared());
-            }
-            max_disp2
+            let columns = DriftColumns {
+                flags,
+                force,
+                torque,
+                mass,
+                inertia,
+                reference,
+            };
+            drift_block_dispatch(&columns, chunk * PARTICLE_CHUNK, x, v, q, w, dt, orient)
         })
         .reduce(|| 0.0, Real::max)
+}
+
+/// The columns the drift reads.
+struct DriftColumns<'a> {
+    flags: &'a [crate::particles::ParticleFlags],
+    force: &'a [Vec3],
+    torque: &'a [Vec3],
+    mass: &'a [Real],
+    inertia: &'a [Real],
+    reference: &'a [Vec3],
+}
+
+/// [`drift_block`] compiled for the processor it runs on (see the force passes).
+#[allow(clippy::too_many_arguments)]
+#[inline(never)]
+fn drift_block_dispatch(
+    c: &DriftColumns<'_>,
+    base: usize,
+    x: &mut [Vec3],
+    v: &mut [Vec3],
+    q: &mut [UnitQuat],
+    w: &mut [Vec3],
+    dt: Real,
+    orient: bool,
+) -> Real {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx2") && !super::forces::baseline_only() {
+        // SAFETY: the processor supports AVX2 (checked just above).
+        return unsafe { drift_block_avx2(c, base, x, v, q, w, dt, orient) };
+    }
+    drift_block(c, base, x, v, q, w, dt, orient)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+#[allow(clippy::too_many_arguments)]
+fn drift_block_avx2(
+    c: &DriftColumns<'_>,
+    base: usize,
+    x: &mut [Vec3],
+    v: &mut [Vec3],
+    q: &mut [UnitQuat],
+    w: &mut [Vec3],
+    dt: Real,
+    orient: bool,
+) -> Real {
+    drift_block(c, base, x, v, q, w, dt, orient)
+}
+
+/// Half kick and drift of the particles `base..base + x.len()`; returns their largest squared
+/// displacement since the last rebuild.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn drift_block(
+    c: &DriftColumns<'_>,
+    base: usize,
+    x: &mut [Vec3],
+    v: &mut [Vec3],
+    q: &mut [UnitQuat],
+    w: &mut [Vec3],
+    dt: Real,
+    orient: bool,
+) -> Real {
+    let half = 0.5 * dt;
+    let mut max_disp2: Real = 0.0;
+    for m in 0..x.len() {
+        let k = base + m;
+        if !c.flags[k].is_moving() {
+            continue;
+        }
+        v[m] += c.force[k] * (half / c.mass[k]);
+        w[m] += c.torque[k] * (half / c.inertia[k]);
+        x[m] += v[m] * dt;
+        if orient {
+            q[m] = rotate_orientation(&q[m], &w[m], dt);
+        }
+        max_disp2 = max_disp2.max((x[m] - c.reference[k]).norm_squared());
+    }
+    max_disp2
 }

@@ -149,7 +149,7 @@ pub struct NeighbourState {
 /// Pair slots per parallel task.
 const PAIR_CHUNK: usize = 1024;
 /// Particles per parallel task.
-const PARTICLE_CHUNK: usize = 256;
+const PARTICLE_CHUNK: usize = 512;
 
 /// Scratch memory and bookkeeping for the DEM step; see the module documentation.
 #[derive(Debug, Clone, Default)]
