@@ -697,7 +697,7 @@ where
         let pairs: Vec<(usize, usize, u16)> = if self.params.dynamics {
             self.dem
                 .contacts
-                .pairs
+                .pairs()
                 .iter()
                 .map(|e| (e.i as usize, e.j as usize, e.image))
                 .collect()

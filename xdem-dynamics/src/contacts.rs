@@ -36,8 +36,10 @@ pub struct WallEntry {
 /// [`crate::ContactModel::History`]).
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct ContactSet<H> {
-    /// Particle–particle neighbour pairs, grouped by `i` in index order.
-    pub pairs: Vec<PairEntry>,
+    /// Particle–particle neighbour pairs, grouped by `i` in index order (read through
+    /// [`ContactSet::pairs`]: the force pass relies on every index being below
+    /// `indexed_for`, which only the pipeline and the checkpoint reader establish).
+    pub(crate) pairs: Vec<PairEntry>,
     /// History of each pair (default when the pair is not in contact).
     pub history: Vec<H>,
     /// Particle–wall neighbour pairs, grouped by particle in index order.
@@ -60,6 +62,9 @@ pub struct ContactSet<H> {
     pub(crate) wall_start: Vec<u32>,
     /// Histories handed in by [`ContactSet::restore`], applied at the next rebuild.
     pub(crate) restored: Option<Restored<H>>,
+    /// The particle count the pairs were indexed for (every pair index is below it).
+    #[serde(skip)]
+    pub(crate) indexed_for: Option<usize>,
 }
 
 impl<H> Default for ContactSet<H> {
@@ -75,6 +80,7 @@ impl<H> Default for ContactSet<H> {
             j_slot: Vec::new(),
             wall_start: Vec::new(),
             restored: None,
+            indexed_for: None,
         }
     }
 }
@@ -101,6 +107,11 @@ impl<H: ContactHistory> ContactSet<H> {
     /// Number of particle–particle neighbour pairs.
     pub fn pair_count(&self) -> usize {
         self.pairs.len()
+    }
+
+    /// The particle–particle neighbour pairs, grouped by first particle in index order.
+    pub fn pairs(&self) -> &[PairEntry] {
+        &self.pairs
     }
 
     /// Non-default particle–particle histories keyed by (lower id, higher id), sorted by key.
@@ -152,6 +163,12 @@ impl<H: ContactHistory> ContactSet<H> {
     /// Rebuilds the per-particle index ranges after `pairs` and `wall_pairs` were refilled.
     pub(crate) fn index(&mut self, particle_count: usize) {
         let n = particle_count;
+        debug_assert!(
+            self.pairs
+                .iter()
+                .all(|p| (p.i as usize) < n && (p.j as usize) < n)
+        );
+        self.indexed_for = Some(n);
         self.i_start.clear();
         self.i_start.resize(n + 1, 0);
         self.j_start.clear();

@@ -49,7 +49,16 @@ impl DemPipeline {
                 pair_blocks.push(h);
             }
         }
-        check_pair_indices(&contacts.pairs, n)?;
+        // The contract of `PairColumns`: the pairs were indexed for this particle count (all
+        // their indices are below it; `ContactSet::index` is the only place that sets it).
+        if contacts.indexed_for != Some(n) {
+            return Err(CoreError::invalid(
+                "neighbour list",
+                n as Real,
+                "a neighbour list built for this particle set",
+            )
+            .into());
+        }
         {
             let p = PairColumns::new(particles)?;
             let p = &p;
@@ -256,7 +265,7 @@ fn pair_geometry_from(
 /// pair loop reads about a dozen of them per pair, and the checks were a tenth of its
 /// instructions. Built only after checking that the columns have equal length; every index
 /// passed to the accessors must be below [`PairColumns::len`] — the pair pass checks all pair
-/// indices once per step ([`check_pair_indices`]).
+/// indices through `ContactSet::indexed_for`).
 #[derive(Clone, Copy)]
 struct PairColumns<'a> {
     len: usize,
@@ -302,29 +311,6 @@ impl<'a> PairColumns<'a> {
     unchecked_column!(mass, Real);
     unchecked_column!(inertia, Real);
     unchecked_column!(material, u32);
-}
-
-/// Checks that every pair refers to particles below `n` (the contract of [`PairColumns`]);
-/// the pair list is public, so it is checked every step, branch-free, before the pair pass.
-fn check_pair_indices(pairs: &[PairEntry], n: usize) -> Result<(), DemError> {
-    let out_of_range = |e: &PairEntry| e.i as usize >= n || e.j as usize >= n;
-    // Checked without branches; the offender is looked up only if there is one.
-    let n32 = u32::try_from(n).unwrap_or(u32::MAX);
-    // In parallel: a serial pass here would cap the two-thread speed-up (Amdahl).
-    let all_in_range = pairs.par_chunks(PAIR_CHUNK).all(|chunk| {
-        chunk
-            .iter()
-            .fold(true, |ok, e| ok & (e.i < n32) & (e.j < n32))
-    });
-    if !all_in_range && let Some(e) = pairs.iter().find(|e| out_of_range(e)) {
-        return Err(CoreError::invalid(
-            "neighbour pair index",
-            Real::from(e.i.max(e.j)),
-            format!("below the particle count {n}"),
-        )
-        .into());
-    }
-    Ok(())
 }
 
 /// Geometry of a particle–wall pair, `None` if not overlapping.
