@@ -62,6 +62,14 @@ pub enum DemError {
     /// A shape that cannot be built or integrated (degenerate hull, unsupported clump).
     #[error("invalid shape: {0}")]
     InvalidShape(String),
+    /// A mesh file that cannot be opened or parsed.
+    #[error("cannot read mesh file `{path}`: {message}")]
+    MeshFile {
+        /// The path (or name) of the file.
+        path: String,
+        /// What went wrong.
+        message: String,
+    },
     /// Random insertion could not place the requested particles.
     #[error("insertion placed {placed} of {requested} particles after {attempts} attempts")]
     InsertionIncomplete {

@@ -12,7 +12,8 @@
 //! | [`materials`] | [`MaterialTable`]: pair parameters Y*, G*, μ, e from [`xdem_core::SolidMaterial`] |
 //! | [`contact`] | the [`ContactModel`] seam; linear spring–dashpot, Hertz–Mindlin, rolling resistance |
 //! | [`contacts`] | [`ContactSet`]: neighbour pairs with contact history, exposed contact lists |
-//! | [`walls`] | planes and cylinders, optionally moving |
+//! | [`walls`] | planes, cylinders and triangles, optionally translating and rotating |
+//! | [`mesh`] | [`TriangleMesh`]: STL reading, sphere–triangle closest points |
 //! | [`boundary`] | periodic and cyclic boundaries and their image transforms |
 //! | [`pipeline`] | [`DemParams`] and [`DemPipeline`]: the velocity-Verlet step |
 //! | [`timestep`] | Rayleigh and Hertz critical times and the safety check |
@@ -50,6 +51,7 @@ pub mod energy;
 pub mod error;
 pub mod insertion;
 pub mod materials;
+pub mod mesh;
 pub mod particles;
 pub mod pipeline;
 pub mod rigid_body;
@@ -71,11 +73,12 @@ pub use energy::EnergyReport;
 pub use error::DemError;
 pub use insertion::{InsertionRegion, InsertionSpec, InsertionTarget, insert_random};
 pub use materials::{MaterialTable, PairParameters};
+pub use mesh::{ClosestPoint, TriangleMesh, TriangleRegion};
 pub use particles::{ParticleFlags, ParticleSet, SphereSpec};
 pub use pipeline::{DemParams, DemPipeline, NeighbourState, PipelineStats, StepReport};
 pub use rigid_body::RotationState;
 pub use rng::Rng;
 pub use shape::{MassProperties, Shape};
 pub use timestep::{TimeStepLimits, TimeStepReport, check_time_step};
-pub use walls::{CylinderSide, Wall, WallShape};
+pub use walls::{CylinderSide, Wall, WallRotation, WallShape};
 pub use world::DemWorld;

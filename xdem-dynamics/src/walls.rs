@@ -1,6 +1,7 @@
-//! Walls: infinite planes and finite or infinite cylinders, each optionally translating with a
-//! prescribed velocity. Particles touch them through the same [`crate::ContactModel`] as each
-//! other, with their own contact history.
+//! Walls: infinite planes, finite or infinite cylinders and triangles (one wall per triangle of
+//! a [`crate::TriangleMesh`]), each optionally translating and rotating with a prescribed
+//! velocity. Particles touch them through the same [`crate::ContactModel`] as each other, with
+//! their own contact history.
 
 use crate::error::DemError;
 use xdem_core::{CoreError, Real, Vec3, validate};
@@ -39,6 +40,31 @@ pub enum WallShape {
         /// Axial extent relative to `point`, m; `None` for an infinite cylinder.
         extent: Option<(Real, Real)>,
     },
+    /// Triangle with corners `a`, `b`, `c`, touched from either side at its closest point
+    /// (face interior, edge or corner). Triangles of one mesh share a `mesh` id, so a sphere
+    /// touching several of them at one point feels one contact (see [`crate::mesh`]).
+    Triangle {
+        /// First corner, m.
+        a: Vec3,
+        /// Second corner, m.
+        b: Vec3,
+        /// Third corner, m.
+        c: Vec3,
+        /// Unit normal (b − a) × (c − a) / |…|.
+        normal: Vec3,
+        /// Id of the mesh the triangle belongs to.
+        mesh: u32,
+    },
+}
+
+/// A prescribed rotation of a wall: constant angular velocity about a centre that moves with
+/// the wall's translation velocity.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct WallRotation {
+    /// Angular velocity, rad/s.
+    pub angular_velocity: Vec3,
+    /// A point on the rotation axis at the current time, m.
+    pub centre: Vec3,
 }
 
 /// A wall: a shape, a translation velocity and a material.
@@ -50,6 +76,10 @@ pub struct Wall {
     pub velocity: Vec3,
     /// Index into the [`crate::MaterialTable`].
     pub material: u32,
+    /// Prescribed rotation, if any (the surface velocity at x is then
+    /// `velocity + angular_velocity × (x − centre)`).
+    #[serde(default)]
+    pub rotation: Option<WallRotation>,
 }
 
 fn unit(name: &str, v: Vec3) -> Result<Vec3, CoreError> {
@@ -80,6 +110,7 @@ impl Wall {
             },
             velocity: Vec3::zeros(),
             material,
+            rotation: None,
         })
     }
 
@@ -111,6 +142,35 @@ impl Wall {
             },
             velocity: Vec3::zeros(),
             material,
+            rotation: None,
+        })
+    }
+
+    /// A fixed triangle with corners `a`, `b`, `c`, m, belonging to mesh `mesh` (see
+    /// [`WallShape::Triangle`]); usually built through [`crate::TriangleMesh::walls`].
+    ///
+    /// # Errors
+    /// [`DemError::Core`] for a non-finite corner or a triangle of zero area.
+    pub fn triangle(a: Vec3, b: Vec3, c: Vec3, mesh: u32, material: u32) -> Result<Self, DemError> {
+        for (name, corner) in [
+            ("triangle corner a", a),
+            ("triangle corner b", b),
+            ("triangle corner c", c),
+        ] {
+            validate::finite_vec_at(name, &corner, xdem_core::Location::Other("wall".into()))?;
+        }
+        Ok(Self {
+            shape: WallShape::Triangle {
+                a,
+                b,
+                c,
+                normal: crate::mesh::triangle_normal(&a, &b, &c)
+                    .ok_or_else(|| CoreError::invalid("triangle area", 0.0, "a positive area"))?,
+                mesh,
+            },
+            velocity: Vec3::zeros(),
+            material,
+            rotation: None,
         })
     }
 
@@ -120,24 +180,91 @@ impl Wall {
         self
     }
 
-    /// Moves the wall by `velocity · dt`.
-    pub fn advance(&mut self, dt: Real) {
-        let shift = self.velocity * dt;
-        match &mut self.shape {
-            WallShape::Plane { point, .. } | WallShape::Cylinder { point, .. } => *point += shift,
+    /// The same wall rotating with `angular_velocity` rad/s about the axis through `centre`
+    /// (m). The neighbour list follows a rotating triangle by its corners; a plane or a
+    /// cylinder is followed by its reference point only, so rotate those only about their own
+    /// normal or axis.
+    pub fn rotating(mut self, angular_velocity: Vec3, centre: Vec3) -> Self {
+        self.rotation = Some(WallRotation {
+            angular_velocity,
+            centre,
+        });
+        self
+    }
+
+    /// Velocity of the wall surface at `point` (m), m/s.
+    #[inline(always)]
+    pub fn velocity_at(&self, point: &Vec3) -> Vec3 {
+        match &self.rotation {
+            None => self.velocity,
+            Some(r) => self.velocity + r.angular_velocity.cross(&(point - r.centre)),
         }
     }
 
-    /// The reference point of the shape, m (tracks the wall's displacement).
+    /// Moves the wall by one step of `dt`: rotates it about its centre by `angular_velocity ·
+    /// dt`, then shifts it (and the centre) by `velocity · dt`.
+    pub fn advance(&mut self, dt: Real) {
+        if let Some(rotation) = &mut self.rotation {
+            let turn = xdem_core::UnitQuat::from_scaled_axis(rotation.angular_velocity * dt);
+            let centre = rotation.centre;
+            let about = |x: &mut Vec3| *x = centre + turn * (*x - centre);
+            match &mut self.shape {
+                WallShape::Plane { point, normal } => {
+                    about(point);
+                    *normal = turn * *normal;
+                }
+                WallShape::Cylinder { point, axis, .. } => {
+                    about(point);
+                    *axis = turn * *axis;
+                }
+                WallShape::Triangle {
+                    a, b, c, normal, ..
+                } => {
+                    about(a);
+                    about(b);
+                    about(c);
+                    *normal = turn * *normal;
+                }
+            }
+            rotation.centre += self.velocity * dt;
+        }
+        let shift = self.velocity * dt;
+        match &mut self.shape {
+            WallShape::Plane { point, .. } | WallShape::Cylinder { point, .. } => *point += shift,
+            WallShape::Triangle { a, b, c, .. } => {
+                *a += shift;
+                *b += shift;
+                *c += shift;
+            }
+        }
+    }
+
+    /// The reference point of the shape, m (tracks the wall's displacement; a triangle's
+    /// first corner).
     pub fn origin(&self) -> Vec3 {
         match self.shape {
             WallShape::Plane { point, .. } | WallShape::Cylinder { point, .. } => point,
+            WallShape::Triangle { a, .. } => a,
+        }
+    }
+
+    /// The points whose displacement since the last rebuild decides when the neighbour list is
+    /// rebuilt, m: the origin of a plane or cylinder, the corners of a triangle (every point of
+    /// a triangle moves less than its farthest corner). Returns the points and their count.
+    pub fn tracked_points(&self) -> ([Vec3; 3], usize) {
+        match self.shape {
+            WallShape::Plane { point, .. } | WallShape::Cylinder { point, .. } => {
+                ([point, point, point], 1)
+            }
+            WallShape::Triangle { a, b, c, .. } => ([a, b, c], 3),
         }
     }
 
     /// Distance from a sphere centre `x` to the wall surface, m, and the unit normal from the
     /// centre towards the wall; `None` where the wall does not exist (outside a finite
     /// cylinder's extent, or on its axis). The overlap of a sphere of radius r is r − distance.
+    /// For a triangle this is its closest point, without the de-duplication among the
+    /// triangles of a mesh that the force pass applies.
     #[inline]
     pub fn distance(&self, x: &Vec3) -> Option<(Real, Vec3)> {
         match self.shape {
@@ -166,6 +293,12 @@ impl Wall {
                     CylinderSide::Inside => (radius - rho, outward),
                     CylinderSide::Outside => (rho - radius, -outward),
                 })
+            }
+            WallShape::Triangle {
+                a, b, c, normal, ..
+            } => {
+                let closest = crate::mesh::closest_point_on_triangle(x, &a, &b, &c);
+                Some(crate::mesh::triangle_distance(x, &closest, &a, &normal))
             }
         }
     }

@@ -2,6 +2,7 @@
 //! reactions in second-body slots) and pass 2 over the particles (reactions, walls, gravity,
 //! external forces, second half kick), both dispatched to an AVX2 build where available.
 
+use super::mesh_contacts::for_each_wall_contact;
 use super::*;
 
 impl DemPipeline {
@@ -313,9 +314,16 @@ impl<'a> PairColumns<'a> {
     unchecked_column!(material, u32);
 }
 
-/// Geometry of a particle–wall pair, `None` if not overlapping.
+/// Geometry of particle `k` touching `wall` at `distance` (m) along the unit `normal` (from
+/// [`Wall::distance`]), `None` if not overlapping.
 #[inline(always)]
-pub(super) fn wall_geometry(p: &ParticleSet, wall: &Wall, k: usize) -> Option<ContactGeometry> {
+pub(super) fn wall_geometry(
+    p: &ParticleSet,
+    wall: &Wall,
+    k: usize,
+    distance: Real,
+    normal: Vec3,
+) -> Option<ContactGeometry> {
     wall_contact_geometry(
         &p.position[k],
         &p.velocity[k],
@@ -324,12 +332,16 @@ pub(super) fn wall_geometry(p: &ParticleSet, wall: &Wall, k: usize) -> Option<Co
         p.mass[k],
         p.inertia[k],
         wall,
+        distance,
+        normal,
     )
 }
 
 /// Geometry of a sphere (centre `x`, velocity `v`, angular velocity `omega`, radius `r`, mass
-/// `m`, moment of inertia `inertia`) touching `wall`; `None` if not overlapping.
+/// `m`, moment of inertia `inertia`) whose centre is `distance` from `wall` along the unit
+/// `normal` towards it; `None` if not overlapping.
 #[inline(always)]
+#[allow(clippy::too_many_arguments)]
 fn wall_contact_geometry(
     x: &Vec3,
     v: &Vec3,
@@ -338,18 +350,27 @@ fn wall_contact_geometry(
     m: Real,
     inertia: Real,
     wall: &Wall,
+    distance: Real,
+    normal: Vec3,
 ) -> Option<ContactGeometry> {
-    let (distance, normal) = wall.distance(x)?;
     let overlap = r - distance;
     if overlap <= 0.0 {
         return None;
     }
     let arm_i = normal * distance;
+    // A rotating wall's surface moves differently at each point, and spins.
+    let (wall_velocity, relative_angular_velocity) = match &wall.rotation {
+        None => (wall.velocity, *omega),
+        Some(rotation) => (
+            wall.velocity_at(&(x + arm_i)),
+            omega - rotation.angular_velocity,
+        ),
+    };
     Some(ContactGeometry {
         normal,
         overlap,
-        relative_velocity: v + omega.cross(&arm_i) - wall.velocity,
-        relative_angular_velocity: *omega,
+        relative_velocity: v + omega.cross(&arm_i) - wall_velocity,
+        relative_angular_velocity,
         effective_radius: r,
         effective_mass: m,
         contact_radius: (r * overlap).sqrt(),
@@ -748,6 +769,7 @@ fn gather_block<M: ContactModel>(
     let wall_offset = wall_start[first] as usize;
     let mut dissipated = 0.0;
     let mut bad = None;
+    let mut touches = Vec::new();
     // The block's share of each column, cut to the block length, so that indexing by
     // `m < len` needs no bounds checks.
     let len = v.len();
@@ -780,29 +802,41 @@ fn gather_block<M: ContactModel>(
         // Held in registers: storing v and w and reading them back for the probe below would
         // stall on store forwarding.
         let (mut vk, mut wk) = (v[m], w[m]);
-        for slot in wall_start[k] as usize..wall_start[k + 1] as usize {
-            let e = &wall_pairs[slot];
-            let h = &mut wall_history[slot - wall_offset];
-            let wall = &walls[e.wall as usize];
-            match wall_contact_geometry(
-                &position[k],
-                &vk,
-                &wk,
-                radius[k],
-                mass_b[m],
-                inertia_b[m],
-                wall,
-            ) {
-                Some(g) => {
-                    let pair = materials.pair(material[k], wall.material);
-                    let c = model.contact(pair, &g, h, dt);
-                    fk += c.force;
-                    tk += c.torque_i;
-                    dissipated += c.dissipation;
+        let first_slot = wall_start[k] as usize;
+        let entries = &wall_pairs[first_slot..wall_start[k + 1] as usize];
+        for_each_wall_contact(
+            walls,
+            entries,
+            &position[k],
+            radius[k],
+            &mut touches,
+            |s, wall, contact| {
+                let h = &mut wall_history[first_slot + s - wall_offset];
+                let geometry = contact.and_then(|(distance, normal)| {
+                    wall_contact_geometry(
+                        &position[k],
+                        &vk,
+                        &wk,
+                        radius[k],
+                        mass_b[m],
+                        inertia_b[m],
+                        wall,
+                        distance,
+                        normal,
+                    )
+                });
+                match geometry {
+                    Some(g) => {
+                        let pair = materials.pair(material[k], wall.material);
+                        let c = model.contact(pair, &g, h, dt);
+                        fk += c.force;
+                        tk += c.torque_i;
+                        dissipated += c.dissipation;
+                    }
+                    None => *h = M::History::default(),
                 }
-                None => *h = M::History::default(),
-            }
-        }
+            },
+        );
         f[m] = fk;
         t[m] = tk;
         if *kick && flags_b[m].is_moving() {

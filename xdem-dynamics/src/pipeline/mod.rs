@@ -40,10 +40,13 @@ use xdem_core::{CoreError, Location, Real, UnitQuat, Vec3, constants, nalgebra, 
 
 mod forces;
 mod integrate;
+mod mesh_contacts;
 mod neighbours;
+mod triangle_grid;
 
 use forces::{pair_geometry, wall_geometry};
 use integrate::kick_drift;
+use mesh_contacts::for_each_wall_contact;
 
 /// Parameters of the DEM step. All SI.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -140,7 +143,7 @@ pub struct NeighbourState {
     pub built: bool,
     /// Particle positions at the last rebuild, m.
     pub reference_positions: Vec<Vec3>,
-    /// Wall origins at the last rebuild, m.
+    /// Tracked wall points at the last rebuild ([`Wall::tracked_points`], wall by wall), m.
     pub reference_wall_origins: Vec<Vec3>,
     /// Work counters, including the cumulative dissipated energy.
     pub stats: PipelineStats,
@@ -285,7 +288,8 @@ impl DemPipeline {
             self.checked_for = Some((particles.len(), params.dt.to_bits()));
         }
         let layout = (particles.len(), particles.layout_version());
-        if self.built_for != Some(layout) || self.reference_wall_origins.len() != walls.len() {
+        let tracked_points: usize = walls.iter().map(|w| w.tracked_points().1).sum();
+        if self.built_for != Some(layout) || self.reference_wall_origins.len() != tracked_points {
             self.forces_valid = false;
         }
         let mut rebuilt = false;
@@ -311,9 +315,13 @@ impl DemPipeline {
         );
         self.stats.drift_seconds += clock.elapsed().as_secs_f64();
         let mut max_wall2: Real = 0.0;
-        for (w, origin) in walls.iter_mut().zip(&self.reference_wall_origins) {
+        let mut references = self.reference_wall_origins.iter();
+        for w in walls.iter_mut() {
             w.advance(dt);
-            max_wall2 = max_wall2.max((w.origin() - origin).norm_squared());
+            let (points, count) = w.tracked_points();
+            for (point, origin) in points[..count].iter().zip(references.by_ref()) {
+                max_wall2 = max_wall2.max((point - origin).norm_squared());
+            }
         }
         let trigger = 0.25 * params.skin * params.skin;
         if !(max_disp2 <= trigger && max_wall2 <= trigger) {
@@ -402,25 +410,42 @@ impl DemPipeline {
         contacts: &ContactSet<H>,
         walls: &[Wall],
     ) -> Vec<WallContact> {
-        contacts
-            .wall_pairs
-            .iter()
-            .filter_map(|e| {
-                let k = e.particle as usize;
-                let (distance, normal) = walls
-                    .get(e.wall as usize)?
-                    .distance(&particles.position[k])?;
-                let overlap = particles.radius[k] - distance;
-                (overlap > 0.0).then(|| WallContact {
-                    particle: k,
-                    id: particles.id[k],
-                    wall: e.wall as usize,
-                    normal,
-                    overlap,
-                    contact_radius: (particles.radius[k] * overlap).sqrt(),
-                })
-            })
-            .collect()
+        let mut out = Vec::new();
+        let mut touches = Vec::new();
+        for k in 0..particles
+            .len()
+            .min(contacts.wall_start.len().saturating_sub(1))
+        {
+            let entries = &contacts.wall_pairs
+                [contacts.wall_start[k] as usize..contacts.wall_start[k + 1] as usize];
+            if entries.iter().any(|e| e.wall as usize >= walls.len()) {
+                continue;
+            }
+            let radius = particles.radius[k];
+            for_each_wall_contact(
+                walls,
+                entries,
+                &particles.position[k],
+                radius,
+                &mut touches,
+                |s, _, contact| {
+                    if let Some((distance, normal)) = contact
+                        && radius - distance > 0.0
+                    {
+                        let overlap = radius - distance;
+                        out.push(WallContact {
+                            particle: k,
+                            id: particles.id[k],
+                            wall: entries[s].wall as usize,
+                            normal,
+                            overlap,
+                            contact_radius: (radius * overlap).sqrt(),
+                        });
+                    }
+                },
+            );
+        }
+        out
     }
 
     /// Kinetic, rotational, gravitational and elastic energy now, and the dissipation so far.
@@ -461,13 +486,32 @@ impl DemPipeline {
                 report.elastic += model.elastic_energy(pair, &g, h);
             }
         }
-        for (e, h) in contacts.wall_pairs.iter().zip(&contacts.wall_history) {
-            if let Some(wall) = walls.get(e.wall as usize)
-                && let Some(g) = wall_geometry(particles, wall, e.particle as usize)
-            {
-                let pair = materials.pair(particles.material[e.particle as usize], wall.material);
-                report.elastic += model.elastic_energy(pair, &g, h);
+        let mut touches = Vec::new();
+        for k in 0..particles
+            .len()
+            .min(contacts.wall_start.len().saturating_sub(1))
+        {
+            let first_slot = contacts.wall_start[k] as usize;
+            let entries = &contacts.wall_pairs[first_slot..contacts.wall_start[k + 1] as usize];
+            if entries.iter().any(|e| e.wall as usize >= walls.len()) {
+                continue;
             }
+            for_each_wall_contact(
+                walls,
+                entries,
+                &particles.position[k],
+                particles.radius[k],
+                &mut touches,
+                |s, wall, contact| {
+                    if let Some((distance, normal)) = contact
+                        && let Some(g) = wall_geometry(particles, wall, k, distance, normal)
+                    {
+                        let pair = materials.pair(particles.material[k], wall.material);
+                        report.elastic +=
+                            model.elastic_energy(pair, &g, &contacts.wall_history[first_slot + s]);
+                    }
+                },
+            );
         }
         report
     }

@@ -2,17 +2,18 @@
 //! re-sort by grid cell, the linked-cell search within the skin, and the carry-over of contact
 //! histories by particle id.
 
+use super::triangle_grid::TriangleGrid;
 use super::*;
 
 /// Uniform grid of cubic cells over a bounding box.
-struct Grid {
+pub(super) struct Grid {
     origin: Vec3,
     inv_cell: Real,
-    dims: [usize; 3],
+    pub(super) dims: [usize; 3],
 }
 
 impl Grid {
-    fn new(lo: Vec3, hi: Vec3, min_cell: Real, entries: usize) -> Self {
+    pub(super) fn new(lo: Vec3, hi: Vec3, min_cell: Real, entries: usize) -> Self {
         let extent = (hi - lo).map(|e| e.max(min_cell));
         let mut cell = min_cell;
         let limit = (4 * entries + 64) as Real;
@@ -31,17 +32,17 @@ impl Grid {
         }
     }
     #[inline]
-    fn coords(&self, x: &Vec3) -> [usize; 3] {
+    pub(super) fn coords(&self, x: &Vec3) -> [usize; 3] {
         [0, 1, 2].map(|a| {
             let c = ((x[a] - self.origin[a]) * self.inv_cell).floor();
             (c.max(0.0) as usize).min(self.dims[a] - 1)
         })
     }
     #[inline]
-    fn linear(&self, c: [usize; 3]) -> usize {
+    pub(super) fn linear(&self, c: [usize; 3]) -> usize {
         (c[2] * self.dims[1] + c[1]) * self.dims[0] + c[0]
     }
-    fn cell_count(&self) -> usize {
+    pub(super) fn cell_count(&self) -> usize {
         self.dims.iter().product()
     }
 }
@@ -280,19 +281,32 @@ impl DemPipeline {
             })
             .collect();
         // 7. Particle–wall pairs.
+        // Triangles are binned so that each particle tests only those near it; the other walls
+        // are tested by every particle. Either way a particle's entries ascend by wall index,
+        // which keeps the triangles of one mesh contiguous for the force pass.
         contacts.wall_pairs.clear();
+        let triangles = TriangleGrid::new(walls, max_radius + skin);
+        let mut near = Vec::new();
         for k in 0..n {
             if !p.flags[k].is_active() {
                 continue;
             }
-            for (w, wall) in walls.iter().enumerate() {
-                if let Some((distance, _)) = wall.distance(&p.position[k])
+            let x = p.position[k];
+            let mut test = |w: usize| {
+                if let Some((distance, _)) = walls[w].distance(&x)
                     && distance < p.radius[k] + skin
                 {
                     contacts.wall_pairs.push(WallEntry {
                         particle: k as u32,
                         wall: w as u32,
                     });
+                }
+            };
+            match &triangles {
+                None => (0..walls.len()).for_each(&mut test),
+                Some(grid) => {
+                    grid.candidates(&x, &mut near);
+                    near.iter().for_each(|&w| test(w as usize));
                 }
             }
         }
@@ -309,7 +323,13 @@ impl DemPipeline {
             .collect();
         contacts.index(n);
         self.reference_positions.clone_from(&particles.position);
-        self.reference_wall_origins = walls.iter().map(Wall::origin).collect();
+        self.reference_wall_origins = walls
+            .iter()
+            .flat_map(|w| {
+                let (points, count) = w.tracked_points();
+                points.into_iter().take(count)
+            })
+            .collect();
         self.built_for = Some((n, particles.layout_version()));
         self.stats.rebuilds += 1;
         self.stats.neighbour_seconds += clock.elapsed().as_secs_f64();
