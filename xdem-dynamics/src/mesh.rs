@@ -5,6 +5,21 @@
 //! A sphere resting where triangles of one mesh meet is closest to several of them at the same
 //! point; the force pass keeps one contact there (see [`TriangleRegion`]), so a triangulated
 //! plane pushes exactly like an analytic one.
+//!
+//! ```no_run
+//! use xdem_core::Vec3;
+//! use xdem_dynamics::{TriangleMesh, Wall};
+//! # fn main() -> Result<(), xdem_dynamics::DemError> {
+//! // A hopper drawn in millimetres, turning at 1 rad/s about the vertical axis.
+//! let hopper = TriangleMesh::read_stl("hopper.stl", 1e-3)?;
+//! let walls: Vec<Wall> = hopper
+//!     .walls(0, 0)?
+//!     .into_iter()
+//!     .map(|w| w.rotating(Vec3::new(0.0, 0.0, 1.0), Vec3::zeros()))
+//!     .collect();
+//! # Ok(())
+//! # }
+//! ```
 
 use crate::error::DemError;
 use crate::walls::Wall;

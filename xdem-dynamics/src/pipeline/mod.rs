@@ -2,7 +2,7 @@
 //!
 //! Each step is velocity Verlet:
 //! 1. half kick and drift: v ← v + ½dt F/m, ω ← ω + ½dt T/I, x ← x + dt v, q ← exp(½dt ω) q;
-//! 2. walls move by their prescribed velocity;
+//! 2. walls move by their prescribed velocity and rotation;
 //! 3. if some particle or wall moved more than half the skin since the last rebuild, the
 //!    neighbour list is rebuilt (particles are wrapped through periodic/cyclic boundaries,
 //!    re-sorted by grid cell, and histories carried over by particle id);
@@ -11,7 +11,7 @@
 //!    in batches of 16 pairs ahead of the laws), keeps its own share and writes the reaction on
 //!    the other body into that body's slot of a buffer ordered by second body; then each
 //!    particle adds its contiguous run of reactions, in ascending pair order, and its wall
-//!    contacts. Every sum has a fixed order, so one and two threads
+//!    contacts (one per point where triangles of a mesh meet, see `mesh_contacts.rs`). Every sum has a fixed order, so one and two threads
 //!    give the same bits;
 //! 5. second half kick (fused with the second pass).
 //!
@@ -20,7 +20,8 @@
 //!
 //! Files: this one holds the parameters, the step and the queries (contacts, energy);
 //! `integrate.rs` the kick–drift and orientation update (1), `neighbours.rs` the rebuild (3),
-//! `forces.rs` the two force passes (4–5).
+//! `forces.rs` the two force passes (4–5), `triangle_grid.rs` the binning of triangle walls
+//! for (3) and `mesh_contacts.rs` the choice of which particle–triangle contacts count (4).
 
 use crate::boundary::Boundaries;
 use crate::boundary::{IDENTITY_IMAGE, ImageTable};

@@ -26,14 +26,14 @@ impl TriangleGrid {
             Vec3::repeat(Real::INFINITY),
             Vec3::repeat(Real::NEG_INFINITY),
         );
-        let mut extent_sum = 0.0;
+        let mut extents = Vec::new();
         for (w, wall) in walls.iter().enumerate() {
             if let WallShape::Triangle { a, b, c, .. } = wall.shape {
                 let box_lo = a.inf(&b).inf(&c).add_scalar(-reach);
                 let box_hi = a.sup(&b).sup(&c).add_scalar(reach);
                 lo = lo.inf(&box_lo);
                 hi = hi.sup(&box_hi);
-                extent_sum += (box_hi - box_lo).max();
+                extents.push((box_hi - box_lo).max());
                 boxes.push((w as u32, box_lo, box_hi));
             } else {
                 other_walls.push(w as u32);
@@ -42,9 +42,10 @@ impl TriangleGrid {
         if boxes.is_empty() {
             return None;
         }
-        // Cells about as large as a typical grown triangle: each triangle then spans a few
-        // cells, and each cell lists a few triangles.
-        let typical = extent_sum / boxes.len() as Real;
+        // Cells about as large as the median grown triangle: most triangles then span a few
+        // cells and each cell lists a few triangles, even beside a few very large ones.
+        let middle = extents.len() / 2;
+        let typical = *extents.select_nth_unstable_by(middle, Real::total_cmp).1;
         let grid = Grid::new(lo, hi, typical.max(2.0 * reach), boxes.len());
         let cells = grid.cell_count();
         let mut cell_start = vec![0u32; cells + 1];
@@ -101,6 +102,59 @@ impl TriangleGrid {
             } else {
                 out.push(self.other_walls[o]);
                 o += 1;
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::rng::Rng;
+    use crate::walls::CylinderSide;
+
+    /// Every wall within reach of a point is among its candidates, ascending, for a mix of
+    /// small and large triangles and walls that are not triangles.
+    #[test]
+    fn candidates_hold_every_wall_within_reach() {
+        let mut rng = Rng::seed_from_u64(2);
+        let mut point = |scale: Real| {
+            Vec3::new(
+                rng.range(-1.0, 1.0),
+                rng.range(-1.0, 1.0),
+                rng.range(-1.0, 1.0),
+            ) * scale
+        };
+        let mut walls = vec![Wall::plane(Vec3::zeros(), Vec3::z(), 0).unwrap()];
+        for k in 0..300 {
+            let size = if k % 50 == 0 { 0.8 } else { 0.05 };
+            let centre = point(1.0);
+            let (a, b, c) = (
+                centre + point(size),
+                centre + point(size),
+                centre + point(size),
+            );
+            walls.push(Wall::triangle(a, b, c, 0, 0).unwrap());
+            if k == 150 {
+                walls.push(
+                    Wall::cylinder(Vec3::zeros(), Vec3::x(), 0.3, CylinderSide::Inside, None, 0)
+                        .unwrap(),
+                );
+            }
+        }
+        let reach = 0.02;
+        let grid = TriangleGrid::new(&walls, reach).unwrap();
+        let mut near = Vec::new();
+        for _ in 0..2000 {
+            let x = point(1.2);
+            grid.candidates(&x, &mut near);
+            assert!(near.windows(2).all(|p| p[0] < p[1]));
+            for (w, wall) in walls.iter().enumerate() {
+                let within = matches!(wall.shape, WallShape::Triangle { .. })
+                    && wall.distance(&x).is_some_and(|(d, _)| d < reach);
+                if within || !matches!(wall.shape, WallShape::Triangle { .. }) {
+                    assert!(near.contains(&(w as u32)), "wall {w} missing at {x}");
+                }
             }
         }
     }
