@@ -310,6 +310,60 @@ fn a_concave_crease_gives_two_face_contacts() {
     );
 }
 
+/// Force on a sphere held in place, pressed into `walls` (which may slide under it), at each
+/// of `steps` steps.
+fn forces_on_a_held_sphere(walls: Vec<Wall>, position: Vec3, steps: usize) -> Vec<Vec3> {
+    let mut w = world(Vec3::zeros(), 1e-5);
+    w.walls = walls;
+    w.particles.overlap_tolerance = 1.0;
+    w.particles
+        .add_sphere(SphereSpec {
+            fixed: true,
+            ..sphere(position)
+        })
+        .unwrap();
+    (0..steps)
+        .map(|_| {
+            w.step().unwrap();
+            w.particles.force[0]
+        })
+        .collect()
+}
+
+#[test]
+fn the_tangential_spring_carries_over_a_shared_edge() {
+    // The square mesh slides along −x under a sphere held near its diagonal: the contact
+    // passes from one triangle to the other half-way, and the force (sliding friction after a
+    // short stick) must stay that of a sliding plane throughout.
+    let velocity = Vec3::new(-0.05, 0.0, 0.0);
+    let at = Vec3::new(0.011, 0.013, RADIUS - 2e-4);
+    let mesh: Vec<Wall> = TriangleMesh::new(square(0.05), "square")
+        .unwrap()
+        .walls(0, 0)
+        .unwrap()
+        .into_iter()
+        .map(|w| w.moving(velocity))
+        .collect();
+    let plane = Wall::plane(Vec3::zeros(), Vec3::z(), 0)
+        .unwrap()
+        .moving(velocity);
+    let steps = 8000;
+    let on_mesh = forces_on_a_held_sphere(mesh, at, steps);
+    let on_plane = forces_on_a_held_sphere(vec![plane], at, steps);
+    let tangential = on_plane.last().unwrap().xy().norm();
+    assert!(
+        tangential > 0.1 * on_plane.last().unwrap().z,
+        "friction acts"
+    );
+    let worst = on_mesh
+        .iter()
+        .zip(&on_plane)
+        .map(|(m, p)| (m - p).norm() / p.norm())
+        .fold(0.0, Real::max);
+    println!("held sphere on a sliding mesh vs plane: largest relative force difference {worst:e}");
+    assert!(worst < 1e-9, "largest relative force difference {worst:e}");
+}
+
 /// Speed of a sphere, starting at rest `start` m down a ramp tilted by `angle` and rolling
 /// down it, when its centre passes the ramp's lower end `length` m down the slope; and the
 /// height its centre fell, m.

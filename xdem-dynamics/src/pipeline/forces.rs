@@ -804,14 +804,17 @@ fn gather_block<M: ContactModel>(
         let (mut vk, mut wk) = (v[m], w[m]);
         let first_slot = wall_start[k] as usize;
         let entries = &wall_pairs[first_slot..wall_start[k + 1] as usize];
+        let histories =
+            &mut wall_history[first_slot - wall_offset..first_slot - wall_offset + entries.len()];
         for_each_wall_contact(
             walls,
             entries,
+            histories,
+            true,
             &position[k],
             radius[k],
             &mut touches,
-            |s, wall, contact| {
-                let h = &mut wall_history[first_slot + s - wall_offset];
+            |_, wall, contact, h| {
                 let geometry = contact.and_then(|(distance, normal)| {
                     wall_contact_geometry(
                         &position[k],

@@ -8,7 +8,13 @@
 //! before it (face before edge or corner, then lower wall index), and except an edge or corner
 //! contact whose point lies on a triangle the particle touches in its face region (the face
 //! contact already accounts for the surface there).
+//!
+//! When the contact passes from one triangle to another (a sphere rolling over a shared edge),
+//! the new contact takes over the tangential and rolling springs of the one that just ended,
+//! if their normals agree within [`HANDOVER_ALIGNMENT`]: a triangulated plane then keeps the
+//! springs an analytic one keeps.
 
+use crate::contact::ContactHistory;
 use crate::contacts::WallEntry;
 use crate::mesh::{ClosestPoint, TriangleRegion, closest_point_on_triangle, triangle_distance};
 use crate::walls::{Wall, WallShape};
@@ -17,33 +23,45 @@ use xdem_core::{Real, Vec3};
 /// Two contact points closer than this fraction of the particle radius are the same point.
 pub(crate) const COINCIDENT_FRACTION: Real = 1e-6;
 
+/// Least cosine between the normals of an ending and a starting contact for the springs to be
+/// handed over (about 25°: across a gently bent surface, not from one side of a crease to the
+/// other).
+pub(crate) const HANDOVER_ALIGNMENT: Real = 0.9;
+
 /// One particle–triangle entry of a mesh run: the closest point and what it gives.
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct TriangleTouch {
     closest: ClosestPoint,
     distance: Real,
     normal: Vec3,
+    /// Whether the contact exists and is not a duplicate.
+    counts: bool,
 }
 
-/// Calls `visit(slot, wall, contact)` for each of one particle's wall entries (`entries`,
-/// ascending by wall index) in order, with `contact` = `Some((distance, normal))` (see
-/// [`Wall::distance`]) for a contact that counts and `None` for one that does not exist or is
-/// a duplicate. `x` and `radius` are the particle's centre and radius, m; `scratch` is reused
-/// between calls.
+/// Calls `visit(slot, wall, contact, history)` for each of one particle's wall entries
+/// (`entries`, ascending by wall index, with their `histories`) in order, with `contact` =
+/// `Some((distance, normal))` (see [`Wall::distance`]) for a contact that counts and `None`
+/// for one that does not exist or is a duplicate. With `hand_over`, springs pass from ending to
+/// starting contacts of a mesh first (module documentation). `x` and `radius` are the
+/// particle's centre and radius, m; `scratch` is reused between calls.
 #[inline(always)]
-pub(crate) fn for_each_wall_contact(
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn for_each_wall_contact<H: ContactHistory>(
     walls: &[Wall],
     entries: &[WallEntry],
+    histories: &mut [H],
+    hand_over: bool,
     x: &Vec3,
     radius: Real,
     scratch: &mut Vec<TriangleTouch>,
-    mut visit: impl FnMut(usize, &Wall, Option<(Real, Vec3)>),
+    mut visit: impl FnMut(usize, &Wall, Option<(Real, Vec3)>, &mut H),
 ) {
+    assert_eq!(entries.len(), histories.len(), "one history per wall entry");
     let mut s = 0;
     while s < entries.len() {
         let wall = &walls[entries[s].wall as usize];
         let WallShape::Triangle { mesh, .. } = wall.shape else {
-            visit(s, wall, wall.distance(x));
+            visit(s, wall, wall.distance(x), &mut histories[s]);
             s += 1;
             continue;
         };
@@ -63,18 +81,45 @@ pub(crate) fn for_each_wall_contact(
                 closest,
                 distance,
                 normal,
+                counts: false,
             });
         }
         let run = &entries[s..end];
+        for g in 0..run.len() {
+            scratch[g].counts =
+                scratch[g].distance < radius && !is_duplicate(walls, run, scratch, g, radius);
+        }
+        let run_histories = &mut histories[s..end];
+        if hand_over {
+            hand_over_springs(scratch, run_histories);
+        }
         for (g, touch) in scratch.iter().enumerate() {
-            let counts = touch.distance < radius && !is_duplicate(walls, run, scratch, g, radius);
             visit(
                 s + g,
                 &walls[run[g].wall as usize],
-                counts.then_some((touch.distance, touch.normal)),
+                touch.counts.then_some((touch.distance, touch.normal)),
+                &mut run_histories[g],
             );
         }
         s = end;
+    }
+}
+
+/// Gives each starting contact of a mesh run (counts, default history) the history of the
+/// first ending one (does not count, history set) whose normal agrees with it.
+fn hand_over_springs<H: ContactHistory>(touches: &[TriangleTouch], histories: &mut [H]) {
+    for g in 0..touches.len() {
+        if !touches[g].counts || histories[g] != H::default() {
+            continue;
+        }
+        let ended = (0..touches.len()).find(|&t| {
+            !touches[t].counts
+                && histories[t] != H::default()
+                && touches[t].normal.dot(&touches[g].normal) >= HANDOVER_ALIGNMENT
+        });
+        if let Some(t) = ended {
+            histories[g] = std::mem::take(&mut histories[t]);
+        }
     }
 }
 

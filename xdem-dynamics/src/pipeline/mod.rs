@@ -426,10 +426,12 @@ impl DemPipeline {
             for_each_wall_contact(
                 walls,
                 entries,
+                &mut vec![(); entries.len()],
+                false,
                 &particles.position[k],
                 radius,
                 &mut touches,
-                |s, _, contact| {
+                |s, _, contact, _| {
                     if let Some((distance, normal)) = contact
                         && radius - distance > 0.0
                     {
@@ -487,7 +489,7 @@ impl DemPipeline {
                 report.elastic += model.elastic_energy(pair, &g, h);
             }
         }
-        let mut touches = Vec::new();
+        let (mut touches, mut histories) = (Vec::new(), Vec::new());
         for k in 0..particles
             .len()
             .min(contacts.wall_start.len().saturating_sub(1))
@@ -497,19 +499,24 @@ impl DemPipeline {
             if entries.iter().any(|e| e.wall as usize >= walls.len()) {
                 continue;
             }
+            // A copy: the springs as the last step left them (no handover here).
+            histories.clear();
+            histories
+                .extend_from_slice(&contacts.wall_history[first_slot..first_slot + entries.len()]);
             for_each_wall_contact(
                 walls,
                 entries,
+                &mut histories,
+                false,
                 &particles.position[k],
                 particles.radius[k],
                 &mut touches,
-                |s, wall, contact| {
+                |_, wall, contact, h| {
                     if let Some((distance, normal)) = contact
                         && let Some(g) = wall_geometry(particles, wall, k, distance, normal)
                     {
                         let pair = materials.pair(particles.material[k], wall.material);
-                        report.elastic +=
-                            model.elastic_energy(pair, &g, &contacts.wall_history[first_slot + s]);
+                        report.elastic += model.elastic_energy(pair, &g, h);
                     }
                 },
             );
