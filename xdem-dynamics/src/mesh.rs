@@ -190,7 +190,9 @@ impl TriangleMesh {
     }
 
     /// Reads an ASCII or binary STL file; coordinates are multiplied by `scale` (1e-3 for a
-    /// file in millimetres, 1 for metres).
+    /// file in millimetres, 1 for metres). STL holds single precision, so corners are exact
+    /// to about 1e-7 of their size; the facet normals in the file are ignored (recomputed from
+    /// the corners).
     ///
     /// # Errors
     /// [`DemError::MeshFile`] naming the path if the file cannot be opened or parsed;

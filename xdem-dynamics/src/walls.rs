@@ -150,7 +150,7 @@ impl Wall {
     /// [`WallShape::Triangle`]); usually built through [`crate::TriangleMesh::walls`].
     ///
     /// # Errors
-    /// [`DemError::Core`] for a non-finite corner or a triangle of zero area.
+    /// [`DemError::Core`] for a non-finite corner or a degenerate (zero-area) triangle.
     pub fn triangle(a: Vec3, b: Vec3, c: Vec3, mesh: u32, material: u32) -> Result<Self, DemError> {
         for (name, corner) in [
             ("triangle corner a", a),
@@ -164,8 +164,10 @@ impl Wall {
                 a,
                 b,
                 c,
-                normal: crate::mesh::triangle_normal(&a, &b, &c)
-                    .ok_or_else(|| CoreError::invalid("triangle area", 0.0, "a positive area"))?,
+                normal: crate::mesh::triangle_normal(&a, &b, &c).ok_or_else(|| {
+                    let area = 0.5 * (b - a).cross(&(c - a)).norm();
+                    CoreError::invalid("triangle area", area, "a non-degenerate triangle")
+                })?,
                 mesh,
             },
             velocity: Vec3::zeros(),
@@ -341,6 +343,31 @@ mod tests {
         assert_relative_eq!(d, 0.4);
         assert_relative_eq!(n, -Vec3::y());
         assert!(Wall::plane(Vec3::zeros(), Vec3::zeros(), 0).is_err());
+    }
+
+    #[test]
+    fn triangles_are_touched_from_both_sides_and_rotate() {
+        let t = Wall::triangle(Vec3::zeros(), Vec3::x(), Vec3::y(), 0, 0).unwrap();
+        let (d, n) = t.distance(&Vec3::new(0.2, 0.2, 0.5)).unwrap();
+        assert_relative_eq!(d, 0.5);
+        assert_relative_eq!(n, -Vec3::z());
+        let (d, n) = t.distance(&Vec3::new(0.2, 0.2, -0.5)).unwrap();
+        assert_relative_eq!(d, 0.5);
+        assert_relative_eq!(n, Vec3::z());
+        let (d, n) = t.distance(&Vec3::new(-0.3, -0.4, 0.0)).unwrap();
+        assert_relative_eq!(d, 0.5);
+        assert_relative_eq!(n, Vec3::new(0.6, 0.8, 0.0));
+        assert!(Wall::triangle(Vec3::zeros(), Vec3::x(), Vec3::x() * 3.0, 0, 0).is_err());
+        let mut spinning = t.rotating(Vec3::new(0.0, 0.0, 1.0), Vec3::zeros());
+        assert_relative_eq!(spinning.velocity_at(&Vec3::x()), Vec3::y());
+        spinning.advance(std::f64::consts::FRAC_PI_2);
+        let WallShape::Triangle { b, c, normal, .. } = spinning.shape else {
+            unreachable!()
+        };
+        assert_relative_eq!(b, Vec3::y(), epsilon = 1e-15);
+        assert_relative_eq!(c, -Vec3::x(), epsilon = 1e-15);
+        assert_relative_eq!(normal, Vec3::z(), epsilon = 1e-15);
+        assert_eq!(spinning.tracked_points().1, 3);
     }
 
     #[test]
