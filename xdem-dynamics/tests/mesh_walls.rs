@@ -48,7 +48,7 @@ fn sphere(position: Vec3) -> SphereSpec {
     }
 }
 
-/// A fresh directory for this test's files.
+/// A fresh directory for this test's files (the test removes it when it passes).
 fn temp_dir(test: &str) -> PathBuf {
     let dir = std::env::temp_dir().join(format!("xdem-mesh-{}-{test}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
@@ -135,6 +135,7 @@ fn ascii_and_binary_stl_give_the_same_triangles_and_scale_applies() {
         walls[3].shape,
         WallShape::Triangle { mesh: 7, .. }
     ));
+    std::fs::remove_dir_all(&dir).ok();
 }
 
 #[test]
@@ -217,6 +218,7 @@ fn bad_stl_input_is_a_typed_error_naming_the_value() {
         TriangleMesh::read_stl(&good_file, 0.0),
         Err(DemError::Core(CoreError::InvalidParameter { .. }))
     ));
+    std::fs::remove_dir_all(&dir).ok();
 }
 
 /// Force and number of wall contacts on a sphere pressed into `walls` at `position` (no
@@ -403,6 +405,7 @@ fn a_sphere_leaves_an_stl_ramp_as_fast_as_an_analytic_one() {
         &[[t1, b1, b2], [t1, b2, t2]].map(|t| t.map(|v| v * 1e3)),
     );
     let ramp = TriangleMesh::read_stl(&file, 1e-3).unwrap();
+    std::fs::remove_dir_all(&dir).ok();
     let walls = ramp.walls(0, 0).unwrap();
     // The analytic plane through the triangles as read (f32 corners).
     let WallShape::Triangle { a, normal, .. } = walls[0].shape else {
