@@ -262,6 +262,13 @@ impl Wall {
         }
     }
 
+    /// Whether the wall is one triangle of a mesh (its contacts are de-duplicated with those of
+    /// the other triangles of the same mesh).
+    #[inline]
+    pub fn is_triangle(&self) -> bool {
+        matches!(self.shape, WallShape::Triangle { .. })
+    }
+
     /// Distance from a sphere centre `x` to the wall surface, m, and the unit normal from the
     /// centre towards the wall; `None` where the wall does not exist (outside a finite
     /// cylinder's extent, or on its axis). The overlap of a sphere of radius r is r − distance.

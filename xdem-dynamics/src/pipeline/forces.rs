@@ -2,7 +2,7 @@
 //! reactions in second-body slots) and pass 2 over the particles (reactions, walls, gravity,
 //! external forces, second half kick), both dispatched to an AVX2 build where available.
 
-use super::mesh_contacts::for_each_wall_contact;
+use super::mesh_contacts::mesh_run;
 use super::*;
 
 impl DemPipeline {
@@ -383,6 +383,62 @@ fn wall_contact_geometry(
         inertia_i: inertia,
         inertia_j: Real::INFINITY,
     })
+}
+
+/// The state of one particle that its wall contacts read.
+struct WallParticle<'a> {
+    /// Centre, m.
+    x: &'a Vec3,
+    /// Velocity, m/s.
+    v: &'a Vec3,
+    /// Angular velocity, rad/s.
+    omega: &'a Vec3,
+    /// Radius, m.
+    radius: Real,
+    /// Mass, kg.
+    mass: Real,
+    /// Moment of inertia, kg m².
+    inertia: Real,
+    /// Material index.
+    material: u32,
+}
+
+/// The contact law of `particle` against `wall` given the wall's `contact` (distance, m, and
+/// unit normal, as [`Wall::distance`]; `None` if there is none); resets `history` and returns
+/// `None` where the surfaces do not overlap.
+#[inline(always)]
+fn wall_force<M: ContactModel>(
+    model: &M,
+    materials: &MaterialTable,
+    particle: &WallParticle<'_>,
+    wall: &Wall,
+    contact: Option<(Real, Vec3)>,
+    history: &mut M::History,
+    dt: Real,
+) -> Option<crate::contact::ContactForce> {
+    let geometry = contact.and_then(|(distance, normal)| {
+        wall_contact_geometry(
+            particle.x,
+            particle.v,
+            particle.omega,
+            particle.radius,
+            particle.mass,
+            particle.inertia,
+            wall,
+            distance,
+            normal,
+        )
+    });
+    match geometry {
+        Some(g) => {
+            let pair = materials.pair(particle.material, wall.material);
+            Some(model.contact(pair, &g, history, dt))
+        }
+        None => {
+            *history = M::History::default();
+            None
+        }
+    }
 }
 
 /// Pairs whose distances are computed together before their contact laws are evaluated.
@@ -806,40 +862,65 @@ fn gather_block<M: ContactModel>(
         let entries = &wall_pairs[first_slot..wall_start[k + 1] as usize];
         let histories =
             &mut wall_history[first_slot - wall_offset..first_slot - wall_offset + entries.len()];
-        for_each_wall_contact(
-            walls,
-            entries,
-            histories,
-            true,
-            &position[k],
-            radius[k],
-            &mut touches,
-            |_, wall, contact, h| {
-                let geometry = contact.and_then(|(distance, normal)| {
-                    wall_contact_geometry(
-                        &position[k],
-                        &vk,
-                        &wk,
-                        radius[k],
-                        mass_b[m],
-                        inertia_b[m],
-                        wall,
-                        distance,
-                        normal,
-                    )
-                });
-                match geometry {
-                    Some(g) => {
-                        let pair = materials.pair(material[k], wall.material);
-                        let c = model.contact(pair, &g, h, dt);
-                        fk += c.force;
-                        tk += c.torque_i;
-                        dissipated += c.dissipation;
-                    }
-                    None => *h = M::History::default(),
+        let particle = WallParticle {
+            x: &position[k],
+            v: &vk,
+            omega: &wk,
+            radius: radius[k],
+            mass: mass_b[m],
+            inertia: inertia_b[m],
+            material: material[k],
+        };
+        // Plain walls inline; the triangles of a mesh as a run, de-duplicated first. No closure
+        // here: one capturing the sums would keep them out of registers.
+        let mut s = 0;
+        while s < entries.len() {
+            let wall = &walls[entries[s].wall as usize];
+            if !wall.is_triangle() {
+                if let Some(c) = wall_force(
+                    *model,
+                    materials,
+                    &particle,
+                    wall,
+                    wall.distance(particle.x),
+                    &mut histories[s],
+                    dt,
+                ) {
+                    fk += c.force;
+                    tk += c.torque_i;
+                    dissipated += c.dissipation;
                 }
-            },
-        );
+                s += 1;
+                continue;
+            }
+            let end = mesh_run(
+                walls,
+                entries,
+                histories,
+                s,
+                true,
+                particle.x,
+                particle.radius,
+                &mut touches,
+            );
+            for (g, touch) in (s..end).zip(&touches) {
+                let wall = &walls[entries[g].wall as usize];
+                if let Some(c) = wall_force(
+                    *model,
+                    materials,
+                    &particle,
+                    wall,
+                    touch.contact(),
+                    &mut histories[g],
+                    dt,
+                ) {
+                    fk += c.force;
+                    tk += c.torque_i;
+                    dissipated += c.dissipation;
+                }
+            }
+            s = end;
+        }
         f[m] = fk;
         t[m] = tk;
         if *kick && flags_b[m].is_moving() {

@@ -44,7 +44,6 @@ pub(crate) struct TriangleTouch {
 /// for one that does not exist or is a duplicate. With `hand_over`, springs pass from ending to
 /// starting contacts of a mesh first (module documentation). `x` and `radius` are the
 /// particle's centre and radius, m; `scratch` is reused between calls.
-#[inline(always)]
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn for_each_wall_contact<H: ContactHistory>(
     walls: &[Wall],
@@ -60,48 +59,77 @@ pub(crate) fn for_each_wall_contact<H: ContactHistory>(
     let mut s = 0;
     while s < entries.len() {
         let wall = &walls[entries[s].wall as usize];
-        let WallShape::Triangle { mesh, .. } = wall.shape else {
+        if !wall.is_triangle() {
             visit(s, wall, wall.distance(x), &mut histories[s]);
             s += 1;
             continue;
-        };
-        let same_mesh = |e: &WallEntry| matches!(walls[e.wall as usize].shape, WallShape::Triangle { mesh: m, .. } if m == mesh);
-        let end = s + entries[s..].iter().take_while(|e| same_mesh(e)).count();
-        scratch.clear();
-        for e in &entries[s..end] {
-            let WallShape::Triangle {
-                a, b, c, normal, ..
-            } = walls[e.wall as usize].shape
-            else {
-                unreachable!("a mesh run holds triangles only");
-            };
-            let closest = closest_point_on_triangle(x, &a, &b, &c);
-            let (distance, normal) = triangle_distance(x, &closest, &a, &normal);
-            scratch.push(TriangleTouch {
-                closest,
-                distance,
-                normal,
-                counts: false,
-            });
         }
-        let run = &entries[s..end];
-        for g in 0..run.len() {
-            scratch[g].counts =
-                scratch[g].distance < radius && !is_duplicate(walls, run, scratch, g, radius);
-        }
-        let run_histories = &mut histories[s..end];
-        if hand_over {
-            hand_over_springs(scratch, run_histories);
-        }
+        let end = mesh_run(walls, entries, histories, s, hand_over, x, radius, scratch);
         for (g, touch) in scratch.iter().enumerate() {
             visit(
                 s + g,
-                &walls[run[g].wall as usize],
-                touch.counts.then_some((touch.distance, touch.normal)),
-                &mut run_histories[g],
+                &walls[entries[s + g].wall as usize],
+                touch.contact(),
+                &mut histories[s + g],
             );
         }
         s = end;
+    }
+}
+
+/// Evaluates the run of one particle's wall entries that starts at `entries[start]` (a
+/// triangle) and holds the triangles of the same mesh: fills `scratch` with one
+/// [`TriangleTouch`] per entry of the run (which contacts count, module rule), hands springs
+/// over if `hand_over`, and returns the index one past the run.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn mesh_run<H: ContactHistory>(
+    walls: &[Wall],
+    entries: &[WallEntry],
+    histories: &mut [H],
+    start: usize,
+    hand_over: bool,
+    x: &Vec3,
+    radius: Real,
+    scratch: &mut Vec<TriangleTouch>,
+) -> usize {
+    let WallShape::Triangle { mesh, .. } = walls[entries[start].wall as usize].shape else {
+        unreachable!("a mesh run starts at a triangle");
+    };
+    let same_mesh = |e: &WallEntry| matches!(walls[e.wall as usize].shape, WallShape::Triangle { mesh: m, .. } if m == mesh);
+    let end = start + entries[start..].iter().take_while(|e| same_mesh(e)).count();
+    scratch.clear();
+    for e in &entries[start..end] {
+        let WallShape::Triangle {
+            a, b, c, normal, ..
+        } = walls[e.wall as usize].shape
+        else {
+            unreachable!("a mesh run holds triangles only");
+        };
+        let closest = closest_point_on_triangle(x, &a, &b, &c);
+        let (distance, normal) = triangle_distance(x, &closest, &a, &normal);
+        scratch.push(TriangleTouch {
+            closest,
+            distance,
+            normal,
+            counts: false,
+        });
+    }
+    let run = &entries[start..end];
+    for g in 0..run.len() {
+        scratch[g].counts =
+            scratch[g].distance < radius && !is_duplicate(walls, run, scratch, g, radius);
+    }
+    if hand_over {
+        hand_over_springs(scratch, &mut histories[start..end]);
+    }
+    end
+}
+
+impl TriangleTouch {
+    /// `Some((distance, unit normal))` for a contact that counts (as [`Wall::distance`]).
+    #[inline]
+    pub(crate) fn contact(&self) -> Option<(Real, Vec3)> {
+        self.counts.then_some((self.distance, self.normal))
     }
 }
 
