@@ -2,6 +2,7 @@
 //! reactions in second-body slots) and pass 2 over the particles (reactions, walls, gravity,
 //! external forces, second half kick), both dispatched to an AVX2 build where available.
 
+use super::mesh_contacts::mesh_run;
 use super::*;
 
 impl DemPipeline {
@@ -313,9 +314,16 @@ impl<'a> PairColumns<'a> {
     unchecked_column!(material, u32);
 }
 
-/// Geometry of a particle–wall pair, `None` if not overlapping.
+/// Geometry of particle `k` touching `wall` at `distance` (m) along the unit `normal` (from
+/// [`Wall::distance`]), `None` if not overlapping.
 #[inline(always)]
-pub(super) fn wall_geometry(p: &ParticleSet, wall: &Wall, k: usize) -> Option<ContactGeometry> {
+pub(super) fn wall_geometry(
+    p: &ParticleSet,
+    wall: &Wall,
+    k: usize,
+    distance: Real,
+    normal: Vec3,
+) -> Option<ContactGeometry> {
     wall_contact_geometry(
         &p.position[k],
         &p.velocity[k],
@@ -324,12 +332,16 @@ pub(super) fn wall_geometry(p: &ParticleSet, wall: &Wall, k: usize) -> Option<Co
         p.mass[k],
         p.inertia[k],
         wall,
+        distance,
+        normal,
     )
 }
 
 /// Geometry of a sphere (centre `x`, velocity `v`, angular velocity `omega`, radius `r`, mass
-/// `m`, moment of inertia `inertia`) touching `wall`; `None` if not overlapping.
+/// `m`, moment of inertia `inertia`) whose centre is `distance` from `wall` along the unit
+/// `normal` towards it; `None` if not overlapping.
 #[inline(always)]
+#[allow(clippy::too_many_arguments)]
 fn wall_contact_geometry(
     x: &Vec3,
     v: &Vec3,
@@ -338,18 +350,27 @@ fn wall_contact_geometry(
     m: Real,
     inertia: Real,
     wall: &Wall,
+    distance: Real,
+    normal: Vec3,
 ) -> Option<ContactGeometry> {
-    let (distance, normal) = wall.distance(x)?;
     let overlap = r - distance;
     if overlap <= 0.0 {
         return None;
     }
     let arm_i = normal * distance;
+    // A rotating wall's surface moves differently at each point, and spins.
+    let (wall_velocity, relative_angular_velocity) = match &wall.rotation {
+        None => (wall.velocity, *omega),
+        Some(rotation) => (
+            wall.velocity_at(&(x + arm_i)),
+            omega - rotation.angular_velocity,
+        ),
+    };
     Some(ContactGeometry {
         normal,
         overlap,
-        relative_velocity: v + omega.cross(&arm_i) - wall.velocity,
-        relative_angular_velocity: *omega,
+        relative_velocity: v + omega.cross(&arm_i) - wall_velocity,
+        relative_angular_velocity,
         effective_radius: r,
         effective_mass: m,
         contact_radius: (r * overlap).sqrt(),
@@ -362,6 +383,62 @@ fn wall_contact_geometry(
         inertia_i: inertia,
         inertia_j: Real::INFINITY,
     })
+}
+
+/// The state of one particle that its wall contacts read.
+struct WallParticle<'a> {
+    /// Centre, m.
+    x: &'a Vec3,
+    /// Velocity, m/s.
+    v: &'a Vec3,
+    /// Angular velocity, rad/s.
+    omega: &'a Vec3,
+    /// Radius, m.
+    radius: Real,
+    /// Mass, kg.
+    mass: Real,
+    /// Moment of inertia, kg m².
+    inertia: Real,
+    /// Material index.
+    material: u32,
+}
+
+/// The contact law of `particle` against `wall` given the wall's `contact` (distance, m, and
+/// unit normal, as [`Wall::distance`]; `None` if there is none); resets `history` and returns
+/// `None` where the surfaces do not overlap.
+#[inline(always)]
+fn wall_force<M: ContactModel>(
+    model: &M,
+    materials: &MaterialTable,
+    particle: &WallParticle<'_>,
+    wall: &Wall,
+    contact: Option<(Real, Vec3)>,
+    history: &mut M::History,
+    dt: Real,
+) -> Option<crate::contact::ContactForce> {
+    let geometry = contact.and_then(|(distance, normal)| {
+        wall_contact_geometry(
+            particle.x,
+            particle.v,
+            particle.omega,
+            particle.radius,
+            particle.mass,
+            particle.inertia,
+            wall,
+            distance,
+            normal,
+        )
+    });
+    match geometry {
+        Some(g) => {
+            let pair = materials.pair(particle.material, wall.material);
+            Some(model.contact(pair, &g, history, dt))
+        }
+        None => {
+            *history = M::History::default();
+            None
+        }
+    }
 }
 
 /// Pairs whose distances are computed together before their contact laws are evaluated.
@@ -748,6 +825,7 @@ fn gather_block<M: ContactModel>(
     let wall_offset = wall_start[first] as usize;
     let mut dissipated = 0.0;
     let mut bad = None;
+    let mut touches = Vec::new();
     // The block's share of each column, cut to the block length, so that indexing by
     // `m < len` needs no bounds checks.
     let len = v.len();
@@ -780,28 +858,68 @@ fn gather_block<M: ContactModel>(
         // Held in registers: storing v and w and reading them back for the probe below would
         // stall on store forwarding.
         let (mut vk, mut wk) = (v[m], w[m]);
-        for slot in wall_start[k] as usize..wall_start[k + 1] as usize {
-            let e = &wall_pairs[slot];
-            let h = &mut wall_history[slot - wall_offset];
-            let wall = &walls[e.wall as usize];
-            match wall_contact_geometry(
-                &position[k],
-                &vk,
-                &wk,
-                radius[k],
-                mass_b[m],
-                inertia_b[m],
-                wall,
-            ) {
-                Some(g) => {
-                    let pair = materials.pair(material[k], wall.material);
-                    let c = model.contact(pair, &g, h, dt);
+        let first_slot = wall_start[k] as usize;
+        let entries = &wall_pairs[first_slot..wall_start[k + 1] as usize];
+        let histories =
+            &mut wall_history[first_slot - wall_offset..first_slot - wall_offset + entries.len()];
+        let particle = WallParticle {
+            x: &position[k],
+            v: &vk,
+            omega: &wk,
+            radius: radius[k],
+            mass: mass_b[m],
+            inertia: inertia_b[m],
+            material: material[k],
+        };
+        // Plain walls inline; the triangles of a mesh as a run, de-duplicated first. No closure
+        // here: one capturing the sums would keep them out of registers.
+        let mut s = 0;
+        while s < entries.len() {
+            let wall = &walls[entries[s].wall as usize];
+            if !wall.is_triangle() {
+                if let Some(c) = wall_force(
+                    *model,
+                    materials,
+                    &particle,
+                    wall,
+                    wall.distance(particle.x),
+                    &mut histories[s],
+                    dt,
+                ) {
                     fk += c.force;
                     tk += c.torque_i;
                     dissipated += c.dissipation;
                 }
-                None => *h = M::History::default(),
+                s += 1;
+                continue;
             }
+            let end = mesh_run(
+                walls,
+                entries,
+                histories,
+                s,
+                true,
+                particle.x,
+                particle.radius,
+                &mut touches,
+            );
+            for (g, touch) in (s..end).zip(&touches) {
+                let wall = &walls[entries[g].wall as usize];
+                if let Some(c) = wall_force(
+                    *model,
+                    materials,
+                    &particle,
+                    wall,
+                    touch.contact(),
+                    &mut histories[g],
+                    dt,
+                ) {
+                    fk += c.force;
+                    tk += c.torque_i;
+                    dissipated += c.dissipation;
+                }
+            }
+            s = end;
         }
         f[m] = fk;
         t[m] = tk;
