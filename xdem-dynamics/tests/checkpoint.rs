@@ -2,6 +2,8 @@
 //! format, restore, M more steps equals N + M uninterrupted steps bit for bit — on 1 and 2
 //! threads, with rebuilds, re-sorts, walls in motion, rolling springs and a cyclic seam.
 
+mod common;
+use common::in_pool;
 use xdem_core::checkpoint::{Checkpoint, CheckpointError};
 use xdem_core::{Real, SolidMaterial, Vec3};
 use xdem_dynamics::{
@@ -129,14 +131,6 @@ fn cyclic_sector() -> DemWorld<LinearSpringDashpot> {
     specs.retain(|s| s.position.xy().norm() < 0.07);
     w.particles.add_spheres(&specs).unwrap();
     w
-}
-
-fn in_pool<T: Send>(threads: usize, f: impl FnOnce() -> T + Send) -> T {
-    rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .build()
-        .unwrap()
-        .install(f)
 }
 
 /// Runs `n` steps, saves through the byte format, restores, runs `m` more; and runs `n + m`

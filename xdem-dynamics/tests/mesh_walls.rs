@@ -3,6 +3,8 @@
 //! STL ramp as fast as down the analytic plane, a rotating mesh dragging a sphere, and a bed on
 //! a rotating mesh giving the same bits on 1 and 2 threads and across a checkpoint restart.
 
+mod common;
+use common::in_pool;
 use std::path::PathBuf;
 use xdem_core::checkpoint::Checkpoint;
 use xdem_core::{CoreError, Real, SolidMaterial, Vec3};
@@ -522,14 +524,6 @@ fn trough_bed() -> DemWorld<HertzMindlin> {
     }
     w.particles.add_spheres(&specs).unwrap();
     w
-}
-
-fn in_pool<T: Send>(threads: usize, f: impl FnOnce() -> T + Send) -> T {
-    rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .build()
-        .unwrap()
-        .install(f)
 }
 
 #[test]
