@@ -244,8 +244,9 @@ impl TriangleMesh {
 
     /// The mesh as fixed walls, one per triangle in file order, all of material `material`
     /// and mesh id `mesh` (give each mesh of a run its own id). Append them to the world's
-    /// walls as a contiguous run; set [`Wall::velocity`] or [`Wall::rotating`] on each to move
-    /// the mesh.
+    /// walls as a contiguous run (a mesh split into several runs is refused with a typed error
+    /// at the next neighbour-list build); set [`Wall::velocity`] or [`Wall::rotating`] on each
+    /// to move the mesh.
     ///
     /// # Errors
     /// [`DemError::Core`] for a degenerate triangle (only if the mesh was altered since it was

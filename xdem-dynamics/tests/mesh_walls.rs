@@ -281,6 +281,37 @@ fn a_flat_mesh_pushes_like_a_plane_on_shared_edges_and_vertices() {
 }
 
 #[test]
+fn a_mesh_split_into_two_runs_of_walls_is_a_typed_error() {
+    // Triangles of mesh 0, then a plane, then more triangles of mesh 0: the force pass could
+    // not de-duplicate across the two runs, so the step refuses the wall list.
+    let mesh = TriangleMesh::new(square(0.05), "square").unwrap();
+    let triangles = mesh.walls(0, 0).unwrap();
+    let mut w = world(Vec3::zeros(), 1e-5);
+    w.walls = vec![
+        triangles[0],
+        Wall::plane(Vec3::new(0.0, 0.0, -1.0), Vec3::z(), 0).unwrap(),
+        triangles[1],
+    ];
+    w.particles
+        .add_sphere(sphere(Vec3::new(0.0, 0.0, 0.5)))
+        .unwrap();
+    match w.step() {
+        Err(DemError::Core(CoreError::InvalidParameter { name, value, .. })) => {
+            assert_eq!(name, "mesh id of wall 2");
+            assert_eq!(value, 0.0);
+        }
+        other => panic!("expected a typed error naming the wall, got {other:?}"),
+    }
+    // Listed as one run (the plane after it), the same walls are accepted.
+    w.walls = vec![
+        triangles[0],
+        triangles[1],
+        Wall::plane(Vec3::new(0.0, 0.0, -1.0), Vec3::z(), 0).unwrap(),
+    ];
+    w.step().unwrap();
+}
+
+#[test]
 fn a_concave_crease_gives_two_face_contacts() {
     // Floor z = 0 for x in [0, 0.1] and a side x = 0 for z in [0, 0.1], one mesh, sharing the
     // edge along y at x = z = 0 (a hopper corner).

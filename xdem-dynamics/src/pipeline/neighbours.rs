@@ -64,6 +64,7 @@ impl DemPipeline {
         for w in walls {
             materials.check_index(w.material as usize)?;
         }
+        check_mesh_runs(walls)?;
         let n = particles.len();
         if n >= u32::MAX as usize {
             return Err(
@@ -335,4 +336,35 @@ impl DemPipeline {
         self.stats.neighbour_seconds += clock.elapsed().as_secs_f64();
         Ok(())
     }
+}
+
+/// Checks that the triangles of each mesh form one contiguous run of the wall list: the force
+/// pass de-duplicates a particle's contacts within such a run, so a mesh split into two runs
+/// would count a shared edge twice.
+fn check_mesh_runs(walls: &[Wall]) -> Result<(), DemError> {
+    let mut finished: Vec<u32> = Vec::new();
+    let mut current: Option<u32> = None;
+    for (index, wall) in walls.iter().enumerate() {
+        let mesh = match wall.shape {
+            crate::walls::WallShape::Triangle { mesh, .. } => Some(mesh),
+            _ => None,
+        };
+        if mesh != current {
+            if let Some(done) = current {
+                finished.push(done);
+            }
+            if let Some(m) = mesh
+                && finished.contains(&m)
+            {
+                return Err(CoreError::invalid(
+                    format!("mesh id of wall {index}"),
+                    Real::from(m),
+                    "the triangles of one mesh listed as one contiguous run of walls",
+                )
+                .into());
+            }
+            current = mesh;
+        }
+    }
+    Ok(())
 }
