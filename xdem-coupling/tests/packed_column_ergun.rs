@@ -6,17 +6,18 @@
 //! porosity within 5 % over superficial velocities from Re = 1 to 300, and the drag impulses
 //! balance to round-off.
 
+mod common;
 use std::sync::Arc;
 use xdem_cfd::fluid::FluidSolver;
 use xdem_cfd::mesh::PatchKind;
 use xdem_cfd::mesh::block::BoxMesh;
 use xdem_cfd::reacting::{GasBoundary, InitialGas, PorousReactingParams, PorousReactingSolver};
 use xdem_conversion::{ConversionModel, ConversionParams, NoReactions};
-use xdem_core::{GasMixture, SolidMaterial, Species, Vec3};
+use xdem_core::{GasMixture, Species, Vec3};
 use xdem_coupling::drag::Ergun;
 use xdem_coupling::heat_transfer::RanzMarshall;
 use xdem_coupling::{CoupledWorld, CouplingParams};
-use xdem_dynamics::{DemParams, DemWorld, HertzMindlin, MaterialTable, SphereSpec};
+use xdem_dynamics::HertzMindlin;
 
 const D: f64 = 5e-3;
 const SIDE: usize = 10;
@@ -75,27 +76,7 @@ fn column(
         D,
     )
     .unwrap();
-    let materials = MaterialTable::single(SolidMaterial::coke_table1()).unwrap();
-    let mut dem = DemWorld::new(HertzMindlin::default(), materials, DemParams::default()).unwrap();
-    let mut specs = Vec::new();
-    for k in 0..LAYERS {
-        for j in 0..SIDE {
-            for i in 0..SIDE {
-                specs.push(SphereSpec {
-                    position: Vec3::new(
-                        (i as f64 + 0.5) * D,
-                        (j as f64 + 0.5) * D,
-                        (k as f64 + 0.5) * D,
-                    ),
-                    radius: 0.5 * D * (1.0 - 1e-9),
-                    density: 1050.0,
-                    fixed: true,
-                    ..SphereSpec::default()
-                });
-            }
-        }
-    }
-    dem.particles.add_spheres(&specs).unwrap();
+    let dem = common::fixed_cubic_bed(SIDE, LAYERS, D);
     let conversion = ConversionModel::new(
         ConversionParams {
             species: species.to_vec(),

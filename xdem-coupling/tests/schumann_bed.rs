@@ -10,17 +10,17 @@
 //! capacity (about ten times the gas's), which makes the bed heat up in seconds; Schumann's
 //! solution holds for any capacity ratio.
 
+mod common;
 use std::sync::Arc;
 use xdem_cfd::fluid::FluidSolver;
 use xdem_cfd::mesh::PatchKind;
 use xdem_cfd::mesh::block::BoxMesh;
 use xdem_cfd::reacting::{GasBoundary, InitialGas, PorousReactingParams, PorousReactingSolver};
 use xdem_conversion::{ConversionModel, ConversionParams, NoReactions, ParticleInit};
-use xdem_core::{GasMixture, SolidMaterial, Species, Vec3};
+use xdem_core::{GasMixture, Species, Vec3};
 use xdem_coupling::drag::Ergun;
 use xdem_coupling::heat_transfer::{HeatTransferInput, RanzMarshall, heat_transfer_coefficient};
 use xdem_coupling::{CoupledWorld, CouplingParams};
-use xdem_dynamics::{DemParams, DemWorld, HertzMindlin, MaterialTable, SphereSpec};
 
 const D: f64 = 0.01;
 const SIDE: usize = 3;
@@ -129,27 +129,7 @@ fn hot_gas_heats_a_static_bed_as_schumann() {
         D,
     )
     .unwrap();
-    let materials = MaterialTable::single(SolidMaterial::coke_table1()).unwrap();
-    let mut dem = DemWorld::new(HertzMindlin::default(), materials, DemParams::default()).unwrap();
-    let mut specs = Vec::new();
-    for k in 0..LAYERS {
-        for j in 0..SIDE {
-            for i in 0..SIDE {
-                specs.push(SphereSpec {
-                    position: Vec3::new(
-                        (i as f64 + 0.5) * D,
-                        (j as f64 + 0.5) * D,
-                        (k as f64 + 0.5) * D,
-                    ),
-                    radius: 0.5 * D * (1.0 - 1e-9),
-                    density: 1050.0,
-                    fixed: true,
-                    ..SphereSpec::default()
-                });
-            }
-        }
-    }
-    dem.particles.add_spheres(&specs).unwrap();
+    let dem = common::fixed_cubic_bed(SIDE, LAYERS, D);
     // Low Biot: a well-conducting solid (h r / k ≈ 3e-3).
     let mut params = ConversionParams {
         species: species.to_vec(),

@@ -18,6 +18,30 @@ use xdem_dynamics::{DemParams, DemWorld, HertzMindlin, MaterialTable, SphereSpec
 pub type StaticWorld =
     CoupledWorld<HertzMindlin, DiFelice, RanzMarshall, NoReactions, PrescribedGas>;
 
+/// `side` × `side` × `layers` fixed coke spheres of diameter `diameter` on a simple cubic
+/// lattice of the same pitch filling [0, side d]² × [0, layers d] (the spheres kept a hair
+/// apart), layer by layer from z = 0.
+pub fn fixed_cubic_bed(side: usize, layers: usize, diameter: f64) -> DemWorld<HertzMindlin> {
+    let materials = MaterialTable::single(SolidMaterial::coke_table1()).unwrap();
+    let mut dem = DemWorld::new(HertzMindlin::default(), materials, DemParams::default()).unwrap();
+    let mut specs = Vec::new();
+    for k in 0..layers {
+        for j in 0..side {
+            for i in 0..side {
+                specs.push(SphereSpec {
+                    position: Vec3::new(i as f64 + 0.5, j as f64 + 0.5, k as f64 + 0.5) * diameter,
+                    radius: 0.5 * diameter * (1.0 - 1e-9),
+                    density: 1050.0,
+                    fixed: true,
+                    ..SphereSpec::default()
+                });
+            }
+        }
+    }
+    dem.particles.add_spheres(&specs).unwrap();
+    dem
+}
+
 /// A static bed (dynamics off, gas off: vacuum) of spheres at `centres` with radius `radius`
 /// and initial temperatures `temperatures`, inert conversion with emissivity 0 (conduction
 /// through contacts only), coupling step `dt`. The mesh is a box around the particles.
