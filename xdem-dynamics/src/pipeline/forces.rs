@@ -61,11 +61,17 @@ impl DemPipeline {
             .into());
         }
         {
-            let p = PairColumns::new(particles)?;
-            let p = &p;
-            let pairs = &contacts.pairs;
-            let j_slot = &contacts.j_slot;
-            let reaction = ReactionSlots::new(&mut self.reaction);
+            let inputs = PairInputs {
+                model,
+                columns: PairColumns::new(particles)?,
+                materials,
+                images,
+                pairs: &contacts.pairs,
+                j_slot: &contacts.j_slot,
+                reaction: ReactionSlots::new(&mut self.reaction),
+                dt,
+            };
+            let inputs = &inputs;
             pair_blocks
                 .into_par_iter()
                 .zip(self.own.par_chunks_mut(PARTICLE_CHUNK))
@@ -74,10 +80,7 @@ impl DemPipeline {
                 .for_each(|(b, ((history, own), sum))| {
                     let first = b * PARTICLE_CHUNK;
                     let offset = set_i_start[first] as usize;
-                    *sum = pair_block_dispatch(
-                        model, p, materials, images, pairs, j_slot, first, offset, history,
-                        &reaction, own, dt,
-                    );
+                    *sum = pair_block_dispatch(inputs, first, offset, history, own);
                 });
         }
         self.stats.contact_seconds += clock.elapsed().as_secs_f64();
@@ -554,6 +557,20 @@ impl BatchGeometry {
     }
 }
 
+/// What pass 1 reads, shared by all blocks: the contact law, the particle columns, the pair
+/// list and where each reaction goes.
+struct PairInputs<'a, M: ContactModel> {
+    model: &'a M,
+    columns: PairColumns<'a>,
+    materials: &'a MaterialTable,
+    images: &'a ImageTable,
+    pairs: &'a [PairEntry],
+    j_slot: &'a [u32],
+    reaction: ReactionSlots<'a>,
+    /// Time step, s.
+    dt: Real,
+}
+
 /// Pass 1 for the particles `first..first + own.len()`: evaluates the pairs each is the first
 /// body of, stores its own total in `own` and the reaction on the second body in `reaction`.
 /// `history` and `reaction` start at pair index `offset`. Returns the block's dissipation.
@@ -562,21 +579,24 @@ impl BatchGeometry {
 /// block is walked in batches of [`PAIR_BATCH`] pairs regardless of which particle they
 /// belong to; each particle's own total is summed in pair order, as before.
 #[inline(always)]
-#[allow(clippy::too_many_arguments)]
 fn pair_block<M: ContactModel>(
-    model: &M,
-    p: &PairColumns<'_>,
-    materials: &MaterialTable,
-    images: &ImageTable,
-    pairs: &[PairEntry],
-    j_slot: &[u32],
+    inputs: &PairInputs<'_, M>,
     first: usize,
     offset: usize,
     history: &mut [M::History],
-    reaction: &ReactionSlots<'_>,
     own: &mut [Reaction],
-    dt: Real,
 ) -> Real {
+    let PairInputs {
+        model,
+        columns: p,
+        materials,
+        images,
+        pairs,
+        j_slot,
+        reaction,
+        dt,
+    } = inputs;
+    let dt = *dt;
     own.fill(Reaction::default());
     let block_pairs = &pairs[offset..offset + history.len()];
     let mut dissipated = 0.0;
@@ -662,35 +682,20 @@ fn pair_block<M: ContactModel>(
 /// [`pair_block`] compiled for the processor it runs on: with AVX2 (three-operand VEX
 /// encoding, 4-lane batch geometry) where the processor has it, else for the baseline target.
 /// Only IEEE-exact operations are used (no fused multiply–add), so both give the same bits.
-#[allow(clippy::too_many_arguments)]
 #[inline(never)]
 fn pair_block_dispatch<M: ContactModel>(
-    model: &M,
-    p: &PairColumns<'_>,
-    materials: &MaterialTable,
-    images: &ImageTable,
-    pairs: &[PairEntry],
-    j_slot: &[u32],
+    inputs: &PairInputs<'_, M>,
     first: usize,
     offset: usize,
     history: &mut [M::History],
-    reaction: &ReactionSlots<'_>,
     own: &mut [Reaction],
-    dt: Real,
 ) -> Real {
     #[cfg(target_arch = "x86_64")]
     if std::arch::is_x86_feature_detected!("avx2") && !baseline_only() {
         // SAFETY: the processor supports AVX2 (checked just above).
-        return unsafe {
-            pair_block_avx2(
-                model, p, materials, images, pairs, j_slot, first, offset, history, reaction, own,
-                dt,
-            )
-        };
+        return unsafe { pair_block_avx2(inputs, first, offset, history, own) };
     }
-    pair_block(
-        model, p, materials, images, pairs, j_slot, first, offset, history, reaction, own, dt,
-    )
+    pair_block(inputs, first, offset, history, own)
 }
 
 /// Tests switch the AVX2 path off to compare it with the baseline one.
@@ -710,24 +715,14 @@ pub(super) fn baseline_only() -> bool {
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
-#[allow(clippy::too_many_arguments)]
 fn pair_block_avx2<M: ContactModel>(
-    model: &M,
-    p: &PairColumns<'_>,
-    materials: &MaterialTable,
-    images: &ImageTable,
-    pairs: &[PairEntry],
-    j_slot: &[u32],
+    inputs: &PairInputs<'_, M>,
     first: usize,
     offset: usize,
     history: &mut [M::History],
-    reaction: &ReactionSlots<'_>,
     own: &mut [Reaction],
-    dt: Real,
 ) -> Real {
-    pair_block(
-        model, p, materials, images, pairs, j_slot, first, offset, history, reaction, own, dt,
-    )
+    pair_block(inputs, first, offset, history, own)
 }
 
 /// What pass 2 reads: the contact law, the reactions of pass 1 and the particle columns.
