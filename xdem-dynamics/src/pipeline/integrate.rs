@@ -51,6 +51,17 @@ pub(super) fn kick_drift(
         flags,
         ..
     } = particles;
+    let inputs = DriftInputs {
+        flags,
+        force,
+        torque,
+        mass,
+        inertia,
+        reference,
+        dt,
+        orient,
+    };
+    let inputs = &inputs;
     position
         .par_chunks_mut(PARTICLE_CHUNK)
         .zip(velocity.par_chunks_mut(PARTICLE_CHUNK))
@@ -58,80 +69,68 @@ pub(super) fn kick_drift(
         .zip(angular_velocity.par_chunks_mut(PARTICLE_CHUNK))
         .enumerate()
         .map(|(chunk, (((x, v), q), w))| {
-            let columns = DriftColumns {
-                flags,
-                force,
-                torque,
-                mass,
-                inertia,
-                reference,
-            };
-            drift_block_dispatch(&columns, chunk * PARTICLE_CHUNK, x, v, q, w, dt, orient)
+            drift_block_dispatch(inputs, chunk * PARTICLE_CHUNK, x, v, q, w)
         })
         .reduce(|| 0.0, Real::max)
 }
 
-/// The columns the drift reads.
-struct DriftColumns<'a> {
+/// What the drift reads: the columns, the time step and whether orientations are integrated.
+struct DriftInputs<'a> {
     flags: &'a [crate::particles::ParticleFlags],
     force: &'a [Vec3],
     torque: &'a [Vec3],
     mass: &'a [Real],
     inertia: &'a [Real],
     reference: &'a [Vec3],
+    /// Time step, s.
+    dt: Real,
+    /// Whether the orientation quaternions are advanced.
+    orient: bool,
 }
 
 /// [`drift_block`] compiled for the processor it runs on (see the force passes).
-#[allow(clippy::too_many_arguments)]
 #[inline(never)]
 fn drift_block_dispatch(
-    c: &DriftColumns<'_>,
+    c: &DriftInputs<'_>,
     base: usize,
     x: &mut [Vec3],
     v: &mut [Vec3],
     q: &mut [UnitQuat],
     w: &mut [Vec3],
-    dt: Real,
-    orient: bool,
 ) -> Real {
     #[cfg(target_arch = "x86_64")]
     if std::arch::is_x86_feature_detected!("avx2") && !super::forces::baseline_only() {
         // SAFETY: the processor supports AVX2 (checked just above).
-        return unsafe { drift_block_avx2(c, base, x, v, q, w, dt, orient) };
+        return unsafe { drift_block_avx2(c, base, x, v, q, w) };
     }
-    drift_block(c, base, x, v, q, w, dt, orient)
+    drift_block(c, base, x, v, q, w)
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
-#[allow(clippy::too_many_arguments)]
 fn drift_block_avx2(
-    c: &DriftColumns<'_>,
+    c: &DriftInputs<'_>,
     base: usize,
     x: &mut [Vec3],
     v: &mut [Vec3],
     q: &mut [UnitQuat],
     w: &mut [Vec3],
-    dt: Real,
-    orient: bool,
 ) -> Real {
-    drift_block(c, base, x, v, q, w, dt, orient)
+    drift_block(c, base, x, v, q, w)
 }
 
 /// Half kick and drift of the particles `base..base + x.len()`; returns their largest squared
 /// displacement since the last rebuild.
-#[allow(clippy::too_many_arguments)]
 #[inline(always)]
 fn drift_block(
-    c: &DriftColumns<'_>,
+    c: &DriftInputs<'_>,
     base: usize,
     x: &mut [Vec3],
     v: &mut [Vec3],
     q: &mut [UnitQuat],
     w: &mut [Vec3],
-    dt: Real,
-    orient: bool,
 ) -> Real {
+    let (dt, orient) = (c.dt, c.orient);
     let half = 0.5 * dt;
     let mut max_disp2: Real = 0.0;
     for m in 0..x.len() {
