@@ -10,7 +10,6 @@
 
 use std::sync::Arc;
 use xdem_cfd::fluid::{Exchange, FluidSolver};
-use xdem_cfd::mesh::PatchKind;
 use xdem_cfd::mesh::block::BoxMesh;
 use xdem_cfd::reacting::{GasBoundary, InitialGas, PorousReactingParams, PorousReactingSolver};
 use xdem_core::{GasMixture, Species, Vec3};
@@ -24,24 +23,11 @@ const Y0: f64 = 1e-3;
 
 #[test]
 fn first_order_sink_matches_analytic_profile() {
-    let side = |name: &str, kind: PatchKind| (name.to_string(), kind);
     let mesh = Arc::new(
-        BoxMesh {
-            origin: Vec3::zeros(),
-            lengths: Vec3::new(LENGTH, 0.01, 0.01),
-            cells: [CELLS, 1, 1],
-            grading: [1.0; 3],
-            sides: [
-                side("inlet", PatchKind::Patch),
-                side("outlet", PatchKind::Patch),
-                side("sides", PatchKind::Empty),
-                side("sides", PatchKind::Empty),
-                side("sides", PatchKind::Empty),
-                side("sides", PatchKind::Empty),
-            ],
-        }
-        .build()
-        .unwrap(),
+        BoxMesh::column(0, LENGTH, [0.01, 0.01], CELLS)
+            .unwrap()
+            .build()
+            .unwrap(),
     );
     let mixture = GasMixture::new(&[Species::CO, Species::N2]).unwrap();
     let inlet = vec![Y0, 1.0 - Y0];

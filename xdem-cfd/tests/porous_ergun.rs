@@ -6,7 +6,6 @@
 
 use std::sync::Arc;
 use xdem_cfd::fluid::{Exchange, FluidSolver};
-use xdem_cfd::mesh::PatchKind;
 use xdem_cfd::mesh::block::BoxMesh;
 use xdem_cfd::reacting::{GasBoundary, InitialGas, PorousReactingParams, PorousReactingSolver};
 use xdem_core::{GasMixture, Species, Vec3};
@@ -18,24 +17,11 @@ const DIAMETER: f64 = 0.01; // m
 const PRESSURE: f64 = 1.0e5;
 
 fn column(inlet_speed: f64) -> PorousReactingSolver {
-    let side = |name: &str, kind: PatchKind| (name.to_string(), kind);
     let mesh = Arc::new(
-        BoxMesh {
-            origin: Vec3::zeros(),
-            lengths: Vec3::new(LENGTH, 0.01, 0.01),
-            cells: [CELLS, 1, 1],
-            grading: [1.0; 3],
-            sides: [
-                side("inlet", PatchKind::Patch),
-                side("outlet", PatchKind::Patch),
-                side("sides", PatchKind::Empty),
-                side("sides", PatchKind::Empty),
-                side("sides", PatchKind::Empty),
-                side("sides", PatchKind::Empty),
-            ],
-        }
-        .build()
-        .unwrap(),
+        BoxMesh::column(0, LENGTH, [0.01, 0.01], CELLS)
+            .unwrap()
+            .build()
+            .unwrap(),
     );
     let mixture = GasMixture::new(&[Species::O2, Species::N2]).unwrap();
     let y = vec![0.23, 0.77];

@@ -10,7 +10,6 @@
 use std::sync::Arc;
 use xdem_cfd::fluid::{Exchange, FluidSolver};
 use xdem_cfd::fvm::{ConvectionScheme, DivScheme};
-use xdem_cfd::mesh::PatchKind;
 use xdem_cfd::mesh::block::BoxMesh;
 use xdem_cfd::reacting::{
     GasBoundary, InitialGas, PorousReactingParams, PorousReactingSolver, StaticBedHeat,
@@ -43,24 +42,11 @@ const REFERENCE: [(f64, f64, f64, f64); 12] = [
 
 #[test]
 fn gas_and_solid_fronts_follow_schumann() {
-    let side = |name: &str, kind: PatchKind| (name.to_string(), kind);
     let mesh = Arc::new(
-        BoxMesh {
-            origin: Vec3::zeros(),
-            lengths: Vec3::new(LENGTH, 0.01, 0.01),
-            cells: [CELLS, 1, 1],
-            grading: [1.0; 3],
-            sides: [
-                side("inlet", PatchKind::Patch),
-                side("outlet", PatchKind::Patch),
-                side("sides", PatchKind::Empty),
-                side("sides", PatchKind::Empty),
-                side("sides", PatchKind::Empty),
-                side("sides", PatchKind::Empty),
-            ],
-        }
-        .build()
-        .unwrap(),
+        BoxMesh::column(0, LENGTH, [0.01, 0.01], CELLS)
+            .unwrap()
+            .build()
+            .unwrap(),
     );
     let mixture = GasMixture::new(&[Species::O2, Species::N2]).unwrap();
     let y = vec![0.23, 0.77];

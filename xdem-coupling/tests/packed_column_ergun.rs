@@ -9,7 +9,6 @@
 mod common;
 use std::sync::Arc;
 use xdem_cfd::fluid::FluidSolver;
-use xdem_cfd::mesh::PatchKind;
 use xdem_cfd::mesh::block::BoxMesh;
 use xdem_cfd::reacting::{GasBoundary, InitialGas, PorousReactingParams, PorousReactingSolver};
 use xdem_conversion::{ConversionModel, ConversionParams, NoReactions};
@@ -27,24 +26,11 @@ const PRESSURE: f64 = 1.0e5;
 fn column(
     interstitial: f64,
 ) -> CoupledWorld<HertzMindlin, Ergun, RanzMarshall, NoReactions, PorousReactingSolver> {
-    let side = |name: &str, kind: PatchKind| (name.to_string(), kind);
     let mesh = Arc::new(
-        BoxMesh {
-            origin: Vec3::zeros(),
-            lengths: Vec3::new(SIDE as f64 * D, SIDE as f64 * D, LAYERS as f64 * D),
-            cells: [1, 1, LAYERS],
-            grading: [1.0; 3],
-            sides: [
-                side("sides", PatchKind::Empty),
-                side("sides", PatchKind::Empty),
-                side("sides", PatchKind::Empty),
-                side("sides", PatchKind::Empty),
-                side("inlet", PatchKind::Patch),
-                side("outlet", PatchKind::Patch),
-            ],
-        }
-        .build()
-        .unwrap(),
+        BoxMesh::column(2, LAYERS as f64 * D, [SIDE as f64 * D; 2], LAYERS)
+            .unwrap()
+            .build()
+            .unwrap(),
     );
     let species = [Species::O2, Species::N2];
     let y = vec![0.23, 0.77];

@@ -13,7 +13,6 @@
 mod common;
 use std::sync::Arc;
 use xdem_cfd::fluid::FluidSolver;
-use xdem_cfd::mesh::PatchKind;
 use xdem_cfd::mesh::block::BoxMesh;
 use xdem_cfd::reacting::{GasBoundary, InitialGas, PorousReactingParams, PorousReactingSolver};
 use xdem_conversion::{ConversionModel, ConversionParams, NoReactions, ParticleInit};
@@ -80,24 +79,11 @@ fn hot_gas_heats_a_static_bed_as_schumann() {
     let superficial = 0.5;
     let porosity = 1.0 - std::f64::consts::PI / 6.0 * (1.0 - 1e-9f64).powi(3);
     let interstitial = superficial / porosity;
-    let side = |name: &str, kind: PatchKind| (name.to_string(), kind);
     let mesh = Arc::new(
-        BoxMesh {
-            origin: Vec3::zeros(),
-            lengths: Vec3::new(SIDE as f64 * D, SIDE as f64 * D, LAYERS as f64 * D),
-            cells: [1, 1, LAYERS],
-            grading: [1.0; 3],
-            sides: [
-                side("sides", PatchKind::Empty),
-                side("sides", PatchKind::Empty),
-                side("sides", PatchKind::Empty),
-                side("sides", PatchKind::Empty),
-                side("inlet", PatchKind::Patch),
-                side("outlet", PatchKind::Patch),
-            ],
-        }
-        .build()
-        .unwrap(),
+        BoxMesh::column(2, LAYERS as f64 * D, [SIDE as f64 * D; 2], LAYERS)
+            .unwrap()
+            .build()
+            .unwrap(),
     );
     let gas = PorousReactingSolver::new(
         mesh,

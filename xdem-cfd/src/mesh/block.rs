@@ -72,6 +72,49 @@ impl BoxMesh {
         }
     }
 
+    /// A one-dimensional flow column along `axis` (0 = x, 1 = y, 2 = z) from the origin:
+    /// `cells` cells over `length` (m), one cell across a cross-section of `cross_section` (m,
+    /// the other two axes in x, y, z order); patches `inlet` (the low end), `outlet` (the high
+    /// end) and `sides` (empty: the flow stays one-dimensional).
+    ///
+    /// # Errors
+    /// [`crate::CfdError`] for an axis above 2.
+    pub fn column(
+        axis: usize,
+        length: Real,
+        cross_section: [Real; 2],
+        cells: usize,
+    ) -> CfdResult<Self> {
+        if axis > 2 {
+            return Err(
+                CoreError::invalid("column axis", axis as Real, "0, 1 or 2 (x, y, z)").into(),
+            );
+        }
+        let side = |name: &str, kind: PatchKind| (name.to_string(), kind);
+        let mut sides: [(String, PatchKind); 6] =
+            std::array::from_fn(|_| side("sides", PatchKind::Empty));
+        sides[2 * axis] = side("inlet", PatchKind::Patch);
+        sides[2 * axis + 1] = side("outlet", PatchKind::Patch);
+        let mut lengths = Vec3::zeros();
+        let mut counts = [1; 3];
+        let mut across = cross_section.into_iter();
+        for a in 0..3 {
+            if a == axis {
+                lengths[a] = length;
+                counts[a] = cells;
+            } else {
+                lengths[a] = across.next().unwrap_or(length);
+            }
+        }
+        Ok(BoxMesh {
+            origin: Vec3::zeros(),
+            lengths,
+            cells: counts,
+            grading: [1.0; 3],
+            sides,
+        })
+    }
+
     /// Generates the mesh.
     pub fn build(&self) -> CfdResult<Mesh> {
         for (axis, &n) in self.cells.iter().enumerate() {
@@ -187,5 +230,22 @@ mod tests {
         assert_eq!(names, ["fixedWalls", "movingWall", "frontAndBack"]);
         assert_eq!(mesh.patches()[0].size, 12);
         assert_eq!(mesh.patches()[2].size, 32);
+    }
+
+    #[test]
+    fn column_runs_along_its_axis_between_inlet_and_outlet() {
+        let mesh = BoxMesh::column(2, 0.5, [0.02, 0.03], 10)
+            .unwrap()
+            .build()
+            .unwrap();
+        assert_eq!(mesh.n_cells(), 10);
+        assert_relative_eq!(mesh.total_volume(), 0.5 * 0.02 * 0.03, epsilon = 1e-15);
+        let patch = |name: &str| &mesh.patches()[mesh.patch_index(name).unwrap()];
+        assert_eq!((patch("inlet").size, patch("outlet").size), (1, 1));
+        assert_eq!(patch("sides").size, 40);
+        assert_eq!(patch("sides").kind, PatchKind::Empty);
+        let inlet_face = patch("inlet").start;
+        assert_relative_eq!(mesh.face_centres()[inlet_face].z, 0.0);
+        assert!(BoxMesh::column(3, 1.0, [1.0, 1.0], 4).is_err());
     }
 }
