@@ -28,7 +28,7 @@ use xdem_core::checkpoint::{Checkpoint, CheckpointError};
 /// Name of the DEM's section in a checkpoint.
 pub const DYNAMICS_SECTION: &str = "dynamics";
 /// Layout version of the DEM's section written by this build.
-pub const DYNAMICS_SECTION_VERSION: u32 = 1;
+pub const DYNAMICS_SECTION_VERSION: u32 = 2;
 
 /// The saved state, by reference (writing does not copy the world).
 #[derive(Serialize)]

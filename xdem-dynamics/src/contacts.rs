@@ -60,6 +60,16 @@ pub struct ContactSet<H> {
     /// `wall_pairs[wall_start[p]..wall_start[p+1]]` belong to particle `p`.
     #[serde(skip)]
     pub(crate) wall_start: Vec<u32>,
+    /// Neighbour pairs with a non-spherical body (evaluated by the narrow phase, not the
+    /// sphere pass), grouped by `i` in index order.
+    pub(crate) shaped_pairs: Vec<PairEntry>,
+    /// Wall neighbours of non-spherical bodies, grouped by particle in index order.
+    pub(crate) shaped_wall_pairs: Vec<WallEntry>,
+    /// Histories of the touching parts of non-spherical pairs, sorted by key (they are keyed
+    /// by ids, so they need no carrying across rebuilds).
+    pub part_history: Vec<PartHistory<H>>,
+    /// Histories of the touching parts of non-spherical bodies and walls, sorted by key.
+    pub part_wall_history: Vec<PartHistory<H>>,
     /// Histories handed in by [`ContactSet::restore`], applied at the next rebuild.
     pub(crate) restored: Option<Restored<H>>,
     /// The particle count the pairs were indexed for (every pair index is below it).
@@ -79,6 +89,10 @@ impl<H> Default for ContactSet<H> {
             j_pairs: Vec::new(),
             j_slot: Vec::new(),
             wall_start: Vec::new(),
+            shaped_pairs: Vec::new(),
+            shaped_wall_pairs: Vec::new(),
+            part_history: Vec::new(),
+            part_wall_history: Vec::new(),
             restored: None,
             indexed_for: None,
         }
@@ -98,7 +112,46 @@ pub struct KeyedHistory<H> {
     pub history: H,
 }
 
+/// Which contact of a non-spherical body a [`PartHistory`] belongs to.
+#[derive(
+    Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, serde::Serialize, serde::Deserialize,
+)]
+pub struct PartKey {
+    /// Id of the first body (the lower id of a pair, the particle of a wall contact).
+    pub first: u64,
+    /// Id of the second body, or the wall index.
+    pub second: u64,
+    /// (part of the first body) << 32 | (part of the second body; 0 for a wall).
+    pub parts: u64,
+    /// Which features of the two parts touch (see the narrow phase).
+    pub feature: u64,
+}
+
+/// The history of one contact between parts of non-spherical bodies.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct PartHistory<H> {
+    /// Which contact.
+    pub key: PartKey,
+    /// Its history.
+    pub history: H,
+}
+
+/// The history stored under `key` in the sorted `histories`, or the default.
+pub(crate) fn find_part_history<H: ContactHistory>(
+    histories: &[PartHistory<H>],
+    key: &PartKey,
+) -> H {
+    histories
+        .binary_search_by(|h| h.key.cmp(key))
+        .map_or_else(|_| H::default(), |found| histories[found].history)
+}
+
 impl<H: ContactHistory> ContactSet<H> {
+    /// Number of neighbour pairs involving a non-spherical body.
+    pub fn shaped_pair_count(&self) -> usize {
+        self.shaped_pairs.len()
+    }
+
     /// An empty set.
     pub fn new() -> Self {
         Self::default()

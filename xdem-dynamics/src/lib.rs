@@ -9,6 +9,9 @@
 //! | module | what |
 //! |---|---|
 //! | [`particles`] | [`ParticleSet`], the state as a structure of arrays |
+//! | [`shape`], [`body_shape`] | shapes, their mass properties, their principal-frame parts |
+//! | [`narrow_phase`] | contact points of non-spherical bodies through parry3d |
+//! | [`rigid_body`] | rotation with a full inertia tensor (Euler's equations) |
 //! | [`materials`] | [`MaterialTable`]: pair parameters Y*, G*, μ, e from [`xdem_core::SolidMaterial`] |
 //! | [`contact`] | the [`ContactModel`] seam; linear spring–dashpot, Hertz–Mindlin, rolling resistance |
 //! | [`contacts`] | [`ContactSet`]: neighbour pairs with contact history, exposed contact lists |
@@ -43,6 +46,7 @@
 //! ```
 #![warn(missing_docs)]
 
+pub mod body_shape;
 pub mod boundary;
 pub mod checkpoint;
 pub mod contact;
@@ -52,6 +56,7 @@ pub mod error;
 pub mod insertion;
 pub mod materials;
 pub mod mesh;
+pub mod narrow_phase;
 pub mod particles;
 pub mod pipeline;
 pub mod rigid_body;
@@ -61,6 +66,7 @@ pub mod timestep;
 pub mod walls;
 pub mod world;
 
+pub use body_shape::{BodyShape, BodyShapeRecord, PrincipalGeometry};
 pub use boundary::{Boundaries, CyclicSector};
 pub use checkpoint::{DYNAMICS_SECTION, DYNAMICS_SECTION_VERSION};
 pub use contact::{
@@ -68,13 +74,13 @@ pub use contact::{
     ElasticPlasticRolling, HertzMindlin, LinearSpringDashpot, NoRolling, RollingResistance,
     TangentialSpring, WithRolling,
 };
-pub use contacts::{ContactSet, ParticleContact, WallContact};
+pub use contacts::{ContactSet, PartHistory, PartKey, ParticleContact, WallContact};
 pub use energy::EnergyReport;
 pub use error::DemError;
 pub use insertion::{InsertionRegion, InsertionSpec, InsertionTarget, insert_random};
 pub use materials::{MaterialTable, PairParameters};
 pub use mesh::{ClosestPoint, TriangleMesh, TriangleRegion};
-pub use particles::{ParticleFlags, ParticleSet, SphereSpec};
+pub use particles::{BodySpec, ParticleFlags, ParticleSet, SphereSpec};
 pub use pipeline::{DemParams, DemPipeline, NeighbourState, PipelineStats, StepReport};
 pub use rigid_body::RotationState;
 pub use rng::Rng;

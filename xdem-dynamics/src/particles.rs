@@ -4,7 +4,9 @@
 //! particle. Indices change when the pipeline re-sorts the particles spatially (see
 //! [`ParticleSet::layout_version`]); the persistent [`ParticleSet::id`] never changes.
 
+use crate::body_shape::BodyShape;
 use crate::error::DemError;
+use crate::shape::Shape;
 use std::collections::HashMap;
 use xdem_core::{CoreError, Real, UnitQuat, Vec3};
 
@@ -17,6 +19,9 @@ impl ParticleFlags {
     pub const ACTIVE: u8 = 1;
     /// The particle is held in place (not integrated) but still exerts contact forces.
     pub const FIXED: u8 = 2;
+    /// The particle is a non-spherical body ([`ParticleSet::shape`] names its shape): its
+    /// contacts go through the narrow phase and its rotation through the full inertia tensor.
+    pub const SHAPED: u8 = 4;
 
     /// Active and free: the default for a new particle.
     pub const fn free() -> Self {
@@ -35,6 +40,11 @@ impl ParticleFlags {
     #[inline]
     pub const fn is_fixed(self) -> bool {
         self.0 & Self::FIXED != 0
+    }
+    /// Whether the particle is a non-spherical body.
+    #[inline]
+    pub const fn is_shaped(self) -> bool {
+        self.0 & Self::SHAPED != 0
     }
     /// Whether the integrator moves the particle (active and not fixed).
     #[inline]
@@ -80,11 +90,53 @@ impl Default for SphereSpec {
     }
 }
 
+/// A particle already placed, for the overlap check of [`ParticleSet::add_spheres`]: centre,
+/// (bounding) radius, id, and the index of an existing shaped body (checked exactly).
+type Placed = (Vec3, Real, u64, Option<usize>);
+
+/// Everything needed to add one non-spherical body ([`ParticleSet::add_body`]).
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct BodySpec {
+    /// Index of the shape ([`ParticleSet::add_shape`]).
+    pub shape: u32,
+    /// Centre of mass, m.
+    pub position: Vec3,
+    /// Rotation of the shape's own frame (the frame its points were given in) into the world.
+    pub orientation: UnitQuat,
+    /// Density, kg/m³ (> 0).
+    pub density: Real,
+    /// Velocity of the centre of mass, m/s.
+    pub velocity: Vec3,
+    /// Angular velocity in the world frame, rad/s.
+    pub angular_velocity: Vec3,
+    /// Index into the [`crate::MaterialTable`].
+    pub material: u32,
+    /// Hold the body in place.
+    pub fixed: bool,
+}
+
+impl Default for BodySpec {
+    fn default() -> Self {
+        Self {
+            shape: 0,
+            position: Vec3::zeros(),
+            orientation: UnitQuat::identity(),
+            density: 1000.0,
+            velocity: Vec3::zeros(),
+            angular_velocity: Vec3::zeros(),
+            material: 0,
+            fixed: false,
+        }
+    }
+}
+
 /// The particle state, one column per quantity (structure of arrays). All SI.
 ///
 /// The state lives here and only here: pipelines own scratch memory, so a restart needs only
-/// the sets. The moment of inertia is a scalar (spheres); non-spherical bodies will add a
-/// body-frame principal-moment column next to it, and the orientation column is already kept.
+/// the sets. Non-spherical bodies ([`ParticleSet::add_body`]) are particles too: their radius
+/// is the bounding radius the broad phase uses, `shape` names their [`BodyShape`] in
+/// [`ParticleSet::shapes`], `orientation` turns their principal frame into the world and
+/// `principal_inertia` holds their principal moments.
 #[derive(Debug, Clone, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct ParticleSet {
     /// Persistent particle id (never reused, unchanged by re-sorting).
@@ -105,8 +157,14 @@ pub struct ParticleSet {
     pub radius: Vec<Real>,
     /// Mass, kg.
     pub mass: Vec<Real>,
-    /// Scalar moment of inertia about the centre, kg m² (2/5 m r² for a solid sphere).
+    /// Scalar moment of inertia about the centre, kg m² (2/5 m r² for a solid sphere; the
+    /// mean principal moment of a non-spherical body, used by rolling laws and time-step
+    /// checks).
     pub inertia: Vec<Real>,
+    /// Principal moments of inertia, kg m² (all equal for a sphere).
+    pub principal_inertia: Vec<Vec3>,
+    /// Index into [`ParticleSet::shapes`], or [`ParticleSet::SPHERE`] for a plain sphere.
+    pub shape: Vec<u32>,
     /// Material index into the [`crate::MaterialTable`].
     pub material: Vec<u32>,
     /// Active / fixed flags.
@@ -119,6 +177,8 @@ pub struct ParticleSet {
     /// Heat input from outside (convection, radiation, contact conduction), W. The DEM only
     /// carries it (through re-sorts) for the coupling and conversion crates.
     pub heat_input: Vec<Real>,
+    /// The shapes of the non-spherical bodies (shared by every particle that names them).
+    pub shapes: Vec<BodyShape>,
     next_id: u64,
     layout_version: u64,
     /// Admissible overlap of a newly added particle with existing ones, m.
@@ -126,6 +186,9 @@ pub struct ParticleSet {
 }
 
 impl ParticleSet {
+    /// The [`ParticleSet::shape`] of a plain sphere.
+    pub const SPHERE: u32 = u32::MAX;
+
     /// An empty set with overlap tolerance 1 nm.
     pub fn new() -> Self {
         Self {
@@ -172,6 +235,8 @@ impl ParticleSet {
             ("radius", self.radius.len()),
             ("mass", self.mass.len()),
             ("inertia", self.inertia.len()),
+            ("principal_inertia", self.principal_inertia.len()),
+            ("shape", self.shape.len()),
             ("material", self.material.len()),
             ("flags", self.flags.len()),
             ("external_force", self.external_force.len()),
@@ -238,7 +303,10 @@ impl ParticleSet {
         self.torque.push(Vec3::zeros());
         self.radius.push(spec.radius);
         self.mass.push(mass);
-        self.inertia.push(0.4 * mass * spec.radius * spec.radius);
+        let inertia = 0.4 * mass * spec.radius * spec.radius;
+        self.inertia.push(inertia);
+        self.principal_inertia.push(Vec3::repeat(inertia));
+        self.shape.push(Self::SPHERE);
         self.material.push(spec.material);
         self.flags.push(if spec.fixed {
             ParticleFlags::fixed()
@@ -267,7 +335,11 @@ impl ParticleSet {
             if !self.flags[k].is_active() {
                 continue;
             }
-            let overlap = spec.radius + self.radius[k] - (spec.position - self.position[k]).norm();
+            let mut overlap =
+                spec.radius + self.radius[k] - (spec.position - self.position[k]).norm();
+            if overlap > 0.0 && self.flags[k].is_shaped() {
+                overlap = self.sphere_overlap(k, &spec.position, spec.radius);
+            }
             if overlap > self.overlap_tolerance {
                 return Err(DemError::Overlap {
                     id,
@@ -278,6 +350,25 @@ impl ParticleSet {
             }
         }
         Ok(self.push_unchecked(&spec))
+    }
+
+    /// Largest overlap of a sphere (centre `x`, radius `r`) with the shaped body `k`, m.
+    fn sphere_overlap(&self, k: usize, x: &Vec3, r: Real) -> Real {
+        let sphere = crate::narrow_phase::BodyPose {
+            shape: None,
+            radius: r,
+            position: *x,
+            orientation: UnitQuat::identity(),
+        };
+        let body = crate::narrow_phase::BodyPose {
+            shape: self.shape_of(k),
+            radius: self.radius[k],
+            position: self.position[k],
+            orientation: self.orientation[k],
+        };
+        let mut touching = Vec::new();
+        crate::narrow_phase::body_contacts(&sphere, &body, &mut touching);
+        touching.iter().map(|c| c.depth).fold(0.0, Real::max)
     }
 
     /// Adds many spheres at once, checking overlaps with a hash grid (O(n)). Either all are
@@ -305,14 +396,15 @@ impl ParticleSet {
                 (x.z / cell).floor() as i64,
             ]
         };
-        // (position, radius, id) of everything placed so far, bucketed by cell.
-        let mut grid: HashMap<[i64; 3], Vec<(Vec3, Real, u64)>> = HashMap::new();
+        // Everything placed so far, bucketed by cell.
+        let mut grid: HashMap<[i64; 3], Vec<Placed>> = HashMap::new();
         for k in 0..self.len() {
             if self.flags[k].is_active() {
                 grid.entry(key(&self.position[k])).or_default().push((
                     self.position[k],
                     self.radius[k],
                     self.id[k],
+                    self.flags[k].is_shaped().then_some(k),
                 ));
             }
         }
@@ -325,8 +417,13 @@ impl ParticleSet {
                         let Some(bucket) = grid.get(&[c[0] + dx, c[1] + dy, c[2] + dz]) else {
                             continue;
                         };
-                        for &(x, r, other) in bucket {
-                            let overlap = spec.radius + r - (spec.position - x).norm();
+                        for &(x, r, other, shaped) in bucket {
+                            let mut overlap = spec.radius + r - (spec.position - x).norm();
+                            if let Some(body) = shaped
+                                && overlap > 0.0
+                            {
+                                overlap = self.sphere_overlap(body, &spec.position, spec.radius);
+                            }
                             if overlap > self.overlap_tolerance {
                                 return Err(DemError::Overlap {
                                     id,
@@ -341,7 +438,7 @@ impl ParticleSet {
             }
             grid.entry(c)
                 .or_default()
-                .push((spec.position, spec.radius, id));
+                .push((spec.position, spec.radius, id, None));
         }
         Ok(specs.iter().map(|s| self.push_unchecked(s)).collect())
     }
@@ -363,6 +460,8 @@ impl ParticleSet {
         apply(&mut self.radius, order);
         apply(&mut self.mass, order);
         apply(&mut self.inertia, order);
+        apply(&mut self.principal_inertia, order);
+        apply(&mut self.shape, order);
         apply(&mut self.material, order);
         apply(&mut self.flags, order);
         apply(&mut self.external_force, order);
@@ -388,12 +487,126 @@ impl ParticleSet {
             })
     }
 
-    /// Volume of the active particles, m³ (spheres).
+    /// Volume of particle `k`, m³.
+    pub fn volume(&self, k: usize) -> Real {
+        match self.shape_of(k) {
+            Some(shape) => shape.volume(),
+            None => 4.0 / 3.0 * std::f64::consts::PI * self.radius[k].powi(3),
+        }
+    }
+
+    /// Volume of the active particles, m³.
     pub fn solid_volume(&self) -> Real {
         (0..self.len())
             .filter(|&k| self.flags[k].is_active())
-            .map(|k| 4.0 / 3.0 * std::f64::consts::PI * self.radius[k].powi(3))
+            .map(|k| self.volume(k))
             .sum()
+    }
+
+    /// The shape of particle `k`, `None` for a plain sphere.
+    #[inline]
+    pub fn shape_of(&self, k: usize) -> Option<&BodyShape> {
+        self.shapes.get(self.shape[k] as usize)
+    }
+
+    /// Whether any particle is a non-spherical body.
+    pub fn has_shaped(&self) -> bool {
+        !self.shapes.is_empty() && self.flags.iter().any(|f| f.is_shaped())
+    }
+
+    /// Registers `shape` for bodies added with [`BodySpec::shape`] and returns its index.
+    ///
+    /// # Errors
+    /// [`DemError::InvalidShape`] if the principal-frame geometry cannot be built.
+    pub fn add_shape(&mut self, shape: &Shape) -> Result<u32, DemError> {
+        let body = BodyShape::new(shape)?;
+        self.shapes.push(body);
+        Ok((self.shapes.len() - 1) as u32)
+    }
+
+    /// Rotational kinetic energy of particle `k`, J (½ Σ I_a ω_a² in the principal frame).
+    pub fn rotational_energy(&self, k: usize) -> Real {
+        let body = self.orientation[k].inverse_transform_vector(&self.angular_velocity[k]);
+        0.5 * body
+            .component_mul(&body)
+            .component_mul(&self.principal_inertia[k])
+            .sum()
+    }
+
+    /// Adds one non-spherical rigid body and returns its id.
+    ///
+    /// The body's centre of mass goes to `spec.position` and its shape frame is turned by
+    /// `spec.orientation`; mass and inertia follow from the shape and the density. The new body
+    /// is checked for overlap against the existing particles through the narrow phase.
+    ///
+    /// # Errors
+    /// [`DemError::InvalidParticle`] for a bad density or a non-finite vector,
+    /// [`DemError::InvalidShape`] for an unknown shape index, [`DemError::Overlap`] if it
+    /// overlaps an existing particle by more than [`ParticleSet::overlap_tolerance`].
+    pub fn add_body(&mut self, spec: BodySpec) -> Result<u64, DemError> {
+        let id = self.next_id;
+        let Some(shape) = self.shapes.get(spec.shape as usize) else {
+            return Err(DemError::InvalidShape(format!(
+                "body {id} names shape {} but the set has {} shapes",
+                spec.shape,
+                self.shapes.len()
+            )));
+        };
+        let sphere_like = SphereSpec {
+            position: spec.position,
+            radius: shape.bounding_radius(),
+            density: spec.density,
+            velocity: spec.velocity,
+            angular_velocity: spec.angular_velocity,
+            orientation: spec.orientation,
+            material: spec.material,
+            fixed: spec.fixed,
+        };
+        Self::check_spec(id, &sphere_like)?;
+        let record = shape.record().clone();
+        let orientation = spec.orientation * record.principal_to_shape;
+        let pose = crate::narrow_phase::BodyPose {
+            shape: Some(shape),
+            radius: shape.bounding_radius(),
+            position: spec.position,
+            orientation,
+        };
+        let mut touching = Vec::new();
+        for k in 0..self.len() {
+            if !self.flags[k].is_active()
+                || (self.position[k] - spec.position).norm() >= self.radius[k] + pose.radius
+            {
+                continue;
+            }
+            let other = crate::narrow_phase::BodyPose {
+                shape: self.shape_of(k),
+                radius: self.radius[k],
+                position: self.position[k],
+                orientation: self.orientation[k],
+            };
+            touching.clear();
+            crate::narrow_phase::body_contacts(&pose, &other, &mut touching);
+            let overlap = touching.iter().map(|c| c.depth).fold(0.0, Real::max);
+            if overlap > self.overlap_tolerance {
+                return Err(DemError::Overlap {
+                    id,
+                    other: self.id[k],
+                    overlap,
+                    tolerance: self.overlap_tolerance,
+                });
+            }
+        }
+        let id = self.push_unchecked(&sphere_like);
+        let k = self.len() - 1;
+        let mass = spec.density * record.volume;
+        let moments = record.unit_moments * spec.density;
+        self.mass[k] = mass;
+        self.principal_inertia[k] = moments;
+        self.inertia[k] = moments.mean();
+        self.shape[k] = spec.shape;
+        self.orientation[k] = orientation;
+        self.flags[k].0 |= ParticleFlags::SHAPED;
+        Ok(id)
     }
 }
 

@@ -45,10 +45,27 @@ impl RotationState {
         0.5 * body.component_mul(&body).component_div(moments).sum()
     }
 
+    /// The state of a body with orientation `orientation`, world angular velocity `omega`
+    /// (rad/s) and principal moments `moments` (kg m²): L = q (I ∘ q⁻¹ ω).
+    pub fn from_angular_velocity(orientation: UnitQuat, omega: &Vec3, moments: &Vec3) -> Self {
+        let body = orientation.inverse_transform_vector(omega);
+        Self {
+            orientation,
+            angular_momentum: orientation.transform_vector(&body.component_mul(moments)),
+        }
+    }
+
     /// One step of `dt` seconds under the world-frame torque `torque` (N m), for principal
     /// moments `moments` (kg m², all positive).
     pub fn step(&mut self, moments: &Vec3, torque: &Vec3, dt: Real) {
         self.angular_momentum += torque * (0.5 * dt);
+        self.rotate_free(moments, dt);
+        self.angular_momentum += torque * (0.5 * dt);
+    }
+
+    /// The torque-free part of a step (2 in the module documentation): `dt` seconds of free
+    /// rotation by the exact sub-rotations about the principal axes.
+    pub fn rotate_free(&mut self, moments: &Vec3, dt: Real) {
         let mut body = self
             .orientation
             .inverse_transform_vector(&self.angular_momentum);
@@ -62,6 +79,6 @@ impl RotationState {
         }
         q.renormalize();
         self.orientation = q;
-        self.angular_momentum = q.transform_vector(&body) + torque * (0.5 * dt);
+        self.angular_momentum = q.transform_vector(&body);
     }
 }

@@ -83,6 +83,18 @@ impl DemPipeline {
                     *sum = pair_block_dispatch(inputs, first, offset, history, own);
                 });
         }
+        let shaped_dissipation = shaped::shaped_forces(
+            &shaped::ShapedInputs {
+                model,
+                particles,
+                images,
+                walls,
+                materials,
+                dt,
+            },
+            contacts,
+            &mut self.own,
+        );
         self.stats.contact_seconds += clock.elapsed().as_secs_f64();
         let clock = Instant::now();
         let mut wall_blocks = Vec::with_capacity(blocks);
@@ -110,6 +122,8 @@ impl DemPipeline {
             id,
             position,
             radius,
+            orientation,
+            principal_inertia,
             ..
         } = particles;
         let inputs = GatherInputs {
@@ -132,6 +146,8 @@ impl DemPipeline {
             material,
             position,
             radius,
+            orientation,
+            principal_inertia,
         };
         let bad = velocity
             .par_chunks_mut(PARTICLE_CHUNK)
@@ -170,7 +186,7 @@ impl DemPipeline {
             .into());
         }
         // Fixed blocks summed in order: the total does not depend on the thread count.
-        Ok(self.chunk_dissipation.iter().sum())
+        Ok(self.chunk_dissipation.iter().sum::<Real>() + shaped_dissipation)
     }
 }
 
@@ -746,6 +762,8 @@ struct GatherInputs<'a, M: ContactModel> {
     material: &'a [u32],
     position: &'a [Vec3],
     radius: &'a [Real],
+    orientation: &'a [UnitQuat],
+    principal_inertia: &'a [Vec3],
 }
 
 /// The columns pass 2 writes for one block of particles.
@@ -814,6 +832,8 @@ fn gather_block<M: ContactModel>(
         material,
         position,
         radius,
+        orientation,
+        principal_inertia,
     } = inputs;
     let (gravity, dt, half) = (*gravity, *dt, 0.5 * *dt);
     let BlockColumns { v, w, f, t } = out;
@@ -920,7 +940,17 @@ fn gather_block<M: ContactModel>(
         t[m] = tk;
         if *kick && flags_b[m].is_moving() {
             vk += fk * (half / mass_b[m]);
-            wk += tk * (half / inertia_b[m]);
+            if flags_b[m].is_shaped() {
+                wk = super::integrate::kick_body(
+                    &orientation[k],
+                    &wk,
+                    &tk,
+                    half,
+                    &principal_inertia[k],
+                );
+            } else {
+                wk += tk * (half / inertia_b[m]);
+            }
             v[m] = vk;
             w[m] = wk;
         }

@@ -2,6 +2,7 @@
 //! exact exponential map for the orientation quaternions.
 
 use super::*;
+use crate::rigid_body::RotationState;
 
 /// Exact exponential map of a rotation by `omega · dt` applied to `q` (the orientation update
 /// of a rigid body with world-frame angular velocity ω, valid for any shape).
@@ -30,6 +31,21 @@ fn rotate_orientation(q: &UnitQuat, omega: &Vec3, dt: Real) -> UnitQuat {
     UnitQuat::new_unchecked(increment)
 }
 
+/// Half kick of the angular momentum of a non-spherical body: L = q (I ∘ q⁻¹ ω) gains
+/// `torque · half_dt`; returns the new world angular velocity.
+#[inline]
+pub(super) fn kick_body(
+    orientation: &UnitQuat,
+    omega: &Vec3,
+    torque: &Vec3,
+    half_dt: Real,
+    moments: &Vec3,
+) -> Vec3 {
+    let mut state = RotationState::from_angular_velocity(*orientation, omega, moments);
+    state.angular_momentum += torque * half_dt;
+    state.angular_velocity(moments)
+}
+
 /// First half kick and drift of every moving particle; returns the largest squared
 /// displacement since the last rebuild.
 #[inline(never)]
@@ -48,6 +64,7 @@ pub(super) fn kick_drift(
         torque,
         mass,
         inertia,
+        principal_inertia,
         flags,
         ..
     } = particles;
@@ -57,6 +74,7 @@ pub(super) fn kick_drift(
         torque,
         mass,
         inertia,
+        principal_inertia,
         reference,
         dt,
         orient,
@@ -81,6 +99,7 @@ struct DriftInputs<'a> {
     torque: &'a [Vec3],
     mass: &'a [Real],
     inertia: &'a [Real],
+    principal_inertia: &'a [Vec3],
     reference: &'a [Vec3],
     /// Time step, s.
     dt: Real,
@@ -139,10 +158,21 @@ fn drift_block(
             continue;
         }
         v[m] += c.force[k] * (half / c.mass[k]);
-        w[m] += c.torque[k] * (half / c.inertia[k]);
         x[m] += v[m] * dt;
-        if orient {
-            q[m] = rotate_orientation(&q[m], &w[m], dt);
+        if c.flags[k].is_shaped() {
+            // Full inertia tensor (Euler's equations), whatever `orient` says: the shape's
+            // orientation enters its contacts.
+            let moments = &c.principal_inertia[k];
+            let mut state = RotationState::from_angular_velocity(q[m], &w[m], moments);
+            state.angular_momentum += c.torque[k] * half;
+            state.rotate_free(moments, dt);
+            q[m] = state.orientation;
+            w[m] = state.angular_velocity(moments);
+        } else {
+            w[m] += c.torque[k] * (half / c.inertia[k]);
+            if orient {
+                q[m] = rotate_orientation(&q[m], &w[m], dt);
+            }
         }
         max_disp2 = max_disp2.max((x[m] - c.reference[k]).norm_squared());
     }

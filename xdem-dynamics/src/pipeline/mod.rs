@@ -43,6 +43,7 @@ mod forces;
 mod integrate;
 mod mesh_contacts;
 mod neighbours;
+mod shaped;
 mod triangle_grid;
 
 use forces::{pair_geometry, wall_geometry};
@@ -473,8 +474,11 @@ impl DemPipeline {
                 continue;
             }
             report.kinetic += 0.5 * particles.mass[k] * particles.velocity[k].norm_squared();
-            report.rotational +=
-                0.5 * particles.inertia[k] * particles.angular_velocity[k].norm_squared();
+            report.rotational += if particles.flags[k].is_shaped() {
+                particles.rotational_energy(k)
+            } else {
+                0.5 * particles.inertia[k] * particles.angular_velocity[k].norm_squared()
+            };
             report.potential -= particles.mass[k] * params.gravity.dot(&particles.position[k]);
         }
         let Some(images) = self.images.as_ref() else {
@@ -489,6 +493,7 @@ impl DemPipeline {
                 report.elastic += model.elastic_energy(pair, &g, h);
             }
         }
+        report.elastic += self.shaped_elastic_energy(model, particles, contacts, walls, materials);
         let (mut touches, mut histories) = (Vec::new(), Vec::new());
         for k in 0..particles
             .len()

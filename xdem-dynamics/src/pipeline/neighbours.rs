@@ -256,6 +256,19 @@ impl DemPipeline {
         for c in &chunks {
             contacts.pairs.extend_from_slice(c);
         }
+        // Pairs with a non-spherical body go to the narrow phase, the rest stay on the sphere
+        // pass; both keep their order.
+        let shaped = p.has_shaped();
+        contacts.shaped_pairs.clear();
+        if shaped {
+            let flags = &p.flags;
+            let (narrow, plain): (Vec<PairEntry>, Vec<PairEntry>) = contacts
+                .pairs
+                .iter()
+                .partition(|e| flags[e.i as usize].is_shaped() || flags[e.j as usize].is_shaped());
+            contacts.pairs = plain;
+            contacts.shaped_pairs = narrow;
+        }
         // 6. Carry histories over by id, rotating those whose first body was wrapped.
         let lookup = |old: &[KeyedHistory<H>], key: (u64, u64), rotation_code: u16| -> H {
             match old.binary_search_by_key(&key, |k| k.key) {
@@ -308,6 +321,34 @@ impl DemPipeline {
                 Some(grid) => {
                     grid.candidates(&x, &mut near);
                     near.iter().for_each(|&w| test(w as usize));
+                }
+            }
+        }
+        contacts.shaped_wall_pairs.clear();
+        if shaped {
+            let (narrow, plain): (Vec<WallEntry>, Vec<WallEntry>) = contacts
+                .wall_pairs
+                .iter()
+                .partition(|e| p.flags[e.particle as usize].is_shaped());
+            contacts.wall_pairs = plain;
+            contacts.shaped_wall_pairs = narrow;
+        }
+        // The part histories are keyed by id; those of a body wrapped through a rotational
+        // boundary turn with it.
+        if wrap_rotation.iter().any(|&c| c != IDENTITY_IMAGE)
+            && !(contacts.part_history.is_empty() && contacts.part_wall_history.is_empty())
+        {
+            let index: std::collections::HashMap<u64, usize> =
+                p.id.iter().enumerate().map(|(k, &id)| (id, k)).collect();
+            for h in contacts
+                .part_history
+                .iter_mut()
+                .chain(contacts.part_wall_history.iter_mut())
+            {
+                if let Some(&k) = index.get(&h.key.first)
+                    && wrap_rotation[k] != IDENTITY_IMAGE
+                {
+                    h.history.rotate(&images.get(wrap_rotation[k]).rotation);
                 }
             }
         }

@@ -1,0 +1,231 @@
+//! Mixed shapes discharging from an STL hopper: spheres, cubes (convex polyhedra), two-sphere
+//! clumps and ellipsoids fall into a square bin with a pyramidal funnel read from
+//! `data/hopper.stl` (ASCII STL, mm), settle on a gate across the outlet, and flow out when the
+//! gate opens.
+//!
+//! ```text
+//! cargo run --release --example dem_shapes_hopper -- --quick
+//! ```
+//! The bin is 200 mm wide, the funnel narrows to a 60 mm outlet at z = 100 mm; bodies are about
+//! 10–15 mm across (Hertz–Mindlin with tangential history, E = 5 MPa, e = 0.3, μ = 0.5,
+//! ρ = 1000 kg/m³, dt = 20 µs). The gate (a plane at the outlet) is removed at t = 0.25 s;
+//! bodies that fall below z = 0 are taken out of the run and counted as discharged.
+//! Options (see `--help`): `--end-time SECONDS` (default 3 s; `--quick` 0.8 s with a quarter
+//! of the bodies), `--threads N`, `--output DIR` (particle VTK series `DIR/particles.pvd`
+//! every `--output-interval` seconds, default 0.05 s). The last line is
+//! `discharged_kg=VALUE`.
+
+use std::f64::consts::PI;
+use xdem::core::{Real, SolidMaterial, UnitQuat, Vec3};
+use xdem::dynamics::{
+    BodySpec, DemParams, DemWorld, HertzMindlin, MaterialTable, ParticleFlags, Rng, Shape,
+    SphereSpec, TriangleMesh, Wall,
+};
+use xdem::run::vtk::{ParticleFields, ParticleSeries};
+use xdem::run::{CaseSpec, Progress, RunOptions};
+
+/// Time step, s.
+const DT: Real = 2e-5;
+/// When the gate across the outlet opens, s.
+const GATE_OPENS: Real = 0.25;
+/// Bodies below this height have left the hopper, m.
+const DISCHARGE_HEIGHT: Real = 0.0;
+
+const CASE: CaseSpec = CaseSpec {
+    name: "dem_shapes_hopper",
+    about: "Spheres, cubes, clumps and ellipsoids discharging from an STL hopper (issue #4); \
+            prints the discharged mass as discharged_kg.",
+    end_time: 3.0,
+    quick_end_time: 0.8,
+    output_interval: 0.05,
+    quick_output_interval: 0.05,
+    default_output: None,
+    default_threads: None,
+    extra: &[],
+};
+
+fn main() -> Result<(), Box<dyn std::error::Error>> {
+    let options = RunOptions::from_env_or_exit(&CASE);
+    let pool = options.thread_pool()?;
+    let density = 1000.0;
+    let mut material = SolidMaterial::coke_table1();
+    material.density = density;
+    material.youngs_modulus = 5e6;
+    material.poisson_ratio = 0.3;
+    material.restitution = 0.3;
+    material.friction = 0.5;
+    let params = DemParams {
+        dt: DT,
+        gravity: Vec3::new(0.0, 0.0, -9.81),
+        skin: 0.002,
+        ..Default::default()
+    };
+    let mut world = DemWorld::new(
+        HertzMindlin::default(),
+        MaterialTable::single(material)?,
+        params,
+    )?;
+    let stl = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("data/hopper.stl");
+    let hopper = TriangleMesh::read_stl(&stl, 1e-3)?;
+    world.walls.extend(hopper.walls(0, 0)?);
+    // The gate: a plane across the outlet, removed when the discharge starts (the last wall).
+    world
+        .walls
+        .push(Wall::plane(Vec3::new(0.0, 0.0, 0.1), Vec3::z(), 0)?);
+
+    let half = 0.005;
+    let mut cube = Vec::new();
+    for k in [-half, half] {
+        for j in [-half, half] {
+            for i in [-half, half] {
+                cube.push(Vec3::new(i, j, k));
+            }
+        }
+    }
+    let shapes = [
+        world.particles.add_shape(&Shape::convex_hull(&cube)?)?,
+        world.particles.add_shape(&Shape::clump(&[
+            (Vec3::new(-0.0035, 0.0, 0.0), 0.005),
+            (Vec3::new(0.0035, 0.0, 0.0), 0.005),
+        ])?)?,
+        world
+            .particles
+            .add_shape(&Shape::ellipsoid(0.008, 0.006, 0.0045)?)?,
+    ];
+    let layers = if options.quick { 3 } else { 11 };
+    let mut rng = Rng::seed_from_u64(2026);
+    let mut kinds = [0usize; 4];
+    for layer in 0..layers {
+        for j in 0..8 {
+            for i in 0..8 {
+                let position = Vec3::new(
+                    -0.077 + 0.022 * i as Real,
+                    -0.077 + 0.022 * j as Real,
+                    0.27 + 0.022 * layer as Real,
+                );
+                let velocity = Vec3::new(rng.normal(), rng.normal(), rng.normal()) * 0.05;
+                let kind = (i + j + layer) % 4;
+                kinds[kind] += 1;
+                if kind == 3 {
+                    world.particles.add_sphere(SphereSpec {
+                        position,
+                        radius: 0.006,
+                        density,
+                        velocity,
+                        ..Default::default()
+                    })?;
+                } else {
+                    world.particles.add_body(BodySpec {
+                        shape: shapes[kind],
+                        position,
+                        orientation: UnitQuat::from_euler_angles(
+                            rng.range(0.0, 2.0 * PI),
+                            rng.range(0.0, PI),
+                            rng.range(0.0, 2.0 * PI),
+                        ),
+                        density,
+                        velocity,
+                        ..Default::default()
+                    })?;
+                }
+            }
+        }
+    }
+    let total_mass = world.particles.total_mass();
+    println!(
+        "bodies={} (cubes {}, clumps {}, ellipsoids {}, spheres {}), mass {total_mass:.4} kg, \
+         hopper {} triangles from {}, threads={}",
+        world.particles.len(),
+        kinds[0],
+        kinds[1],
+        kinds[2],
+        kinds[3],
+        hopper.len(),
+        stl.display(),
+        options.threads
+    );
+
+    let mut series = match &options.output {
+        Some(dir) => Some(ParticleSeries::new(dir, "particles")?),
+        None => None,
+    };
+    let steps_total = (options.end_time / DT).round() as u64;
+    let steps_per_output = ((options.output_interval / DT).round() as u64).max(1);
+    let steps_per_check = ((0.01 / DT).round() as u64).max(1);
+    let gate_step = (GATE_OPENS / DT).round() as u64;
+    let mut progress = Progress::new(CASE.name, 0.0, options.end_time);
+    let mut discharged = 0.0;
+    let mut done = 0;
+    pool.install(|| -> Result<(), Box<dyn std::error::Error + Send + Sync>> {
+        if let Some(series) = series.as_mut() {
+            series.write(0.0, &ParticleFields::from_particles(&world.particles))?;
+        }
+        while done < steps_total {
+            let mut next = (done / steps_per_check + 1) * steps_per_check;
+            if done < gate_step {
+                next = next.min(gate_step);
+            }
+            let chunk = next.min(steps_total) - done;
+            world.run(chunk)?;
+            done += chunk;
+            if done == gate_step {
+                world.walls.pop();
+                world.pipeline.invalidate();
+                progress.println(format!("t = {:.3} s: the gate opens", world.clock.time()));
+            }
+            // Take out what has left the hopper.
+            let particles = &mut world.particles;
+            let mut removed = 0;
+            for k in 0..particles.len() {
+                if particles.flags[k].is_active() && particles.position[k].z < DISCHARGE_HEIGHT {
+                    particles.flags[k].0 &= !ParticleFlags::ACTIVE;
+                    discharged += particles.mass[k];
+                    removed += 1;
+                }
+            }
+            if removed > 0 {
+                world.pipeline.invalidate();
+            }
+            progress.steps(chunk, world.clock.time());
+            if done % steps_per_output == 0
+                && let Some(series) = series.as_mut()
+            {
+                series.write(
+                    world.clock.time(),
+                    &ParticleFields::from_particles(&world.particles),
+                )?;
+            }
+            if done % (10 * steps_per_check) == 0 {
+                progress.println(format!(
+                    "t = {:.2} s: discharged {discharged:.4} kg of {total_mass:.4} kg, \
+                     {} body–body pairs through the narrow phase, kinetic energy {:.3e} J",
+                    world.clock.time(),
+                    world.contacts.shaped_pair_count(),
+                    world.kinetic_energy()
+                ));
+            }
+        }
+        Ok(())
+    })
+    .map_err(|e| e as Box<dyn std::error::Error>)?;
+    progress.note(
+        "discharged",
+        format!("{discharged:.4} kg of {total_mass:.4} kg"),
+    );
+    let summary = progress.finish();
+    if let Some(series) = &series {
+        println!("wrote {}", series.pvd_path().display());
+    }
+    println!("{summary}");
+    let stats = world.pipeline.stats;
+    println!(
+        "steps={} rebuilds={} contact_s={:.1} gather_s={:.1} neighbour_s={:.1}",
+        stats.steps,
+        stats.rebuilds,
+        stats.contact_seconds,
+        stats.gather_seconds,
+        stats.neighbour_seconds
+    );
+    println!("discharged_kg={discharged:.6}");
+    Ok(())
+}
