@@ -12,14 +12,16 @@
 //! bodies that fall below z = 0 are taken out of the run and counted as discharged.
 //! Options (see `--help`): `--end-time SECONDS` (default 3 s; `--quick` 0.8 s with a quarter
 //! of the bodies), `--threads N`, `--output DIR` (particle VTK series `DIR/particles.pvd`
-//! every `--output-interval` seconds, default 0.05 s). The last line is
+//! every `--output-interval` seconds, default 0.05 s, with each body's shape index (−1 for a
+//! sphere), its first and third principal axes and whether it is still in the hopper, for
+//! glyphs in ParaView). The last line is
 //! `discharged_kg=VALUE`.
 
 use std::f64::consts::PI;
 use xdem::core::{Real, SolidMaterial, UnitQuat, Vec3};
 use xdem::dynamics::{
-    BodySpec, DemParams, DemWorld, HertzMindlin, MaterialTable, ParticleFlags, Rng, Shape,
-    SphereSpec, TriangleMesh, Wall,
+    BodySpec, DemParams, DemWorld, HertzMindlin, MaterialTable, ParticleFlags, ParticleSet, Rng,
+    Shape, SphereSpec, TriangleMesh, Wall,
 };
 use xdem::run::vtk::{ParticleFields, ParticleSeries};
 use xdem::run::{CaseSpec, Progress, RunOptions};
@@ -158,7 +160,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut done = 0;
     pool.install(|| -> Result<(), Box<dyn std::error::Error + Send + Sync>> {
         if let Some(series) = series.as_mut() {
-            series.write(0.0, &ParticleFields::from_particles(&world.particles))?;
+            write_frame(series, &world.particles, 0.0)?;
         }
         while done < steps_total {
             let mut next = (done / steps_per_check + 1) * steps_per_check;
@@ -190,10 +192,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             if done % steps_per_output == 0
                 && let Some(series) = series.as_mut()
             {
-                series.write(
-                    world.clock.time(),
-                    &ParticleFields::from_particles(&world.particles),
-                )?;
+                write_frame(series, &world.particles, world.clock.time())?;
             }
             if done % (10 * steps_per_check) == 0 {
                 progress.println(format!(
@@ -227,5 +226,45 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         stats.neighbour_seconds
     );
     println!("discharged_kg={discharged:.6}");
+    Ok(())
+}
+
+/// One frame of the particle series: the DEM arrays plus shape index, principal axes and
+/// whether the body is still in the run.
+fn write_frame(
+    series: &mut ParticleSeries,
+    particles: &ParticleSet,
+    time: Real,
+) -> Result<(), Box<dyn std::error::Error + Send + Sync>> {
+    let shape: Vec<Real> = (0..particles.len())
+        .map(|k| match particles.shape[k] {
+            ParticleSet::SPHERE => -1.0,
+            index => index as Real,
+        })
+        .collect();
+    let active: Vec<Real> = particles
+        .flags
+        .iter()
+        .map(|f| if f.is_active() { 1.0 } else { 0.0 })
+        .collect();
+    let axis = |a: usize| -> Vec<Vec3> {
+        particles
+            .orientation
+            .iter()
+            .map(|q| q * Vec3::ith(a, 1.0))
+            .collect()
+    };
+    let (first, third) = (axis(0), axis(2));
+    let scalars = [("shape", shape.as_slice()), ("active", active.as_slice())];
+    let vectors = [
+        ("principal_axis_1", first.as_slice()),
+        ("principal_axis_3", third.as_slice()),
+    ];
+    let fields = ParticleFields {
+        extra_scalars: &scalars,
+        extra_vectors: &vectors,
+        ..ParticleFields::from_particles(particles)
+    };
+    series.write(time, &fields)?;
     Ok(())
 }

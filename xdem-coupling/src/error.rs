@@ -62,6 +62,16 @@ pub enum CouplingError {
         /// Species names of the conversion model, in its order.
         conversion: Vec<String>,
     },
+    /// The coupled world was given a non-spherical body: its void fraction, drag, heat and
+    /// mass exchange and conversion are written for spheres.
+    #[error(
+        "particle {particle} is a non-spherical body; the coupling (void fraction, drag, heat \
+         and mass exchange, conversion) is written for spheres"
+    )]
+    NonSphericalParticle {
+        /// Persistent particle id.
+        particle: u64,
+    },
     /// Two parts of the coupled world disagree on the particles (count or ids).
     #[error("particle sets differ: {reason}")]
     ParticleMismatch {

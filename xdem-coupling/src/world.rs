@@ -241,7 +241,8 @@ where
     ///   species;
     /// - [`CouplingError::ParticleMismatch`] if conversion is on and a DEM particle has no
     ///   conversion state (or the other way round);
-    /// - [`CouplingError::CellTooSmall`] from the void fraction; bad parameters.
+    /// - [`CouplingError::CellTooSmall`] from the void fraction; bad parameters;
+    /// - [`CouplingError::NonSphericalParticle`] naming a non-spherical DEM body.
     #[allow(clippy::too_many_arguments)]
     pub fn new(
         dem: DemWorld<M>,
@@ -253,6 +254,7 @@ where
         params: CouplingParams,
     ) -> Result<Self, CouplingError> {
         params.validate()?;
+        check_spherical(&dem.particles)?;
         let species = SpeciesMap::new(fluid.species_names(), conversion.mixture().species())?;
         let conversion_index: HashMap<u64, usize> = conversion_states
             .id
@@ -379,6 +381,7 @@ where
         let mut ledger = StepLedger::default();
         let n = self.dem.particles.len();
         // The parts are public: particles may have been added or removed since the last step.
+        check_spherical(&self.dem.particles)?;
         if self.dem.particles.len() != self.located.len() {
             self.relocate(false)?;
             self.void_fraction = self.compute_void_fraction()?;
@@ -889,6 +892,19 @@ where
 }
 
 /// Every DEM particle has a conversion state and the counts agree.
+/// The coupling is for spheres: a non-spherical body is an error naming it.
+fn check_spherical(particles: &xdem_dynamics::ParticleSet) -> Result<(), CouplingError> {
+    if !particles.has_shaped() {
+        return Ok(());
+    }
+    let k = (0..particles.len())
+        .find(|&k| particles.flags[k].is_shaped())
+        .expect("has_shaped found one");
+    Err(CouplingError::NonSphericalParticle {
+        particle: particles.id[k],
+    })
+}
+
 fn check_particle_sets(
     dem_ids: &[u64],
     conversion_index: &HashMap<u64, usize>,

@@ -1,6 +1,7 @@
 //! Bad input to the coupled world is a typed error naming it: a particle outside the mesh at
 //! the start, mismatched species sets between conversion and gas, DEM particles without a
-//! conversion state, a coupling step that is not a whole multiple of the DEM step.
+//! conversion state, a coupling step that is not a whole multiple of the DEM step, a
+//! non-spherical body.
 
 use std::sync::Arc;
 use xdem_cfd::mesh::block::BoxMesh;
@@ -167,6 +168,39 @@ fn removing_a_conversion_state_mid_run_is_an_error_not_a_panic() {
     let err = world.step().unwrap_err();
     assert!(
         matches!(err, CouplingError::ParticleMismatch { .. }),
+        "{err}"
+    );
+}
+
+#[test]
+fn a_non_spherical_body_is_refused_naming_it() {
+    let (mut dem, model, states, gas) = parts(Vec3::new(0.5, 0.5, 0.5));
+    let shape = dem
+        .particles
+        .add_shape(&xdem_dynamics::Shape::ellipsoid(0.01, 0.008, 0.006).unwrap())
+        .unwrap();
+    let id = dem
+        .particles
+        .add_body(xdem_dynamics::BodySpec {
+            shape,
+            position: Vec3::new(0.3, 0.3, 0.3),
+            density: 1050.0,
+            ..Default::default()
+        })
+        .unwrap();
+    let err = CoupledWorld::new(
+        dem,
+        model,
+        states,
+        gas,
+        DiFelice::default(),
+        RanzMarshall::default(),
+        off(),
+    )
+    .err()
+    .expect("refused");
+    assert!(
+        matches!(err, CouplingError::NonSphericalParticle { particle } if particle == id),
         "{err}"
     );
 }
