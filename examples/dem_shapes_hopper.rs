@@ -10,8 +10,8 @@
 //! 10–15 mm across (Hertz–Mindlin with tangential history, E = 5 MPa, e = 0.3, μ = 0.5,
 //! ρ = 1000 kg/m³, dt = 20 µs). The gate (a plane at the outlet) is removed at t = 0.25 s;
 //! bodies that fall below z = 0 are taken out of the run and counted as discharged.
-//! Options (see `--help`): `--end-time SECONDS` (default 3 s; `--quick` 0.8 s with a quarter
-//! of the bodies), `--threads N`, `--output DIR` (particle VTK series `DIR/particles.pvd`
+//! Options (see `--help`): `--end-time SECONDS` (default 2.5 s, 704 bodies; `--quick` 0.8 s with
+//! 192 bodies), `--threads N`, `--output DIR` (particle VTK series `DIR/particles.pvd`
 //! every `--output-interval` seconds, default 0.05 s, with each body's shape index (−1 for a
 //! sphere), its first and third principal axes and whether it is still in the hopper, for
 //! glyphs in ParaView). The last line is
@@ -37,7 +37,7 @@ const CASE: CaseSpec = CaseSpec {
     name: "dem_shapes_hopper",
     about: "Spheres, cubes, clumps and ellipsoids discharging from an STL hopper (issue #4); \
             prints the discharged mass as discharged_kg.",
-    end_time: 3.0,
+    end_time: 2.5,
     quick_end_time: 0.8,
     output_interval: 0.05,
     quick_output_interval: 0.05,
@@ -200,7 +200,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                      {} body–body pairs through the narrow phase, kinetic energy {:.3e} J",
                     world.clock.time(),
                     world.contacts.shaped_pair_count(),
-                    world.kinetic_energy()
+                    world.kinetic_energy() + 0.0
                 ));
             }
         }

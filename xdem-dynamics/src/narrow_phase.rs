@@ -26,7 +26,8 @@ use parry3d_f64::query::ContactManifold;
 use parry3d_f64::query::details::{
     contact_manifold_convex_ball, contact_manifold_pfm_pfm, contact_support_map_support_map,
 };
-use parry3d_f64::shape::{Ball, Triangle};
+use parry3d_f64::shape::{Ball, ConvexPolyhedron, PolygonalFeature, PolygonalFeatureMap, Triangle};
+use xdem_core::nalgebra::Unit;
 use xdem_core::{Point3, Real, UnitQuat, Vec3};
 
 /// A body as the narrow phase sees it: its shape (or a plain sphere) and its pose.
@@ -110,8 +111,7 @@ const UNKNOWN_FEATURE: u64 = u64::MAX;
 
 /// Pushes the penetrating points of one manifold (points in the first part's frame, normal
 /// from the first towards the second), each with its feature pair as key; a point closer than
-/// [`SAME_POINT`] to one already kept is the same point (parry3d adds the GJK point next to
-/// the clipped ones).
+/// [`SAME_POINT`] to one already kept is the same point.
 fn push_manifold(
     manifold: &ContactManifold<(), ()>,
     iso_a: &Isometry<Real>,
@@ -122,7 +122,19 @@ fn push_manifold(
 ) {
     let first = out.len();
     let normal = iso_a.rotation * manifold.local_n1 * if flip { -1.0 } else { 1.0 };
-    for p in manifold.points.iter().filter(|p| p.dist < 0.0) {
+    // parry3d adds the GJK point (unknown features) to the clipped feature points; it is a
+    // contact of its own only when clipping found none (it would otherwise add an off-centre
+    // force to a face resting on a face).
+    let unknown = parry3d_f64::shape::PackedFeatureId::UNKNOWN;
+    let clipped = manifold
+        .points
+        .iter()
+        .any(|p| p.dist < 0.0 && p.fid1 != unknown);
+    for p in manifold
+        .points
+        .iter()
+        .filter(|p| p.dist < 0.0 && !(clipped && p.fid1 == unknown))
+    {
         let mid = 0.5 * (p.local_p1.coords + (pos12 * p.local_p2).coords);
         let point = (iso_a * Point3::from(mid)).coords;
         if out[first..]
@@ -183,12 +195,59 @@ fn part_pair(
     let mut manifold = ContactManifold::<(), ()>::new();
     match (a, b) {
         (E(ea), E(eb)) => single(contact_support_map_support_map(&pos12, ea, eb, 0.0)),
-        (E(ea), B(bb)) => single(contact_support_map_support_map(&pos12, ea, bb, 0.0)),
+        (E(ea), B(bb)) => match ellipsoid_ball(ea, &pos12.translation.vector, bb.radius) {
+            Some(None) => {}
+            Some(Some((point, normal, depth))) => out.push((
+                (iso_a * Point3::from(point)).coords,
+                iso_a.rotation * normal,
+                depth,
+                0,
+            )),
+            None => single(contact_support_map_support_map(&pos12, ea, bb, 0.0)),
+        },
         (E(ea), P(pb)) => single(contact_support_map_support_map(&pos12, ea, pb, 0.0)),
-        (B(ba), E(eb)) => single(contact_support_map_support_map(&pos12, ba, eb, 0.0)),
+        (B(ba), E(eb)) => {
+            let pos21 = pos12.inverse();
+            match ellipsoid_ball(eb, &pos21.translation.vector, ba.radius) {
+                Some(None) => {}
+                Some(Some((point, normal, depth))) => out.push((
+                    (iso_b * Point3::from(point)).coords,
+                    -(iso_b.rotation * normal),
+                    depth,
+                    0,
+                )),
+                None => single(contact_support_map_support_map(&pos12, ba, eb, 0.0)),
+            }
+        }
         (P(pa), E(eb)) => single(contact_support_map_support_map(&pos12, pa, eb, 0.0)),
         (P(pa), P(pb)) => {
-            contact_manifold_pfm_pfm(&pos12, pa, 0.0, None, pb, 0.0, None, 0.0, &mut manifold);
+            match least_penetration_axis(pa, pb, &pos12) {
+                Some(None) => return,
+                Some(Some(axis)) => {
+                    let (mut feature_a, mut feature_b) =
+                        (PolygonalFeature::default(), PolygonalFeature::default());
+                    let axis_b = pos12.inverse_transform_unit_vector(&-axis);
+                    pa.local_support_feature(&axis, &mut feature_a);
+                    pb.local_support_feature(&axis_b, &mut feature_b);
+                    PolygonalFeature::contacts(
+                        &pos12,
+                        &pos12.inverse(),
+                        &axis,
+                        &axis_b,
+                        &feature_a,
+                        &feature_b,
+                        &mut manifold,
+                        false,
+                    );
+                    manifold.local_n1 = axis.into_inner();
+                }
+                None => {}
+            }
+            if !manifold.points.iter().any(|p| p.dist < 0.0) {
+                // No clipped points (a degenerate touch): parry3d's GJK/EPA manifold.
+                manifold.clear();
+                contact_manifold_pfm_pfm(&pos12, pa, 0.0, None, pb, 0.0, None, 0.0, &mut manifold);
+            }
             push_manifold(&manifold, iso_a, &pos12, scale, false, out);
         }
         (P(pa), B(bb)) => {
@@ -203,6 +262,119 @@ fn part_pair(
         }
         (B(_), B(_)) => unreachable!("handled above"),
     }
+}
+
+/// Contact of the ellipsoid `e` (at the origin of its frame) with a ball of `radius` centred
+/// at `centre` (in that frame) whose centre lies outside it: the closest point of the ellipsoid
+/// x_i = a_i² p_i/(a_i² + t), with t > 0 the root of Σ a_i² p_i²/(a_i² + t)² = 1 (Newton from
+/// t = 0 converges monotonically: the function is convex and decreasing). Returns (contact
+/// point, normal from the ellipsoid to the ball, depth) in the ellipsoid's frame, `Some(None)`
+/// if they do not overlap, and `None` if the centre is inside the ellipsoid (left to GJK/EPA).
+fn ellipsoid_ball(
+    e: &crate::body_shape::EllipsoidSupport,
+    centre: &Vec3,
+    radius: Real,
+) -> Option<Option<(Vec3, Vec3, Real)>> {
+    let a2 = e.semi_axes.component_mul(&e.semi_axes);
+    let scaled = centre.component_div(&e.semi_axes);
+    if scaled.norm_squared() <= 1.0 {
+        return None;
+    }
+    let mut t: Real = 0.0;
+    for _ in 0..100 {
+        let (mut f, mut df) = (-1.0, 0.0);
+        for i in 0..3 {
+            let q = e.semi_axes[i] * centre[i] / (a2[i] + t);
+            f += q * q;
+            df -= 2.0 * q * q / (a2[i] + t);
+        }
+        let step = f / df;
+        t -= step;
+        if step.abs() <= 1e-15 * (t.abs() + a2.max()) {
+            break;
+        }
+    }
+    let closest = Vec3::new(
+        a2.x * centre.x / (a2.x + t),
+        a2.y * centre.y / (a2.y + t),
+        a2.z * centre.z / (a2.z + t),
+    );
+    let offset = centre - closest;
+    let distance = offset.norm();
+    let depth = radius - distance;
+    if depth <= 0.0 || distance == 0.0 {
+        return Some(None);
+    }
+    let normal = offset / distance;
+    Some(Some((closest + normal * (-0.5 * depth), normal, depth)))
+}
+
+/// The separating-axis test of two convex polyhedra (`b` at `pos12` in `a`'s frame): over
+/// the face normals of both and the cross products of their edge directions, the axis (from
+/// `a` towards `b`, in `a`'s frame) of least penetration. `Some(None)` if an axis separates
+/// them; `None` if no axis could be formed. Exact for polyhedra, unlike EPA, which can settle
+/// on a wrong face of the Minkowski difference when faces are aligned.
+fn least_penetration_axis(
+    a: &ConvexPolyhedron,
+    b: &ConvexPolyhedron,
+    pos12: &Isometry<Real>,
+) -> Option<Option<Unit<Vec3>>> {
+    use parry3d_f64::shape::SupportMap;
+    let separation = |axis: &Vec3| {
+        let on_a = a.local_support_point(axis);
+        let on_b = pos12 * b.local_support_point(&pos12.inverse_transform_vector(&-axis));
+        (on_b - on_a).dot(axis)
+    };
+    let towards_b = pos12.translation.vector;
+    let mut best: Option<(Real, Unit<Vec3>)> = None;
+    let mut consider = |axis: Vec3| -> bool {
+        let Some(mut axis) = Unit::try_new(axis, 1e-9) else {
+            return false;
+        };
+        if axis.dot(&towards_b) < 0.0 {
+            axis = -axis;
+        }
+        let s = separation(&axis);
+        if s > 0.0 {
+            return true;
+        }
+        if best.is_none_or(|(b, _)| s > b) {
+            best = Some((s, axis));
+        }
+        false
+    };
+    for face in a.faces() {
+        if consider(face.normal.into_inner()) {
+            return Some(None);
+        }
+    }
+    for face in b.faces() {
+        if consider(pos12.rotation * face.normal.into_inner()) {
+            return Some(None);
+        }
+    }
+    let distinct = |hull: &ConvexPolyhedron, rotation: &UnitQuat| {
+        let mut directions: Vec<Vec3> = Vec::new();
+        for e in hull.edges() {
+            let d: Vec3 = rotation * e.dir.into_inner();
+            if directions.iter().all(|k| k.dot(&d).abs() < 1.0 - 1e-12) {
+                directions.push(d);
+            }
+        }
+        directions
+    };
+    let (edges_a, edges_b) = (
+        distinct(a, &UnitQuat::identity()),
+        distinct(b, &pos12.rotation),
+    );
+    for ea in &edges_a {
+        for eb in &edges_b {
+            if consider(ea.cross(eb)) {
+                return Some(None);
+            }
+        }
+    }
+    best.map(|(_, axis)| Some(axis))
 }
 
 /// Contacts between two bodies, appended to `out` (the normal from `a` towards `b`).
@@ -397,4 +569,48 @@ fn inside_triangle(point: &Vec3, corners: &[Vec3; 3], normal: &Vec3) -> bool {
         let (a, b) = (corners[k], corners[(k + 1) % 3]);
         (b - a).cross(&(point - a)).dot(normal) >= 0.0
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::body_shape::EllipsoidSupport;
+
+    #[test]
+    fn ellipsoid_ball_closed_form_agrees_with_gjk_epa_and_the_sphere_case() {
+        // A sphere written as an ellipsoid: depth r + a − |p| exactly.
+        let round = EllipsoidSupport {
+            semi_axes: Vec3::repeat(0.01),
+        };
+        let centre = Vec3::new(0.009, 0.004, -0.006);
+        let (_, normal, depth) = ellipsoid_ball(&round, &centre, 0.005).unwrap().unwrap();
+        assert!((depth - (0.015 - centre.norm())).abs() < 1e-15);
+        assert!((normal - centre.normalize()).norm() < 1e-14);
+        // A general ellipsoid against parry3d's GJK/EPA on the same pair.
+        let e = EllipsoidSupport {
+            semi_axes: Vec3::new(0.015, 0.01, 0.006),
+        };
+        let ball = Ball::new(0.004);
+        for centre in [
+            Vec3::new(0.017, 0.002, 0.001),
+            Vec3::new(0.003, -0.011, 0.004),
+            Vec3::new(-0.006, 0.004, 0.008),
+            Vec3::new(0.01, 0.007, -0.004),
+        ] {
+            let (point, normal, depth) = ellipsoid_ball(&e, &centre, ball.radius)
+                .expect("centre outside")
+                .expect("overlapping");
+            let pos12 = Isometry::translation(centre.x, centre.y, centre.z);
+            let c = contact_support_map_support_map(&pos12, &e, &ball, 0.0).unwrap();
+            let mid = 0.5 * (c.point1.coords + (pos12 * c.point2).coords);
+            println!("depth {depth:.9e} vs EPA {:.9e}", -c.dist);
+            assert!(
+                (depth + c.dist).abs() < 1e-6 * depth,
+                "depth {depth} vs {}",
+                -c.dist
+            );
+            assert!((normal - c.normal1.into_inner()).norm() < 1e-5);
+            assert!((point - mid).norm() < 1e-6 * 0.01);
+        }
+    }
 }

@@ -2,8 +2,9 @@
 //! rest flat, on a slope it stays below atan μ and slides at the Coulomb rate above it; a
 //! free asymmetric body keeps its angular momentum and energy and tumbles about its
 //! intermediate axis; clumps and ellipsoids come to rest in their stable poses; a cube on a
-//! meshed plane rests as on the analytic plane; a mixed bed gives the same bits on 1 and 2
-//! threads and across a restart; bad bodies are typed errors.
+//! meshed plane rests as on the analytic plane; a cube rests flat on a cube; cubes touch
+//! through a periodic boundary along the face normal; a mixed bed gives the same bits on 1
+//! and 2 threads and across a restart; bad bodies are typed errors.
 
 mod common;
 use common::in_pool;
@@ -531,4 +532,83 @@ fn bad_bodies_are_typed_errors() {
         })
         .unwrap_err();
     assert!(matches!(err, DemError::Overlap { other: 0, .. }), "{err}");
+}
+
+#[test]
+fn cube_stacked_on_a_cube_rests_flat_on_it() {
+    let mut w = world(Vec3::new(0.0, 0.0, -G), 2e-5);
+    w.walls
+        .push(Wall::plane(Vec3::zeros(), Vec3::z(), 0).unwrap());
+    let bottom = add(
+        &mut w,
+        &cube(),
+        Vec3::new(0.0, 0.0, SIDE / 2.0),
+        UnitQuat::identity(),
+    );
+    let top = add(
+        &mut w,
+        &cube(),
+        Vec3::new(0.003, -0.002, 1.5 * SIDE + 5e-4),
+        UnitQuat::from_axis_angle(&Vec3::z_axis(), 0.35),
+    );
+    w.run(30_000).unwrap();
+    let index = |id| w.particles.index_of(id).unwrap();
+    let (b, t) = (index(bottom), index(top));
+    let (zb, zt) = (w.particles.position[b].z, w.particles.position[t].z);
+    let tilt_top = tilt(&shape_frame(&w, t));
+    println!(
+        "stack: bottom z {zb:.6} m, top z {zt:.6} m, top tilt {tilt_top:.1e} rad, offset {:.4} m",
+        (w.particles.position[t] - w.particles.position[b])
+            .xy()
+            .norm()
+    );
+    assert!(tilt_top < 1e-3, "the top cube lies flat on the bottom one");
+    assert!((zt - zb - SIDE).abs() < 2e-4, "face on face: {}", zt - zb);
+    assert!(speed(&w, b) + speed(&w, t) < 1e-4, "at rest");
+    assert!(
+        ((w.particles.position[t] - w.particles.position[b]).xy()
+            - Vec3::new(0.003, -0.002, 0.0).xy())
+        .norm()
+            < 1e-4,
+        "it stays where it landed"
+    );
+}
+
+#[test]
+fn cubes_touch_across_a_periodic_boundary() {
+    let l = 0.2;
+    let mut w = world(Vec3::zeros(), 2e-5);
+    w.params.boundaries.periodic[0] = Some((0.0, l));
+    // Faces 0.2 mm into each other across x = 0 ≡ l.
+    let a = add(
+        &mut w,
+        &cube(),
+        Vec3::new(l - SIDE / 2.0 + 1e-4, 0.0, 0.0),
+        UnitQuat::identity(),
+    );
+    let b = add(
+        &mut w,
+        &cube(),
+        Vec3::new(SIDE / 2.0 - 1e-4, 0.0, 0.0),
+        UnitQuat::identity(),
+    );
+    w.run(2_000).unwrap();
+    let (ka, kb) = (
+        w.particles.index_of(a).unwrap(),
+        w.particles.index_of(b).unwrap(),
+    );
+    let (va, vb) = (w.particles.velocity[ka], w.particles.velocity[kb]);
+    println!(
+        "periodic: v_a {va:?}, v_b {vb:?} m/s, w {:?}",
+        w.particles.angular_velocity
+    );
+    assert!(
+        va.x < -1e-3 && vb.x > 1e-3,
+        "pushed apart through the image"
+    );
+    assert!((va + vb).norm() < 1e-12 * va.norm(), "momentum kept");
+    assert!(
+        va.yz().norm() < 1e-9 * va.norm(),
+        "along the contact normal"
+    );
 }
