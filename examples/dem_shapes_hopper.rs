@@ -1,27 +1,27 @@
 //! Mixed shapes discharging from an STL hopper: spheres, cubes (convex polyhedra), two-sphere
 //! clumps and ellipsoids fall into a square bin with a pyramidal funnel read from
-//! `data/hopper.stl` (ASCII STL, mm), settle on a gate across the outlet, and flow out when the
-//! gate opens.
+//! `data/hopper.stl` (ASCII STL, mm) from random positions and orientations, settle on a gate
+//! across the outlet, and flow out when the gate opens.
 //!
 //! ```text
 //! cargo run --release --example dem_shapes_hopper -- --quick
 //! ```
 //! The bin is 200 mm wide, the funnel narrows to a 60 mm outlet at z = 100 mm; bodies are about
 //! 10–15 mm across (Hertz–Mindlin with tangential history, E = 5 MPa, e = 0.3, μ = 0.5,
-//! ρ = 1000 kg/m³, dt = 20 µs). The gate (a plane at the outlet) is removed at t = 0.25 s;
+//! ρ = 1000 kg/m³, dt = 20 µs). The gate (a plane at the outlet) is removed at t = 0.5 s;
 //! bodies that fall below z = 0 are taken out of the run and counted as discharged.
-//! Options (see `--help`): `--end-time SECONDS` (default 2.5 s, 704 bodies; `--quick` 0.8 s with
+//! Options (see `--help`): `--end-time SECONDS` (default 3 s, 704 bodies; `--quick` 1.2 s with
 //! 192 bodies), `--threads N`, `--output DIR` (particle VTK series `DIR/particles.pvd`
 //! every `--output-interval` seconds, default 0.05 s, with each body's shape index (−1 for a
 //! sphere), its first and third principal axes and whether it is still in the hopper, for
 //! glyphs in ParaView). The last line is
 //! `discharged_kg=VALUE`.
 
-use std::f64::consts::PI;
-use xdem::core::{Real, SolidMaterial, UnitQuat, Vec3};
+use xdem::core::{Real, SolidMaterial, Vec3};
 use xdem::dynamics::{
-    BodySpec, DemParams, DemWorld, HertzMindlin, MaterialTable, ParticleFlags, ParticleSet, Rng,
-    Shape, SphereSpec, TriangleMesh, Wall,
+    BodyInsertionSpec, DemParams, DemWorld, HertzMindlin, InsertionRegion, InsertionSpec,
+    InsertionTarget, MaterialTable, ParticleFlags, ParticleSet, Rng, Shape, TriangleMesh, Wall,
+    insert_random, insert_random_bodies,
 };
 use xdem::run::vtk::{ParticleFields, ParticleSeries};
 use xdem::run::{CaseSpec, Progress, RunOptions};
@@ -29,7 +29,7 @@ use xdem::run::{CaseSpec, Progress, RunOptions};
 /// Time step, s.
 const DT: Real = 2e-5;
 /// When the gate across the outlet opens, s.
-const GATE_OPENS: Real = 0.25;
+const GATE_OPENS: Real = 0.5;
 /// Bodies below this height have left the hopper, m.
 const DISCHARGE_HEIGHT: Real = 0.0;
 
@@ -37,8 +37,8 @@ const CASE: CaseSpec = CaseSpec {
     name: "dem_shapes_hopper",
     about: "Spheres, cubes, clumps and ellipsoids discharging from an STL hopper (issue #4); \
             prints the discharged mass as discharged_kg.",
-    end_time: 2.5,
-    quick_end_time: 0.8,
+    end_time: 3.0,
+    quick_end_time: 1.2,
     output_interval: 0.05,
     quick_output_interval: 0.05,
     default_output: None,
@@ -94,44 +94,46 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             .particles
             .add_shape(&Shape::ellipsoid(0.008, 0.006, 0.0045)?)?,
     ];
-    let layers = if options.quick { 3 } else { 11 };
+    // Poured from random positions and orientations in the bin (spheres first, then the
+    // bodies by template weight 1 : 1 : 1), kept apart by their bounding spheres.
+    let (spheres, bodies) = if options.quick { (48, 144) } else { (176, 528) };
+    let region = InsertionRegion::Box {
+        min: Vec3::new(-0.095, -0.095, 0.26),
+        max: Vec3::new(0.095, 0.095, 0.5),
+    };
     let mut rng = Rng::seed_from_u64(2026);
+    insert_random(
+        &mut world.particles,
+        &region,
+        InsertionTarget::Count(spheres),
+        &InsertionSpec {
+            radius_min: 0.006,
+            radius_max: 0.006,
+            density,
+            ..Default::default()
+        },
+        &mut rng,
+    )?;
+    insert_random_bodies(
+        &mut world.particles,
+        &region,
+        InsertionTarget::Count(bodies),
+        &BodyInsertionSpec {
+            templates: shapes.iter().map(|&s| (s, 1.0)).collect(),
+            density,
+            material: 0,
+            velocity: Vec3::zeros(),
+            max_attempts: 1_000_000,
+        },
+        &mut rng,
+    )?;
     let mut kinds = [0usize; 4];
-    for layer in 0..layers {
-        for j in 0..8 {
-            for i in 0..8 {
-                let position = Vec3::new(
-                    -0.077 + 0.022 * i as Real,
-                    -0.077 + 0.022 * j as Real,
-                    0.27 + 0.022 * layer as Real,
-                );
-                let velocity = Vec3::new(rng.normal(), rng.normal(), rng.normal()) * 0.05;
-                let kind = (i + j + layer) % 4;
-                kinds[kind] += 1;
-                if kind == 3 {
-                    world.particles.add_sphere(SphereSpec {
-                        position,
-                        radius: 0.006,
-                        density,
-                        velocity,
-                        ..Default::default()
-                    })?;
-                } else {
-                    world.particles.add_body(BodySpec {
-                        shape: shapes[kind],
-                        position,
-                        orientation: UnitQuat::from_euler_angles(
-                            rng.range(0.0, 2.0 * PI),
-                            rng.range(0.0, PI),
-                            rng.range(0.0, 2.0 * PI),
-                        ),
-                        density,
-                        velocity,
-                        ..Default::default()
-                    })?;
-                }
-            }
-        }
+    for &shape in &world.particles.shape {
+        kinds[if shape == ParticleSet::SPHERE {
+            3
+        } else {
+            shape as usize
+        }] += 1;
     }
     let total_mass = world.particles.total_mass();
     println!(

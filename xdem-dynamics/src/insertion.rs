@@ -1,5 +1,6 @@
-//! Random non-overlapping insertion of spheres into a box, cylinder or cylinder sector
-//! (random sequential addition), to a particle count or a volume fraction.
+//! Random non-overlapping insertion of spheres, or of non-spherical bodies drawn from weighted
+//! templates at random orientations, into a box, cylinder or cylinder sector (random
+//! sequential addition), to a particle count or a volume fraction.
 //!
 //! Random sequential addition jams near a solid fraction of 0.38; denser beds are made by
 //! inserting loosely and letting the particles settle ([`crate::DemWorld::settle`]).
@@ -287,9 +288,240 @@ pub fn insert_random(
     Ok(placed.len())
 }
 
+/// Properties of inserted non-spherical bodies ([`insert_random_bodies`]).
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct BodyInsertionSpec {
+    /// Templates: (shape index in [`ParticleSet::shapes`], relative weight > 0). Each body draws
+    /// its template with probability proportional to the weight.
+    pub templates: Vec<(u32, Real)>,
+    /// Density, kg/m³.
+    pub density: Real,
+    /// Material index.
+    pub material: u32,
+    /// Initial velocity, m/s.
+    pub velocity: Vec3,
+    /// Give up after this many rejected draws in total.
+    pub max_attempts: usize,
+}
+
+/// A uniformly random rotation (Shoemake's method: a uniform point on the unit 3-sphere).
+pub fn random_orientation(rng: &mut Rng) -> xdem_core::UnitQuat {
+    let (u1, u2, u3) = (
+        rng.range(0.0, 1.0),
+        rng.range(0.0, 1.0),
+        rng.range(0.0, 1.0),
+    );
+    let tau = 2.0 * std::f64::consts::PI;
+    let (a, b) = ((1.0 - u1).sqrt(), u1.sqrt());
+    xdem_core::UnitQuat::new_normalize(xdem_core::nalgebra::Quaternion::new(
+        b * (tau * u3).cos(),
+        a * (tau * u2).sin(),
+        a * (tau * u2).cos(),
+        b * (tau * u3).sin(),
+    ))
+}
+
+/// Inserts non-spherical bodies at random positions and uniformly random orientations, each
+/// from a template drawn by weight (LIGGGHTS `fix insert/pack` with a particle distribution of
+/// templates). As there, bodies are kept apart by their bounding spheres, which also lie inside
+/// the region, and do not overlap the particles already in `particles`. Returns the number
+/// inserted.
+///
+/// # Errors
+/// [`DemError::Core`] for a bad region, density or weight, [`DemError::InvalidShape`] for an
+/// unknown template or none; [`DemError::InsertionIncomplete`] if the target was not reached
+/// within `max_attempts` draws (nothing is added then).
+pub fn insert_random_bodies(
+    particles: &mut ParticleSet,
+    region: &InsertionRegion,
+    target: InsertionTarget,
+    spec: &BodyInsertionSpec,
+    rng: &mut Rng,
+) -> Result<usize, DemError> {
+    region.validate()?;
+    validate::positive("density", spec.density)?;
+    if spec.templates.is_empty() {
+        return Err(DemError::InvalidShape("no body templates to insert".into()));
+    }
+    let mut total_weight = 0.0;
+    for &(shape, weight) in &spec.templates {
+        validate::positive("template weight", weight)?;
+        if shape as usize >= particles.shapes.len() {
+            return Err(DemError::InvalidShape(format!(
+                "template names shape {shape} but the set has {} shapes",
+                particles.shapes.len()
+            )));
+        }
+        total_weight += weight;
+    }
+    let (count_goal, volume_goal) = match target {
+        InsertionTarget::Count(n) => (n, Real::INFINITY),
+        InsertionTarget::VolumeFraction(f) => {
+            validate::open_interval("volume fraction", f, 0.0, 1.0)?;
+            (usize::MAX, f * region.volume())
+        }
+    };
+    let bounding = |shape: u32| particles.shapes[shape as usize].bounding_radius();
+    let mut r_max = spec
+        .templates
+        .iter()
+        .map(|&(shape, _)| bounding(shape))
+        .fold(0.0, Real::max);
+    for k in 0..particles.len() {
+        r_max = r_max.max(particles.radius[k]);
+    }
+    let cell = 2.0 * r_max;
+    let key = |x: &Vec3| [0, 1, 2].map(|a| (x[a] / cell).floor() as i64);
+    let mut grid: HashMap<[i64; 3], Vec<(Vec3, Real)>> = HashMap::new();
+    for k in 0..particles.len() {
+        if particles.flags[k].is_active() {
+            grid.entry(key(&particles.position[k]))
+                .or_default()
+                .push((particles.position[k], particles.radius[k]));
+        }
+    }
+    let mut placed: Vec<crate::particles::BodySpec> = Vec::new();
+    let (mut volume, mut attempts) = (0.0, 0);
+    while placed.len() < count_goal && volume < volume_goal {
+        if attempts >= spec.max_attempts {
+            return Err(DemError::InsertionIncomplete {
+                placed: placed.len(),
+                requested: if count_goal == usize::MAX {
+                    placed.len() + 1
+                } else {
+                    count_goal
+                },
+                attempts,
+            });
+        }
+        attempts += 1;
+        let mut pick = rng.range(0.0, total_weight);
+        let mut shape = spec.templates[spec.templates.len() - 1].0;
+        for &(candidate, weight) in &spec.templates {
+            if pick < weight {
+                shape = candidate;
+                break;
+            }
+            pick -= weight;
+        }
+        let r = bounding(shape);
+        let Some(x) = region.sample(rng, r) else {
+            continue;
+        };
+        let c = key(&x);
+        let free = (-1..=1).all(|dx| {
+            (-1..=1).all(|dy| {
+                (-1..=1).all(|dz| {
+                    grid.get(&[c[0] + dx, c[1] + dy, c[2] + dz])
+                        .is_none_or(|bucket| {
+                            bucket
+                                .iter()
+                                .all(|(y, ry)| (x - y).norm_squared() >= (r + ry) * (r + ry))
+                        })
+                })
+            })
+        });
+        if !free {
+            continue;
+        }
+        grid.entry(c).or_default().push((x, r));
+        volume += particles.shapes[shape as usize].volume();
+        placed.push(crate::particles::BodySpec {
+            shape,
+            position: x,
+            orientation: random_orientation(rng),
+            density: spec.density,
+            velocity: spec.velocity,
+            angular_velocity: Vec3::zeros(),
+            material: spec.material,
+            fixed: false,
+        });
+    }
+    let mut trial = particles.clone();
+    for body in &placed {
+        trial.add_body(body.clone())?;
+    }
+    *particles = trial;
+    Ok(placed.len())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn bodies_are_inserted_inside_apart_and_reproducibly() {
+        let region = InsertionRegion::Cylinder {
+            center: Vec3::zeros(),
+            radius: 0.1,
+            z_min: 0.0,
+            z_max: 0.2,
+        };
+        let insert = |seed| {
+            let mut set = ParticleSet::new();
+            let cube = crate::shape::Shape::convex_hull(&[
+                Vec3::new(-0.005, -0.005, -0.005),
+                Vec3::new(0.005, -0.005, -0.005),
+                Vec3::new(-0.005, 0.005, -0.005),
+                Vec3::new(0.005, 0.005, -0.005),
+                Vec3::new(-0.005, -0.005, 0.005),
+                Vec3::new(0.005, -0.005, 0.005),
+                Vec3::new(-0.005, 0.005, 0.005),
+                Vec3::new(0.005, 0.005, 0.005),
+            ])
+            .unwrap();
+            let shapes = [
+                set.add_shape(&cube).unwrap(),
+                set.add_shape(&crate::shape::Shape::ellipsoid(0.008, 0.005, 0.004).unwrap())
+                    .unwrap(),
+            ];
+            let spec = BodyInsertionSpec {
+                templates: vec![(shapes[0], 1.0), (shapes[1], 3.0)],
+                density: 1000.0,
+                material: 0,
+                velocity: Vec3::zeros(),
+                max_attempts: 100_000,
+            };
+            let n = insert_random_bodies(
+                &mut set,
+                &region,
+                InsertionTarget::Count(300),
+                &spec,
+                &mut Rng::seed_from_u64(seed),
+            )
+            .unwrap();
+            (n, set)
+        };
+        let (n, set) = insert(3);
+        assert_eq!(n, 300);
+        let ellipsoids = set.shape.iter().filter(|&&s| s == 1).count();
+        // Weights 1 : 3 (binomial, σ ≈ 7.5 of 225).
+        assert!((195..=255).contains(&ellipsoids), "{ellipsoids} ellipsoids");
+        for k in 0..set.len() {
+            let (x, r) = (set.position[k], set.radius[k]);
+            assert!((x.x * x.x + x.y * x.y).sqrt() <= 0.1 - r && x.z >= r && x.z <= 0.2 - r);
+            for j in 0..k {
+                assert!((set.position[j] - x).norm() >= set.radius[j] + r);
+            }
+        }
+        assert_eq!(set, insert(3).1);
+        assert!(matches!(
+            insert_random_bodies(
+                &mut ParticleSet::new(),
+                &region,
+                InsertionTarget::Count(1),
+                &BodyInsertionSpec {
+                    templates: vec![(0, 1.0)],
+                    density: 1000.0,
+                    material: 0,
+                    velocity: Vec3::zeros(),
+                    max_attempts: 10,
+                },
+                &mut Rng::seed_from_u64(1),
+            ),
+            Err(DemError::InvalidShape(_))
+        ));
+    }
 
     #[test]
     fn sector_insertion_is_inside_and_reproducible() {

@@ -77,7 +77,10 @@ pub use contact::{
 pub use contacts::{ContactSet, PartHistory, PartKey, ParticleContact, WallContact};
 pub use energy::EnergyReport;
 pub use error::DemError;
-pub use insertion::{InsertionRegion, InsertionSpec, InsertionTarget, insert_random};
+pub use insertion::{
+    BodyInsertionSpec, InsertionRegion, InsertionSpec, InsertionTarget, insert_random,
+    insert_random_bodies, random_orientation,
+};
 pub use materials::{MaterialTable, PairParameters};
 pub use mesh::{ClosestPoint, TriangleMesh, TriangleRegion};
 pub use particles::{BodySpec, ParticleFlags, ParticleSet, SphereSpec};

@@ -612,3 +612,62 @@ fn cubes_touch_across_a_periodic_boundary() {
         "along the contact normal"
     );
 }
+
+/// Largest |Δ(total + dissipated)| over 0.15 s of a body dropped tilted and spinning on a plane,
+/// relative to the initial energy (frictionless and elastic: nothing is lost).
+fn ledger_drift(shape: &Shape, dt: Real) -> Real {
+    let mut m = material();
+    m.restitution = 1.0;
+    m.friction = 0.0;
+    let mut w = world_with(HertzMindlin::default(), m, Vec3::new(0.0, 0.0, -G), dt);
+    w.walls
+        .push(Wall::plane(Vec3::zeros(), Vec3::z(), 0).unwrap());
+    let index = w.particles.add_shape(shape).unwrap();
+    w.particles
+        .add_body(BodySpec {
+            shape: index,
+            position: Vec3::new(0.0, 0.0, 0.03),
+            orientation: UnitQuat::from_euler_angles(0.5, 0.4, 0.2),
+            velocity: Vec3::new(0.3, 0.0, 0.0),
+            angular_velocity: Vec3::new(0.0, 20.0, 0.0),
+            density: DENSITY,
+            ..Default::default()
+        })
+        .unwrap();
+    let total = |w: &DemWorld<HertzMindlin>| {
+        let e = w.energy();
+        e.total() + e.dissipated
+    };
+    let e0 = total(&w);
+    let mut worst: Real = 0.0;
+    for _ in 0..(0.15 / dt).round() as u64 {
+        w.step().unwrap();
+        worst = worst.max((total(&w) - e0).abs());
+    }
+    worst / e0
+}
+
+#[test]
+fn elastic_frictionless_impacts_keep_the_energy_to_second_order_in_dt() {
+    let shapes = [
+        ("cube", cube()),
+        ("ellipsoid", Shape::ellipsoid(0.015, 0.01, 0.006).unwrap()),
+        (
+            "clump",
+            Shape::clump(&[
+                (Vec3::new(-0.006, 0.0, 0.0), 0.008),
+                (Vec3::new(0.006, 0.0, 0.0), 0.008),
+            ])
+            .unwrap(),
+        ),
+    ];
+    for (name, shape) in &shapes {
+        let (coarse, fine) = (ledger_drift(shape, 2e-5), ledger_drift(shape, 5e-6));
+        println!("{name}: energy drift {coarse:.2e} at dt 20 µs, {fine:.2e} at 5 µs");
+        assert!(coarse < 5e-4, "{name}: {coarse}");
+        assert!(
+            coarse / fine > 8.0,
+            "{name}: second order, {coarse} / {fine}"
+        );
+    }
+}
