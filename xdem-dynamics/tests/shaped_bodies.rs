@@ -3,8 +3,10 @@
 //! free asymmetric body keeps its angular momentum and energy and tumbles about its
 //! intermediate axis; clumps and ellipsoids come to rest in their stable poses; a cube on a
 //! meshed plane rests as on the analytic plane; a cube rests flat on a cube; cubes touch
-//! through a periodic boundary along the face normal; a mixed bed gives the same bits on 1
-//! and 2 threads and across a restart; bad bodies are typed errors.
+//! through a periodic boundary along the face normal; a spinning cube slides across a cyclic
+//! seam as it would without one; elastic frictionless impacts keep the energy to second order
+//! in dt; a mixed bed gives the same bits on 1 and 2 threads and across a restart; bad bodies
+//! are typed errors.
 
 mod common;
 use common::in_pool;
@@ -670,4 +672,58 @@ fn elastic_frictionless_impacts_keep_the_energy_to_second_order_in_dt() {
             "{name}: second order, {coarse} / {fine}"
         );
     }
+}
+
+#[test]
+fn spinning_cube_sliding_across_a_cyclic_seam_moves_as_without_it() {
+    let slide = |cyclic: bool| {
+        let mut w = world(Vec3::new(0.0, 0.0, -G), 2e-5);
+        if cyclic {
+            w.params.boundaries.cyclic = Some(xdem_dynamics::CyclicSector {
+                angle: std::f64::consts::FRAC_PI_2,
+            });
+        }
+        w.walls
+            .push(Wall::plane(Vec3::zeros(), Vec3::z(), 0).unwrap());
+        let phi: Real = 87.0_f64.to_radians();
+        let shape = w.particles.add_shape(&cube()).unwrap();
+        let id = w
+            .particles
+            .add_body(BodySpec {
+                shape,
+                position: Vec3::new(0.3 * phi.cos(), 0.3 * phi.sin(), SIDE / 2.0 - 1e-5),
+                velocity: Vec3::new(-phi.sin(), phi.cos(), 0.0) * 1.0,
+                angular_velocity: Vec3::new(0.0, 0.0, 20.0),
+                density: DENSITY,
+                ..Default::default()
+            })
+            .unwrap();
+        let mut crossed = false;
+        for _ in 0..4_000 {
+            w.step().unwrap();
+            let k = w.particles.index_of(id).unwrap();
+            crossed |= w.particles.position[k].x > 0.0;
+        }
+        let k = w.particles.index_of(id).unwrap();
+        (
+            w.particles.velocity[k].norm(),
+            w.particles.angular_velocity[k],
+            w.particles.position[k].xy().norm(),
+            crossed,
+        )
+    };
+    let (v_plain, w_plain, r_plain, _) = slide(false);
+    let (v_cyclic, w_cyclic, r_cyclic, crossed) = slide(true);
+    println!(
+        "cyclic seam: speed {v_cyclic:.9} vs {v_plain:.9} m/s, spin {:.9} vs {:.9} rad/s",
+        w_cyclic.z, w_plain.z
+    );
+    assert!(crossed, "the cube crosses the seam");
+    assert!(
+        v_plain > 0.05 && w_plain.z.abs() > 0.5,
+        "still sliding and spinning"
+    );
+    assert!((v_cyclic - v_plain).abs() < 1e-8 * v_plain);
+    assert!((w_cyclic.z - w_plain.z).abs() < 1e-8 * w_plain.z.abs());
+    assert!((r_cyclic - r_plain).abs() < 1e-9);
 }
