@@ -1,9 +1,16 @@
 //! # xdem-dynamics
 //!
 //! The Discrete Element Method of xdem (the paper's XDEM-Dynamics module, Eqs 13–15): spheres
-//! with six degrees of freedom, pluggable contact laws, walls, periodic and rotational cyclic
-//! boundaries, Verlet neighbour lists, random insertion and packing, energy bookkeeping, all
-//! deterministic and parallel (one and two threads give the same bits).
+//! and non-spherical rigid bodies (ellipsoids, convex polyhedra, multi-sphere clumps) with six
+//! degrees of freedom, pluggable contact laws, walls and STL meshes, periodic and rotational
+//! cyclic boundaries, Verlet neighbour lists, random insertion and packing, energy
+//! bookkeeping, all deterministic and parallel (one and two threads give the same bits).
+//!
+//! Spheres and bodies share one [`ParticleSet`] and one broad phase (a body is listed by its
+//! bounding sphere). At each rebuild the pairs and wall neighbours with a body are set aside:
+//! sphere pairs keep the batched sphere pass, the others go through the [`narrow_phase`]
+//! (parry3d) with one contact per touching point, and bodies rotate with their full inertia
+//! tensor ([`rigid_body`]); a run without bodies pays one flag test per particle for this.
 //!
 //! ## Layout
 //! | module | what |
@@ -43,6 +50,29 @@
 //! }).unwrap();
 //! world.run(1000).unwrap();
 //! assert!(world.particles.position[0].z < 0.05);
+//! ```
+//!
+//! ## A non-spherical body
+//! ```
+//! use xdem_dynamics::{BodySpec, DemParams, DemWorld, HertzMindlin, MaterialTable, Shape, Wall};
+//! use xdem_core::{SolidMaterial, UnitQuat, Vec3};
+//!
+//! let mut material = SolidMaterial::coke_table1();
+//! material.youngs_modulus = 5e7;
+//! let materials = MaterialTable::single(material).unwrap();
+//! let mut world = DemWorld::new(HertzMindlin::default(), materials, DemParams::default()).unwrap();
+//! world.walls.push(Wall::plane(Vec3::zeros(), Vec3::z(), 0).unwrap());
+//! // A shape is registered once and shared by every body made of it.
+//! let ellipsoid = world.particles.add_shape(&Shape::ellipsoid(0.015, 0.01, 0.006).unwrap()).unwrap();
+//! world.particles.add_body(BodySpec {
+//!     shape: ellipsoid,
+//!     position: Vec3::new(0.0, 0.0, 0.03),
+//!     orientation: UnitQuat::from_euler_angles(0.5, 0.4, 0.2),
+//!     density: 1050.0,
+//!     ..Default::default()
+//! }).unwrap();
+//! world.run(2000).unwrap();
+//! assert!(world.particles.position[0].z < 0.03);
 //! ```
 #![warn(missing_docs)]
 

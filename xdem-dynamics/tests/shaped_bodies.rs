@@ -138,6 +138,14 @@ fn cube_dropped_on_a_plane_comes_to_rest_flat() {
             w.particles.velocity[0], w.particles.angular_velocity[0]
         );
         assert!(angle < 1e-3, "face flat on the plane: tilt {angle} rad");
+        // Resting on a face: four corner contacts with the plane, listed for output.
+        let touching = w.wall_contacts();
+        assert_eq!(touching.len(), 4, "{touching:?}");
+        assert!(
+            touching
+                .iter()
+                .all(|c| (c.normal + Vec3::z()).norm() < 1e-9)
+        );
         assert!(
             z < SIDE / 2.0 && z > SIDE / 2.0 - 2e-4,
             "resting on a face: z = {z}"
@@ -565,6 +573,10 @@ fn cube_stacked_on_a_cube_rests_flat_on_it() {
             .norm()
     );
     assert!(tilt_top < 1e-3, "the top cube lies flat on the bottom one");
+    // Face on face: the corners of the overlap of two squares turned by 0.35 rad (an octagon).
+    let between = w.particle_contacts();
+    println!("stack: {} contact points between the cubes", between.len());
+    assert!(between.len() >= 4, "{between:?}");
     assert!((zt - zb - SIDE).abs() < 2e-4, "face on face: {}", zt - zb);
     assert!(speed(&w, b) + speed(&w, t) < 1e-4, "at rest");
     assert!(

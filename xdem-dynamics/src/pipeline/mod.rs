@@ -370,7 +370,8 @@ impl DemPipeline {
     }
 
     /// The particle–particle contacts with positive overlap at the current positions (for
-    /// contact heat conduction and output). Valid after a step.
+    /// contact heat conduction and output): sphere pairs first, then one entry per touching
+    /// point of the pairs with a non-spherical body. Valid after a step.
     pub fn particle_contacts<H>(
         &self,
         particles: &ParticleSet,
@@ -379,7 +380,29 @@ impl DemPipeline {
         let Some(images) = self.images.as_ref() else {
             return Vec::new();
         };
-        contacts
+        let (mut scratch, mut found) = (Vec::new(), Vec::new());
+        let shaped: Vec<ParticleContact> = contacts
+            .shaped_pairs
+            .iter()
+            .flat_map(|e| {
+                found.clear();
+                shaped::shaped_pair_contacts(particles, images, e, &mut scratch, &mut found);
+                found
+                    .iter()
+                    .map(|c| ParticleContact {
+                        i: e.i as usize,
+                        j: e.j as usize,
+                        id_i: particles.id[e.i as usize],
+                        id_j: particles.id[e.j as usize],
+                        normal: c.geometry.normal,
+                        overlap: c.geometry.overlap,
+                        contact_radius: c.geometry.contact_radius,
+                        image: e.image,
+                    })
+                    .collect::<Vec<_>>()
+            })
+            .collect();
+        let mut out: Vec<ParticleContact> = contacts
             .pairs
             .iter()
             .filter_map(|e| {
@@ -402,10 +425,13 @@ impl DemPipeline {
                     }
                 })
             })
-            .collect()
+            .collect();
+        out.extend(shaped);
+        out
     }
 
-    /// The particle–wall contacts with positive overlap at the current positions.
+    /// The particle–wall contacts with positive overlap at the current positions (one per
+    /// touching point for a non-spherical body).
     pub fn wall_contacts<H>(
         &self,
         particles: &ParticleSet,
@@ -448,6 +474,33 @@ impl DemPipeline {
                     }
                 },
             );
+        }
+        // Non-spherical bodies: one entry per touching point.
+        let (mut scratch, mut found) = (Vec::new(), Vec::new());
+        for (k, range) in shaped::wall_runs(&contacts.shaped_wall_pairs) {
+            if contacts.shaped_wall_pairs[range.clone()]
+                .iter()
+                .any(|e| e.wall as usize >= walls.len())
+            {
+                continue;
+            }
+            found.clear();
+            shaped::shaped_wall_contacts(
+                particles,
+                walls,
+                k,
+                &contacts.shaped_wall_pairs[range],
+                &mut scratch,
+                &mut found,
+            );
+            out.extend(found.iter().map(|c| WallContact {
+                particle: k,
+                id: particles.id[k],
+                wall: c.key.second as usize,
+                normal: c.geometry.normal,
+                overlap: c.geometry.overlap,
+                contact_radius: c.geometry.contact_radius,
+            }));
         }
         out
     }

@@ -256,7 +256,7 @@ fn evaluate<M: ContactModel>(
 }
 
 /// The runs of `entries` that belong to one particle each: (particle, range).
-fn wall_runs(entries: &[WallEntry]) -> Vec<(usize, std::ops::Range<usize>)> {
+pub(super) fn wall_runs(entries: &[WallEntry]) -> Vec<(usize, std::ops::Range<usize>)> {
     let mut runs = Vec::new();
     let mut start = 0;
     while start < entries.len() {
