@@ -246,20 +246,58 @@ impl BodyShape {
         }
     }
 
-    /// Whether a point of the principal frame lies inside the body (for overlap checks).
-    pub fn contains_local_point(&self, point: &Vec3) -> bool {
-        use parry3d_f64::query::PointQuery;
-        self.parts.iter().any(|part| {
-            let local = point - part.offset;
-            match &part.geometry {
-                PartGeometry::Ball(ball) => local.norm() < ball.radius,
-                PartGeometry::Ellipsoid(e) => local.component_div(&e.semi_axes).norm() < 1.0,
-                PartGeometry::Polyhedron(hull) => hull.contains_local_point(&Point3::from(local)),
-            }
-        })
-    }
-
     pub(crate) fn parts(&self) -> &[ConvexPart] {
         &self.parts
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn principal_frame_of_a_turned_cuboid_and_a_clump() {
+        let size = Vec3::new(0.01, 0.02, 0.035);
+        let turn = UnitQuat::from_euler_angles(0.3, -1.1, 2.0);
+        let offset = Vec3::new(0.1, -0.2, 0.3);
+        let mut points = Vec::new();
+        for k in [-0.5, 0.5] {
+            for j in [-0.5, 0.5] {
+                for i in [-0.5, 0.5] {
+                    points.push(offset + turn * Vec3::new(i, j, k).component_mul(&size));
+                }
+            }
+        }
+        let body = BodyShape::new(&Shape::convex_hull(&points).unwrap()).unwrap();
+        let p = body.principal_mass_properties(1000.0);
+        let m = 1000.0 * size.x * size.y * size.z;
+        let (a, b, c) = (size.x, size.y, size.z);
+        let mut expected = [
+            m * (b * b + c * c) / 12.0,
+            m * (a * a + c * c) / 12.0,
+            m * (a * a + b * b) / 12.0,
+        ];
+        expected.sort_by(Real::total_cmp);
+        assert!((p.mass - m).abs() < 1e-12 * m);
+        for k in 0..3 {
+            assert!((p.inertia[(k, k)] - expected[k]).abs() < 1e-9 * expected[k]);
+        }
+        assert!((body.record().centre_of_mass - offset).norm() < 1e-12);
+        // The hull sits about the centre of mass: its farthest corner is half the diagonal.
+        assert!((body.bounding_radius() - 0.5 * size.norm()).abs() < 1e-12);
+        assert!((body.equivalent_radius() - (3.0 * a * b * c / (4.0 * PI)).cbrt()).abs() < 1e-12);
+
+        let clump = BodyShape::new(
+            &Shape::clump(&[
+                (Vec3::new(0.0, 0.0, 0.0), 0.01),
+                (Vec3::new(0.015, 0.0, 0.0), 0.01),
+            ])
+            .unwrap(),
+        )
+        .unwrap();
+        assert_eq!(clump.parts().len(), 2);
+        // Symmetric: the centre of mass is midway, each ball 7.5 mm from it.
+        assert!((clump.record().centre_of_mass.x - 0.0075).abs() < 1e-12);
+        assert!((clump.bounding_radius() - 0.0175).abs() < 1e-12);
     }
 }
