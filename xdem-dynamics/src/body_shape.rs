@@ -279,8 +279,8 @@ mod tests {
         ];
         expected.sort_by(Real::total_cmp);
         assert!((p.mass - m).abs() < 1e-12 * m);
-        for k in 0..3 {
-            assert!((p.inertia[(k, k)] - expected[k]).abs() < 1e-9 * expected[k]);
+        for (k, moment) in expected.iter().enumerate() {
+            assert!((p.inertia[(k, k)] - moment).abs() < 1e-9 * moment);
         }
         assert!((body.record().centre_of_mass - offset).norm() < 1e-12);
         // The hull sits about the centre of mass: its farthest corner is half the diagonal.
