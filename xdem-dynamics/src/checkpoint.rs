@@ -115,6 +115,16 @@ where
             .map_err(|e| inconsistent(e.to_string()))?;
         params.validate().map_err(|e| inconsistent(e.to_string()))?;
         let n = particles.len();
+        if let Some(k) = (0..n).find(|&k| {
+            particles.flags[k].is_shaped() && particles.shape[k] as usize >= particles.shapes.len()
+        }) {
+            return Err(inconsistent(format!(
+                "body {} names shape {} but the set has {} shapes",
+                particles.id[k],
+                particles.shape[k],
+                particles.shapes.len()
+            )));
+        }
         if contacts.history.len() != contacts.pairs.len()
             || contacts.wall_history.len() != contacts.wall_pairs.len()
         {
@@ -125,6 +135,7 @@ where
         if let Some(bad) = contacts
             .pairs
             .iter()
+            .chain(&contacts.shaped_pairs)
             .find(|p| p.i as usize >= n || p.j as usize >= n)
         {
             return Err(inconsistent(format!(
@@ -135,6 +146,7 @@ where
         if let Some(bad) = contacts
             .wall_pairs
             .iter()
+            .chain(&contacts.shaped_wall_pairs)
             .find(|w| w.particle as usize >= n || w.wall as usize >= walls.len())
         {
             return Err(inconsistent(format!(

@@ -542,6 +542,14 @@ fn bad_bodies_are_typed_errors() {
         })
         .unwrap_err();
     assert!(matches!(err, DemError::Overlap { other: 0, .. }), "{err}");
+    // A checkpoint whose body names a shape it does not carry is refused, naming the body.
+    w.particles.shape[0] = 7;
+    let mut checkpoint = Checkpoint::new();
+    w.save_checkpoint(&mut checkpoint).unwrap();
+    let Err(err) = DemWorld::<HertzMindlin>::from_checkpoint(&checkpoint) else {
+        panic!("a body naming a missing shape was restored");
+    };
+    assert!(err.to_string().contains("body 0 names shape 7"), "{err}");
 }
 
 #[test]
