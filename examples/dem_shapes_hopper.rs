@@ -14,9 +14,11 @@
 //! 192 bodies), `--threads N`, `--output DIR` (particle VTK series `DIR/particles.pvd`
 //! every `--output-interval` seconds, default 0.05 s, with each body's shape index (−1 for a
 //! sphere), its first and third principal axes and whether it is still in the hopper, for
-//! glyphs in ParaView). The last line is
+//! glyphs in ParaView), `--checkpoint-interval SECONDS` (`DIR/checkpoint.xdem`, default folder
+//! `output/dem_shapes_hopper/`) and `--restart FILE` (continues bit for bit). The last line is
 //! `discharged_kg=VALUE`.
 
+use xdem::core::checkpoint::Checkpoint;
 use xdem::core::{Real, SolidMaterial, Vec3};
 use xdem::dynamics::{
     BodyInsertionSpec, DemParams, DemWorld, HertzMindlin, InsertionRegion, InsertionSpec,
@@ -135,7 +137,17 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             shape as usize
         }] += 1;
     }
-    let total_mass = world.particles.total_mass();
+    if let Some(path) = &options.restart {
+        world = DemWorld::from_checkpoint(&Checkpoint::read(path)?)?;
+        println!(
+            "restarting from {} at t = {} s",
+            path.display(),
+            world.clock.time()
+        );
+    }
+    // Bodies that left are inactive: what was discharged before a restart is their mass.
+    let total_mass: Real = world.particles.mass.iter().sum();
+    let mut discharged = total_mass - world.particles.total_mass();
     println!(
         "bodies={} (cubes {}, clumps {}, ellipsoids {}, spheres {}), mass {total_mass:.4} kg, \
          hopper {} triangles from {}, threads={}",
@@ -149,23 +161,40 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         options.threads
     );
 
-    let mut series = match &options.output {
-        Some(dir) => Some(ParticleSeries::new(dir, "particles")?),
-        None => None,
+    let mut series = match (&options.output, &options.restart) {
+        (Some(dir), None) => Some(ParticleSeries::new(dir, "particles")?),
+        (Some(dir), Some(_)) => Some(ParticleSeries::resume(
+            dir,
+            "particles",
+            world.clock.time(),
+        )?),
+        (None, _) => None,
     };
+    let checkpoint_path = options
+        .output
+        .clone()
+        .unwrap_or_else(|| "output/dem_shapes_hopper".into())
+        .join("checkpoint.xdem");
+    let steps_per_checkpoint = options
+        .checkpoint_interval
+        .map(|t| ((t / DT).round() as u64).max(1));
     let steps_total = (options.end_time / DT).round() as u64;
     let steps_per_output = ((options.output_interval / DT).round() as u64).max(1);
     let steps_per_check = ((0.01 / DT).round() as u64).max(1);
     let gate_step = (GATE_OPENS / DT).round() as u64;
-    let mut progress = Progress::new(CASE.name, 0.0, options.end_time);
-    let mut discharged = 0.0;
-    let mut done = 0;
+    let mut progress = Progress::new(CASE.name, world.clock.time(), options.end_time);
+    let mut done = world.clock.step;
     pool.install(|| -> Result<(), Box<dyn std::error::Error + Send + Sync>> {
-        if let Some(series) = series.as_mut() {
+        if let Some(series) = series.as_mut()
+            && options.restart.is_none()
+        {
             write_frame(series, &world.particles, 0.0)?;
         }
         while done < steps_total {
             let mut next = (done / steps_per_check + 1) * steps_per_check;
+            if let Some(every) = steps_per_checkpoint {
+                next = next.min((done / every + 1) * every);
+            }
             if done < gate_step {
                 next = next.min(gate_step);
             }
@@ -195,6 +224,15 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 && let Some(series) = series.as_mut()
             {
                 write_frame(series, &world.particles, world.clock.time())?;
+            }
+            if steps_per_checkpoint.is_some_and(|every| done % every == 0) {
+                let mut checkpoint = Checkpoint::new();
+                checkpoint.set_metadata("program", CASE.name);
+                world.save_checkpoint(&mut checkpoint)?;
+                if let Some(dir) = checkpoint_path.parent() {
+                    std::fs::create_dir_all(dir)?;
+                }
+                checkpoint.write_atomic(&checkpoint_path)?;
             }
             if done % (10 * steps_per_check) == 0 {
                 progress.println(format!(
