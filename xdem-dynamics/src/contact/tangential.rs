@@ -67,23 +67,28 @@ impl TangentialSpring {
                 }
             }
         }
-        let energy_before = 0.5 * stiffness * xi.norm_squared();
+        // The projection keeps |ξ| (to the series' 1e-16), so the energy before is ½k|ξ_old|².
+        let energy_before = 0.5 * stiffness * old_norm2;
         xi += tangential_velocity * dt;
-        let elastic2 = stiffness * stiffness * xi.norm_squared();
-        let force = if elastic2 > force_limit * force_limit {
-            xi *= force_limit / elastic2.sqrt();
-            -(xi * stiffness)
+        let xi2 = xi.norm_squared();
+        let elastic2 = stiffness * stiffness * xi2;
+        let (force, kept2) = if elastic2 > force_limit * force_limit {
+            // Sliding: ξ shortened to μ|F_n|/k_t, |ξ|² by the same factor squared.
+            let scale = force_limit / elastic2.sqrt();
+            xi *= scale;
+            (-(xi * stiffness), xi2 * scale * scale)
         } else {
             let f = -(xi * stiffness) - tangential_velocity * damping;
             let f2 = f.norm_squared();
-            if f2 > force_limit * force_limit {
+            let f = if f2 > force_limit * force_limit {
                 f * (force_limit / f2.sqrt())
             } else {
                 f
-            }
+            };
+            (f, xi2)
         };
         self.displacement = xi;
-        let energy_after = 0.5 * stiffness * xi.norm_squared();
+        let energy_after = 0.5 * stiffness * kept2;
         let dissipation = -force.dot(tangential_velocity) * dt - (energy_after - energy_before);
         (force, dissipation)
     }
