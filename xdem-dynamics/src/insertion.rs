@@ -187,6 +187,62 @@ impl Default for InsertionSpec {
     }
 }
 
+/// The spheres placed so far (the active particles already in the set, then the new ones),
+/// bucketed by cells of twice the largest radius, for the free-space test of random sequential
+/// addition.
+struct PlacedSpheres {
+    cell: Real,
+    buckets: HashMap<[i64; 3], Vec<(Vec3, Real)>>,
+}
+
+impl PlacedSpheres {
+    /// The active particles of `particles`, in cells fitting them and new spheres up to
+    /// `largest_new_radius` (m).
+    fn new(particles: &ParticleSet, largest_new_radius: Real) -> Self {
+        let largest = particles
+            .radius
+            .iter()
+            .fold(largest_new_radius, |r, &s| r.max(s));
+        let mut placed = Self {
+            cell: 2.0 * largest,
+            buckets: HashMap::new(),
+        };
+        for k in 0..particles.len() {
+            if particles.flags[k].is_active() {
+                placed.insert(particles.position[k], particles.radius[k]);
+            }
+        }
+        placed
+    }
+
+    fn key(&self, x: &Vec3) -> [i64; 3] {
+        [0, 1, 2].map(|a| (x[a] / self.cell).floor() as i64)
+    }
+
+    /// Whether a sphere of radius `r` at `x` stays clear of everything placed.
+    fn is_free(&self, x: &Vec3, r: Real) -> bool {
+        let c = self.key(x);
+        (-1..=1).all(|dx| {
+            (-1..=1).all(|dy| {
+                (-1..=1).all(|dz| {
+                    self.buckets
+                        .get(&[c[0] + dx, c[1] + dy, c[2] + dz])
+                        .is_none_or(|bucket| {
+                            bucket
+                                .iter()
+                                .all(|(y, ry)| (x - y).norm_squared() >= (r + ry) * (r + ry))
+                        })
+                })
+            })
+        })
+    }
+
+    fn insert(&mut self, x: Vec3, r: Real) {
+        let key = self.key(&x);
+        self.buckets.entry(key).or_default().push((x, r));
+    }
+}
+
 /// Inserts spheres at random, non-overlapping positions (also not overlapping the particles
 /// already in `particles`), drawing from `rng`. Returns the number inserted.
 ///
@@ -218,20 +274,7 @@ pub fn insert_random(
             (usize::MAX, f * region.volume())
         }
     };
-    let mut r_max = spec.radius_max;
-    for k in 0..particles.len() {
-        r_max = r_max.max(particles.radius[k]);
-    }
-    let cell = 2.0 * r_max;
-    let key = |x: &Vec3| [0, 1, 2].map(|a| (x[a] / cell).floor() as i64);
-    let mut grid: HashMap<[i64; 3], Vec<(Vec3, Real)>> = HashMap::new();
-    for k in 0..particles.len() {
-        if particles.flags[k].is_active() {
-            grid.entry(key(&particles.position[k]))
-                .or_default()
-                .push((particles.position[k], particles.radius[k]));
-        }
-    }
+    let mut grid = PlacedSpheres::new(particles, spec.radius_max);
     let mut placed: Vec<SphereSpec> = Vec::new();
     let mut volume = 0.0;
     let mut attempts = 0;
@@ -254,26 +297,10 @@ pub fn insert_random(
         let Some(x) = region.sample(rng, r) else {
             continue;
         };
-        let c = key(&x);
-        let mut free = true;
-        'search: for dx in -1..=1 {
-            for dy in -1..=1 {
-                for dz in -1..=1 {
-                    if let Some(bucket) = grid.get(&[c[0] + dx, c[1] + dy, c[2] + dz]) {
-                        for (y, ry) in bucket {
-                            if (x - y).norm_squared() < (r + ry) * (r + ry) {
-                                free = false;
-                                break 'search;
-                            }
-                        }
-                    }
-                }
-            }
-        }
-        if !free {
+        if !grid.is_free(&x, r) {
             continue;
         }
-        grid.entry(c).or_default().push((x, r));
+        grid.insert(x, r);
         volume += sphere_volume(r);
         placed.push(SphereSpec {
             position: x,
@@ -362,24 +389,12 @@ pub fn insert_random_bodies(
         }
     };
     let bounding = |shape: u32| particles.shapes[shape as usize].bounding_radius();
-    let mut r_max = spec
+    let largest = spec
         .templates
         .iter()
         .map(|&(shape, _)| bounding(shape))
         .fold(0.0, Real::max);
-    for k in 0..particles.len() {
-        r_max = r_max.max(particles.radius[k]);
-    }
-    let cell = 2.0 * r_max;
-    let key = |x: &Vec3| [0, 1, 2].map(|a| (x[a] / cell).floor() as i64);
-    let mut grid: HashMap<[i64; 3], Vec<(Vec3, Real)>> = HashMap::new();
-    for k in 0..particles.len() {
-        if particles.flags[k].is_active() {
-            grid.entry(key(&particles.position[k]))
-                .or_default()
-                .push((particles.position[k], particles.radius[k]));
-        }
-    }
+    let mut grid = PlacedSpheres::new(particles, largest);
     let mut placed: Vec<crate::particles::BodySpec> = Vec::new();
     let (mut volume, mut attempts) = (0.0, 0);
     while placed.len() < count_goal && volume < volume_goal {
@@ -408,23 +423,10 @@ pub fn insert_random_bodies(
         let Some(x) = region.sample(rng, r) else {
             continue;
         };
-        let c = key(&x);
-        let free = (-1..=1).all(|dx| {
-            (-1..=1).all(|dy| {
-                (-1..=1).all(|dz| {
-                    grid.get(&[c[0] + dx, c[1] + dy, c[2] + dz])
-                        .is_none_or(|bucket| {
-                            bucket
-                                .iter()
-                                .all(|(y, ry)| (x - y).norm_squared() >= (r + ry) * (r + ry))
-                        })
-                })
-            })
-        });
-        if !free {
+        if !grid.is_free(&x, r) {
             continue;
         }
-        grid.entry(c).or_default().push((x, r));
+        grid.insert(x, r);
         volume += particles.shapes[shape as usize].volume();
         placed.push(crate::particles::BodySpec {
             shape,

@@ -360,14 +360,19 @@ impl ParticleSet {
             position: *x,
             orientation: UnitQuat::identity(),
         };
-        let body = crate::narrow_phase::BodyPose {
+        self.overlap_with(k, &sphere)
+    }
+
+    /// Largest overlap of the body at `pose` with particle `k` through the narrow phase, m.
+    fn overlap_with(&self, k: usize, pose: &crate::narrow_phase::BodyPose<'_>) -> Real {
+        let particle = crate::narrow_phase::BodyPose {
             shape: self.shape_of(k),
             radius: self.radius[k],
             position: self.position[k],
             orientation: self.orientation[k],
         };
         let mut touching = Vec::new();
-        crate::narrow_phase::body_contacts(&sphere, &body, &mut touching);
+        crate::narrow_phase::body_contacts(pose, &particle, &mut touching);
         touching.iter().map(|c| c.depth).fold(0.0, Real::max)
     }
 
@@ -571,22 +576,13 @@ impl ParticleSet {
             position: spec.position,
             orientation,
         };
-        let mut touching = Vec::new();
         for k in 0..self.len() {
             if !self.flags[k].is_active()
                 || (self.position[k] - spec.position).norm() >= self.radius[k] + pose.radius
             {
                 continue;
             }
-            let other = crate::narrow_phase::BodyPose {
-                shape: self.shape_of(k),
-                radius: self.radius[k],
-                position: self.position[k],
-                orientation: self.orientation[k],
-            };
-            touching.clear();
-            crate::narrow_phase::body_contacts(&pose, &other, &mut touching);
-            let overlap = touching.iter().map(|c| c.depth).fold(0.0, Real::max);
+            let overlap = self.overlap_with(k, &pose);
             if overlap > self.overlap_tolerance {
                 return Err(DemError::Overlap {
                     id,
