@@ -894,15 +894,12 @@ where
 /// Every DEM particle has a conversion state and the counts agree.
 /// The coupling is for spheres: a non-spherical body is an error naming it.
 fn check_spherical(particles: &xdem_dynamics::ParticleSet) -> Result<(), CouplingError> {
-    if !particles.has_shaped() {
-        return Ok(());
+    match (0..particles.len()).find(|&k| particles.flags[k].is_shaped()) {
+        Some(k) => Err(CouplingError::NonSphericalParticle {
+            particle: particles.id[k],
+        }),
+        None => Ok(()),
     }
-    let k = (0..particles.len())
-        .find(|&k| particles.flags[k].is_shaped())
-        .expect("has_shaped found one");
-    Err(CouplingError::NonSphericalParticle {
-        particle: particles.id[k],
-    })
 }
 
 fn check_particle_sets(

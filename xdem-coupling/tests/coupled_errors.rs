@@ -38,6 +38,31 @@ fn parts(
     (dem, model, states, gas)
 }
 
+/// The coupled world of these tests.
+type World = CoupledWorld<HertzMindlin, DiFelice, RanzMarshall, NoReactions, PrescribedGas>;
+
+/// Couples `parts` (as made by [`parts`], perhaps changed) with Di Felice drag and
+/// Ranz–Marshall heat transfer.
+fn couple(
+    (dem, model, states, gas): (
+        DemWorld<HertzMindlin>,
+        ConversionModel<NoReactions>,
+        ParticleStates,
+        PrescribedGas,
+    ),
+    params: CouplingParams,
+) -> Result<World, CouplingError> {
+    CoupledWorld::new(
+        dem,
+        model,
+        states,
+        gas,
+        DiFelice::default(),
+        RanzMarshall::default(),
+        params,
+    )
+}
+
 fn off() -> CouplingParams {
     CouplingParams {
         conversion: false,
@@ -49,17 +74,7 @@ fn off() -> CouplingParams {
 fn particle_outside_the_mesh_at_start() {
     let (dem, model, states, gas) = parts(Vec3::new(0.5, 0.5, 1.5));
     let id = dem.particles.id[0];
-    let err = CoupledWorld::new(
-        dem,
-        model,
-        states,
-        gas,
-        DiFelice::default(),
-        RanzMarshall::default(),
-        off(),
-    )
-    .err()
-    .unwrap();
+    let err = couple((dem, model, states, gas), off()).err().unwrap();
     assert!(
         matches!(err, CouplingError::ParticleOutsideMesh { particle, .. } if particle == id),
         "{err}"
@@ -70,17 +85,7 @@ fn particle_outside_the_mesh_at_start() {
 fn species_sets_must_agree() {
     let (dem, model, states, gas) = parts(Vec3::new(0.5, 0.5, 0.5));
     let gas = gas.with_species(&["O2", "N2", "H2O"], &[0.2, 0.7, 0.1]);
-    let err = CoupledWorld::new(
-        dem,
-        model,
-        states,
-        gas,
-        DiFelice::default(),
-        RanzMarshall::default(),
-        off(),
-    )
-    .err()
-    .unwrap();
+    let err = couple((dem, model, states, gas), off()).err().unwrap();
     assert!(
         matches!(err, CouplingError::SpeciesMismatch { .. }),
         "{err}"
@@ -91,17 +96,9 @@ fn species_sets_must_agree() {
 #[test]
 fn every_dem_particle_needs_a_conversion_state() {
     let (dem, model, states, gas) = parts(Vec3::new(0.5, 0.5, 0.5));
-    let err = CoupledWorld::new(
-        dem,
-        model,
-        states,
-        gas,
-        DiFelice::default(),
-        RanzMarshall::default(),
-        CouplingParams::default(),
-    )
-    .err()
-    .unwrap();
+    let err = couple((dem, model, states, gas), CouplingParams::default())
+        .err()
+        .unwrap();
     assert!(
         matches!(err, CouplingError::ParticleMismatch { .. }),
         "{err}"
@@ -115,16 +112,7 @@ fn coupling_step_must_be_a_whole_number_of_dem_steps() {
         fluid_dt: 2.5e-5, // DEM dt is 1e-5
         ..off()
     };
-    let mut world = CoupledWorld::new(
-        dem,
-        model,
-        states,
-        gas,
-        DiFelice::default(),
-        RanzMarshall::default(),
-        params,
-    )
-    .unwrap();
+    let mut world = couple((dem, model, states, gas), params).unwrap();
     let err = world.step().unwrap_err();
     assert!(matches!(err, CouplingError::Core(_)), "{err}");
     assert!(err.to_string().contains("fluid_dt"), "{err}");
@@ -153,16 +141,7 @@ fn removing_a_conversion_state_mid_run_is_an_error_not_a_panic() {
         dynamics: false,
         ..CouplingParams::default()
     };
-    let mut world = CoupledWorld::new(
-        dem,
-        model,
-        states,
-        gas,
-        DiFelice::default(),
-        RanzMarshall::default(),
-        params,
-    )
-    .unwrap();
+    let mut world = couple((dem, model, states, gas), params).unwrap();
     world.step().unwrap();
     world.conversion_states.swap_remove(0);
     let err = world.step().unwrap_err();
@@ -188,17 +167,9 @@ fn a_non_spherical_body_is_refused_naming_it() {
             ..Default::default()
         })
         .unwrap();
-    let err = CoupledWorld::new(
-        dem,
-        model,
-        states,
-        gas,
-        DiFelice::default(),
-        RanzMarshall::default(),
-        off(),
-    )
-    .err()
-    .expect("refused");
+    let err = couple((dem, model, states, gas), off())
+        .err()
+        .expect("refused");
     assert!(
         matches!(err, CouplingError::NonSphericalParticle { particle } if particle == id),
         "{err}"

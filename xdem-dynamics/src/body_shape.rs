@@ -83,6 +83,25 @@ pub(crate) struct ConvexPart {
     pub geometry: PartGeometry,
     /// Radius used in R* for this part's contacts, m.
     pub contact_radius: Real,
+    /// Radius of the sphere about the part's origin that holds the part, m.
+    pub reach: Real,
+}
+
+impl ConvexPart {
+    /// A ball of radius `r` at `offset`.
+    pub fn ball(offset: Vec3, r: Real) -> Self {
+        Self {
+            offset,
+            geometry: PartGeometry::Ball(Ball::new(r)),
+            contact_radius: r,
+            reach: r,
+        }
+    }
+}
+
+/// Radius of the sphere of volume `volume` (m³), m.
+fn equivalent_radius(volume: Real) -> Real {
+    (3.0 * volume / (4.0 * PI)).cbrt()
 }
 
 /// A body's geometry in its principal frame (see the module documentation).
@@ -159,54 +178,36 @@ impl BodyShape {
     }
 
     fn from_record(record: BodyShapeRecord) -> Result<Self, DemError> {
-        let equivalent_radius = (3.0 * record.volume / (4.0 * PI)).cbrt();
-        let (parts, bounding_radius) = match &record.geometry {
-            PrincipalGeometry::Sphere(r) => (
-                vec![ConvexPart {
-                    offset: Vec3::zeros(),
-                    geometry: PartGeometry::Ball(Ball::new(*r)),
-                    contact_radius: *r,
-                }],
-                *r,
-            ),
-            PrincipalGeometry::Ellipsoid(s) => (
-                vec![ConvexPart {
-                    offset: Vec3::zeros(),
-                    geometry: PartGeometry::Ellipsoid(EllipsoidSupport { semi_axes: *s }),
-                    contact_radius: equivalent_radius,
-                }],
-                s.max(),
-            ),
+        let equivalent = equivalent_radius(record.volume);
+        let parts = match &record.geometry {
+            PrincipalGeometry::Sphere(r) => vec![ConvexPart::ball(Vec3::zeros(), *r)],
+            PrincipalGeometry::Ellipsoid(s) => vec![ConvexPart {
+                offset: Vec3::zeros(),
+                geometry: PartGeometry::Ellipsoid(EllipsoidSupport { semi_axes: *s }),
+                contact_radius: equivalent,
+                reach: s.max(),
+            }],
             PrincipalGeometry::Polyhedron(points) => {
                 let points: Vec<Point3> = points.iter().map(|p| Point3::from(*p)).collect();
                 let hull = ConvexPolyhedron::from_convex_hull(&points).ok_or_else(|| {
                     DemError::InvalidShape("principal-frame hull could not be built".into())
                 })?;
-                let bounding = points.iter().map(|p| p.coords.norm()).fold(0.0, Real::max);
-                (
-                    vec![ConvexPart {
-                        offset: Vec3::zeros(),
-                        geometry: PartGeometry::Polyhedron(hull),
-                        contact_radius: equivalent_radius,
-                    }],
-                    bounding,
-                )
+                vec![ConvexPart {
+                    offset: Vec3::zeros(),
+                    geometry: PartGeometry::Polyhedron(hull),
+                    contact_radius: equivalent,
+                    reach: points.iter().map(|p| p.coords.norm()).fold(0.0, Real::max),
+                }]
             }
-            PrincipalGeometry::Clump(spheres) => (
-                spheres
-                    .iter()
-                    .map(|(c, r)| ConvexPart {
-                        offset: *c,
-                        geometry: PartGeometry::Ball(Ball::new(*r)),
-                        contact_radius: *r,
-                    })
-                    .collect(),
-                spheres
-                    .iter()
-                    .map(|(c, r)| c.norm() + r)
-                    .fold(0.0, Real::max),
-            ),
+            PrincipalGeometry::Clump(spheres) => spheres
+                .iter()
+                .map(|(c, r)| ConvexPart::ball(*c, *r))
+                .collect(),
         };
+        let bounding_radius = parts
+            .iter()
+            .map(|part| part.offset.norm() + part.reach)
+            .fold(0.0, Real::max);
         Ok(Self {
             record,
             parts,
@@ -232,7 +233,7 @@ impl BodyShape {
 
     /// Radius of the sphere of equal volume, m.
     pub fn equivalent_radius(&self) -> Real {
-        (3.0 * self.record.volume / (4.0 * PI)).cbrt()
+        equivalent_radius(self.record.volume)
     }
 
     /// Mass properties at `density` in the principal frame (diagonal inertia, centre of mass at

@@ -157,6 +157,23 @@ pub enum InsertionTarget {
     VolumeFraction(Real),
 }
 
+impl InsertionTarget {
+    /// The goals of random insertion into `region`: (count, solid volume in m³), the one not
+    /// asked for unbounded.
+    ///
+    /// # Errors
+    /// [`CoreError`] for a volume fraction outside (0, 1).
+    fn goals(self, region: &InsertionRegion) -> Result<(usize, Real), CoreError> {
+        Ok(match self {
+            InsertionTarget::Count(n) => (n, Real::INFINITY),
+            InsertionTarget::VolumeFraction(f) => {
+                validate::open_interval("volume fraction", f, 0.0, 1.0)?;
+                (usize::MAX, f * region.volume())
+            }
+        })
+    }
+}
+
 /// Properties of the inserted spheres.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct InsertionSpec {
@@ -267,13 +284,7 @@ pub fn insert_random(
         )
         .into());
     }
-    let (count_goal, volume_goal) = match target {
-        InsertionTarget::Count(n) => (n, Real::INFINITY),
-        InsertionTarget::VolumeFraction(f) => {
-            validate::open_interval("volume fraction", f, 0.0, 1.0)?;
-            (usize::MAX, f * region.volume())
-        }
-    };
+    let (count_goal, volume_goal) = target.goals(region)?;
     let mut grid = PlacedSpheres::new(particles, spec.radius_max);
     let mut placed: Vec<SphereSpec> = Vec::new();
     let mut volume = 0.0;
@@ -381,13 +392,7 @@ pub fn insert_random_bodies(
         }
         total_weight += weight;
     }
-    let (count_goal, volume_goal) = match target {
-        InsertionTarget::Count(n) => (n, Real::INFINITY),
-        InsertionTarget::VolumeFraction(f) => {
-            validate::open_interval("volume fraction", f, 0.0, 1.0)?;
-            (usize::MAX, f * region.volume())
-        }
-    };
+    let (count_goal, volume_goal) = target.goals(region)?;
     let bounding = |shape: u32| particles.shapes[shape as usize].bounding_radius();
     let largest = spec
         .templates

@@ -5,10 +5,10 @@
 //! the touching features so that its history (tangential and rolling springs) follows it from
 //! step to step:
 //! - ball–ball and ball–plane: closed form, one point;
-//! - polyhedron–polyhedron and polyhedron–ball: parry3d's contact manifolds (GJK/EPA for the
-//!   normal, feature clipping for the points): a face resting on a face touches at the corners
-//!   of the clipped polygon, each with its own normal force, damping and friction, which is
-//!   what damps rocking and spinning on a face;
+//! - polyhedron–polyhedron: the separating-axis test (faces and edge pairs) for the normal,
+//!   then parry3d's feature clipping for the points: a face resting on a face touches at the
+//!   corners of the clipped polygon, each with its own normal force, damping and friction,
+//!   which is what damps rocking and spinning on a face; polyhedron–ball: parry3d's manifold;
 //! - polyhedron–plane: one point per penetrating vertex (the exact contact set); polyhedron–
 //!   triangle: the same for vertices whose foot lies in the triangle, else parry3d's GJK/EPA
 //!   point;
@@ -26,7 +26,7 @@ use parry3d_f64::query::ContactManifold;
 use parry3d_f64::query::details::{
     contact_manifold_convex_ball, contact_manifold_pfm_pfm, contact_support_map_support_map,
 };
-use parry3d_f64::shape::{Ball, ConvexPolyhedron, PolygonalFeature, PolygonalFeatureMap, Triangle};
+use parry3d_f64::shape::{ConvexPolyhedron, PolygonalFeature, PolygonalFeatureMap, Triangle};
 use xdem_core::nalgebra::Unit;
 use xdem_core::{Point3, Real, UnitQuat, Vec3};
 
@@ -71,32 +71,18 @@ fn isometry(position: &Vec3, orientation: &UnitQuat) -> Isometry<Real> {
     Isometry::from_parts((*position).into(), *orientation)
 }
 
-/// Calls `f` with each part of `body`: index, geometry, world pose, contact radius.
-fn for_each_part(body: &BodyPose<'_>, mut f: impl FnMut(u32, &PartGeometry, Isometry<Real>, Real)) {
+/// Calls `f` with each part of `body` (a plain sphere is one ball): index, part, world pose.
+fn for_each_part(body: &BodyPose<'_>, mut f: impl FnMut(u32, &ConvexPart, Isometry<Real>)) {
     match body.shape {
         None => f(
             0,
-            &PartGeometry::Ball(Ball::new(body.radius)),
+            &ConvexPart::ball(Vec3::zeros(), body.radius),
             isometry(&body.position, &body.orientation),
-            body.radius,
         ),
         Some(shape) => {
-            for (
-                k,
-                ConvexPart {
-                    offset,
-                    geometry,
-                    contact_radius,
-                },
-            ) in shape.parts().iter().enumerate()
-            {
-                let centre = body.position + body.orientation * offset;
-                f(
-                    k as u32,
-                    geometry,
-                    isometry(&centre, &body.orientation),
-                    *contact_radius,
-                );
+            for (k, part) in shape.parts().iter().enumerate() {
+                let centre = body.position + body.orientation * part.offset;
+                f(k as u32, part, isometry(&centre, &body.orientation));
             }
         }
     }
@@ -107,7 +93,7 @@ fn for_each_part(body: &BodyPose<'_>, mut f: impl FnMut(u32, &PartGeometry, Isom
 type Found = (Vec3, Vec3, Real, u64);
 
 /// The feature key of a point parry3d could not attribute to features (the GJK point).
-const UNKNOWN_FEATURE: u64 = u64::MAX;
+pub(crate) const UNKNOWN_FEATURE: u64 = u64::MAX;
 
 /// Pushes the penetrating points of one manifold (points in the first part's frame, normal
 /// from the first towards the second), each with its feature pair as key; a point closer than
@@ -148,7 +134,7 @@ fn push_manifold(
         } else {
             (p.fid1.0, p.fid2.0)
         };
-        let feature = if p.fid1 == parry3d_f64::shape::PackedFeatureId::UNKNOWN {
+        let feature = if p.fid1 == unknown {
             UNKNOWN_FEATURE
         } else {
             (u64::from(f1) << 32) | u64::from(f2)
@@ -380,21 +366,21 @@ fn least_penetration_axis(
 /// Contacts between two bodies, appended to `out` (the normal from `a` towards `b`).
 pub fn body_contacts(a: &BodyPose<'_>, b: &BodyPose<'_>, out: &mut Vec<PartContact>) {
     let mut found = Vec::new();
-    for_each_part(a, |part_a, geometry_a, iso_a, radius_a| {
-        for_each_part(b, |part_b, geometry_b, iso_b, radius_b| {
+    for_each_part(a, |index_a, part_a, iso_a| {
+        for_each_part(b, |index_b, part_b, iso_b| {
             // Bounding-sphere test of the two parts first: most part pairs of two clumps miss.
-            let reach = part_reach(geometry_a) + part_reach(geometry_b);
+            let reach = part_a.reach + part_b.reach;
             if (iso_b.translation.vector - iso_a.translation.vector).norm_squared() >= reach * reach
             {
                 return;
             }
             found.clear();
             part_pair(
-                geometry_a,
+                &part_a.geometry,
                 &iso_a,
-                geometry_b,
+                &part_b.geometry,
                 &iso_b,
-                radius_a.min(radius_b),
+                part_a.contact_radius.min(part_b.contact_radius),
                 &mut found,
             );
             for &(point, normal, depth, feature) in &found {
@@ -402,27 +388,14 @@ pub fn body_contacts(a: &BodyPose<'_>, b: &BodyPose<'_>, out: &mut Vec<PartConta
                     point,
                     normal,
                     depth,
-                    parts: (u64::from(part_a) << 32) | u64::from(part_b),
+                    parts: (u64::from(index_a) << 32) | u64::from(index_b),
                     feature,
-                    radius_a,
-                    radius_b,
+                    radius_a: part_a.contact_radius,
+                    radius_b: part_b.contact_radius,
                 });
             }
         });
     });
-}
-
-/// Radius of a sphere about the part's origin holding the part, m.
-fn part_reach(geometry: &PartGeometry) -> Real {
-    match geometry {
-        PartGeometry::Ball(b) => b.radius,
-        PartGeometry::Ellipsoid(e) => e.semi_axes.max(),
-        PartGeometry::Polyhedron(p) => p
-            .points()
-            .iter()
-            .map(|q| q.coords.norm())
-            .fold(0.0, Real::max),
-    }
 }
 
 /// Contacts of a body with the plane through `point` whose unit `normal` points towards the
@@ -433,20 +406,20 @@ pub fn plane_contacts(
     normal: &Vec3,
     out: &mut Vec<PartContact>,
 ) {
-    for_each_part(body, |part, geometry, iso, radius| {
+    for_each_part(body, |index, part, iso| {
         let height = |x: &Vec3| (x - point).dot(normal);
         let mut push = |at: Vec3, depth: Real, feature: u64| {
             out.push(PartContact {
                 point: at + normal * (0.5 * depth),
                 normal: -normal,
                 depth,
-                parts: u64::from(part) << 32,
+                parts: u64::from(index) << 32,
                 feature,
-                radius_a: radius,
+                radius_a: part.contact_radius,
                 radius_b: Real::INFINITY,
             })
         };
-        match geometry {
+        match &part.geometry {
             PartGeometry::Ball(ball) => {
                 let centre = iso.translation.vector;
                 let depth = ball.radius - height(&centre);
@@ -483,21 +456,24 @@ pub fn plane_contacts(
 /// with their foot inside the triangle (one contact per vertex, as on a plane, so a face
 /// resting across the triangles of a flat mesh meets each vertex once); if none does, through
 /// parry3d's GJK/EPA point (an edge or corner of the triangle touching it).
-pub fn triangle_contacts(body: &BodyPose<'_>, corners: [Vec3; 3], out: &mut Vec<PartContact>) {
+pub fn triangle_contacts(
+    body: &BodyPose<'_>,
+    corners: [Vec3; 3],
+    face_normal: &Vec3,
+    out: &mut Vec<PartContact>,
+) {
     let triangle = Triangle::new(corners[0].into(), corners[1].into(), corners[2].into());
-    let face_normal = (corners[1] - corners[0])
-        .cross(&(corners[2] - corners[0]))
-        .normalize();
-    for_each_part(body, |part, geometry, iso, radius| {
+    for_each_part(body, |index, part, iso| {
+        // The triangle sits at the world origin: the part's pose is its pose relative to it.
         let pos12 = iso;
         let mut push = |point: Vec3, normal: Vec3, depth: Real, feature: u64| {
             out.push(PartContact {
                 point,
                 normal,
                 depth,
-                parts: u64::from(part) << 32,
+                parts: u64::from(index) << 32,
                 feature,
-                radius_a: radius,
+                radius_a: part.contact_radius,
                 radius_b: Real::INFINITY,
             })
         };
@@ -509,7 +485,7 @@ pub fn triangle_contacts(body: &BodyPose<'_>, corners: [Vec3; 3], out: &mut Vec<
                 push(mid, -c.normal1.into_inner(), -c.dist, UNKNOWN_FEATURE);
             }
         };
-        match geometry {
+        match &part.geometry {
             PartGeometry::Ball(ball) => {
                 let mut manifold = ContactManifold::<(), ()>::new();
                 contact_manifold_convex_ball(
@@ -533,21 +509,20 @@ pub fn triangle_contacts(body: &BodyPose<'_>, corners: [Vec3; 3], out: &mut Vec<
             ),
             PartGeometry::Polyhedron(hull) => {
                 let centre = iso.translation.vector;
-                let side = if (centre - corners[0]).dot(&face_normal) >= 0.0 {
-                    face_normal
+                let side = if (centre - corners[0]).dot(face_normal) >= 0.0 {
+                    *face_normal
                 } else {
                     -face_normal
                 };
-                let reach = part_reach(geometry);
                 let mut any = false;
                 for (k, v) in hull.points().iter().enumerate() {
                     let x = (iso * v).coords;
                     let depth = -(x - corners[0]).dot(&side);
-                    if depth <= 0.0 || depth > reach {
+                    if depth <= 0.0 || depth > part.reach {
                         continue;
                     }
                     let foot = x + side * depth;
-                    if inside_triangle(&foot, &corners, &face_normal) {
+                    if inside_triangle(&foot, &corners, face_normal) {
                         push(foot - side * (0.5 * depth), -side, depth, k as u64);
                         any = true;
                     }
@@ -575,6 +550,7 @@ fn inside_triangle(point: &Vec3, corners: &[Vec3; 3], normal: &Vec3) -> bool {
 mod tests {
     use super::*;
     use crate::body_shape::EllipsoidSupport;
+    use parry3d_f64::shape::Ball;
 
     #[test]
     fn ellipsoid_ball_closed_form_agrees_with_gjk_epa_and_the_sphere_case() {

@@ -376,32 +376,83 @@ fn wall_contact_geometry(
     if overlap <= 0.0 {
         return None;
     }
-    let arm_i = normal * distance;
+    let body = WallBody {
+        x,
+        v,
+        omega,
+        mass: m,
+        inertia,
+    };
+    Some(wall_contact_at(
+        &body,
+        wall,
+        normal * distance,
+        normal,
+        overlap,
+        r,
+        r,
+    ))
+}
+
+/// The motion and mass of a body touching a wall.
+pub(super) struct WallBody<'a> {
+    /// Centre (of mass), m.
+    pub x: &'a Vec3,
+    /// Velocity, m/s.
+    pub v: &'a Vec3,
+    /// Angular velocity, rad/s.
+    pub omega: &'a Vec3,
+    /// Mass, kg.
+    pub mass: Real,
+    /// Moment of inertia, kg m².
+    pub inertia: Real,
+}
+
+/// Geometry of `body` touching `wall` at the point `x + arm` along the unit `normal` (towards
+/// the wall) with `overlap` (m > 0), for the effective radius R* `effective_radius` and the
+/// body radius `radius` the rolling laws see (m). Spheres and non-spherical bodies alike.
+#[inline(always)]
+pub(super) fn wall_contact_at(
+    body: &WallBody<'_>,
+    wall: &Wall,
+    arm: Vec3,
+    normal: Vec3,
+    overlap: Real,
+    effective_radius: Real,
+    radius: Real,
+) -> ContactGeometry {
+    let WallBody {
+        x,
+        v,
+        omega,
+        mass,
+        inertia,
+    } = *body;
     // A rotating wall's surface moves differently at each point, and spins.
     let (wall_velocity, relative_angular_velocity) = match &wall.rotation {
         None => (wall.velocity, *omega),
         Some(rotation) => (
-            wall.velocity_at(&(x + arm_i)),
+            wall.velocity_at(&(x + arm)),
             omega - rotation.angular_velocity,
         ),
     };
-    Some(ContactGeometry {
+    ContactGeometry {
         normal,
         overlap,
-        relative_velocity: v + omega.cross(&arm_i) - wall_velocity,
+        relative_velocity: v + omega.cross(&arm) - wall_velocity,
         relative_angular_velocity,
-        effective_radius: r,
-        effective_mass: m,
-        contact_radius: (r * overlap).sqrt(),
-        arm_i,
+        effective_radius,
+        effective_mass: mass,
+        contact_radius: (effective_radius * overlap).sqrt(),
+        arm_i: arm,
         arm_j: Vec3::zeros(),
-        radius_i: r,
+        radius_i: radius,
         radius_j: Real::INFINITY,
-        mass_i: m,
+        mass_i: mass,
         mass_j: Real::INFINITY,
         inertia_i: inertia,
         inertia_j: Real::INFINITY,
-    })
+    }
 }
 
 /// The state of one particle that its wall contacts read.

@@ -380,28 +380,6 @@ impl DemPipeline {
         let Some(images) = self.images.as_ref() else {
             return Vec::new();
         };
-        let (mut scratch, mut found) = (Vec::new(), Vec::new());
-        let shaped: Vec<ParticleContact> = contacts
-            .shaped_pairs
-            .iter()
-            .flat_map(|e| {
-                found.clear();
-                shaped::shaped_pair_contacts(particles, images, e, &mut scratch, &mut found);
-                found
-                    .iter()
-                    .map(|c| ParticleContact {
-                        i: e.i as usize,
-                        j: e.j as usize,
-                        id_i: particles.id[e.i as usize],
-                        id_j: particles.id[e.j as usize],
-                        normal: c.geometry.normal,
-                        overlap: c.geometry.overlap,
-                        contact_radius: c.geometry.contact_radius,
-                        image: e.image,
-                    })
-                    .collect::<Vec<_>>()
-            })
-            .collect();
         let mut out: Vec<ParticleContact> = contacts
             .pairs
             .iter()
@@ -426,7 +404,18 @@ impl DemPipeline {
                 })
             })
             .collect();
-        out.extend(shaped);
+        shaped::for_each_shaped_pair_contact(particles, images, contacts, |e, c| {
+            out.push(ParticleContact {
+                i: e.i as usize,
+                j: e.j as usize,
+                id_i: particles.id[e.i as usize],
+                id_j: particles.id[e.j as usize],
+                normal: c.geometry.normal,
+                overlap: c.geometry.overlap,
+                contact_radius: c.geometry.contact_radius,
+                image: e.image,
+            })
+        });
         out
     }
 
@@ -476,32 +465,16 @@ impl DemPipeline {
             );
         }
         // Non-spherical bodies: one entry per touching point.
-        let (mut scratch, mut found) = (Vec::new(), Vec::new());
-        for (k, range) in shaped::wall_runs(&contacts.shaped_wall_pairs) {
-            if contacts.shaped_wall_pairs[range.clone()]
-                .iter()
-                .any(|e| e.wall as usize >= walls.len())
-            {
-                continue;
-            }
-            found.clear();
-            shaped::shaped_wall_contacts(
-                particles,
-                walls,
-                k,
-                &contacts.shaped_wall_pairs[range],
-                &mut scratch,
-                &mut found,
-            );
-            out.extend(found.iter().map(|c| WallContact {
+        shaped::for_each_shaped_wall_contact(particles, walls, contacts, |k, c| {
+            out.push(WallContact {
                 particle: k,
                 id: particles.id[k],
                 wall: c.key.second as usize,
                 normal: c.geometry.normal,
                 overlap: c.geometry.overlap,
                 contact_radius: c.geometry.contact_radius,
-            }));
-        }
+            })
+        });
         out
     }
 

@@ -1,16 +1,17 @@
 //! Contact forces of non-spherical bodies: the pairs and wall neighbours the rebuild set aside
 //! (`ContactSet::shaped_pairs`, `shaped_wall_pairs`) through the narrow phase
-//! ([`crate::narrow_phase`]), one contact per pair of touching parts, each with its own history
-//! keyed by ids and parts ([`PartKey`]).
+//! ([`crate::narrow_phase`]), one contact per touching point, each with its own history keyed
+//! by ids, parts and features ([`PartKey`]).
 //!
 //! The pass runs between the sphere pair pass and the gather: pairs are evaluated in parallel
 //! and their totals added to the bodies' own sums in pair order, so the result does not depend
 //! on the number of threads.
 
+use super::forces::{WallBody, wall_contact_at};
 use super::*;
 use crate::contacts::{PartHistory, PartKey, find_part_history};
 use crate::narrow_phase::{
-    BodyPose, PartContact, body_contacts, plane_contacts, triangle_contacts,
+    BodyPose, PartContact, UNKNOWN_FEATURE, body_contacts, plane_contacts, triangle_contacts,
 };
 use crate::walls::WallShape;
 
@@ -148,8 +149,14 @@ pub(super) fn shaped_wall_contacts(
         let wall = &walls[w];
         scratch.clear();
         match wall.shape {
-            WallShape::Triangle { a, b, c, mesh, .. } => {
-                triangle_contacts(&body, [a, b, c], scratch);
+            WallShape::Triangle {
+                a,
+                b,
+                c,
+                normal,
+                mesh,
+            } => {
+                triangle_contacts(&body, [a, b, c], &normal, scratch);
                 for contact in scratch.iter() {
                     // Where triangles of one mesh meet, each finds the same vertex or point.
                     let seen = found.iter().any(|(_, m, other)| {
@@ -157,7 +164,7 @@ pub(super) fn shaped_wall_contacts(
                             && other.parts == contact.parts
                             && ((other.feature == contact.feature
                                 && contact.feature != 0
-                                && contact.feature != u64::MAX)
+                                && contact.feature != UNKNOWN_FEATURE)
                                 || (other.point - contact.point).norm()
                                     <= SAME_MESH_POINT * contact.radius_a)
                     });
@@ -178,18 +185,16 @@ pub(super) fn shaped_wall_contacts(
             }
         }
     }
-    let (v, omega) = (p.velocity[k], p.angular_velocity[k]);
+    let body = WallBody {
+        x: &x,
+        v: &p.velocity[k],
+        omega: &p.angular_velocity[k],
+        mass: p.mass[k],
+        inertia: p.inertia[k],
+    };
     for (w, _, c) in found {
         let wall = &walls[w];
         let arm = c.point - x;
-        let (wall_velocity, relative_angular_velocity) = match &wall.rotation {
-            None => (wall.velocity, omega),
-            Some(rotation) => (
-                wall.velocity_at(&c.point),
-                omega - rotation.angular_velocity,
-            ),
-        };
-        let effective_radius = c.radius_a;
         out.push(ShapedContact {
             key: PartKey {
                 first: p.id[k],
@@ -197,23 +202,7 @@ pub(super) fn shaped_wall_contacts(
                 parts: c.parts,
                 feature: c.feature,
             },
-            geometry: ContactGeometry {
-                normal: c.normal,
-                overlap: c.depth,
-                relative_velocity: v + omega.cross(&arm) - wall_velocity,
-                relative_angular_velocity,
-                effective_radius,
-                effective_mass: p.mass[k],
-                contact_radius: (effective_radius * c.depth).sqrt(),
-                arm_i: arm,
-                arm_j: Vec3::zeros(),
-                radius_i: arm.norm(),
-                radius_j: Real::INFINITY,
-                mass_i: p.mass[k],
-                mass_j: Real::INFINITY,
-                inertia_i: p.inertia[k],
-                inertia_j: Real::INFINITY,
-            },
+            geometry: wall_contact_at(&body, wall, arm, c.normal, c.depth, c.radius_a, arm.norm()),
             material_j: wall.material,
         });
     }
@@ -256,7 +245,7 @@ fn evaluate<M: ContactModel>(
 }
 
 /// The runs of `entries` that belong to one particle each: (particle, range).
-pub(super) fn wall_runs(entries: &[WallEntry]) -> Vec<(usize, std::ops::Range<usize>)> {
+fn wall_runs(entries: &[WallEntry]) -> Vec<(usize, std::ops::Range<usize>)> {
     let mut runs = Vec::new();
     let mut start = 0;
     while start < entries.len() {
@@ -372,6 +361,43 @@ pub(super) fn shaped_forces<M: ContactModel>(
     }
 }
 
+/// Calls `f` with each contact of the non-spherical pairs at the current positions, with its
+/// pair (the queries: energy, contact lists).
+pub(super) fn for_each_shaped_pair_contact<H>(
+    particles: &ParticleSet,
+    images: &ImageTable,
+    contacts: &ContactSet<H>,
+    mut f: impl FnMut(&PairEntry, &ShapedContact),
+) {
+    let (mut scratch, mut found) = (Vec::new(), Vec::new());
+    for e in &contacts.shaped_pairs {
+        found.clear();
+        shaped_pair_contacts(particles, images, e, &mut scratch, &mut found);
+        found.iter().for_each(|c| f(e, c));
+    }
+}
+
+/// Calls `f` with each contact of a non-spherical body and its walls at the current
+/// positions, with the body's index; a body whose wall neighbours name walls `walls` does not
+/// have (a wall list changed since the rebuild) is skipped, as for spheres.
+pub(super) fn for_each_shaped_wall_contact<H>(
+    particles: &ParticleSet,
+    walls: &[Wall],
+    contacts: &ContactSet<H>,
+    mut f: impl FnMut(usize, &ShapedContact),
+) {
+    let (mut scratch, mut found) = (Vec::new(), Vec::new());
+    for (k, range) in wall_runs(&contacts.shaped_wall_pairs) {
+        let entries = &contacts.shaped_wall_pairs[range];
+        if entries.iter().any(|e| e.wall as usize >= walls.len()) {
+            continue;
+        }
+        found.clear();
+        shaped_wall_contacts(particles, walls, k, entries, &mut scratch, &mut found);
+        found.iter().for_each(|c| f(k, c));
+    }
+}
+
 impl DemPipeline {
     /// Elastic energy stored in the non-spherical contacts, J.
     pub(super) fn shaped_elastic_energy<M: ContactModel>(
@@ -385,33 +411,17 @@ impl DemPipeline {
         let Some(images) = self.images.as_ref() else {
             return 0.0;
         };
-        let (mut scratch, mut found) = (Vec::new(), Vec::new());
         let mut energy = 0.0;
-        for e in &contacts.shaped_pairs {
-            found.clear();
-            shaped_pair_contacts(particles, images, e, &mut scratch, &mut found);
-            for c in &found {
-                let pair = materials.pair(particles.material[e.i as usize], c.material_j);
-                let h = find_part_history(&contacts.part_history, &c.key);
-                energy += model.elastic_energy(pair, &c.geometry, &h);
-            }
-        }
-        for (k, range) in wall_runs(&contacts.shaped_wall_pairs) {
-            found.clear();
-            shaped_wall_contacts(
-                particles,
-                walls,
-                k,
-                &contacts.shaped_wall_pairs[range],
-                &mut scratch,
-                &mut found,
-            );
-            for c in &found {
-                let pair = materials.pair(particles.material[k], c.material_j);
-                let h = find_part_history(&contacts.part_wall_history, &c.key);
-                energy += model.elastic_energy(pair, &c.geometry, &h);
-            }
-        }
+        for_each_shaped_pair_contact(particles, images, contacts, |e, c| {
+            let pair = materials.pair(particles.material[e.i as usize], c.material_j);
+            let h = find_part_history(&contacts.part_history, &c.key);
+            energy += model.elastic_energy(pair, &c.geometry, &h);
+        });
+        for_each_shaped_wall_contact(particles, walls, contacts, |k, c| {
+            let pair = materials.pair(particles.material[k], c.material_j);
+            let h = find_part_history(&contacts.part_wall_history, &c.key);
+            energy += model.elastic_energy(pair, &c.geometry, &h);
+        });
         energy
     }
 }
