@@ -12,7 +12,7 @@
 //! **Assumptions** where the paper gives no value: the DEM packing uses a softened Young's
 //! modulus (5e7 Pa, packing only); char kinetics C + ½O₂ → CO with Boudouard as in
 //! [`CharKineticsParams`] (no steam, no moisture); initial specific inner surface 1e6 m²/m³;
-//! porosity 0.2; upwind convection of enthalpy and species (bounded); Di Felice drag, Wakao–Kaguei heat transfer; coupling step 2 ms.
+//! porosity 0.2; upwind convection of enthalpy and species (bounded); Di Felice drag, Wakao–Kaguei heat transfer.
 //!
 //! Writes particle (`particles.pvd`) and gas (`gas.pvd`) VTK series at t = 0, 120, 400, 800 s
 //! (those not beyond `--end-time`, plus the end), a CSV time series every `--output-interval`
@@ -26,13 +26,20 @@
 //! cargo run --release --example packed_bed_heatup -- --quick
 //! ```
 //!
-//! **Cost — not yet practical at full length.** The gas is advanced at the coupling step
-//! (`--coupling-dt`, default 2 ms, with Courant sub-steps ≤ 2 for the 20 m/s jet); a step costs
-//! about 0.15–0.26 s of CPU on this machine, so the paper's 800 s (400,000 steps) would take
-//! more than a day. A 10 ms coupling step runs but is not cheaper (the sub-steps take over).
-//! `--quick` simulates the first 0.2 s (about a minute): at that point the surface of the
-//! particles facing the jet has heated by about 100 K (max 699 K at 2 ms and at 10 ms
-//! coupling steps) while the bed interior is still at 600 K.
+//! **Time steps.** The heat-up takes minutes while the gas settles in a fraction of a second,
+//! so the coupling step is long: a start-up second at 10 ms steps (gas Courant number ≤ 10)
+//! while the jet pushes into the still gas, then `--coupling-dt` (default 0.1 s, gas Courant
+//! number ≤ 100: the implicit PIMPLE sub-steps where the jet is fast). What makes the long step
+//! stable is the semi-implicit particle–gas exchange
+//! ([`CouplingParams::semi_implicit_exchange`]): the cells are smaller than the particles (12.5 mm
+//! layers, 20 mm spheres), so a cell holds little gas next to much particle surface, and an
+//! explicit exchange overshoots there once the step exceeds its relaxation time (a few ms; the
+//! first cell to fail was at the axis on the bottom); the heat the gas held back as its temperature moved goes
+//! back to the particles in the next step, so no energy is lost. The long step changes the
+//! answer little: at 4 s the hottest particle is at 866.95, 867.41 and 867.43 K with
+//! `--coupling-dt` 0.1, 0.01 and 0.002 s, the mass loss in front of the inlet 0.1538, 0.1533
+//! and 0.1532 % (`--end-time 4`).
+//! `--quick` simulates the first 20 s (about 40 s of wall time).
 //!
 //! The species are ordered O2, CO, CO2, N2: the gas solver closes the last species as
 //! 1 − Σ Y_i, and with CO2 last its round-off (−6e-10) was refused by the particle model.
@@ -42,7 +49,7 @@ use std::collections::HashMap;
 use std::sync::Arc;
 use xdem::cfd::fluid::FluidSolver;
 use xdem::cfd::fvm::{ConvectionScheme, DivScheme};
-use xdem::cfd::linear::{LinearSolverParams, SolverKind};
+use xdem::cfd::linear::{LinearSolverParams, Preconditioner, SolverKind};
 use xdem::cfd::mesh::cylinder::CylinderSector;
 use xdem::cfd::reacting::{
     GasBoundary, InitialGas, KEpsilonParams, PorousReactingParams, PorousReactingSolver,
@@ -77,8 +84,14 @@ const INLET_TEMPERATURE: Real = 1200.0;
 const INLET_SPEED: Real = 20.0;
 const DIAMETER: Real = 0.020;
 const PARTICLES: usize = 300;
-/// Default coupling (gas) step (s).
-const COUPLING_DT: Real = 2e-3;
+/// Default coupling (gas) step after the start-up (s).
+const COUPLING_DT: Real = 0.1;
+/// Gas Courant limit after the start-up.
+const COURANT: Real = 100.0;
+/// The start-up: its length, coupling step and gas Courant limit (s, s, –).
+const STARTUP_TIME: Real = 1.0;
+const STARTUP_DT: Real = 0.01;
+const STARTUP_COURANT: Real = 10.0;
 /// The paper's output times (s).
 const PAPER_TIMES: [Real; 4] = [0.0, 120.0, 400.0, 800.0];
 
@@ -87,15 +100,15 @@ const CASE: CaseSpec = CaseSpec {
     about: "The paper's geometry 1: 300 coke spheres in a quarter cylinder heated by air at \\
             1200 K blown in at 20 m/s (static bed, conversion and gas on, k-epsilon).",
     end_time: 800.0,
-    quick_end_time: 0.2,
+    quick_end_time: 20.0,
     output_interval: 10.0,
-    quick_output_interval: 0.02,
+    quick_output_interval: 1.0,
     default_output: Some("output/packed_bed_heatup"),
     default_threads: None,
     extra: &[ExtraOption {
         name: "coupling-dt",
         value: Some("SECONDS"),
-        help: "coupling (gas) time step (default 0.002 s)",
+        help: "coupling (gas) time step after the first second (default 0.1 s)",
     }],
 };
 
@@ -238,11 +251,14 @@ fn run(options: &RunOptions, coupling_dt: Real) -> Result<(), Error> {
         PorousReactingParams {
             porous_resistance: false, // the particles' drag carries the bed resistance
             // Sub-steps keep the jet's Courant number bounded when the coupling step is long.
-            time_step: TimeStepControl::Courant { max_courant: 2.0 },
+            time_step: TimeStepControl::Courant {
+                max_courant: STARTUP_COURANT,
+            },
             // Upwind species and enthalpy: bounded, so no mass fraction undershoots below 0
             // (the particle model refuses negative surroundings).
             scalar_solver: LinearSolverParams {
-                kind: SolverKind::Direct,
+                kind: SolverKind::BiCgStab,
+                preconditioner: Preconditioner::Incomplete,
                 ..PorousReactingParams::default().scalar_solver
             },
             scalar_convection: DivScheme {
@@ -289,9 +305,18 @@ fn run(options: &RunOptions, coupling_dt: Real) -> Result<(), Error> {
         )?;
     }
     let coupling = CouplingParams {
-        fluid_dt: coupling_dt,
+        fluid_dt: STARTUP_DT,
         dynamics: false,
+        semi_implicit_exchange: true,
         ..CouplingParams::default()
+    };
+    // The coupling step and gas Courant limit at time t (see the module docs).
+    let step_at = |t: Real| -> (Real, Real) {
+        if t < STARTUP_TIME - 1e-9 {
+            (STARTUP_DT, STARTUP_COURANT)
+        } else {
+            (coupling_dt, COURANT)
+        }
     };
     // Masses at t = 0 (the reference of the mass loss), also for a restarted run.
     let initial_mass_by_id: HashMap<u64, Real> = states
@@ -389,11 +414,12 @@ fn run(options: &RunOptions, coupling_dt: Real) -> Result<(), Error> {
         // Continue the series: keep what was written up to the checkpoint, and move the
         // schedules past it exactly as the interrupted run had.
         let t = run.time;
+        let dt = last_step_to(t, &step_at);
         for schedule in [&mut vtk_schedule, &mut csv_schedule] {
-            schedule.due(t, coupling_dt);
+            schedule.due(t, dt);
         }
         if let Some(schedule) = checkpoint_schedule.as_mut() {
-            schedule.due(t, coupling_dt);
+            schedule.due(t, dt);
         }
         let csv = CsvSeries::resume(&csv_path, &columns, t)?;
         (
@@ -414,12 +440,29 @@ fn run(options: &RunOptions, coupling_dt: Real) -> Result<(), Error> {
         "T", "U", "p", "rho", "porosity", "k", "epsilon", "O2", "CO", "CO2",
     ];
     let mut progress = Progress::new(CASE.name, run.time, options.end_time);
-    let steps = (options.end_time / coupling_dt).round() as u64;
     let mut last = rows.last().map_or((0.0, 0.0), |r| (r[1], r[2]));
-    let first_step = if saved.is_some() { run.step + 1 } else { 0 };
-    for step in first_step..=steps {
-        if step > 0 {
+    // A fresh run writes the initial state first; a restart continues after its checkpoint.
+    let mut first = saved.is_none();
+    loop {
+        let mut dt = last_step_to(world.time, &step_at);
+        if !first {
             let time = world.time;
+            if time >= options.end_time - 1e-9 * dt {
+                break;
+            }
+            let (step, courant) = step_at(time);
+            // The last step lands on the end time, unless it is a whole step but for round-off
+            // (then a run stopped there continues on the bits of one that never stopped).
+            let remaining = options.end_time - time;
+            dt = if remaining < step * (1.0 - 1e-9) {
+                remaining
+            } else {
+                step
+            };
+            world.params.fluid_dt = dt;
+            world.fluid.params.time_step = TimeStepControl::Courant {
+                max_courant: courant,
+            };
             if let Err(error) = world.step() {
                 let saved =
                     (run.checkpoints_written > 0).then(|| (checkpoint_path.clone(), run.time));
@@ -428,12 +471,14 @@ fn run(options: &RunOptions, coupling_dt: Real) -> Result<(), Error> {
             run.advance(world.time);
             progress.step(world.time);
         }
+        first = false;
         let time = world.time;
-        let write_vtk = vtk_schedule.due(time, coupling_dt);
-        let write_row = csv_schedule.due(time, coupling_dt) || step == steps;
+        let at_end = time >= options.end_time - 1e-9 * dt;
+        let write_vtk = vtk_schedule.due(time, dt);
+        let write_row = csv_schedule.due(time, dt) || at_end;
         let write_checkpoint = checkpoint_schedule
             .as_mut()
-            .is_some_and(|s| s.due(time, coupling_dt));
+            .is_some_and(|s| s.due(time, dt));
         if !(write_vtk || write_row || write_checkpoint) {
             continue;
         }
@@ -515,6 +560,16 @@ fn run(options: &RunOptions, coupling_dt: Real) -> Result<(), Error> {
         last.0, last.1
     );
     Ok(())
+}
+
+/// The step that reached time `t` (s) under the schedule `step_at` (start-up, then long steps).
+fn last_step_to(t: Real, step_at: &impl Fn(Real) -> (Real, Real)) -> Real {
+    let (startup, _) = step_at(0.0);
+    if t <= STARTUP_TIME + 1e-9 {
+        startup
+    } else {
+        step_at(t).0
+    }
 }
 
 /// The rows of the CSV written so far (a restarted run plots the whole history).

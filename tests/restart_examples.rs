@@ -166,6 +166,50 @@ fn conversion_single_particle_continued_from_a_checkpoint_ends_on_the_same_bits(
     std::fs::remove_dir_all(&root).unwrap();
 }
 
+#[test]
+fn packed_bed_heatup_continued_from_a_checkpoint_ends_on_the_same_bits() {
+    let exe = example("packed_bed_heatup");
+    let root = std::env::temp_dir().join(format!("xdem-restart-bed-{}", std::process::id()));
+    let (straight_dir, stopped_dir) = (root.join("straight"), root.join("stopped"));
+    // Across the start-up second (10 ms steps) into the long steps (0.1 s).
+    let args = |dir: &Path, end: &str| -> Vec<String> {
+        [
+            "--end-time",
+            end,
+            "--checkpoint-interval",
+            "0.6",
+            "--output-interval",
+            "0.2",
+            "--threads",
+            "2",
+            "--output",
+            &dir.display().to_string(),
+        ]
+        .iter()
+        .map(|s| s.to_string())
+        .collect()
+    };
+    let straight = run(&exe, &as_strs(&args(&straight_dir, "1.6")));
+    // Stopped at 1.2 s (its last checkpoint), then continued to 1.6 s.
+    run(&exe, &as_strs(&args(&stopped_dir, "1.2")));
+    let mut resumed_args = args(&stopped_dir, "1.6");
+    resumed_args.extend([
+        "--restart".into(),
+        stopped_dir.join("checkpoint.xdem").display().to_string(),
+    ]);
+    let resumed = run(&exe, &as_strs(&resumed_args));
+    assert!(resumed.contains("restarting from"), "{resumed}");
+    let last = |s: &str| s.lines().last().unwrap().to_string();
+    assert_eq!(last(&straight), last(&resumed));
+    let csv = |dir: &Path| std::fs::read_to_string(dir.join("packed_bed_heatup.csv")).unwrap();
+    assert_eq!(
+        csv(&straight_dir),
+        csv(&stopped_dir),
+        "the CSV continues row for row"
+    );
+    std::fs::remove_dir_all(&root).unwrap();
+}
+
 fn as_strs(v: &[String]) -> Vec<&str> {
     v.iter().map(String::as_str).collect()
 }

@@ -19,8 +19,19 @@ pub struct Exchange {
     pub momentum_explicit: Vec<Vec3>,
     /// Heat source per cell (W/m³).
     pub heat_source: Vec<Real>,
+    /// Implicit heat coefficient G per cell, W/(m³·K): the gas receives
+    /// `heat_source − G (T − T⁰)`, T its new temperature and T⁰ its temperature at the start of
+    /// the advance (the one the particles saw): the particles' convection α A (T_R − T) per
+    /// unit volume, linearised (empty: none, the heat source is explicit).
+    pub heat_implicit: Vec<Real>,
     /// Species mass sources per species, per cell (kg/(m³·s)).
     pub species_mass_source: Vec<Vec<Real>>,
+    /// Implicit species coefficient G per cell, kg/(m³·s): species i receives
+    /// `species_mass_source[i] − G (Y_i − Y_i⁰)`, Y_i⁰ its mass fraction at the start of the
+    /// advance (film transfer β ρ A (Y_s − Y) per unit volume, linearised; the corrections sum to
+    /// zero over the species, so the gas mass source stays Σ_i `species_mass_source[i]`; empty:
+    /// none).
+    pub species_implicit: Vec<Real>,
 }
 
 impl Exchange {
@@ -46,6 +57,8 @@ impl Exchange {
         check_len("momentum_implicit", self.momentum_implicit.len())?;
         check_len("momentum_explicit", self.momentum_explicit.len())?;
         check_len("heat_source", self.heat_source.len())?;
+        check_len("heat_implicit", self.heat_implicit.len())?;
+        check_len("species_implicit", self.species_implicit.len())?;
         for (i, s) in self.species_mass_source.iter().enumerate() {
             check_len(&format!("species_mass_source[{i}]"), s.len())?;
         }
@@ -60,15 +73,21 @@ impl Exchange {
                 .into());
             }
         }
-        for (c, &b) in self.momentum_implicit.iter().enumerate() {
-            if b.is_nan() || b < 0.0 {
-                return Err(CoreError::InvalidValueAt {
-                    name: "momentum_implicit".into(),
-                    value: b,
-                    location: xdem_core::Location::Cell(c),
-                    expected: "a finite value ≥ 0".into(),
+        for (name, coefficients) in [
+            ("momentum_implicit", &self.momentum_implicit),
+            ("heat_implicit", &self.heat_implicit),
+            ("species_implicit", &self.species_implicit),
+        ] {
+            for (c, &b) in coefficients.iter().enumerate() {
+                if !b.is_finite() || b < 0.0 {
+                    return Err(CoreError::InvalidValueAt {
+                        name: name.into(),
+                        value: b,
+                        location: xdem_core::Location::Cell(c),
+                        expected: "a finite value ≥ 0".into(),
+                    }
+                    .into());
                 }
-                .into());
             }
         }
         for (c, s) in self.momentum_explicit.iter().enumerate() {
@@ -99,6 +118,11 @@ pub struct SolveReport {
     pub continuity_error: Real,
     /// Largest face Courant number |u·S| Δt / V (0 for steady runs).
     pub max_courant: Real,
+    /// Per cell, ∫ G (T − T⁰) dt over the advance (J/m³): the heat the implicit part of the
+    /// exchange ([`Exchange::heat_implicit`]) held back from `heat_source` as the gas
+    /// temperature moved (empty without `heat_implicit`). The coupling hands it back to the
+    /// particles so that the exchange conserves energy over successive steps.
+    pub exchange_heat_withheld: Vec<Real>,
 }
 
 /// A gas-phase solver as the coupling crate sees it.

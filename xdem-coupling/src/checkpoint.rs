@@ -5,8 +5,9 @@
 //! ([`xdem_conversion::ConversionModel::save_checkpoint`]), the gas solver's, and `coupling`
 //! (this module): the coupling parameters, the coupled time, the fixed contact list of a static
 //! bed, the particle locations (the incremental location may pick a different one of two cells
-//! sharing a face than a fresh search would) and the void-fraction field whose ε_f is the "old"
-//! value of the next ∂ε_f/∂t. With all sections restored, the run continues bit for bit.
+//! sharing a face than a fresh search would), the void-fraction field whose ε_f is the "old"
+//! value of the next ∂ε_f/∂t, and the heat deferred to the next step by the semi-implicit
+//! exchange. With all sections restored, the run continues bit for bit.
 //!
 //! ```no_run
 //! # use xdem_coupling::CoupledWorld;
@@ -50,6 +51,9 @@ struct SavedCoupling {
     ids: Vec<u64>,
     located: Vec<Located>,
     void_fraction: VoidFractionField,
+    /// Heat to hand back to the particles in the next step (semi-implicit exchange), J by id.
+    #[serde(default)]
+    deferred_heat: Vec<(u64, Real)>,
 }
 
 impl<M, D, H, K, F> CoupledWorld<M, D, H, K, F>
@@ -74,6 +78,7 @@ where
             ids: self.dem.particles.id.clone(),
             located: self.locations().to_vec(),
             void_fraction: self.void_fraction().clone(),
+            deferred_heat: self.deferred_heat(),
         };
         checkpoint.insert(COUPLING_SECTION, COUPLING_SECTION_VERSION, &saved)?;
         checkpoint.set_metadata("coupling.time", format!("{:e}", self.time));
@@ -119,7 +124,7 @@ where
         )?;
         world.time = saved.time;
         world.fixed_pairs = saved.fixed_pairs;
-        world.restore_coupling_state(saved.located, saved.void_fraction);
+        world.restore_coupling_state(saved.located, saved.void_fraction, saved.deferred_heat);
         Ok(world)
     }
 }

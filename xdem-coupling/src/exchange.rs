@@ -15,6 +15,18 @@
 //! so that at the current gas velocity u_c the gas force V_c (S_c − β_c u_c) summed over cells is
 //! exactly −Σ_p F_p (equal and opposite to round-off), whatever interpolation produced u_f,p;
 //! when the gas solver then treats β_c implicitly, the drag it feels follows its new velocity.
+//!
+//! Heat and species may be handed over semi-implicitly (as CFDEM's implicit heat-transfer
+//! models do): with the particle's conductances G_p = (α_p + 4 e σ T⁰³) A_p (W/K: convection and
+//! the linearised radiation to the gas) and M_p = β_p ρ_f A_p (kg/s, film mass transfer),
+//!
+//! G_c = Σ_p w_pc G_p / V_c,   M_c = Σ_p w_pc M_p / V_c,
+//!
+//! and the gas receives q_c − G_c (T − T⁰) and ṁ_c,i − M_c (Y_i − Y_i⁰), T⁰ and Y⁰ being the gas
+//! state the particles saw: exactly what the particles gave while the gas stays there, and
+//! following the gas's new state within the step, so that a small gas cell next to much
+//! particle surface does not overshoot when the coupling step is longer than its relaxation
+//! times ε ρ c_p V / Σ α A and ε ρ V / Σ β ρ A. The particles' side is unchanged.
 //! The pressure-gradient (buoyancy) force on the particles is not handed over: the gas equation
 //! carries it as ε_f ∇p (CFDEM's "model A" split).
 
@@ -34,6 +46,12 @@ pub struct ParticleExchange {
     pub drag_force: Vec3,
     /// Mean heat flow from the particle to the gas, W.
     pub heat_to_gas: Real,
+    /// Conductance of its heat flow to the gas, (α + 4 e σ T³) A, W/K, for the semi-implicit
+    /// split (0: the heat goes to the gas as an explicit source).
+    pub heat_conductance: Real,
+    /// Film mass-transfer conductance β ρ_f A, kg/s, for the semi-implicit split of the species
+    /// flows (0: explicit).
+    pub mass_conductance: Real,
     /// Mean species mass flows from the particle into the gas, kg/s (conversion order).
     pub species_to_gas: [Real; Species::COUNT],
 }
@@ -47,7 +65,7 @@ pub struct ExchangeTotals {
     pub force_on_gas: Vec3,
     /// Σ_p Q_p: heat the particles gave, W.
     pub heat_from_particles: Real,
-    /// Σ_c V_c q_c: heat the gas receives, W.
+    /// Σ_c V_c q_c: heat the gas receives, W (at the state the particles saw, if semi-implicit).
     pub heat_to_gas: Real,
     /// Σ_p ṁ_p,i per species (conversion order): mass the particles released, kg/s.
     pub species_from_particles: [Real; Species::COUNT],
@@ -101,6 +119,11 @@ pub fn assemble_exchange(
     let mut beta = vec![0.0; n];
     let mut explicit = vec![Vec3::zeros(); n];
     let mut heat = vec![0.0; n];
+    // Empty unless some particle hands over a conductance (the explicit exchange).
+    let cells_if = |any: bool| vec![0.0; if any { n } else { 0 }];
+    let mut heat_conductance = cells_if(particles.iter().any(|x| x.heat_conductance != 0.0));
+    let mut mass_conductance =
+        cells_if(species.is_some() && particles.iter().any(|x| x.mass_conductance != 0.0));
     let n_species = species.map_or(0, |m| m.gas_index.len());
     let mut species_source = vec![vec![0.0; n]; n_species];
     let mut totals = ExchangeTotals::default();
@@ -117,6 +140,12 @@ pub fn assemble_exchange(
             beta[c] += w * x.drag_coefficient;
             explicit[c] += w * (x.drag_coefficient * gas_velocity[c] - force);
             heat[c] += w * x.heat_to_gas;
+            if let Some(g) = heat_conductance.get_mut(c) {
+                *g += w * x.heat_conductance;
+            }
+            if let Some(g) = mass_conductance.get_mut(c) {
+                *g += w * x.mass_conductance;
+            }
             for (source, flow) in species_source.iter_mut().zip(&x.species_to_gas) {
                 source[c] += w * flow;
             }
@@ -127,6 +156,11 @@ pub fn assemble_exchange(
         beta[c] *= inv;
         explicit[c] *= inv;
         heat[c] *= inv;
+        for g in [&mut heat_conductance, &mut mass_conductance] {
+            if let Some(g) = g.get_mut(c) {
+                *g *= inv;
+            }
+        }
         for s in species_source.iter_mut() {
             s[c] *= inv;
         }
@@ -150,7 +184,9 @@ pub fn assemble_exchange(
             momentum_implicit: beta,
             momentum_explicit: explicit,
             heat_source: heat,
+            heat_implicit: heat_conductance,
             species_mass_source: by_gas,
+            species_implicit: mass_conductance,
         },
         totals,
     ))
@@ -202,28 +238,47 @@ mod tests {
             .iter()
             .map(|x| Vec3::new(x.y, -x.x, 0.3))
             .collect();
-        let particles: Vec<ParticleExchange> = (0..20)
-            .map(|k| ParticleExchange {
-                drag_coefficient: 1e-3 * (1.0 + k as Real),
-                drag_force: Vec3::new(0.01 * k as Real, -0.02, 0.003),
-                heat_to_gas: 0.5 - 0.05 * k as Real,
-                species_to_gas: [0.0; Species::COUNT],
-            })
-            .collect();
-        let rotations = vec![Mat3::identity(); 20];
-        let (exchange, totals) = assemble_exchange(
-            &mesh,
-            &field,
-            &rotations,
-            &gas_velocity,
-            &particles,
-            None,
-            Vec::new(),
-        )
-        .unwrap();
-        exchange.validate(mesh.n_cells()).unwrap();
-        let scale = totals.force_on_particles.norm();
-        assert!((totals.force_on_gas + totals.force_on_particles).norm() < 1e-14 * scale.max(1.0));
-        assert!((totals.heat_to_gas - totals.heat_from_particles).abs() < 1e-14);
+        let volumes = mesh.cell_volumes();
+        // Explicit heat (no conductance), then the semi-implicit split.
+        for scale in [0.0, 1.0] {
+            let particles: Vec<ParticleExchange> = (0..20)
+                .map(|k| ParticleExchange {
+                    drag_coefficient: 1e-3 * (1.0 + k as Real),
+                    drag_force: Vec3::new(0.01 * k as Real, -0.02, 0.003),
+                    heat_to_gas: 0.5 - 0.05 * k as Real,
+                    heat_conductance: scale * 0.01 * (1.0 + k as Real),
+                    mass_conductance: scale * 1e-5,
+                    species_to_gas: [0.0; Species::COUNT],
+                })
+                .collect();
+            let rotations = vec![Mat3::identity(); 20];
+            let (exchange, totals) = assemble_exchange(
+                &mesh,
+                &field,
+                &rotations,
+                &gas_velocity,
+                &particles,
+                None,
+                Vec::new(),
+            )
+            .unwrap();
+            exchange.validate(mesh.n_cells()).unwrap();
+            let force = totals.force_on_particles.norm();
+            assert!(
+                (totals.force_on_gas + totals.force_on_particles).norm() < 1e-14 * force.max(1.0)
+            );
+            // While the gas stays at the state the particles saw, it receives what they gave.
+            let heat_scale: Real = particles.iter().map(|x| x.heat_to_gas.abs()).sum();
+            assert!((totals.heat_to_gas - totals.heat_from_particles).abs() < 1e-14 * heat_scale);
+            // The implicit coefficients carry the whole conductance Σ G_p (weights sum to 1).
+            let conductance: Real = particles.iter().map(|x| x.heat_conductance).sum();
+            let implicit: Real = (0..exchange.heat_implicit.len())
+                .map(|c| volumes[c] * exchange.heat_implicit[c])
+                .sum();
+            assert!((implicit - conductance).abs() < 1e-13 * conductance.max(1e-300));
+            assert_eq!(exchange.heat_implicit.is_empty(), scale == 0.0);
+            // No species map: no species coefficients either.
+            assert!(exchange.species_implicit.is_empty());
+        }
     }
 }

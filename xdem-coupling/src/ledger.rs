@@ -25,8 +25,15 @@ pub struct StepLedger {
     pub impulse_on_gas: Vec3,
     /// Heat the particles gave to the gas, Σ_p Q_p Δt, J.
     pub heat_from_particles: Real,
-    /// Heat the gas source terms carry, Σ_c V_c q_c Δt, J.
+    /// Heat the gas took, Σ_c V_c q_c Δt, J (semi-implicit exchange: less what it held back
+    /// as its temperature moved).
     pub heat_to_gas: Real,
+    /// Semi-implicit exchange: heat the particles gave this step that the gas held back,
+    /// handed back to the particles in the next step, J.
+    pub heat_deferred: Real,
+    /// Semi-implicit exchange: heat handed back to the particles this step (the previous
+    /// step's `heat_deferred`), J.
+    pub heat_returned: Real,
     /// Heat the particles lost to the surroundings when the gas is off (convection/radiation to
     /// the fixed ambient), J.
     pub heat_to_ambient: Real,
@@ -49,19 +56,28 @@ impl StepLedger {
         (self.impulse_on_particles + self.impulse_on_gas).norm() / scale
     }
 
-    /// Relative mismatch of the particle heat and the gas heat source.
+    /// Relative mismatch of the particle heat and the gas heat source plus the heat deferred to
+    /// the next step.
     pub fn heat_exchange_imbalance(&self) -> Real {
-        let scale = self.heat_from_particles.abs().max(Real::MIN_POSITIVE);
-        (self.heat_from_particles - self.heat_to_gas).abs() / scale
+        let scale = self
+            .heat_from_particles
+            .abs()
+            .max(self.heat_to_gas.abs() + self.heat_deferred.abs())
+            .max(Real::MIN_POSITIVE);
+        (self.heat_from_particles - self.heat_to_gas - self.heat_deferred).abs() / scale
     }
 
     /// Relative closure of the particles' surface energy: heat in through the surface versus
     /// contacts minus what left to the gas or ambient, over the scale of those flows.
     pub fn particle_energy_imbalance(&self) -> Real {
-        let expected = self.contact_heat_sum - self.heat_from_particles - self.heat_to_ambient;
-        let scale =
-            (self.contact_heat_scale + self.heat_from_particles.abs() + self.heat_to_ambient.abs())
-                .max(Real::MIN_POSITIVE);
+        let expected = self.contact_heat_sum + self.heat_returned
+            - self.heat_from_particles
+            - self.heat_to_ambient;
+        let scale = (self.contact_heat_scale
+            + self.heat_returned.abs()
+            + self.heat_from_particles.abs()
+            + self.heat_to_ambient.abs())
+        .max(Real::MIN_POSITIVE);
         (self.heat_into_particles - expected).abs() / scale
     }
 
@@ -98,9 +114,11 @@ impl fmt::Display for StepLedger {
         )?;
         writeln!(
             f,
-            "  heat          particles→gas {:+.6e} J | gas source {:+.6e} J | to ambient {:+.6e} J | rel. imbalance {:.2e}",
+            "  heat          particles→gas {:+.6e} J | gas source {:+.6e} J | deferred {:+.6e} J, returned {:+.6e} J | to ambient {:+.6e} J | rel. imbalance {:.2e}",
             self.heat_from_particles,
             self.heat_to_gas,
+            self.heat_deferred,
+            self.heat_returned,
             self.heat_to_ambient,
             self.heat_exchange_imbalance()
         )?;

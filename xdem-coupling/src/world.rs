@@ -27,7 +27,8 @@
 //!    fraction** is recomputed (when the particles moved or shrank) and
 //!    ∂ε_f/∂t = (ε_f,new − ε_f,old)/Δt, which carries the volume freed by shrinking.
 //! 5. **Particles → gas** (gas on): drag (implicit β and explicit part), heat (convection plus
-//!    radiation, Eq. 22), species mass sources and ε_f, ∂ε_f/∂t go into an
+//!    radiation, Eq. 22; the convection optionally semi-implicit,
+//!    [`CouplingParams::semi_implicit_heat_exchange`]), species mass sources and ε_f, ∂ε_f/∂t go into an
 //!    [`xdem_cfd::fluid::Exchange`] ([`crate::exchange`]), and the gas advances Δt. Gas off: the
 //!    gas is not advanced, there is no drag or buoyancy, and the particles see the fixed
 //!    [`CouplingParams::ambient`] without convection (vacuum); heat they radiate leaves to it.
@@ -86,6 +87,19 @@ impl Default for Ambient {
     }
 }
 
+/// What one particle hands to the gas after its conversion step.
+#[derive(Debug, Clone, Copy, Default)]
+struct ToGas {
+    /// Heat, convection plus radiation, W.
+    heat: Real,
+    /// α A, W/K (0: explicit exchange).
+    heat_conductance: Real,
+    /// β ρ_f A, kg/s (0: explicit exchange).
+    mass_conductance: Real,
+    /// Species mass flows (conversion order), kg/s.
+    species: [Real; Species::COUNT],
+}
+
 /// Parameters of the coupled step. All SI.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct CouplingParams {
@@ -118,6 +132,15 @@ pub struct CouplingParams {
     pub ambient: Ambient,
     /// Print every step's conservation ledger to standard output. Default off.
     pub print_ledger: bool,
+    /// Hand the particles' convective heat and film mass transfer to the gas semi-implicitly
+    /// (conductances (α + 4 e σ T³) A and β ρ A implicit in the gas temperature and mass fractions,
+    /// [`crate::exchange`]): stable with coupling steps longer than a small gas cell's
+    /// relaxation times, at the price of a mismatch per step between what the particles gave
+    /// and what the gas took, Σ G (T − T⁰) Δt in heat and Σ β ρ A (Y_i − Y_i⁰) Δt per
+    /// species (zero as the gas settles; the gas mass is still exchanged exactly). Default off
+    /// (explicit: exactly conservative, for coupling steps below those times).
+    #[serde(default)]
+    pub semi_implicit_exchange: bool,
 }
 
 impl Default for CouplingParams {
@@ -137,6 +160,7 @@ impl Default for CouplingParams {
             interpolation: InterpolationMethod::CellValue,
             ambient: Ambient::default(),
             print_ledger: false,
+            semi_implicit_exchange: false,
         }
     }
 }
@@ -223,6 +247,9 @@ where
     images: ImageTable,
     /// id → conversion index.
     conversion_index: HashMap<u64, usize>,
+    /// Semi-implicit exchange: heat the gas did not take of what each particle gave last step
+    /// (J, by id; negative: took more), handed back to the particle in the next step.
+    deferred_heat: HashMap<u64, Real>,
 }
 
 impl<M, D, H, K, F> CoupledWorld<M, D, H, K, F>
@@ -294,6 +321,7 @@ where
             void_fraction: VoidFractionField::default(),
             images,
             conversion_index,
+            deferred_heat: HashMap::new(),
         };
         world.relocate(false)?;
         world.void_fraction = world.compute_void_fraction()?;
@@ -321,9 +349,20 @@ where
         &mut self,
         located: Vec<Located>,
         void_fraction: VoidFractionField,
+        deferred_heat: Vec<(u64, Real)>,
     ) {
         self.located = located;
         self.void_fraction = void_fraction;
+        self.deferred_heat = deferred_heat.into_iter().collect();
+    }
+
+    /// The heat handed back to the particles in the next step (J per particle id, sorted by id;
+    /// semi-implicit exchange only, see [`CouplingParams::semi_implicit_exchange`]).
+    pub fn deferred_heat(&self) -> Vec<(u64, Real)> {
+        let mut deferred: Vec<(u64, Real)> =
+            self.deferred_heat.iter().map(|(&id, &q)| (id, q)).collect();
+        deferred.sort_unstable_by_key(|&(id, _)| id);
+        deferred
     }
 
     /// The species map between conversion and gas (None: the gas has no species).
@@ -472,7 +511,7 @@ where
         let mut shrunk = false;
 
         // 4. Conversion.
-        let mut heat_to_gas_by_id: HashMap<u64, (Real, [Real; Species::COUNT])> = HashMap::new();
+        let mut to_gas_by_id: HashMap<u64, ToGas> = HashMap::new();
         if self.params.conversion && !self.conversion_states.is_empty() {
             let contact = if self.params.contact_heat {
                 // Surface temperatures at the start of the step, in the DEM's order after its
@@ -482,7 +521,19 @@ where
             } else {
                 vec![0.0; n]
             };
-            let surroundings = self.surroundings(&sample_of, &contact)?;
+            // What the gas did not take last step goes back into the particle (semi-implicit).
+            let deferred = std::mem::take(&mut self.deferred_heat);
+            let returned: Vec<Real> = self
+                .dem
+                .particles
+                .id
+                .iter()
+                .map(|id| deferred.get(id).map_or(0.0, |q| q / dt))
+                .collect();
+            let surface_input: Vec<Real> =
+                contact.iter().zip(&returned).map(|(c, r)| c + r).collect();
+            let (surroundings, film_coefficients) =
+                self.surroundings(&sample_of, &surface_input)?;
             self.conversion.step(
                 &mut self.conversion_states,
                 &surroundings,
@@ -494,11 +545,36 @@ where
                 let c = self.conversion_index[&id];
                 let out = &self.conversion_outputs[c];
                 let q = out.heat_to_gas + out.radiation_to_surroundings;
+                let (heat_conductance, mass_conductance) = if self.params.semi_implicit_exchange {
+                    // Convection and the radiation to the gas (Eq. 22), linearised:
+                    // d/dT of e σ A (T_R⁴ − T⁴) is −4 e σ A T³.
+                    let area = 4.0 * std::f64::consts::PI * out.radius * out.radius;
+                    let gas = &surroundings[c];
+                    let radiation = 4.0
+                        * self.conversion.params().emissivity
+                        * xdem_core::constants::STEFAN_BOLTZMANN
+                        * gas.radiation_temperature.powi(3);
+                    (
+                        (gas.heat_transfer_coefficient + radiation) * area,
+                        film_coefficients[c] * area,
+                    )
+                } else {
+                    (0.0, 0.0)
+                };
                 ledger.contact_heat_sum += contact[k] * dt;
                 ledger.contact_heat_scale += contact[k].abs() * dt;
+                ledger.heat_returned += returned[k] * dt;
                 ledger.heat_into_particles += out.heat_through_surface;
                 if self.params.gas {
-                    heat_to_gas_by_id.insert(id, (q, out.species_mass_flow));
+                    to_gas_by_id.insert(
+                        id,
+                        ToGas {
+                            heat: q,
+                            heat_conductance,
+                            mass_conductance,
+                            species: out.species_mass_flow,
+                        },
+                    );
                     ledger.heat_from_particles += q * dt;
                     for (e, element) in LEDGER_ELEMENTS.iter().enumerate() {
                         for i in 0..ns {
@@ -530,15 +606,14 @@ where
             let particles: Vec<ParticleExchange> = ids
                 .iter()
                 .map(|id| {
-                    let (heat, flows) = heat_to_gas_by_id
-                        .get(id)
-                        .copied()
-                        .unwrap_or((0.0, [0.0; Species::COUNT]));
+                    let to_gas = to_gas_by_id.get(id).copied().unwrap_or_default();
                     ParticleExchange {
                         drag_coefficient: beta_sum.get(id).copied().unwrap_or(0.0) * inv,
                         drag_force: force_sum.get(id).copied().unwrap_or_default() * inv,
-                        heat_to_gas: heat,
-                        species_to_gas: flows,
+                        heat_to_gas: to_gas.heat,
+                        heat_conductance: to_gas.heat_conductance,
+                        mass_conductance: to_gas.mass_conductance,
+                        species_to_gas: to_gas.species,
                     }
                 })
                 .collect();
@@ -567,7 +642,22 @@ where
                 // the ledger shows it as not received.
                 ledger.elements_to_gas = [0.0; 4];
             }
-            report.fluid = Some(self.fluid.advance(dt, &exchange)?);
+            let fluid_report = self.fluid.advance(dt, &exchange)?;
+            let deferred = self.heat_withheld_by_particle(
+                &particles,
+                &exchange.heat_implicit,
+                &fluid_report.exchange_heat_withheld,
+            );
+            let volumes = self.fluid.mesh().cell_volumes();
+            ledger.heat_to_gas -= fluid_report
+                .exchange_heat_withheld
+                .iter()
+                .zip(volumes)
+                .map(|(q, v)| q * v)
+                .sum::<Real>();
+            ledger.heat_deferred = deferred.iter().map(|(_, q)| q).sum();
+            self.deferred_heat = deferred.into_iter().collect();
+            report.fluid = Some(fluid_report);
             self.interpolator.update(&self.fluid, self.species.as_ref());
         }
         self.time += dt;
@@ -578,6 +668,39 @@ where
         }
         report.ledger = ledger;
         Ok(report)
+    }
+
+    /// Shares the heat the gas held back per cell (J/m³, [`SolveReport::exchange_heat_withheld`])
+    /// among the particles in proportion to their part w_pc G_p of the cell's conductance
+    /// G_c V_c; returns (id, J) in DEM order (empty without the semi-implicit exchange).
+    fn heat_withheld_by_particle(
+        &self,
+        particles: &[ParticleExchange],
+        cell_conductance: &[Real],
+        withheld: &[Real],
+    ) -> Vec<(u64, Real)> {
+        if withheld.is_empty() || cell_conductance.is_empty() {
+            return Vec::new();
+        }
+        let volumes = self.fluid.mesh().cell_volumes();
+        let ids = &self.dem.particles.id;
+        particles
+            .iter()
+            .enumerate()
+            .filter(|(_, x)| x.heat_conductance != 0.0)
+            .map(|(p, x)| {
+                let share: Real = self
+                    .void_fraction
+                    .weights_of(p)
+                    .map(|(c, w)| {
+                        w * x.heat_conductance / (cell_conductance[c] * volumes[c])
+                            * withheld[c]
+                            * volumes[c]
+                    })
+                    .sum();
+                (ids[p], share)
+            })
+            .collect()
     }
 
     /// Drag coefficient, drag force and pressure-gradient force of every DEM particle (DEM
@@ -751,12 +874,13 @@ where
         Ok(net)
     }
 
-    /// Surroundings of every conversion particle (conversion order).
+    /// Surroundings of every conversion particle (conversion order), and its film mass-transfer
+    /// coefficient β ρ_f = Sh D ρ_f / d, kg/(m² s) (0 without gas).
     fn surroundings(
         &self,
         sample_of: &HashMap<u64, GasSample>,
         contact: &[Real],
-    ) -> Result<Vec<Surroundings>, CouplingError> {
+    ) -> Result<(Vec<Surroundings>, Vec<Real>), CouplingError> {
         let p = &self.dem.particles;
         let mut contact_of = vec![0.0; self.conversion_states.len()];
         let mut dem_of = vec![usize::MAX; self.conversion_states.len()];
@@ -778,7 +902,7 @@ where
                         &ambient.mass_fractions[..ns],
                     );
                     s.contact_heat = contact_of[c];
-                    return Ok(s);
+                    return Ok((s, 0.0));
                 }
                 let gas = &sample_of[&p.id[k]];
                 let y = &gas.mass_fractions[..ns];
@@ -824,9 +948,11 @@ where
                     stefan_correction: true,
                 };
                 s.contact_heat = contact_of[c];
-                Ok(s)
+                let film = sherwood * mean_diffusivity * gas.density / diameter;
+                Ok((s, film))
             })
-            .collect()
+            .collect::<Result<Vec<_>, CouplingError>>()
+            .map(|both| both.into_iter().unzip())
     }
 
     /// The DEM particle takes the conversion's equivalent radius and solid mass; returns the

@@ -134,7 +134,7 @@ fn parts() -> (DemWorld<HertzMindlin>, ConversionModel<CharKinetics>) {
     (dem, ConversionModel::new(params, kinetics).unwrap())
 }
 
-fn world() -> World {
+fn world(semi_implicit_exchange: bool) -> World {
     let (dem, conversion) = parts();
     let mut states = conversion.new_states();
     let carbon = &conversion.params().solid_phases[0];
@@ -164,6 +164,7 @@ fn world() -> World {
         RanzMarshall::default(),
         CouplingParams {
             fluid_dt: 1e-3,
+            semi_implicit_exchange,
             ..CouplingParams::default()
         },
     )
@@ -207,18 +208,18 @@ fn vbits(v: &[Vec3]) -> Vec<u64> {
         .collect()
 }
 
-fn restart_is_exact(threads: usize) {
+fn restart_is_exact(threads: usize, semi_implicit_exchange: bool) {
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build()
         .unwrap();
     pool.install(|| {
         let (n, m) = (6, 6);
-        let mut straight = world();
+        let mut straight = world(semi_implicit_exchange);
         for _ in 0..n + m {
             straight.step().unwrap();
         }
-        let mut first = world();
+        let mut first = world(semi_implicit_exchange);
         for _ in 0..n {
             first.step().unwrap();
         }
@@ -255,8 +256,11 @@ fn restart_is_exact(threads: usize) {
                 bits(b.fluid.mass_fraction(s).unwrap())
             );
         }
+        // The heat the semi-implicit exchange owes the particles came through the checkpoint.
+        assert_eq!(a.deferred_heat(), b.deferred_heat());
+        assert_eq!(a.deferred_heat().is_empty(), !semi_implicit_exchange);
         // Something happened: the particles moved and exchanged heat with the gas.
-        let start = world();
+        let start = world(semi_implicit_exchange);
         assert_ne!(
             vbits(&start.dem.particles.position),
             vbits(&a.dem.particles.position)
@@ -267,10 +271,15 @@ fn restart_is_exact(threads: usize) {
 
 #[test]
 fn fully_coupled_restart_is_bitwise_exact_on_one_thread() {
-    restart_is_exact(1);
+    restart_is_exact(1, false);
 }
 
 #[test]
 fn fully_coupled_restart_is_bitwise_exact_on_two_threads() {
-    restart_is_exact(2);
+    restart_is_exact(2, false);
+}
+
+#[test]
+fn semi_implicit_exchange_restart_is_bitwise_exact_on_two_threads() {
+    restart_is_exact(2, true);
 }

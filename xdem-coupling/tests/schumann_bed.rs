@@ -4,11 +4,13 @@
 //! θ. Axial conduction in the gas is off and the temperature step is small (300 → 310 K) so the
 //! properties stay constant, as the analytic solution assumes.
 //!
-//! The particle heat reaches the gas as an explicit source (the `Exchange` has no implicit heat
-//! coefficient), so the coupling step must stay below the gas's thermal relaxation time
-//! ε ρ c_p / (h a_v) ≈ 0.06 s. To keep the test short, the solid is given a small volumetric heat
-//! capacity (about ten times the gas's), which makes the bed heat up in seconds; Schumann's
-//! solution holds for any capacity ratio.
+//! With the explicit exchange the coupling step must stay below about twice the gas's thermal
+//! relaxation time ε ρ c_p / (h a_v) = 0.060 s (5 ms here); the semi-implicit exchange
+//! (`CouplingParams::semi_implicit_exchange`, heat the gas held back handed to the particles in
+//! the next step) follows Schumann at 0.2 s, three relaxation times, where the explicit one
+//! diverges. To keep the test short, the solid is given a small volumetric heat capacity (about ten
+//! times the gas's), which makes the bed heat up in seconds; Schumann's solution holds for any
+//! capacity ratio.
 
 mod common;
 use std::sync::Arc;
@@ -71,6 +73,24 @@ fn schumann_j_reproduces_the_reference_table() {
 
 #[test]
 fn hot_gas_heats_a_static_bed_as_schumann() {
+    let worst = schumann_bed(0.005, false);
+    assert!(worst < 0.03, "worst |Δθ| = {worst}");
+}
+
+/// At 0.2 s, 3.3 gas relaxation times (the explicit exchange is stable below two), the
+/// semi-implicit exchange stays within 0.04 (the steps are also 0.23 of the solid's time
+/// constant: implicit Euler's first-order lag), while the explicit one diverges from Schumann.
+#[test]
+fn semi_implicit_exchange_follows_schumann_at_steps_beyond_the_relaxation_time() {
+    let semi_implicit = schumann_bed(0.2, true);
+    assert!(semi_implicit < 0.04, "worst |Δθ| = {semi_implicit}");
+    let explicit = schumann_bed(0.2, false);
+    assert!(explicit > 0.3, "explicit worst |Δθ| = {explicit}");
+}
+
+/// Runs the bed for five solid time constants at coupling step `fluid_dt` (s); returns the
+/// largest |θ − θ_Schumann| of gas and solid over four layers at half time and at the end.
+fn schumann_bed(fluid_dt: f64, semi_implicit_exchange: bool) -> f64 {
     let species = [Species::O2, Species::N2];
     let y = vec![0.233, 0.767];
     let mixture = GasMixture::new(&species).unwrap();
@@ -165,9 +185,10 @@ fn hot_gas_heats_a_static_bed_as_schumann() {
     let a_v = std::f64::consts::PI / D; // per layer: SIDE² spheres of area π d² in SIDE² d³
     let xi_per_metre = heat.coefficient * a_v / (mass_flux * cp);
     let coupling = CouplingParams {
-        fluid_dt: 0.005,
+        fluid_dt,
         dynamics: false,
         contact_heat: false,
+        semi_implicit_exchange,
         ..CouplingParams::default()
     };
     let mut world = CoupledWorld::new(
@@ -181,11 +202,19 @@ fn hot_gas_heats_a_static_bed_as_schumann() {
     )
     .unwrap();
     let mut worst: f64 = 0.0;
-    let steps = (5.0 / tau_per_second / 0.005).ceil() as usize;
-    println!("tau per second {tau_per_second:.4}, xi per metre {xi_per_metre:.3}, {steps} steps");
+    let steps = (5.0 / tau_per_second / fluid_dt).ceil() as usize;
+    let gas_relaxation = porosity * rho0 * cp / (heat.coefficient * a_v);
+    println!(
+        "tau per second {tau_per_second:.4}, xi per metre {xi_per_metre:.3}, {steps} steps, gas relaxation time {gas_relaxation:.4} s"
+    );
     for step in 1..=steps {
         let report = world.step().unwrap();
-        assert!(report.ledger.heat_exchange_imbalance() < 1e-12);
+        let imbalance = report.ledger.heat_exchange_imbalance();
+        assert!(
+            imbalance < 1e-12,
+            "step {step}: heat imbalance {imbalance:e}\n{}",
+            report.ledger
+        );
         if step != steps / 2 && step != steps {
             continue;
         }
@@ -215,5 +244,5 @@ fn hot_gas_heats_a_static_bed_as_schumann() {
         }
     }
     println!("worst |Δθ| = {worst:.4}");
-    assert!(worst < 0.03, "worst |Δθ| = {worst}");
+    worst
 }

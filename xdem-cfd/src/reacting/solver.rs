@@ -54,7 +54,8 @@ struct CellThermo {
 /// 3. species (Eq. 19) `∂(ε ρ Y_i)/∂t + ∇·(φ Y_i) − ∇·(ε ρ D_i ∇Y_i) = ṁ_i` for all but the last
 ///    species of the mixture, which takes `1 − Σ Y_i` (the inert carrier, N₂ for air);
 /// 4. enthalpy (Eq. 18, formation enthalpy included)
-///    `∂(ε ρ h)/∂t + ∇·(φ h) − ∇·(ε λ/c_p ∇h) = ε ∂p/∂t + ε u·∇p + q + Σ ṁ_i h_i(T)`;
+///    `∂(ε ρ h)/∂t + ∇·(φ h) − ∇·(ε λ/c_p ∇h) = ε ∂p/∂t + ε u·∇p + q + Σ ṁ_i h_i(T)`
+///    (q: the particles' heat, Eq. 22);
 ///    then T(h, Y), ψ, μ (Wilke), λ, c_p, D_i from xdem-core's [`GasMixture`].
 ///
 /// Steps 3–4 use the flux and density of the last pressure correction, which satisfy
@@ -73,7 +74,9 @@ struct CellThermo {
 /// multiplies u (the gas feels −β u + S).
 ///
 /// From [`Exchange`] it honours every field: ε_f, ∂ε_f/∂t, β, the explicit momentum source, the
-/// heat source and the species mass sources (one vector per species in mixture order).
+/// heat source with its implicit coefficient (`q = heat_source − G (T − T⁰)`, T linearised in h
+/// as `T* + (h − h*)/c_p`), the species mass sources (one vector per species in mixture order)
+/// with theirs (`ṁ_i − G (Y_i − Y_i⁰)`; the closing species follows from 1 − Σ Y_i).
 #[derive(Debug)]
 pub struct PorousReactingSolver<R: PorousResistance = ErgunResistance> {
     mesh: Arc<Mesh>,
@@ -109,6 +112,15 @@ pub struct PorousReactingSolver<R: PorousResistance = ErgunResistance> {
     /// time level.
     bed: Option<StaticBedHeat>,
     bed_temperature_old: Vec<Real>,
+    /// Temperature and mass fractions at the start of the current advance: the state about
+    /// which the semi-implicit particle exchange (`Exchange::heat_implicit`,
+    /// `Exchange::species_implicit`) is linearised (empty when the exchange has none).
+    exchange_temperature: Vec<Real>,
+    exchange_mass_fractions: Vec<Vec<Real>>,
+    /// ∫ G (T − T⁰) dt per cell (J/m³) of the last enthalpy solve of the step, and summed
+    /// over the sub-steps of the advance ([`SolveReport::exchange_heat_withheld`]).
+    step_heat_withheld: Vec<Real>,
+    advance_heat_withheld: Vec<Real>,
     turbulence: Option<TurbulenceFields>,
     /// Length of the last (sub-)step (s), which bounds the growth of the next under Courant
     /// control; `None` before the first step.
@@ -401,6 +413,10 @@ impl<R: PorousResistance> PorousReactingSolver<R> {
             species_names,
             bed: None,
             bed_temperature_old: Vec::new(),
+            exchange_temperature: Vec::new(),
+            exchange_mass_fractions: Vec::new(),
+            step_heat_withheld: Vec::new(),
+            advance_heat_withheld: Vec::new(),
             turbulence,
             last_step: None,
             time: 0.0,
@@ -1287,6 +1303,15 @@ impl<R: PorousResistance> PorousReactingSolver<R> {
             if let Some(source) = exchange.species_mass_source.get(i) {
                 eqn = eqn.equals_field(mesh, source);
             }
+            // Particles, semi-implicit: −G (Y_i − Y_i⁰).
+            if !exchange.species_implicit.is_empty() {
+                let start = &self.exchange_mass_fractions[i];
+                let explicit: Vec<Real> = (0..n)
+                    .map(|c| exchange.species_implicit[c] * start[c])
+                    .collect();
+                eqn = (eqn + fvm::sp(mesh, &exchange.species_implicit, field))
+                    .equals_field(mesh, &explicit);
+            }
             if !final_outer {
                 eqn.relax(mesh, field, self.params.relaxation_scalars);
             }
@@ -1322,7 +1347,33 @@ impl<R: PorousResistance> PorousReactingSolver<R> {
             .collect();
         ledger.species_outflow[last] =
             dt * (self.boundary_sum(&convective) - diffusive_outflow_of_solved);
+        if !exchange.species_implicit.is_empty() {
+            for (i, source) in exchange.species_mass_source.iter().enumerate() {
+                ledger.species_sources[i] = dt
+                    * (0..n)
+                        .map(|c| self.realised_species_source(exchange, i, c, source) * volumes[c])
+                        .sum::<Real>();
+            }
+        }
         Ok(())
+    }
+
+    /// The source of species `i` the gas took in cell `c` (kg/(m³·s)): `ṁ − G (Y − Y⁰)` with
+    /// the semi-implicit exchange, else `ṁ` (`source`: the exchange's `ṁ` of that species).
+    fn realised_species_source(
+        &self,
+        exchange: &Exchange,
+        i: usize,
+        c: usize,
+        source: &[Real],
+    ) -> Real {
+        match exchange.species_implicit.get(c) {
+            Some(g) => {
+                source[c]
+                    - g * (self.mass_fractions[i].values[c] - self.exchange_mass_fractions[i][c])
+            }
+            None => source[c],
+        }
     }
 
     /// Enthalpy (Eq. 18) with pressure work, particle heat and the enthalpy of the species
@@ -1371,7 +1422,7 @@ impl<R: PorousResistance> PorousReactingSolver<R> {
                     Some(gas) => gas.enthalpy(self.temperature[c]),
                     None => species[i].enthalpy_mass(self.temperature[c]),
                 };
-                species_enthalpy[c] += source[c] * h;
+                species_enthalpy[c] += self.realised_species_source(exchange, i, c, source) * h;
             }
             if self.params.pressure_work {
                 let dp_dt = (self.pressure.values[c] - self.pressure.old[c]) / dt;
@@ -1411,6 +1462,24 @@ impl<R: PorousResistance> PorousReactingSolver<R> {
         if let Some((implicit, explicit)) = &bed_linearisation {
             eqn = (eqn + fvm::sp(mesh, implicit, field)).equals_field(mesh, explicit);
         }
+        // Particles, semi-implicit: −G (T − T⁰) with T ≈ T* + (h − h*)/c_p, the h part implicit.
+        let particle_linearisation: Option<(Vec<Real>, Vec<Real>)> =
+            (!exchange.heat_implicit.is_empty()).then(|| {
+                let implicit: Vec<Real> = (0..n)
+                    .map(|c| exchange.heat_implicit[c] / self.heat_capacity[c])
+                    .collect();
+                let explicit: Vec<Real> = (0..n)
+                    .map(|c| {
+                        implicit[c] * self.enthalpy.values[c]
+                            - exchange.heat_implicit[c]
+                                * (self.temperature[c] - self.exchange_temperature[c])
+                    })
+                    .collect();
+                (implicit, explicit)
+            });
+        if let Some((implicit, explicit)) = &particle_linearisation {
+            eqn = (eqn + fvm::sp(mesh, implicit, field)).equals_field(mesh, explicit);
+        }
         if !final_outer {
             eqn.relax(mesh, field, self.params.relaxation_scalars);
         }
@@ -1428,6 +1497,14 @@ impl<R: PorousResistance> PorousReactingSolver<R> {
                 .map(|c| explicit[c] - implicit[c] * self.enthalpy.values[c])
                 .collect();
             ledger.heat_source += integrate(&bed_heat);
+        }
+        if let Some((implicit, explicit)) = &particle_linearisation {
+            // −G (T − T⁰) at the new h.
+            let particle_heat: Vec<Real> = (0..n)
+                .map(|c| explicit[c] - implicit[c] * self.enthalpy.values[c])
+                .collect();
+            ledger.heat_source += integrate(&particle_heat);
+            self.step_heat_withheld = particle_heat.iter().map(|q| -q * dt).collect();
         }
         let convective = self.boundary_sum(&convection.flux(mesh, &self.enthalpy));
         let conductive = -self.boundary_sum(&conduction.flux(mesh, &self.enthalpy));
@@ -1842,6 +1919,22 @@ impl<R: PorousResistance> FluidSolver for PorousReactingSolver<R> {
         self.validate_exchange(exchange)?;
         self.report = ConservationReport::default();
         let (porosity_end, porosity_start) = self.porosity_for_step(dt, exchange)?;
+        // The state the particles saw: the semi-implicit exchange is linearised about it over
+        // all sub-steps.
+        self.advance_heat_withheld.clear();
+        self.step_heat_withheld.clear();
+        if exchange.heat_implicit.is_empty() {
+            self.exchange_temperature.clear();
+        } else {
+            self.exchange_temperature.clone_from(&self.temperature);
+            self.advance_heat_withheld = vec![0.0; self.mesh.n_cells()];
+        }
+        self.exchange_mass_fractions.clear();
+        if !exchange.species_implicit.is_empty() {
+            for y in &self.mass_fractions {
+                self.exchange_mass_fractions.push(y.values.clone());
+            }
+        }
         let mut remaining = dt;
         let mut report = SolveReport::default();
         let mut courant = 0.0 as Real;
@@ -1890,11 +1983,21 @@ impl<R: PorousResistance> FluidSolver for PorousReactingSolver<R> {
                 at(fraction_after)
             };
             report = self.step(step, exchange, old, new)?;
+            for (total, part) in self
+                .advance_heat_withheld
+                .iter_mut()
+                .zip(&self.step_heat_withheld)
+            {
+                *total += part;
+            }
             self.last_step = Some(step);
             courant = courant.max(report.max_courant);
             remaining -= step;
         }
         report.max_courant = courant;
+        report
+            .exchange_heat_withheld
+            .clone_from(&self.advance_heat_withheld);
         Ok(report)
     }
 
