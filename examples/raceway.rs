@@ -1,6 +1,6 @@
 //! The paper's raceway case (geometry 2, Fig. 4, and Figs 9–11): hot air blown laterally into a
 //! packed bed of coke through an inlet in the outer wall of a quarter cylinder. DEM, particle
-//! conversion and the porous compressible gas are all on and coupled every gas step.
+//! conversion and the porous compressible gas are all on and coupled every coupling step.
 //!
 //! ## What runs (the paper's case, the defaults)
 //! - Quarter cylinder 800 mm high, radius 400 mm, rotational cyclic side walls,
@@ -27,12 +27,18 @@
 //!   Sherwood analogy; contact heat between neighbours on.
 //! - Conversion: 10 radial cells, C + ½O₂ → CO (paper Eq. 23) with the default cited kinetics,
 //!   initial inner surface 10⁶ m²/m³ (as the single-particle case).
-//! - Gas step 1 ms (Courant-limited sub-steps inside, limit 2), 320 DEM sub-steps of 3.125 µs
-//!   per gas step (0.26 of the Rayleigh time of a 20 mm Table 1 coke sphere); 10 s simulated.
+//! - Coupling step 5 ms (`--coupling-dt`): the gas advances it in Courant-limited sub-steps
+//!   (limit 10, implicit PIMPLE), the particles' conversion in one step, the DEM in 1,550
+//!   sub-steps of 3.23 µs (at most 0.27 of the Rayleigh time of a 20 mm Table 1 coke sphere) with the
+//!   drag re-evaluated at every sub-step; the particle–gas heat and mass exchange is
+//!   semi-implicit ([`CouplingParams::semi_implicit_exchange`]), which keeps the small cells
+//!   stable at such steps; 10 s simulated. In `--quick` runs the hottest particle at 0.2 s is
+//!   at 858.0 K with 1 ms coupling steps (limit 2, explicit or semi-implicit exchange) and
+//!   857.7 K with these.
 //!
 //! ## `--quick` (about a minute on 2 cores): what differs
 //! - Young's modulus 22 MPa instead of 22 GPa (the usual soft-particle DEM practice: the settled
-//!   overlaps stay below 0.3 % of the radius), so the DEM step is 100 µs (10 sub-steps);
+//!   overlaps stay below 0.3 % of the radius), so the DEM step is 100 µs (50 sub-steps);
 //! - 4 radial cells in the particles instead of 10;
 //! - end time 0.2 s instead of 10 s, output every 0.02 s instead of 0.1 s;
 //! - its own settled-bed cache (`settled_bed_quick.xdem`).
@@ -123,6 +129,11 @@ const CASE: CaseSpec = CaseSpec {
             help: "radial cells of the particle model (default 10, quick 4)",
         },
         ExtraOption {
+            name: "coupling-dt",
+            value: Some("SECONDS"),
+            help: "coupling (gas and conversion) step, a whole number of DEM steps (default 0.005)",
+        },
+        ExtraOption {
             name: "resettle",
             value: None,
             help: "pour and settle again even if a settled bed is cached",
@@ -139,8 +150,12 @@ const INITIAL_TEMPERATURE: Real = 600.0;
 const BLAST_TEMPERATURE: Real = 1200.0;
 const BLAST_SPEED: Real = 20.0;
 const TURBULENCE_INTENSITY: Real = 0.03;
-/// Gas (coupling) step, s.
+/// The DEM step is a whole fraction of this, s.
 const FLUID_DT: Real = 1e-3;
+/// Default coupling (gas and conversion) step, s: a whole number of DEM steps.
+const COUPLING_DT: Real = 5e-3;
+/// Courant limit of the gas sub-steps within a coupling step (implicit PIMPLE).
+const GAS_COURANT: Real = 10.0;
 /// Fraction of the Rayleigh time the DEM step may take (the DEM's own check allows 0.3).
 const RAYLEIGH_FRACTION: Real = 0.27;
 /// Top of the insertion region, m (random sequential addition at a solid fraction of 0.22).
@@ -198,7 +213,10 @@ enum RacewayError {
 struct Settings {
     youngs_modulus: Real,
     radial_cells: usize,
+    /// DEM steps per [`FLUID_DT`] (the DEM step does not depend on the coupling step).
     dem_substeps: usize,
+    /// Coupling (gas and conversion) step, s: a whole number of DEM steps.
+    coupling_dt: Real,
     resettle: bool,
     quick: bool,
 }
@@ -265,11 +283,13 @@ impl LastOutput {
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut youngs_modulus: Option<Real> = None;
     let mut radial_cells: Option<usize> = None;
+    let mut coupling_dt = COUPLING_DT;
     let mut resettle = false;
     let options = RunOptions::from_env_or_exit_with(&CASE, |name, value| {
         match name {
             "youngs-modulus" => youngs_modulus = Some(value.parse()?),
             "radial-cells" => radial_cells = Some(value.parse()?),
+            "coupling-dt" => coupling_dt = value.parse()?,
             _ => resettle = true,
         }
         Ok(())
@@ -293,10 +313,24 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     material.youngs_modulus = youngs_modulus;
     let rayleigh = xdem::dynamics::timestep::rayleigh_time(0.5 * DIAMETER, &material);
     let dem_substeps = (FLUID_DT / (RAYLEIGH_FRACTION * rayleigh)).ceil().max(1.0) as usize;
+    let dem_dt = FLUID_DT / dem_substeps as Real;
+    let per_coupling_step = (coupling_dt / dem_dt).round();
+    if !(coupling_dt.is_finite()
+        && per_coupling_step >= 1.0
+        && (per_coupling_step * dem_dt - coupling_dt).abs() <= 1e-9 * coupling_dt)
+    {
+        return Err(Box::new(RacewayError::Option {
+            option: "--coupling-dt",
+            reason: format!(
+                "expected a whole number of DEM steps of {dem_dt:e} s, got {coupling_dt} s"
+            ),
+        }));
+    }
     let settings = Settings {
         youngs_modulus,
         radial_cells,
         dem_substeps,
+        coupling_dt,
         resettle,
         quick: options.quick,
     };
@@ -333,14 +367,14 @@ fn run(options: &RunOptions, settings: &Settings, last: &mut LastOutput) -> Resu
         DIAMETER * 1e3,
         settings.youngs_modulus,
         settings.dem_dt(),
-        settings.dem_substeps,
-        FLUID_DT,
+        (settings.coupling_dt / settings.dem_dt()).round(),
+        settings.coupling_dt,
         settings.radial_cells,
         options.threads
     );
 
     let mut world = match &options.restart {
-        Some(path) => restore(path, &mesh, &inlet)?,
+        Some(path) => restore(path, &mesh, &inlet, settings)?,
         None => {
             let dem = settled_bed(options, settings)?;
             build_world(dem, &mesh, &inlet, settings)?
@@ -398,7 +432,7 @@ fn run(options: &RunOptions, settings: &Settings, last: &mut LastOutput) -> Resu
     let loop_start = Instant::now();
     loop {
         // The schedule includes t = 0 on a fresh run, not the restart time after a restart.
-        if schedule.due(world.time, FLUID_DT) {
+        if schedule.due(world.time, settings.coupling_dt) {
             let row = write_output(&world, &mesh, &inlet, &rule, series.as_mut())?;
             if output.is_some() {
                 last.time = Some(world.time);
@@ -410,7 +444,7 @@ fn run(options: &RunOptions, settings: &Settings, last: &mut LastOutput) -> Resu
             ));
             history.push(row);
         }
-        if world.time >= options.end_time - 0.5 * FLUID_DT {
+        if world.time >= options.end_time - 0.5 * settings.coupling_dt {
             break;
         }
         let started = Instant::now();
@@ -421,7 +455,7 @@ fn run(options: &RunOptions, settings: &Settings, last: &mut LastOutput) -> Resu
         }
         progress.step(world.time);
         if let Some(schedule) = checkpoints.as_mut()
-            && schedule.due(world.time, FLUID_DT)
+            && schedule.due(world.time, settings.coupling_dt)
         {
             let path = output
                 .clone()
@@ -802,7 +836,9 @@ fn gas_solver(mesh: &Arc<Mesh>, inlet: &InletGeometry) -> Result<TimedGas, Error
     k_epsilon.initial_epsilon = k_epsilon.inlet_epsilon(k_epsilon.initial_k);
     let params = PorousReactingParams {
         porous_resistance: false, // the particles' drag is the resistance
-        time_step: TimeStepControl::Courant { max_courant: 2.0 },
+        time_step: TimeStepControl::Courant {
+            max_courant: GAS_COURANT,
+        },
         turbulence: TurbulenceModel::KEpsilon(k_epsilon),
         ..PorousReactingParams::default()
     };
@@ -860,7 +896,7 @@ fn conversion_model(settings: &Settings) -> Result<ConversionModel<CharKinetics>
     Ok(ConversionModel::new(params, kinetics)?)
 }
 
-fn coupling_params() -> CouplingParams {
+fn coupling_params(settings: &Settings) -> CouplingParams {
     let mut ambient = Ambient {
         temperature: INITIAL_TEMPERATURE,
         pressure: PRESSURE,
@@ -871,7 +907,11 @@ fn coupling_params() -> CouplingParams {
     ambient.mass_fractions[0] = 0.21;
     ambient.mass_fractions[1] = 0.79;
     CouplingParams {
-        fluid_dt: FLUID_DT,
+        fluid_dt: settings.coupling_dt,
+        // Stable at coupling steps beyond the small cells' relaxation times.
+        semi_implicit_exchange: true,
+        // 1,550 DEM sub-steps per coupling step: β once, F = β (u_f − u_p) at each.
+        drag_coefficient_once_per_step: true,
         void_fraction: VoidFractionParams {
             // Cells are only 1.25 particle diameters wide: spread each particle's volume over
             // about one diameter so ε_f does not jump as a centre crosses a face.
@@ -922,7 +962,7 @@ fn build_world(
         gas,
         DiFelice::default(),
         WakaoKaguei::default(),
-        coupling_params(),
+        coupling_params(settings),
     )?)
 }
 
@@ -941,7 +981,12 @@ fn save_checkpoint(world: &World, path: &Path) -> Result<(), Error> {
 }
 
 /// The coupled world saved by [`save_checkpoint`].
-fn restore(path: &Path, mesh: &Arc<Mesh>, inlet: &InletGeometry) -> Result<World, Error> {
+fn restore(
+    path: &Path,
+    mesh: &Arc<Mesh>,
+    inlet: &InletGeometry,
+    settings: &Settings,
+) -> Result<World, Error> {
     let checkpoint = Checkpoint::read(path)?;
     if checkpoint.metadata("raceway.case") != Some("raceway") {
         return Err(Box::new(RacewayError::Restart {
@@ -964,6 +1009,15 @@ fn restore(path: &Path, mesh: &Arc<Mesh>, inlet: &InletGeometry) -> Result<World
         DiFelice::default(),
         WakaoKaguei::default(),
     )?;
+    if world.params.fluid_dt != settings.coupling_dt {
+        return Err(Box::new(RacewayError::Restart {
+            path: path.to_path_buf(),
+            reason: format!(
+                "the run was made with --coupling-dt {} s, not {} s",
+                world.params.fluid_dt, settings.coupling_dt
+            ),
+        }));
+    }
     println!(
         "raceway: restarted from {} at t = {} s",
         path.display(),

@@ -279,6 +279,50 @@ mod tests {
             assert_eq!(exchange.heat_implicit.is_empty(), scale == 0.0);
             // No species map: no species coefficients either.
             assert!(exchange.species_implicit.is_empty());
+
+            // With species (gas order reversed): the flows land on their gas species, and the
+            // mass conductances Σ M_p on the cells once, whatever the species.
+            let map = SpeciesMap {
+                gas_index: vec![1, 0],
+            };
+            let with_species: Vec<ParticleExchange> = particles
+                .iter()
+                .enumerate()
+                .map(|(k, x)| {
+                    let mut species_to_gas = [0.0; Species::COUNT];
+                    species_to_gas[0] = -1e-6 * (1.0 + k as Real);
+                    species_to_gas[1] = 2e-6;
+                    ParticleExchange {
+                        species_to_gas,
+                        ..*x
+                    }
+                })
+                .collect();
+            let (exchange, totals) = assemble_exchange(
+                &mesh,
+                &field,
+                &rotations,
+                &gas_velocity,
+                &with_species,
+                Some(&map),
+                Vec::new(),
+            )
+            .unwrap();
+            exchange.validate(mesh.n_cells()).unwrap();
+            for (i, gas) in [(0, 1), (1, 0)] {
+                let given: Real = with_species.iter().map(|x| x.species_to_gas[i]).sum();
+                let received: Real = (0..mesh.n_cells())
+                    .map(|c| volumes[c] * exchange.species_mass_source[gas][c])
+                    .sum();
+                assert!((received - given).abs() < 1e-13 * given.abs());
+                assert!((totals.species_to_gas[i] - given).abs() < 1e-13 * given.abs());
+            }
+            let mass: Real = with_species.iter().map(|x| x.mass_conductance).sum();
+            let implicit: Real = (0..exchange.species_implicit.len())
+                .map(|c| volumes[c] * exchange.species_implicit[c])
+                .sum();
+            assert!((implicit - mass).abs() < 1e-13 * mass.max(1e-300));
+            assert_eq!(exchange.species_implicit.is_empty(), scale == 0.0);
         }
     }
 }

@@ -13,7 +13,9 @@
 //!    DEM's own `params.dt`; the two are set independently). Before each sub-step the drag
 //!    F = β (u_f − u_p) is re-evaluated with the particle's current velocity (so the drag stays
 //!    stable when the particle response time is shorter than Δt) and, with the pressure-gradient
-//!    force −V_p ∇p, written to the DEM's `external_force`. β and F are **averaged over the
+//!    force −V_p ∇p, written to the DEM's `external_force` (with
+//!    [`CouplingParams::drag_coefficient_once_per_step`] β is taken from the start of the step and
+//!    only F = β (u_f − u_p) is re-evaluated). β and F are **averaged over the
 //!    sub-steps** (arithmetic mean, equal sub-steps): the gas receives exactly the impulse the
 //!    particles were given. Dynamics off (static bed): particles stay put, the drag is evaluated
 //!    once at their (zero or fixed) velocity and handed to the gas.
@@ -27,8 +29,8 @@
 //!    fraction** is recomputed (when the particles moved or shrank) and
 //!    ∂ε_f/∂t = (ε_f,new − ε_f,old)/Δt, which carries the volume freed by shrinking.
 //! 5. **Particles → gas** (gas on): drag (implicit β and explicit part), heat (convection plus
-//!    radiation, Eq. 22; the convection optionally semi-implicit,
-//!    [`CouplingParams::semi_implicit_heat_exchange`]), species mass sources and ε_f, ∂ε_f/∂t go into an
+//!    radiation, Eq. 22), species mass sources (heat and film mass transfer optionally
+//!    semi-implicit, [`CouplingParams::semi_implicit_exchange`]) and ε_f, ∂ε_f/∂t go into an
 //!    [`xdem_cfd::fluid::Exchange`] ([`crate::exchange`]), and the gas advances Δt. Gas off: the
 //!    gas is not advanced, there is no drag or buoyancy, and the particles see the fixed
 //!    [`CouplingParams::ambient`] without convection (vacuum); heat they radiate leaves to it.
@@ -141,6 +143,14 @@ pub struct CouplingParams {
     /// (explicit: exactly conservative, for coupling steps below those times).
     #[serde(default)]
     pub semi_implicit_exchange: bool,
+    /// Evaluate the drag law's coefficient β once per coupling step (at the slip at its start)
+    /// and at every DEM sub-step only F = β (u_f − u_p) with the particle's current velocity:
+    /// much cheaper when a coupling step holds many DEM sub-steps (stiff particles). β's
+    /// dependence on the slip lags by one coupling step, so keep the step well below the
+    /// particle response time v_t/g (in the quadratic regime, β ∝ |slip|, steps of that order
+    /// make the speed swing from step to step). Default off (the law at every sub-step).
+    #[serde(default)]
+    pub drag_coefficient_once_per_step: bool,
 }
 
 impl Default for CouplingParams {
@@ -161,6 +171,7 @@ impl Default for CouplingParams {
             ambient: Ambient::default(),
             print_ledger: false,
             semi_implicit_exchange: false,
+            drag_coefficient_once_per_step: false,
         }
     }
 }
@@ -464,29 +475,47 @@ where
             .zip(self.located.iter().map(|l| l.rotation))
             .collect();
 
-        // 2. DEM sub-steps with the drag re-evaluated each sub-step and averaged.
-        let mut beta_sum: HashMap<u64, Real> = HashMap::with_capacity(n);
-        let mut force_sum: HashMap<u64, Vec3> = HashMap::with_capacity(n);
+        // 2. DEM sub-steps with the drag re-evaluated each sub-step and averaged. Sums are kept
+        // by slot (the DEM order at the start of the step); `slot[k]` follows the DEM's
+        // re-sorts, which happen only at neighbour-list rebuilds.
+        let start_ids = self.dem.particles.id.clone();
+        let mut slot: Vec<usize> = (0..n).collect();
+        let mut beta_by_slot = vec![0.0; n];
+        let mut force_by_slot = vec![Vec3::zeros(); n];
         let substeps = if self.params.dynamics {
             self.dem_substeps()?
         } else {
             1
         };
+        let at_start = if self.params.drag_coefficient_once_per_step && substeps > 1 {
+            Some(self.particle_forces(&samples, &slot)?)
+        } else {
+            None
+        };
         for _ in 0..substeps {
-            let forces = self.particle_forces(&sample_of)?;
+            let forces = match &at_start {
+                Some(start) => self.forces_with_coefficients(start, &samples, &slot),
+                None => self.particle_forces(&samples, &slot)?,
+            };
             let p = &mut self.dem.particles;
             for (k, (beta, drag, buoyancy)) in forces.into_iter().enumerate() {
-                let id = p.id[k];
-                *beta_sum.entry(id).or_insert(0.0) += beta;
-                *force_sum.entry(id).or_insert_with(Vec3::zeros) += drag;
+                beta_by_slot[slot[k]] += beta;
+                force_by_slot[slot[k]] += drag;
                 if self.params.dynamics {
                     p.external_force[k] = drag + buoyancy;
                 }
             }
-            if self.params.dynamics {
-                self.dem.step()?;
+            if self.params.dynamics && self.dem.step()?.rebuilt {
+                let slot_of: HashMap<u64, usize> = start_ids
+                    .iter()
+                    .enumerate()
+                    .map(|(k, &id)| (id, k))
+                    .collect();
+                slot = self.dem.particles.id.iter().map(|id| slot_of[id]).collect();
             }
         }
+        let beta_sum: HashMap<u64, Real> = start_ids.iter().copied().zip(beta_by_slot).collect();
+        let force_sum: HashMap<u64, Vec3> = start_ids.iter().copied().zip(force_by_slot).collect();
         report.dem_substeps = if self.params.dynamics { substeps } else { 0 };
         let inv = 1.0 / substeps as Real;
         let sub_dt = dt * inv;
@@ -704,10 +733,11 @@ where
     }
 
     /// Drag coefficient, drag force and pressure-gradient force of every DEM particle (DEM
-    /// order) in the gas sampled at the start of the step.
+    /// order) in the gas sampled at the start of the step (`samples[slot[k]]` for particle k).
     fn particle_forces(
         &self,
-        sample_of: &HashMap<u64, GasSample>,
+        samples: &[GasSample],
+        slot: &[usize],
     ) -> Result<Vec<(Real, Vec3, Vec3)>, CouplingError> {
         let p = &self.dem.particles;
         if !self.params.gas {
@@ -716,7 +746,7 @@ where
         (0..p.len())
             .into_par_iter()
             .map(|k| {
-                let gas = &sample_of[&p.id[k]];
+                let gas = &samples[slot[k]];
                 let input = DragInput {
                     diameter: 2.0 * p.radius[k],
                     gas_volume_fraction: gas.gas_volume_fraction,
@@ -732,6 +762,24 @@ where
                     Vec3::zeros()
                 };
                 Ok((drag.coefficient, drag.force, buoyancy))
+            })
+            .collect()
+    }
+
+    /// As [`Self::particle_forces`] with the drag coefficients and pressure-gradient forces of
+    /// `start` (slot order, from the start of the step) and the particles' current velocities.
+    fn forces_with_coefficients(
+        &self,
+        start: &[(Real, Vec3, Vec3)],
+        samples: &[GasSample],
+        slot: &[usize],
+    ) -> Vec<(Real, Vec3, Vec3)> {
+        let p = &self.dem.particles;
+        (0..p.len())
+            .map(|k| {
+                let (beta, _, buoyancy) = start[slot[k]];
+                let slip = samples[slot[k]].velocity - p.velocity[k];
+                (beta, beta * slip, buoyancy)
             })
             .collect()
     }

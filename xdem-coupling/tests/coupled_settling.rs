@@ -24,8 +24,16 @@ const GAS_VISCOSITY: f64 = 1.8e-5;
 const G: f64 = 9.81;
 
 /// Settles one sphere of diameter `d` (density 2500) with `law` and returns (simulated terminal
-/// speed, worst momentum-ledger imbalance).
-fn settle<L: DragLaw>(law: L, d: f64, expected: f64) -> (f64, f64) {
+/// speed, worst momentum-ledger imbalance): coupling steps of the response time v_t/g over
+/// `steps_per_response`, `substeps` DEM steps each, β `once_per_step` or at every sub-step.
+fn settle<L: DragLaw>(
+    law: L,
+    d: f64,
+    expected: f64,
+    steps_per_response: f64,
+    substeps: usize,
+    once_per_step: bool,
+) -> (f64, f64) {
     // Time to reach it: a few v_t / g (quadratic regime) or particle response times (Stokes).
     let response = expected / G;
     let run_time = 8.0 * response;
@@ -44,9 +52,9 @@ fn settle<L: DragLaw>(law: L, d: f64, expected: f64) -> (f64, f64) {
     let gravity = Vec3::new(0.0, 0.0, -G);
     let gas = PrescribedGas::uniform(mesh, GAS_DENSITY, GAS_VISCOSITY, 293.15, 101_325.0)
         .with_hydrostatic_gradient(gravity);
-    let fluid_dt = response / 50.0;
+    let fluid_dt = response / steps_per_response;
     let dem_params = DemParams {
-        dt: fluid_dt / 4.0,
+        dt: fluid_dt / substeps as f64,
         gravity,
         time_step_limits: TimeStepLimits {
             allow_unsafe: true, // a single particle never touches anything
@@ -74,6 +82,7 @@ fn settle<L: DragLaw>(law: L, d: f64, expected: f64) -> (f64, f64) {
             method: VoidFractionMethod::Centre,
             ..VoidFractionParams::default()
         },
+        drag_coefficient_once_per_step: once_per_step,
         ..CouplingParams::default()
     };
     let mut world = CoupledWorld::new(
@@ -90,7 +99,7 @@ fn settle<L: DragLaw>(law: L, d: f64, expected: f64) -> (f64, f64) {
     let mut worst = 0.0f64;
     for _ in 0..steps {
         let report = world.step().unwrap();
-        assert_eq!(report.dem_substeps, 4);
+        assert_eq!(report.dem_substeps, substeps);
         worst = worst.max(report.ledger.momentum_imbalance());
     }
     (-world.dem.particles.velocity[0].z, worst)
@@ -113,7 +122,7 @@ fn di_felice_terminal_velocity_at_several_reynolds_numbers() {
         // Closed form of the Dallavalle curve (Di Felice at ε_f = 1), independent of the root
         // finder and of the coupled code.
         let expected = dallavalle_terminal_velocity(&s).unwrap();
-        let (speed, imbalance) = settle(DiFelice::default(), d, expected);
+        let (speed, imbalance) = settle(DiFelice::default(), d, expected, 50.0, 4, false);
         let error = (speed - expected).abs() / expected;
         println!(
             "Di Felice d = {d:e} m: Re_t = {:.3}, v = {speed:.6} m/s, expected {expected:.6} m/s, \
@@ -131,7 +140,7 @@ fn wen_yu_terminal_velocity_at_several_reynolds_numbers() {
     for d in [1e-4, 1e-3] {
         let s = sphere(d);
         let expected = terminal_velocity(&WenYu, &s).unwrap();
-        let (speed, _) = settle(WenYu, d, expected);
+        let (speed, _) = settle(WenYu, d, expected, 50.0, 4, false);
         let error = (speed - expected).abs() / expected;
         println!(
             "Wen-Yu d = {d:e} m: Re_t = {:.3}, v = {speed:.6} m/s, expected {expected:.6} m/s, error {:.3} %",
@@ -139,5 +148,27 @@ fn wen_yu_terminal_velocity_at_several_reynolds_numbers() {
             100.0 * error
         );
         assert!(error < 0.02, "error {error}");
+    }
+}
+
+/// β once per coupling step, F = β (u_f − u_p) at each sub-step: with coupling steps of a tenth
+/// of the particle response time v_t/g (100 DEM sub-steps each) the sphere settles at its
+/// terminal velocity, with the impulse handed to the gas equal and opposite. (At steps of twice
+/// the response time the lagged β of the quadratic regime, β ∝ |slip|, makes the speed swing
+/// between steps instead: 12 % off at d = 1.5 mm after eight response times.)
+#[test]
+fn drag_coefficient_once_per_coupling_step_settles_at_the_terminal_velocity() {
+    for d in [3e-4, 1.5e-3] {
+        let s = sphere(d);
+        let expected = dallavalle_terminal_velocity(&s).unwrap();
+        let (speed, imbalance) = settle(DiFelice::default(), d, expected, 10.0, 100, true);
+        let error = (speed - expected).abs() / expected;
+        println!(
+            "Di Felice, β once per step, d = {d:e} m: v = {speed:.6} m/s, expected {expected:.6} m/s, \
+             error {:.3} %, momentum imbalance {imbalance:.1e}",
+            100.0 * error
+        );
+        assert!(error < 0.02, "error {error}");
+        assert!(imbalance < 1e-12, "momentum imbalance {imbalance}");
     }
 }
