@@ -128,71 +128,50 @@ fn dem_settled_bed_killed_and_restarted_ends_on_the_same_bits() {
 
 #[test]
 fn conversion_single_particle_continued_from_a_checkpoint_ends_on_the_same_bits() {
-    let exe = example("conversion_single_particle");
-    let root = std::env::temp_dir().join(format!("xdem-restart-conv-{}", std::process::id()));
-    let (straight_dir, stopped_dir) = (root.join("straight"), root.join("stopped"));
-    let args = |dir: &Path, end: &str| -> Vec<String> {
-        [
-            "--end-time",
-            end,
-            "--checkpoint-interval",
-            "40",
-            "--output",
-            &dir.display().to_string(),
-        ]
-        .iter()
-        .map(|s| s.to_string())
-        .collect()
-    };
-    let straight = run(&exe, &as_strs(&args(&straight_dir, "200")));
-    // Stopped at 120 s (its last checkpoint), then continued to 200 s.
-    run(&exe, &as_strs(&args(&stopped_dir, "120")));
-    let mut resumed_args = args(&stopped_dir, "200");
-    resumed_args.extend([
-        "--restart".into(),
-        stopped_dir.join("checkpoint.xdem").display().to_string(),
-    ]);
-    let resumed = run(&exe, &as_strs(&resumed_args));
-    assert!(resumed.contains("restarting from"), "{resumed}");
-    let last = |s: &str| s.lines().last().unwrap().to_string();
-    assert_eq!(last(&straight), last(&resumed));
-    let csv =
-        |dir: &Path| std::fs::read_to_string(dir.join("conversion_single_particle.csv")).unwrap();
-    assert_eq!(
-        csv(&straight_dir),
-        csv(&stopped_dir),
-        "the CSV continues row for row"
+    continued_run_ends_on_the_same_bits(
+        "conversion_single_particle",
+        &["--checkpoint-interval", "40"],
+        "120",
+        "200",
     );
-    std::fs::remove_dir_all(&root).unwrap();
 }
 
 #[test]
 fn packed_bed_heatup_continued_from_a_checkpoint_ends_on_the_same_bits() {
-    let exe = example("packed_bed_heatup");
-    let root = std::env::temp_dir().join(format!("xdem-restart-bed-{}", std::process::id()));
-    let (straight_dir, stopped_dir) = (root.join("straight"), root.join("stopped"));
     // Across the start-up second (10 ms steps) into the long steps (0.1 s).
-    let args = |dir: &Path, end: &str| -> Vec<String> {
-        [
-            "--end-time",
-            end,
+    continued_run_ends_on_the_same_bits(
+        "packed_bed_heatup",
+        &[
             "--checkpoint-interval",
             "0.6",
             "--output-interval",
             "0.2",
             "--threads",
             "2",
-            "--output",
-            &dir.display().to_string(),
-        ]
-        .iter()
-        .map(|s| s.to_string())
-        .collect()
+        ],
+        "1.2",
+        "1.6",
+    );
+}
+
+/// Runs example `name` with `options` straight to `end`, and stopped at `stop` (its last
+/// checkpoint) then continued to `end`: the last lines and the CSVs (`<name>.csv`, continued
+/// row for row) are the same.
+fn continued_run_ends_on_the_same_bits(name: &str, options: &[&str], stop: &str, end: &str) {
+    let exe = example(name);
+    let root = std::env::temp_dir().join(format!("xdem-restart-{name}-{}", std::process::id()));
+    let (straight_dir, stopped_dir) = (root.join("straight"), root.join("stopped"));
+    let args = |dir: &Path, until: &str| -> Vec<String> {
+        let mut args: Vec<String> = ["--end-time", until, "--output", &dir.display().to_string()]
+            .iter()
+            .map(|s| s.to_string())
+            .collect();
+        args.extend(options.iter().map(|s| s.to_string()));
+        args
     };
-    let straight = run(&exe, &as_strs(&args(&straight_dir, "1.6")));
-    // Stopped at 1.2 s (its last checkpoint), then continued to 1.6 s.
-    run(&exe, &as_strs(&args(&stopped_dir, "1.2")));
-    let mut resumed_args = args(&stopped_dir, "1.6");
+    let straight = run(&exe, &as_strs(&args(&straight_dir, end)));
+    run(&exe, &as_strs(&args(&stopped_dir, stop)));
+    let mut resumed_args = args(&stopped_dir, end);
     resumed_args.extend([
         "--restart".into(),
         stopped_dir.join("checkpoint.xdem").display().to_string(),
@@ -201,7 +180,7 @@ fn packed_bed_heatup_continued_from_a_checkpoint_ends_on_the_same_bits() {
     assert!(resumed.contains("restarting from"), "{resumed}");
     let last = |s: &str| s.lines().last().unwrap().to_string();
     assert_eq!(last(&straight), last(&resumed));
-    let csv = |dir: &Path| std::fs::read_to_string(dir.join("packed_bed_heatup.csv")).unwrap();
+    let csv = |dir: &Path| std::fs::read_to_string(dir.join(format!("{name}.csv"))).unwrap();
     assert_eq!(
         csv(&straight_dir),
         csv(&stopped_dir),
