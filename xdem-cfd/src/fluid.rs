@@ -21,8 +21,8 @@ pub struct Exchange {
     pub heat_source: Vec<Real>,
     /// Implicit heat coefficient G per cell, W/(m³·K): the gas receives
     /// `heat_source − G (T − T⁰)`, T its new temperature and T⁰ its temperature at the start of
-    /// the advance (the one the particles saw): the particles' convection α A (T_R − T) per
-    /// unit volume, linearised (empty: none, the heat source is explicit).
+    /// the advance (the one the particles saw): the particles' heat flow (convection, radiation)
+    /// per unit volume, linearised (empty: none, the heat source is explicit).
     pub heat_implicit: Vec<Real>,
     /// Species mass sources per species, per cell (kg/(m³·s)).
     pub species_mass_source: Vec<Vec<Real>>,

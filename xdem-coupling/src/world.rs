@@ -94,7 +94,7 @@ impl Default for Ambient {
 struct ToGas {
     /// Heat, convection plus radiation, W.
     heat: Real,
-    /// α A, W/K (0: explicit exchange).
+    /// (α + 4 e σ T³) A, W/K (0: explicit exchange).
     heat_conductance: Real,
     /// β ρ_f A, kg/s (0: explicit exchange).
     mass_conductance: Real,
@@ -134,13 +134,14 @@ pub struct CouplingParams {
     pub ambient: Ambient,
     /// Print every step's conservation ledger to standard output. Default off.
     pub print_ledger: bool,
-    /// Hand the particles' convective heat and film mass transfer to the gas semi-implicitly
-    /// (conductances (α + 4 e σ T³) A and β ρ A implicit in the gas temperature and mass fractions,
+    /// Hand the particles' heat and film mass transfer to the gas semi-implicitly (conductances
+    /// G = (α + 4 e σ T³) A and M = β ρ A implicit in the gas temperature and mass fractions,
     /// [`crate::exchange`]): stable with coupling steps longer than a small gas cell's
-    /// relaxation times, at the price of a mismatch per step between what the particles gave
-    /// and what the gas took, Σ G (T − T⁰) Δt in heat and Σ β ρ A (Y_i − Y_i⁰) Δt per
-    /// species (zero as the gas settles; the gas mass is still exchanged exactly). Default off
-    /// (explicit: exactly conservative, for coupling steps below those times).
+    /// relaxation times. The heat the gas held back as its temperature moved, Σ G (T − T⁰) Δt,
+    /// goes back to the particles in the next step (energy is conserved over the steps); the
+    /// species differ per step by Σ M (Y_i − Y_i⁰) Δt (zero as the gas settles; the gas mass is
+    /// still exchanged exactly). Default off (explicit: exactly conservative, for coupling steps
+    /// below those times).
     #[serde(default)]
     pub semi_implicit_exchange: bool,
     /// Evaluate the drag law's coefficient β once per coupling step (at the slip at its start)
