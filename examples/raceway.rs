@@ -150,8 +150,8 @@ const INITIAL_TEMPERATURE: Real = 600.0;
 const BLAST_TEMPERATURE: Real = 1200.0;
 const BLAST_SPEED: Real = 20.0;
 const TURBULENCE_INTENSITY: Real = 0.03;
-/// The DEM step is a whole fraction of this, s.
-const FLUID_DT: Real = 1e-3;
+/// The DEM step is a whole fraction of this, s (whatever the coupling step).
+const DEM_STEP_UNIT: Real = 1e-3;
 /// Default coupling (gas and conversion) step, s: a whole number of DEM steps.
 const COUPLING_DT: Real = 5e-3;
 /// Courant limit of the gas sub-steps within a coupling step (implicit PIMPLE).
@@ -213,7 +213,7 @@ enum RacewayError {
 struct Settings {
     youngs_modulus: Real,
     radial_cells: usize,
-    /// DEM steps per [`FLUID_DT`] (the DEM step does not depend on the coupling step).
+    /// DEM steps per [`DEM_STEP_UNIT`] (the DEM step does not depend on the coupling step).
     dem_substeps: usize,
     /// Coupling (gas and conversion) step, s: a whole number of DEM steps.
     coupling_dt: Real,
@@ -223,7 +223,7 @@ struct Settings {
 
 impl Settings {
     fn dem_dt(&self) -> Real {
-        FLUID_DT / self.dem_substeps as Real
+        DEM_STEP_UNIT / self.dem_substeps as Real
     }
 
     fn material(&self) -> SolidMaterial {
@@ -312,8 +312,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut material = SolidMaterial::coke_table1();
     material.youngs_modulus = youngs_modulus;
     let rayleigh = xdem::dynamics::timestep::rayleigh_time(0.5 * DIAMETER, &material);
-    let dem_substeps = (FLUID_DT / (RAYLEIGH_FRACTION * rayleigh)).ceil().max(1.0) as usize;
-    let dem_dt = FLUID_DT / dem_substeps as Real;
+    let dem_substeps = (DEM_STEP_UNIT / (RAYLEIGH_FRACTION * rayleigh))
+        .ceil()
+        .max(1.0) as usize;
+    let dem_dt = DEM_STEP_UNIT / dem_substeps as Real;
     let per_coupling_step = (coupling_dt / dem_dt).round();
     if !(coupling_dt.is_finite()
         && per_coupling_step >= 1.0

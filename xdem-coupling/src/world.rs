@@ -467,14 +467,6 @@ where
             .copied()
             .zip(samples.iter().copied())
             .collect();
-        let rotation_of: HashMap<u64, xdem_core::Mat3> = self
-            .dem
-            .particles
-            .id
-            .iter()
-            .copied()
-            .zip(self.located.iter().map(|l| l.rotation))
-            .collect();
 
         // 2. DEM sub-steps with the drag re-evaluated each sub-step and averaged. Sums are kept
         // by slot (the DEM order at the start of the step); `slot[k]` follows the DEM's
@@ -515,22 +507,14 @@ where
                 slot = self.dem.particles.id.iter().map(|id| slot_of[id]).collect();
             }
         }
-        let beta_sum: HashMap<u64, Real> = start_ids.iter().copied().zip(beta_by_slot).collect();
-        let force_sum: HashMap<u64, Vec3> = start_ids.iter().copied().zip(force_by_slot).collect();
         report.dem_substeps = if self.params.dynamics { substeps } else { 0 };
         let inv = 1.0 / substeps as Real;
         let sub_dt = dt * inv;
-        // Fixed order for the ledger sum: DEM order.
-        ledger.impulse_on_particles = self
-            .dem
-            .particles
-            .id
+        // Fixed order for the ledger sum: DEM order. The locations are still those of the start
+        // of the step (slot order).
+        ledger.impulse_on_particles = slot
             .iter()
-            .map(|id| {
-                rotation_of[id].transpose()
-                    * force_sum.get(id).copied().unwrap_or_default()
-                    * sub_dt
-            })
+            .map(|&s| self.located[s].rotation.transpose() * force_by_slot[s] * sub_dt)
             .fold(Vec3::zeros(), |a, b| a + b);
 
         // 3. Relocate (ε_f is recomputed after the conversion step, so it also sees shrinking).
@@ -635,11 +619,12 @@ where
             let ids = &self.dem.particles.id;
             let particles: Vec<ParticleExchange> = ids
                 .iter()
-                .map(|id| {
+                .zip(&slot)
+                .map(|(id, &s)| {
                     let to_gas = to_gas_by_id.get(id).copied().unwrap_or_default();
                     ParticleExchange {
-                        drag_coefficient: beta_sum.get(id).copied().unwrap_or(0.0) * inv,
-                        drag_force: force_sum.get(id).copied().unwrap_or_default() * inv,
+                        drag_coefficient: beta_by_slot[s] * inv,
+                        drag_force: force_by_slot[s] * inv,
                         heat_to_gas: to_gas.heat,
                         heat_conductance: to_gas.heat_conductance,
                         mass_conductance: to_gas.mass_conductance,
@@ -702,7 +687,8 @@ where
 
     /// Shares the heat the gas held back per cell (J/m³, [`SolveReport::exchange_heat_withheld`])
     /// among the particles in proportion to their part w_pc G_p of the cell's conductance
-    /// G_c V_c; returns (id, J) in DEM order (empty without the semi-implicit exchange).
+    /// G_c V_c: particle p takes Σ_c w_pc G_p q_c / G_c (J). Returns (id, J) in DEM order (empty
+    /// without the semi-implicit exchange).
     fn heat_withheld_by_particle(
         &self,
         particles: &[ParticleExchange],
@@ -712,7 +698,6 @@ where
         if withheld.is_empty() || cell_conductance.is_empty() {
             return Vec::new();
         }
-        let volumes = self.fluid.mesh().cell_volumes();
         let ids = &self.dem.particles.id;
         particles
             .iter()
@@ -722,11 +707,7 @@ where
                 let share: Real = self
                     .void_fraction
                     .weights_of(p)
-                    .map(|(c, w)| {
-                        w * x.heat_conductance / (cell_conductance[c] * volumes[c])
-                            * withheld[c]
-                            * volumes[c]
-                    })
+                    .map(|(c, w)| w * x.heat_conductance * withheld[c] / cell_conductance[c])
                     .sum();
                 (ids[p], share)
             })
