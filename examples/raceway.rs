@@ -16,7 +16,8 @@
 //!   does not see it) keeps particle centres r_p √2 from the axis, where in a cyclic quarter a
 //!   particle would overlap its own images. The settled bed is cached in the output folder (`settled_bed.xdem`, a
 //!   checkpoint with the DEM section) and reused by the next run with the same settings.
-//! - Gas: air at 1200 K, Y_O2 = 0.21, Y_N2 = 0.79, uniform 20 m/s through the inlet: the
+//! - Gas: air at 1200 K, Y_O2 = 0.21, Y_N2 = 0.79, uniform 20 m/s through the inlet
+//!   (`--blast-speed` sets another speed): the
 //!   mass flow ρ(1200 K) × 20 m/s × inlet area spread uniformly along the inward normal (a
 //!   velocity inlet would scale the flow by the porosity of the cell in front of it); fixed pressure 101,325 Pa with extrapolated (zero-gradient) velocity, enthalpy and
 //!   species at the top; adiabatic no-slip bottom and outer wall (temperature extrapolated);
@@ -30,7 +31,8 @@
 //! - Coupling step 5 ms (`--coupling-dt`): the gas advances it in Courant-limited sub-steps
 //!   (limit 10, implicit PIMPLE), the particles' conversion in one step, the DEM in 1,550
 //!   sub-steps of 3.23 µs (at most 0.27 of the Rayleigh time of a 20 mm Table 1 coke sphere) with the
-//!   drag re-evaluated at every sub-step; the particle–gas heat and mass exchange is
+//!   drag coefficient β taken once per coupling step and the drag β (u_f − u_p) applied at
+//!   every sub-step ([`CouplingParams::drag_coefficient_once_per_step`]); the particle–gas heat and mass exchange is
 //!   semi-implicit ([`CouplingParams::semi_implicit_exchange`]), which keeps the small cells
 //!   stable at such steps; 10 s simulated. In `--quick` runs the hottest particle at 0.2 s is
 //!   at 858.0 K with 1 ms coupling steps (limit 2, explicit or semi-implicit exchange) and
@@ -69,7 +71,7 @@
 //! ```
 //! Options (see `--help`): `--end-time`, `--output`, `--output-interval`, `--threads`,
 //! `--quick`, `--checkpoint-interval`, `--restart`, `--youngs-modulus PA`, `--radial-cells N`,
-//! `--resettle`. The summary gives the wall-time shares of DEM, gas and the rest (conversion
+//! `--coupling-dt SECONDS`, `--blast-speed M/S` (default the paper's 20), `--resettle`. The summary gives the wall-time shares of DEM, gas and the rest (conversion
 //! plus coupling), and the last line is `penetration_mm=VALUE`.
 
 use std::path::{Path, PathBuf};
@@ -134,6 +136,12 @@ const CASE: CaseSpec = CaseSpec {
             help: "coupling (gas and conversion) step, a whole number of DEM steps (default 0.005)",
         },
         ExtraOption {
+            name: "blast-speed",
+            value: Some("M/S"),
+            help: "blast speed through the inlet (default 20 = the paper's); the inlet mass flow \
+                   is ρ u A at 1200 K",
+        },
+        ExtraOption {
             name: "resettle",
             value: None,
             help: "pour and settle again even if a settled bed is cached",
@@ -148,6 +156,7 @@ const COKE_DENSITY: Real = 1050.0;
 const PRESSURE: Real = 101_325.0;
 const INITIAL_TEMPERATURE: Real = 600.0;
 const BLAST_TEMPERATURE: Real = 1200.0;
+/// The paper's blast speed through the inlet, m/s (`--blast-speed` changes it).
 const BLAST_SPEED: Real = 20.0;
 const TURBULENCE_INTENSITY: Real = 0.03;
 /// The DEM step is a whole fraction of this, s (whatever the coupling step).
@@ -217,6 +226,8 @@ struct Settings {
     dem_substeps: usize,
     /// Coupling (gas and conversion) step, s: a whole number of DEM steps.
     coupling_dt: Real,
+    /// Blast speed through the inlet, m/s (the mass flow is ρ u A at the blast temperature).
+    blast_speed: Real,
     resettle: bool,
     quick: bool,
 }
@@ -284,12 +295,14 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut youngs_modulus: Option<Real> = None;
     let mut radial_cells: Option<usize> = None;
     let mut coupling_dt = COUPLING_DT;
+    let mut blast_speed = BLAST_SPEED;
     let mut resettle = false;
     let options = RunOptions::from_env_or_exit_with(&CASE, |name, value| {
         match name {
             "youngs-modulus" => youngs_modulus = Some(value.parse()?),
             "radial-cells" => radial_cells = Some(value.parse()?),
             "coupling-dt" => coupling_dt = value.parse()?,
+            "blast-speed" => blast_speed = value.parse()?,
             _ => resettle = true,
         }
         Ok(())
@@ -299,6 +312,12 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         return Err(Box::new(RacewayError::Option {
             option: "--youngs-modulus",
             reason: format!("expected a finite value > 0 Pa, got {youngs_modulus}"),
+        }));
+    }
+    if !(blast_speed.is_finite() && blast_speed > 0.0) {
+        return Err(Box::new(RacewayError::Option {
+            option: "--blast-speed",
+            reason: format!("expected a finite value > 0 m/s, got {blast_speed}"),
         }));
     }
     let radial_cells = radial_cells.unwrap_or(if options.quick { 4 } else { 10 });
@@ -333,6 +352,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         radial_cells,
         dem_substeps,
         coupling_dt,
+        blast_speed,
         resettle,
         quick: options.quick,
     };
@@ -504,6 +524,14 @@ fn run(options: &RunOptions, settings: &Settings, last: &mut LastOutput) -> Resu
 
     let final_row = history.last().cloned().unwrap_or_default();
     let max_penetration = rows.iter().map(|r| r[1]).fold(0.0, Real::max);
+    // The raceway breathes (particles fall in and are blown out again): its mean over the
+    // outputs of the second half of the run says more than the last one.
+    let second_half: Vec<Real> = rows
+        .iter()
+        .filter(|r| r[0] >= 0.5 * final_row[0])
+        .map(|r| r[1])
+        .collect();
+    let mean_penetration = second_half.iter().sum::<Real>() / second_half.len().max(1) as Real;
     let frame = ParticleFrame::from_dem_and_conversion(
         &world.dem.particles,
         &world.conversion,
@@ -526,9 +554,10 @@ fn run(options: &RunOptions, settings: &Settings, last: &mut LastOutput) -> Resu
     summary.notes.push((
         "penetration".into(),
         format!(
-            "{:.1} mm at t = {:.3} s (largest over the run {:.1} mm); paper: about {} mm = a \
-             third of the radius, after 10 s",
-            final_row[1], final_row[0], max_penetration, PAPER_PENETRATION_MM
+            "{:.1} mm at t = {:.3} s (mean over the outputs of the second half {:.1} mm, \
+             largest over the run {:.1} mm); paper: about {} mm = a third of the radius, after \
+             10 s",
+            final_row[1], final_row[0], mean_penetration, max_penetration, PAPER_PENETRATION_MM
         ),
     ));
     summary.notes.push((
@@ -722,14 +751,23 @@ fn settled_bed(options: &RunOptions, settings: &Settings) -> Result<DemWorld<Her
     if let Some(path) = cache.as_ref().filter(|p| p.is_file() && !settings.resettle) {
         match Checkpoint::read(path) {
             Ok(checkpoint) if checkpoint.metadata("raceway.bed") == Some(&settings.bed_key()) => {
-                let dem = DemWorld::<HertzMindlin>::from_checkpoint(&checkpoint)?;
-                println!(
-                    "raceway: settled bed read from {} ({} particles, bed top {:.1} mm)",
-                    path.display(),
-                    dem.particles.len(),
-                    bed_top(&dem) * 1e3
-                );
-                return Ok(dem);
+                // A cache written by an older build (another checkpoint layout) is settled
+                // again rather than stopping the run: it is only a cache.
+                match DemWorld::<HertzMindlin>::from_checkpoint(&checkpoint) {
+                    Ok(dem) => {
+                        println!(
+                            "raceway: settled bed read from {} ({} particles, bed top {:.1} mm)",
+                            path.display(),
+                            dem.particles.len(),
+                            bed_top(&dem) * 1e3
+                        );
+                        return Ok(dem);
+                    }
+                    Err(e) => println!(
+                        "raceway: cannot restore {} ({e}); settling again",
+                        path.display()
+                    ),
+                }
             }
             Ok(_) => println!(
                 "raceway: {} was settled with other settings; settling again",
@@ -819,8 +857,13 @@ fn air(mixture: &GasMixture) -> Result<Vec<Real>, Error> {
     Ok(mixture.mass_fractions_of(&[(Species::O2, 0.21), (Species::N2, 0.79)])?)
 }
 
-/// The gas solver of the case, initially at rest at 600 K in air.
-fn gas_solver(mesh: &Arc<Mesh>, inlet: &InletGeometry) -> Result<TimedGas, Error> {
+/// The gas solver of the case, initially at rest at 600 K in air, blown through the inlet at
+/// `blast_speed` (m/s).
+fn gas_solver(
+    mesh: &Arc<Mesh>,
+    inlet: &InletGeometry,
+    blast_speed: Real,
+) -> Result<TimedGas, Error> {
     let mixture = GasMixture::new(&gas_species())?;
     let air = air(&mixture)?;
     let blast_density = mixture.density(PRESSURE, BLAST_TEMPERATURE, &air);
@@ -834,7 +877,7 @@ fn gas_solver(mesh: &Arc<Mesh>, inlet: &InletGeometry) -> Result<TimedGas, Error
         inlet_mixing_length: 0.07 * hydraulic_diameter,
         ..KEpsilonParams::default()
     };
-    k_epsilon.initial_k = k_epsilon.inlet_k(BLAST_SPEED);
+    k_epsilon.initial_k = k_epsilon.inlet_k(blast_speed);
     k_epsilon.initial_epsilon = k_epsilon.inlet_epsilon(k_epsilon.initial_k);
     let params = PorousReactingParams {
         porous_resistance: false, // the particles' drag is the resistance
@@ -856,10 +899,10 @@ fn gas_solver(mesh: &Arc<Mesh>, inlet: &InletGeometry) -> Result<TimedGas, Error
         vec![
             (
                 "inlet",
-                // The tuyere delivers ρ u A at u = 20 m/s whatever the packing in front of it
+                // The tuyere delivers ρ u A at the blast speed whatever the packing in front of it
                 // (a velocity inlet would scale the flow by the adjacent cell's ε_f ≈ 0.45).
                 GasBoundary::MassFlowInlet {
-                    mass_flow: blast_density * BLAST_SPEED * inlet.area,
+                    mass_flow: blast_density * blast_speed * inlet.area,
                     temperature: BLAST_TEMPERATURE,
                     mass_fractions: air,
                 },
@@ -956,7 +999,7 @@ fn build_world(
             },
         )?;
     }
-    let gas = gas_solver(mesh, inlet)?;
+    let gas = gas_solver(mesh, inlet, settings.blast_speed)?;
     Ok(CoupledWorld::new(
         dem,
         conversion,
@@ -1000,7 +1043,7 @@ fn restore(
     }
     let dem = DemWorld::<HertzMindlin>::from_checkpoint(&checkpoint)?;
     let (conversion, states) = ConversionModel::<CharKinetics>::from_checkpoint(&checkpoint)?;
-    let mut gas = gas_solver(mesh, inlet)?;
+    let mut gas = gas_solver(mesh, inlet, settings.blast_speed)?;
     gas.solver.restore_checkpoint(&checkpoint)?;
     let world = CoupledWorld::from_checkpoint(
         &checkpoint,

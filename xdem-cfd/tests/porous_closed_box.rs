@@ -3,11 +3,12 @@
 //! energy rises by exactly the heat supplied: u(T) − u(T₀) = q t / ρ₀ with u = h − R T
 //! (NASA-7 thermo), solved here by bisection.
 
-use std::sync::Arc;
+mod closed_box;
+
+use closed_box::closed_air_box;
 use xdem_cfd::fluid::{Exchange, FluidSolver};
-use xdem_cfd::mesh::block::BoxMesh;
-use xdem_cfd::reacting::{GasBoundary, InitialGas, PorousReactingParams, PorousReactingSolver};
-use xdem_core::{GasMixture, Species, Vec3};
+use xdem_cfd::reacting::{PorousReactingParams, PorousReactingSolver};
+use xdem_core::{GasMixture, Species};
 
 const HEAT: f64 = 2.0e5; // W/m³
 const DT: f64 = 0.01;
@@ -21,42 +22,12 @@ fn air() -> (GasMixture, Vec<f64>) {
 }
 
 fn box_solver(porosity: f64) -> PorousReactingSolver {
-    let mesh = Arc::new(
-        BoxMesh {
-            lengths: Vec3::new(0.1, 0.1, 0.1),
-            cells: [4, 4, 4],
-            ..BoxMesh::default()
-        }
-        .build()
-        .unwrap(),
-    );
-    let (mixture, y) = air();
-    let adiabatic = || GasBoundary::Wall { temperature: None };
-    let boundaries = ["xmin", "xmax", "ymin", "ymax", "zmin", "zmax"]
-        .into_iter()
-        .map(|p| (p, adiabatic()))
-        .collect();
     let params = PorousReactingParams {
         n_outer_correctors: 15,
         ..PorousReactingParams::default()
     };
-    let mut solver = PorousReactingSolver::new(
-        mesh,
-        mixture,
-        InitialGas {
-            pressure: 1.0e5,
-            temperature: 300.0,
-            velocity: Vec3::zeros(),
-            mass_fractions: y,
-        },
-        boundaries,
-        params,
-        0.01,
-    )
-    .unwrap();
-    let n = solver.mesh().n_cells();
-    solver.set_porosity(&vec![porosity; n]).unwrap();
-    solver
+    let (_, y) = air();
+    closed_air_box(4, 300.0, y[0], porosity, params)
 }
 
 fn internal_energy(mixture: &GasMixture, y: &[f64], t: f64) -> f64 {

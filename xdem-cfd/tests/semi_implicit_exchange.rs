@@ -6,13 +6,11 @@
 //! stays between the start and T_s and closes its balances; the same heat handed over
 //! explicitly overshoots T_s in the first step.
 
-use std::sync::Arc;
+mod closed_box;
+
+use closed_box::closed_air_box;
 use xdem_cfd::fluid::{Exchange, FluidSolver};
-use xdem_cfd::mesh::block::BoxMesh;
-use xdem_cfd::reacting::{
-    ConstantGas, GasBoundary, InitialGas, PorousReactingParams, PorousReactingSolver,
-};
-use xdem_core::{GasMixture, Species, Vec3};
+use xdem_cfd::reacting::{ConstantGas, PorousReactingParams, PorousReactingSolver};
 
 const START_TEMPERATURE: f64 = 600.0;
 /// The particles' surface temperature and O₂ mass fraction the gas relaxes to.
@@ -25,20 +23,6 @@ const MASS_CONDUCTANCE: f64 = 40.0;
 const STEPS: usize = 5;
 
 fn closed_box(porosity: f64) -> PorousReactingSolver {
-    let mesh = Arc::new(
-        BoxMesh {
-            lengths: Vec3::new(0.1, 0.1, 0.1),
-            cells: [3, 3, 3],
-            ..BoxMesh::default()
-        }
-        .build()
-        .unwrap(),
-    );
-    let mixture = GasMixture::new(&[Species::O2, Species::N2]).unwrap();
-    let boundaries = ["xmin", "xmax", "ymin", "ymax", "zmin", "zmax"]
-        .into_iter()
-        .map(|p| (p, GasBoundary::Wall { temperature: None }))
-        .collect();
     let params = PorousReactingParams {
         // Two outer iterations: the second linearises about a state away from T⁰ and Y⁰.
         n_outer_correctors: 2,
@@ -51,23 +35,7 @@ fn closed_box(porosity: f64) -> PorousReactingSolver {
         }),
         ..PorousReactingParams::default()
     };
-    let mut solver = PorousReactingSolver::new(
-        mesh,
-        mixture,
-        InitialGas {
-            pressure: 1.0e5,
-            temperature: START_TEMPERATURE,
-            velocity: Vec3::zeros(),
-            mass_fractions: vec![0.23, 0.77],
-        },
-        boundaries,
-        params,
-        0.01,
-    )
-    .unwrap();
-    let n = solver.mesh().n_cells();
-    solver.set_porosity(&vec![porosity; n]).unwrap();
-    solver
+    closed_air_box(3, START_TEMPERATURE, 0.23, porosity, params)
 }
 
 /// The exchange particles at T_s and Y_s hand over when the gas is at `temperature` and `o2`:

@@ -73,6 +73,11 @@ pub struct ConservationReport {
     pub elements: Vec<(Element, Balance)>,
     /// Energy.
     pub energy: EnergyBalance,
+    /// Mass moved between species by bounding the mass fractions at zero after their
+    /// solution (kg per species, mixture order; summing to zero over the species, so the total
+    /// mass is untouched). The species and element balances above do not count it among their
+    /// sources: their imbalance shows it. It is of the order of the linear solver's tolerance.
+    pub species_bounding: Vec<Real>,
 }
 
 impl ConservationReport {
@@ -113,5 +118,12 @@ impl ConservationReport {
         self.energy.heat_source += next.energy.heat_source;
         self.energy.species_enthalpy += next.energy.species_enthalpy;
         self.energy.pressure_work += next.energy.pressure_work;
+        if self.species_bounding.len() < next.species_bounding.len() {
+            self.species_bounding
+                .resize(next.species_bounding.len(), 0.0);
+        }
+        for (a, b) in self.species_bounding.iter_mut().zip(&next.species_bounding) {
+            *a += b;
+        }
     }
 }

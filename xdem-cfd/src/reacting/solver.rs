@@ -149,6 +149,8 @@ struct TurbulenceFields {
 struct StepLedger {
     species_outflow: Vec<Real>,
     species_sources: Vec<Real>,
+    /// Mass the bounding at zero moved into each species (kg; see `species_bounding`).
+    species_bounding: Vec<Real>,
     enthalpy_outflow: Real,
     heat_source: Real,
     species_enthalpy: Real,
@@ -930,6 +932,7 @@ impl<R: PorousResistance> PorousReactingSolver<R> {
         let mut ledger = StepLedger {
             species_outflow: vec![0.0; self.mixture.len()],
             species_sources: vec![0.0; self.mixture.len()],
+            species_bounding: vec![0.0; self.mixture.len()],
             ..StepLedger::default()
         };
         self.porosity = porosity_now;
@@ -1326,8 +1329,13 @@ impl<R: PorousResistance> PorousReactingSolver<R> {
                 performance[0].field.clone(),
                 performance[0].initial_residual,
             ));
+            self.mass_fractions[i].check_finite()?;
+            let bounded = bound_at_zero(&mut self.mass_fractions[i].values, &content, volumes);
+            if bounded != 0.0 {
+                self.mass_fractions[i].correct_boundary(mesh, Some(&self.flux));
+            }
+            ledger.species_bounding[i] = bounded;
             let field = &self.mass_fractions[i];
-            field.check_finite()?;
             let convective = self.boundary_sum(&convection.flux(mesh, field));
             let diffusive = -self.boundary_sum(&diffusion.flux(mesh, field));
             diffusive_outflow_of_solved += diffusive;
@@ -1338,8 +1346,23 @@ impl<R: PorousResistance> PorousReactingSolver<R> {
         let last = ns - 1;
         for c in 0..n {
             let others: Real = (0..last).map(|i| self.mass_fractions[i].values[c]).sum();
-            self.mass_fractions[last].values[c] = 1.0 - others;
+            let unbounded = 1.0 - others;
+            if unbounded < 0.0 {
+                // The solved species overshoot the unit sum: scaled onto it, no carrier left.
+                for i in 0..last {
+                    let y = &mut self.mass_fractions[i].values[c];
+                    let scaled = *y / others;
+                    ledger.species_bounding[i] += content[c] * (scaled - *y) * volumes[c];
+                    *y = scaled;
+                }
+                self.mass_fractions[last].values[c] = 0.0;
+            } else {
+                self.mass_fractions[last].values[c] = unbounded;
+            }
         }
+        // What the others gained by their bounding, the carrier (1 − Σ) lost.
+        let others_bounding: Real = ledger.species_bounding[..last].iter().sum();
+        ledger.species_bounding[last] = -others_bounding;
         self.mass_fractions[last].correct_boundary(mesh, Some(&self.flux));
         let face_values = fvc::interpolate(mesh, &self.mass_fractions[last]);
         let convective: Vec<Real> = (0..mesh.n_faces())
@@ -1575,6 +1598,7 @@ impl<R: PorousResistance> PorousReactingSolver<R> {
             species,
             elements,
             energy,
+            species_bounding: ledger.species_bounding.clone(),
         }
     }
 
@@ -2034,6 +2058,21 @@ impl<R: PorousResistance> FluidSolver for PorousReactingSolver<R> {
     fn thermal_conductivity(&self) -> Option<&[Real]> {
         Some(&self.conductivity)
     }
+}
+
+/// Bounds the mass fractions `values` at zero (as OpenFOAM's `Yi.max(0)`): the linear solver's
+/// tolerance and the convection scheme's deferred correction leave values of that order below
+/// zero where a species is absent, which the particles would be handed. Returns the mass added,
+/// Σ ε ρ (0 − Y) V over the cells below zero (kg; `content` ε ρ per cell, `volumes` m³).
+fn bound_at_zero(values: &mut [Real], content: &[Real], volumes: &[Real]) -> Real {
+    let mut added = 0.0;
+    for ((y, content), volume) in values.iter_mut().zip(content).zip(volumes) {
+        if *y < 0.0 {
+            added -= content * *y * volume;
+            *y = 0.0;
+        }
+    }
+    added
 }
 
 fn check_porosity(porosity: &[Real]) -> CfdResult<()> {
