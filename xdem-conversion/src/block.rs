@@ -26,6 +26,7 @@ impl BlockWork {
 /// LU factorisation in place (Doolittle, unit lower triangle) with scaled partial pivoting:
 /// the energy row (≈ ρc_p V/dt) and the species rows (≈ εV/dt) differ by many orders of
 /// magnitude, so pivots are chosen on row-scaled values. Returns false if singular.
+#[inline(always)]
 fn lu_factor(a: &mut [Real], m: usize, pivots: &mut [usize]) -> bool {
     let mut scale = [0.0 as Real; 32];
     for i in 0..m {
@@ -74,6 +75,7 @@ fn lu_factor(a: &mut [Real], m: usize, pivots: &mut [usize]) -> bool {
 }
 
 /// Solves `LU x = P b` in place for the factors of [`lu_factor`].
+#[inline(always)]
 fn lu_solve(a: &[Real], m: usize, pivots: &[usize], b: &mut [Real]) {
     let mut x = [0.0 as Real; 32];
     for i in 0..m {
@@ -98,7 +100,46 @@ fn lu_solve(a: &[Real], m: usize, pivots: &[usize], b: &mut [Real]) {
 /// unknowns (m ≤ 32), all blocks dense `m`×`m` row-major (`n·m·m` each). The solution
 /// overwrites `rhs`; `diag` is overwritten by the LU factors of the eliminated blocks. Returns
 /// the first singular cell on failure.
+///
+/// The usual block sizes (a temperature, four to six gas species, one to three solids) run
+/// through copies compiled for their size, whose loops the compiler can unroll; the operations
+/// and their order are the same, so are the results, to the bit.
 pub(crate) fn solve_block_tridiagonal(
+    n: usize,
+    m: usize,
+    lower: &[Real],
+    diag: &mut [Real],
+    upper: &[Real],
+    rhs: &mut [Real],
+    work: &mut BlockWork,
+) -> Result<(), usize> {
+    match m {
+        4 => solve_fixed::<4>(n, lower, diag, upper, rhs, work),
+        5 => solve_fixed::<5>(n, lower, diag, upper, rhs, work),
+        6 => solve_fixed::<6>(n, lower, diag, upper, rhs, work),
+        7 => solve_fixed::<7>(n, lower, diag, upper, rhs, work),
+        8 => solve_fixed::<8>(n, lower, diag, upper, rhs, work),
+        9 => solve_fixed::<9>(n, lower, diag, upper, rhs, work),
+        10 => solve_fixed::<10>(n, lower, diag, upper, rhs, work),
+        _ => solve_any(n, m, lower, diag, upper, rhs, work),
+    }
+}
+
+/// [`solve_any`] compiled for blocks of `M` unknowns.
+fn solve_fixed<const M: usize>(
+    n: usize,
+    lower: &[Real],
+    diag: &mut [Real],
+    upper: &[Real],
+    rhs: &mut [Real],
+    work: &mut BlockWork,
+) -> Result<(), usize> {
+    solve_any(n, M, lower, diag, upper, rhs, work)
+}
+
+/// The solver of [`solve_block_tridiagonal`] for any block size `m` ≤ 32.
+#[inline(always)]
+fn solve_any(
     n: usize,
     m: usize,
     lower: &[Real],
@@ -218,6 +259,73 @@ mod tests {
         solve_block_tridiagonal(n, m, &lower, &mut diag, &upper, &mut rhs, &mut work).unwrap();
         for (a, b) in rhs.iter().zip(&x) {
             assert!((a - b).abs() < 1e-13, "{a} vs {b}");
+        }
+    }
+
+    /// Every block size, the compiled-for-size ones included: a diagonally dominant system of
+    /// ten cells with diagonal couplings (as the particle model assembles) is solved to 1e-12,
+    /// with the same bits as the solver for any size.
+    #[test]
+    fn every_block_size_solves_and_the_sized_copies_match_the_general_one() {
+        let n = 10;
+        let mut seed = 0x9e37_79b9_7f4a_7c15_u64;
+        let mut next = || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            (seed >> 11) as Real / (1u64 << 53) as Real - 0.5
+        };
+        for m in 1..=12 {
+            let mm = m * m;
+            let mut lower = vec![0.0; n * mm];
+            let mut upper = vec![0.0; n * mm];
+            let mut diag = vec![0.0; n * mm];
+            for c in 0..n {
+                for a in 0..m {
+                    for b in 0..m {
+                        diag[c * mm + a * m + b] = next() + if a == b { 4.0 } else { 0.0 };
+                    }
+                    // The last unknown has no transport (like a solid density).
+                    if a + 1 < m || m == 1 {
+                        if c > 0 {
+                            lower[c * mm + a * m + a] = next();
+                        }
+                        if c + 1 < n {
+                            upper[c * mm + a * m + a] = next();
+                        }
+                    }
+                }
+            }
+            let x: Vec<Real> = (0..n * m).map(|_| next()).collect();
+            let mut rhs = vec![0.0; n * m];
+            for c in 0..n {
+                for a in 0..m {
+                    let mut v = 0.0;
+                    for b in 0..m {
+                        v += diag[c * mm + a * m + b] * x[c * m + b];
+                        if c > 0 {
+                            v += lower[c * mm + a * m + b] * x[(c - 1) * m + b];
+                        }
+                        if c + 1 < n {
+                            v += upper[c * mm + a * m + b] * x[(c + 1) * m + b];
+                        }
+                    }
+                    rhs[c * m + a] = v;
+                }
+            }
+            let (mut d1, mut r1) = (diag.clone(), rhs.clone());
+            let mut work = BlockWork::new(n, m);
+            solve_block_tridiagonal(n, m, &lower, &mut d1, &upper, &mut r1, &mut work).unwrap();
+            let (mut d2, mut r2) = (diag.clone(), rhs.clone());
+            let mut work = BlockWork::new(n, m);
+            solve_any(n, m, &lower, &mut d2, &upper, &mut r2, &mut work).unwrap();
+            for (k, ((a, b), exact)) in r1.iter().zip(&r2).zip(&x).enumerate() {
+                assert!(
+                    (a - exact).abs() < 1e-12,
+                    "m {m}, unknown {k}: {a} vs {exact}"
+                );
+                assert_eq!(a.to_bits(), b.to_bits(), "m {m}, unknown {k}: {a} vs {b}");
+            }
         }
     }
 

@@ -592,9 +592,8 @@ impl<K: ReactionKinetics> ConversionModel<K> {
         let pressure = pressure_over_t * t;
         sc.gas_total[c] = gas.iter().sum::<Real>();
         sc.pressure[c] = pressure;
-        let mu = self.mixture.viscosity(t, &y[..ns]);
+        let (mu, lambda_gas) = self.mixture.viscosity_and_conductivity(t, &y[..ns]);
         sc.density_over_viscosity[c] = total / mu;
-        let lambda_gas = self.mixture.thermal_conductivity(t, &y[..ns]);
         let mut d = [0.0; Species::COUNT];
         self.mixture
             .diffusivities(t, pressure.max(1.0), &y[..ns], &mut d[..ns]);

@@ -31,6 +31,10 @@ pub struct GasMixture {
     /// Fuller prefactors A_ij of every species pair (row-major, `len × len`), so that
     /// D_ij = A_ij T^1.75 / p needs no cube roots per evaluation.
     diffusivity_prefactors: Vec<Real>,
+    /// Wilke's molar-mass factors of every species pair (row-major, `len × len`):
+    /// ((M_j/M_i)^¼, √(8 (1 + M_i/M_j))), so that φ_ij needs no powers of molar masses per
+    /// evaluation.
+    wilke_factors: Vec<(Real, Real)>,
 }
 
 impl GasMixture {
@@ -56,9 +60,20 @@ impl GasMixture {
             .iter()
             .flat_map(|a| species.iter().map(|&b| a.diffusivity_prefactor(b)))
             .collect();
+        let wilke_factors = species
+            .iter()
+            .flat_map(|a| {
+                let wi = a.molar_mass();
+                species.iter().map(move |b| {
+                    let wj = b.molar_mass();
+                    ((wj / wi).powf(0.25), (8.0 * (1.0 + wi / wj)).sqrt())
+                })
+            })
+            .collect();
         Ok(Self {
             species: species.to_vec(),
             diffusivity_prefactors,
+            wilke_factors,
         })
     }
 
@@ -261,17 +276,22 @@ impl GasMixture {
         for (m, s) in mu.iter_mut().zip(&self.species) {
             *m = s.viscosity(t);
         }
+        self.wilke(&x[..n], &mu[..n])
+    }
+
+    /// Wilke's rule for mole fractions `x` and species viscosities `mu` (Pa s).
+    fn wilke(&self, x: &[Real], mu: &[Real]) -> Real {
+        let n = x.len();
         let mut total = 0.0;
         for i in 0..n {
             if x[i] <= 0.0 {
                 continue;
             }
-            let wi = self.species[i].molar_mass();
+            let factors = &self.wilke_factors[i * n..(i + 1) * n];
             let mut denom = 0.0;
             for j in 0..n {
-                let wj = self.species[j].molar_mass();
-                let phi = (1.0 + (mu[i] / mu[j]).sqrt() * (wj / wi).powf(0.25)).powi(2)
-                    / (8.0 * (1.0 + wi / wj)).sqrt();
+                let (mass_ratio, norm) = factors[j];
+                let phi = (1.0 + (mu[i] / mu[j]).sqrt() * mass_ratio).powi(2) / norm;
                 denom += x[j] * phi;
             }
             total += x[i] * mu[i] / denom;
@@ -284,14 +304,42 @@ impl GasMixture {
         let n = self.len();
         let mut x = [0.0; Species::COUNT];
         self.mole_fractions(y, &mut x[..n]);
+        let mut lambda = [0.0; Species::COUNT];
+        for (l, s) in lambda.iter_mut().zip(&self.species) {
+            *l = s.thermal_conductivity(t);
+        }
+        Self::mathur_saxena(&x[..n], &lambda[..n])
+    }
+
+    /// The Mathur–Saxena average of species conductivities `lambda` (W/(m K)) for mole
+    /// fractions `x`.
+    fn mathur_saxena(x: &[Real], lambda: &[Real]) -> Real {
         let mut sum = 0.0;
         let mut sum_inv = 0.0;
-        for (s, &xi) in self.species.iter().zip(&x[..n]) {
-            let lambda = s.thermal_conductivity(t);
-            sum += xi * lambda;
-            sum_inv += xi / lambda;
+        for (&xi, &l) in x.iter().zip(lambda) {
+            sum += xi * l;
+            sum_inv += xi / l;
         }
         0.5 * (sum + 1.0 / sum_inv)
+    }
+
+    /// [`GasMixture::viscosity`] and [`GasMixture::thermal_conductivity`] together (Pa s,
+    /// W/(m K)), the same values to the bit, with the species viscosities and the mole fractions
+    /// evaluated once for both.
+    pub fn viscosity_and_conductivity(&self, t: Real, y: &[Real]) -> (Real, Real) {
+        let n = self.len();
+        let mut x = [0.0; Species::COUNT];
+        self.mole_fractions(y, &mut x[..n]);
+        let mut mu = [0.0; Species::COUNT];
+        let mut lambda = [0.0; Species::COUNT];
+        for ((m, l), s) in mu.iter_mut().zip(&mut lambda).zip(&self.species) {
+            *m = s.viscosity(t);
+            *l = s.eucken_conductivity(*m, t);
+        }
+        (
+            self.wilke(&x[..n], &mu[..n]),
+            Self::mathur_saxena(&x[..n], &lambda[..n]),
+        )
     }
 
     /// Mixture-averaged diffusivities D_im of every species, m²/s, written into `out`.
@@ -355,6 +403,47 @@ mod tests {
     use super::*;
     use approx::assert_relative_eq;
     use proptest::prelude::*;
+
+    /// Wilke's rule written out with the molar-mass powers evaluated in place.
+    fn wilke_reference(mix: &GasMixture, t: Real, y: &[Real]) -> Real {
+        let n = mix.len();
+        let mut x = vec![0.0; n];
+        mix.mole_fractions(y, &mut x);
+        let mu: Vec<Real> = mix.species().iter().map(|s| s.viscosity(t)).collect();
+        let mut total = 0.0;
+        for i in 0..n {
+            if x[i] <= 0.0 {
+                continue;
+            }
+            let wi = mix.species()[i].molar_mass();
+            let mut denom = 0.0;
+            for j in 0..n {
+                let wj = mix.species()[j].molar_mass();
+                let phi = (1.0 + (mu[i] / mu[j]).sqrt() * (wj / wi).powf(0.25)).powi(2)
+                    / (8.0 * (1.0 + wi / wj)).sqrt();
+                denom += x[j] * phi;
+            }
+            total += x[i] * mu[i] / denom;
+        }
+        total
+    }
+
+    proptest! {
+        #[test]
+        fn transport_properties_together_are_those_apart_to_the_bit(
+            t in 300.0..2500.0f64,
+            raw in proptest::collection::vec(0.0..1.0f64, 4),
+        ) {
+            let mix = GasMixture::new(&[Species::O2, Species::N2, Species::CO, Species::CO2])
+                .unwrap();
+            let sum: Real = raw.iter().sum::<Real>().max(1e-12);
+            let y: Vec<Real> = raw.iter().map(|v| v / sum).collect();
+            let (mu, lambda) = mix.viscosity_and_conductivity(t, &y);
+            prop_assert_eq!(mu.to_bits(), mix.viscosity(t, &y).to_bits());
+            prop_assert_eq!(mu.to_bits(), wilke_reference(&mix, t, &y).to_bits());
+            prop_assert_eq!(lambda.to_bits(), mix.thermal_conductivity(t, &y).to_bits());
+        }
+    }
 
     #[test]
     fn serialises_as_its_species_and_rebuilds_the_cache() {

@@ -303,7 +303,13 @@ impl Species {
 
     /// Thermal conductivity of the pure gas, W/(m K), by Eucken's relation λ = μ (c_p + 5/4 R/M).
     pub fn thermal_conductivity(self, t: Real) -> Real {
-        self.viscosity(t) * (self.cp_mass(t) + 1.25 * self.gas_constant())
+        self.eucken_conductivity(self.viscosity(t), t)
+    }
+
+    /// Eucken's λ = μ (c_p + 5/4 R/M), W/(m K), for this gas's viscosity `viscosity` (Pa s) at
+    /// `t` (K).
+    pub fn eucken_conductivity(self, viscosity: Real, t: Real) -> Real {
+        viscosity * (self.cp_mass(t) + 1.25 * self.gas_constant())
     }
 
     /// Fuller diffusion volume Σv, dimensionless (cm³/mol scale in the correlation).

@@ -710,11 +710,12 @@ impl<R: PorousResistance> PorousReactingSolver<R> {
                     y,
                     &mut diffusivities[..ns],
                 );
+                let (viscosity, conductivity) = mixture.viscosity_and_conductivity(temperature, y);
                 Ok(CellThermo {
                     temperature,
                     gas_constant: mixture.gas_constant(y),
-                    viscosity: mixture.viscosity(temperature, y),
-                    conductivity: mixture.thermal_conductivity(temperature, y),
+                    viscosity,
+                    conductivity,
                     heat_capacity: mixture.cp_mass(temperature, y),
                     diffusivities,
                 })
