@@ -74,7 +74,8 @@ pub struct ConservationReport {
     /// Energy.
     pub energy: EnergyBalance,
     /// Mass moved between species by bounding the mass fractions at zero after their
-    /// solution (kg per species, mixture order; summing to zero over the species, so the total
+    /// solution, and by scaling them back onto the unit sum in a cell where the solved ones
+    /// exceed it (kg per species, mixture order; summing to zero over the species, so the total
     /// mass is untouched). The species and element balances above do not count it among their
     /// sources: their imbalance shows it. It is of the order of the linear solver's tolerance.
     pub species_bounding: Vec<Real>,

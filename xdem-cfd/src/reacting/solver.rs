@@ -52,7 +52,9 @@ struct CellThermo {
 ///    flux, the density from continuity `ε ρ = ε⁰ ρ⁰ + Δt (ṁ − Σ_f φ_f / V)` (so gas mass is
 ///    conserved to round-off), and `u = H/A − (ε/A) ∇p`;
 /// 3. species (Eq. 19) `∂(ε ρ Y_i)/∂t + ∇·(φ Y_i) − ∇·(ε ρ D_i ∇Y_i) = ṁ_i` for all but the last
-///    species of the mixture, which takes `1 − Σ Y_i` (the inert carrier, N₂ for air);
+///    species of the mixture, which takes `1 − Σ Y_i` (the inert carrier, N₂ for air); each
+///    solved Y_i is bounded at zero (the mass moved is reported,
+///    [`ConservationReport::species_bounding`]);
 /// 4. enthalpy (Eq. 18, formation enthalpy included)
 ///    `∂(ε ρ h)/∂t + ∇·(φ h) − ∇·(ε λ/c_p ∇h) = ε ∂p/∂t + ε u·∇p + q + Σ ṁ_i h_i(T)`
 ///    (q: the particles' heat, Eq. 22);
@@ -1345,10 +1347,12 @@ impl<R: PorousResistance> PorousReactingSolver<R> {
         // The carrier species closes the composition; its diffusive flux is minus the sum of
         // the others' (it absorbs the mixture-averaged model's inconsistency).
         let last = ns - 1;
+        let mut overshoot = false;
         for c in 0..n {
             let others: Real = (0..last).map(|i| self.mass_fractions[i].values[c]).sum();
             let unbounded = 1.0 - others;
             if unbounded < 0.0 {
+                overshoot = true;
                 // The solved species overshoot the unit sum: scaled onto it, no carrier left.
                 for i in 0..last {
                     let y = &mut self.mass_fractions[i].values[c];
@@ -1359,6 +1363,11 @@ impl<R: PorousResistance> PorousReactingSolver<R> {
                 self.mass_fractions[last].values[c] = 0.0;
             } else {
                 self.mass_fractions[last].values[c] = unbounded;
+            }
+        }
+        if overshoot {
+            for i in 0..last {
+                self.mass_fractions[i].correct_boundary(mesh, Some(&self.flux));
             }
         }
         // What the others gained by their bounding, the carrier (1 − Σ) lost.
