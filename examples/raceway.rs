@@ -71,8 +71,9 @@
 //! ```
 //! Options (see `--help`): `--end-time`, `--output`, `--output-interval`, `--threads`,
 //! `--quick`, `--checkpoint-interval`, `--restart`, `--youngs-modulus PA`, `--radial-cells N`,
-//! `--coupling-dt SECONDS`, `--blast-speed M/S` (default the paper's 20), `--resettle`. The summary gives the wall-time shares of DEM, gas and the rest (conversion
-//! plus coupling), and the last line is `penetration_mm=VALUE`.
+//! `--coupling-dt SECONDS`, `--blast-speed M/S` (default the paper's 20), `--resettle`. The
+//! summary gives the wall-time shares of DEM, gas and the rest (conversion plus coupling), and
+//! the last line is `penetration_mm=VALUE`.
 
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
@@ -237,6 +238,11 @@ impl Settings {
         DEM_STEP_UNIT / self.dem_substeps as Real
     }
 
+    /// DEM steps per coupling step, rounded (a whole number for valid settings).
+    fn dem_steps_per_coupling_step(&self) -> Real {
+        (self.coupling_dt / self.dem_dt()).round()
+    }
+
     fn material(&self) -> SolidMaterial {
         let mut coke = SolidMaterial::coke_table1();
         coke.youngs_modulus = self.youngs_modulus;
@@ -334,8 +340,16 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let dem_substeps = (DEM_STEP_UNIT / (RAYLEIGH_FRACTION * rayleigh))
         .ceil()
         .max(1.0) as usize;
-    let dem_dt = DEM_STEP_UNIT / dem_substeps as Real;
-    let per_coupling_step = (coupling_dt / dem_dt).round();
+    let settings = Settings {
+        youngs_modulus,
+        radial_cells,
+        dem_substeps,
+        coupling_dt,
+        blast_speed,
+        resettle,
+        quick: options.quick,
+    };
+    let (dem_dt, per_coupling_step) = (settings.dem_dt(), settings.dem_steps_per_coupling_step());
     if !(coupling_dt.is_finite()
         && per_coupling_step >= 1.0
         && (per_coupling_step * dem_dt - coupling_dt).abs() <= 1e-9 * coupling_dt)
@@ -347,15 +361,6 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             ),
         }));
     }
-    let settings = Settings {
-        youngs_modulus,
-        radial_cells,
-        dem_substeps,
-        coupling_dt,
-        blast_speed,
-        resettle,
-        quick: options.quick,
-    };
     let pool = options.thread_pool()?;
     let mut last = LastOutput {
         folder: options.output.clone(),
@@ -389,7 +394,7 @@ fn run(options: &RunOptions, settings: &Settings, last: &mut LastOutput) -> Resu
         DIAMETER * 1e3,
         settings.youngs_modulus,
         settings.dem_dt(),
-        (settings.coupling_dt / settings.dem_dt()).round(),
+        settings.dem_steps_per_coupling_step(),
         settings.coupling_dt,
         settings.radial_cells,
         options.threads
