@@ -304,8 +304,8 @@ fn timed_segment(
     })?;
     let after = world.pipeline.stats;
     println!(
-        "timed {steps} steps (orientation={orientation}) in {seconds:.3} s: drift {:.3} s, \
-         neighbour {:.3} s ({} rebuilds), contacts {:.3} s, gather+kick {:.3} s; \
+        "timed {steps} steps (orientation={orientation}) in {seconds:.3} s: first drift {:.3} s, \
+         neighbour {:.3} s ({} rebuilds), contacts {:.3} s, gather+kick+drift {:.3} s; \
          {:.3} neighbour pairs and {:.3} contacts per particle",
         after.drift_seconds - before.drift_seconds,
         after.neighbour_seconds - before.neighbour_seconds,

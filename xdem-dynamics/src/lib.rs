@@ -114,7 +114,7 @@ pub use insertion::{
 pub use materials::{MaterialTable, PairParameters};
 pub use mesh::{ClosestPoint, TriangleMesh, TriangleRegion};
 pub use particles::{BodySpec, ParticleFlags, ParticleSet, SphereSpec};
-pub use pipeline::{DemParams, DemPipeline, NeighbourState, PipelineStats, StepReport};
+pub use pipeline::{DemParams, DemPipeline, NeighbourState, PipelineStats, RunReport, StepReport};
 pub use rigid_body::RotationState;
 pub use rng::Rng;
 pub use shape::{MassProperties, Shape};

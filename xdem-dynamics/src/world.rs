@@ -6,7 +6,7 @@ use crate::energy::EnergyReport;
 use crate::error::DemError;
 use crate::materials::MaterialTable;
 use crate::particles::ParticleSet;
-use crate::pipeline::{DemParams, DemPipeline, StepReport};
+use crate::pipeline::{DemParams, DemPipeline, RunReport, StepReport};
 use crate::walls::Wall;
 use xdem_core::{Real, TimeStep};
 
@@ -71,15 +71,29 @@ impl<M: ContactModel> DemWorld<M> {
         Ok(report)
     }
 
-    /// `steps` steps.
+    /// `steps` steps: the same bits as `steps` calls of [`DemWorld::step`], faster (see
+    /// [`DemPipeline::run`]).
     ///
     /// # Errors
-    /// As [`DemPipeline::step`].
-    pub fn run(&mut self, steps: u64) -> Result<(), DemError> {
-        for _ in 0..steps {
-            self.step()?;
+    /// As [`DemPipeline::step`]; the clock then counts the steps that were completed.
+    pub fn run(&mut self, steps: u64) -> Result<RunReport, DemError> {
+        if self.clock.dt != self.params.dt {
+            self.clock.set_dt(self.params.dt)?;
         }
-        Ok(())
+        let before = self.pipeline.stats.steps;
+        let result = self.pipeline.run(
+            &self.model,
+            &mut self.particles,
+            &mut self.contacts,
+            &mut self.walls,
+            &self.materials,
+            &self.params,
+            steps,
+        );
+        for _ in before..self.pipeline.stats.steps {
+            self.clock.advance();
+        }
+        result
     }
 
     /// The energies now (see [`EnergyReport`]).

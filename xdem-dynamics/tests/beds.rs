@@ -1,6 +1,7 @@
 //! Many-particle validation: energy conservation, momentum in periodic boxes, packing fraction
 //! of a poured bed, rotational cyclic boundaries, thread-count independence, Newton's third law.
 
+use approx::assert_relative_eq;
 use proptest::prelude::*;
 use xdem_core::{Real, SolidMaterial, Vec3};
 use xdem_dynamics::{
@@ -362,9 +363,22 @@ fn contacts_are_found_across_the_cyclic_seam() {
     );
 }
 
-/// A dense, frictional, rolling-resistant box with a periodic axis, stepped `steps` times in a
-/// pool of `threads` threads; returns the final state.
-fn run_on_threads(threads: usize, steps: u64) -> (Vec<u64>, Vec<Vec3>, Vec<Vec3>, Vec<Vec3>, Real) {
+/// The final state of [`dense_box`]: ids, positions, velocities, angular velocities,
+/// orientations, dissipated energy and the DEM clock's time.
+type BoxState = (
+    Vec<u64>,
+    Vec<Vec3>,
+    Vec<Vec3>,
+    Vec<Vec3>,
+    Vec<xdem_core::UnitQuat>,
+    Real,
+    Real,
+);
+
+/// A dense, frictional, rolling-resistant box with a periodic axis, one fixed sphere and a
+/// moving lid, advanced `steps` steps in a pool of `threads` threads, either by one
+/// `DemWorld::run` (`one_run`) or by single steps; returns the final state.
+fn dense_box(threads: usize, steps: u64, one_run: bool) -> BoxState {
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build()
@@ -387,6 +401,9 @@ fn run_on_threads(threads: usize, steps: u64) -> (Vec<u64>, Vec<Vec3>, Vec<Vec3>
         };
         let mut w = new_world(model, material(1e7, 0.5, 0.5, 0.2), params);
         w.walls = box_walls(Vec3::new(0.2, 0.2, 0.4)).split_off(2);
+        // A lid coming down fast enough to trigger rebuilds by itself.
+        let lid = w.walls.pop().unwrap().moving(Vec3::new(0.0, 0.0, -0.5));
+        w.walls.push(lid);
         let mut rng = Rng::seed_from_u64(99);
         w.particles
             .add_spheres(&lattice(
@@ -399,43 +416,74 @@ fn run_on_threads(threads: usize, steps: u64) -> (Vec<u64>, Vec<Vec3>, Vec<Vec3>
             ))
             .unwrap_err();
         w.particles.overlap_tolerance = 1e-4;
-        w.particles
-            .add_spheres(&lattice(
-                [20, 20, 8],
-                Vec3::repeat(0.00505),
-                0.00995,
-                r,
-                0.2,
-                &mut rng,
-            ))
-            .unwrap();
+        let mut specs = lattice(
+            [20, 20, 8],
+            Vec3::repeat(0.00505),
+            0.00995,
+            r,
+            0.2,
+            &mut rng,
+        );
+        specs[1234].fixed = true;
+        let fixed_position = specs[1234].position;
+        w.particles.add_spheres(&specs).unwrap();
         assert!(w.contacts.pair_count() == 0);
-        w.run(steps).unwrap();
+        if one_run {
+            let report = w.run(steps).unwrap();
+            assert_eq!(report.steps, steps);
+            assert!(report.rebuilds > 2, "rebuilds: {}", report.rebuilds);
+        } else {
+            for _ in 0..steps {
+                w.step().unwrap();
+            }
+        }
         assert!(
             w.contacts.pair_count() > 4 * 1024,
             "enough pairs for several parallel chunks"
         );
         let p = &w.particles;
+        let fixed = p.flags.iter().position(|f| f.is_fixed()).unwrap();
+        assert_eq!(p.position[fixed], fixed_position);
         (
             p.id.clone(),
             p.position.clone(),
             p.velocity.clone(),
             p.angular_velocity.clone(),
+            p.orientation.clone(),
             w.energy().dissipated,
+            w.clock.time(),
         )
     })
 }
 
+fn assert_same_bits(a: &BoxState, b: &BoxState) {
+    assert_eq!(a.0, b.0);
+    assert_eq!(a.1, b.1);
+    assert_eq!(a.2, b.2);
+    assert_eq!(a.3, b.3);
+    assert_eq!(a.4, b.4);
+    assert_eq!(a.5.to_bits(), b.5.to_bits());
+    assert_eq!(a.6.to_bits(), b.6.to_bits());
+}
+
 #[test]
 fn one_and_two_threads_give_identical_bits() {
-    let one = run_on_threads(1, 300);
-    let two = run_on_threads(2, 300);
-    assert!(one.4 > 0.0);
-    assert_eq!(one.0, two.0);
-    assert_eq!(one.1, two.1);
-    assert_eq!(one.2, two.2);
-    assert_eq!(one.3, two.3);
-    assert_eq!(one.4.to_bits(), two.4.to_bits());
+    let one = dense_box(1, 300, true);
+    let two = dense_box(2, 300, true);
+    assert!(one.5 > 0.0);
+    assert_same_bits(&one, &two);
+}
+
+/// `DemWorld::run` fuses each step's drift into the previous step's force gather; it must not
+/// change a bit against stepping one at a time (rebuilds by particles and by the moving lid, a
+/// fixed sphere, periodic images, rolling resistance, orientations).
+#[test]
+fn a_run_of_many_steps_gives_the_bits_of_single_steps() {
+    let single = dense_box(2, 300, false);
+    let run = dense_box(2, 300, true);
+    assert!(single.5 > 0.0);
+    assert_relative_eq!(single.6, 300.0 * 2e-5, max_relative = 1e-12);
+    assert_same_bits(&single, &run);
 }
 
 proptest! {

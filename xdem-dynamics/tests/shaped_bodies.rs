@@ -5,7 +5,8 @@
 //! meshed plane rests as on the analytic plane; a cube rests flat on a cube; cubes touch
 //! through a periodic boundary along the face normal; a spinning cube slides across a cyclic
 //! seam as it would without one; elastic frictionless impacts keep the energy to second order
-//! in dt; a mixed bed gives the same bits on 1 and 2 threads and across a restart; bad bodies
+//! in dt; a mixed bed gives the same bits on 1 and 2 threads, across a restart and stepped one
+//! step at a time or in one run; bad bodies
 //! are typed errors.
 
 mod common;
@@ -446,6 +447,16 @@ fn mixed_bed_gives_the_same_bits_on_one_and_two_threads_and_across_a_restart() {
         two.particles.angular_velocity
     );
     assert_eq!(one.contacts, two.contacts);
+    // One run of many steps (each drift fused into the previous gather) against single steps.
+    let stepped = in_pool(2, || {
+        let mut w = mixed_bed();
+        for _ in 0..6_000 {
+            w.step().unwrap();
+        }
+        w
+    });
+    assert_eq!(stepped.particles, two.particles);
+    assert_eq!(stepped.contacts, two.contacts);
 
     let (straight, restarted) = in_pool(2, || {
         let mut straight = mixed_bed();

@@ -122,6 +122,20 @@ mod tests {
     }
 
     #[test]
+    fn a_slightly_tilted_history_keeps_its_length_through_the_series() {
+        // r = (ξ·n)²/|ξ|² from 1e-12 to just below 1e-4: the series branch.
+        for tilt in [1e-6, 1e-4, 1e-3, 5e-3, 9.9e-3] {
+            let old = Vec3::new(0.6, 0.8, tilt) * 1e-4;
+            let mut spring = TangentialSpring { displacement: old };
+            spring.update(&Vec3::z(), &Vec3::zeros(), 1.0, 0.0, 1e9, 1.0);
+            let xi = spring.displacement;
+            assert_eq!(xi.z, 0.0);
+            assert_relative_eq!(xi.norm(), old.norm(), max_relative = 4e-16);
+            assert_relative_eq!(xi.x / xi.y, 0.75, max_relative = 4e-16);
+        }
+    }
+
+    #[test]
     fn history_is_rotated_onto_the_tangent_plane() {
         let mut spring = TangentialSpring {
             displacement: Vec3::new(0.3, 0.0, 0.4),

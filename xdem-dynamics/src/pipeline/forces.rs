@@ -2,12 +2,15 @@
 //! reactions in second-body slots) and pass 2 over the particles (reactions, walls, gravity,
 //! external forces, second half kick), both dispatched to an AVX2 build where available.
 
+use super::integrate::{DriftBody, drift_particle};
 use super::mesh_contacts::mesh_run;
 use super::*;
 
 impl DemPipeline {
     /// Evaluates all contacts, sums forces per particle and, if `kick`, applies the second
-    /// half kick. Returns the energy dissipated in the step.
+    /// half kick. Returns the energy dissipated in the step and, if `drift_next` is given,
+    /// the largest squared displacement since the last rebuild after the first half kick and
+    /// drift of the next step, fused with the gather (see [`DriftNext`]).
     ///
     /// Pass 1 runs over fixed blocks of particles: each particle evaluates the pairs it is the
     /// first body of (they are contiguous), sums their action on itself and leaves the reaction
@@ -26,7 +29,8 @@ impl DemPipeline {
         params: &DemParams,
         dt: Real,
         kick: bool,
-    ) -> Result<Real, DemError> {
+        drift_next: Option<DriftNext<'_>>,
+    ) -> Result<(Real, Option<Real>), DemError> {
         let clock = Instant::now();
         let images = self.images.as_ref().expect("image table built in step");
         let n = particles.len();
@@ -98,6 +102,8 @@ impl DemPipeline {
         self.stats.contact_seconds += clock.elapsed().as_secs_f64();
         let clock = Instant::now();
         let mut wall_blocks = Vec::with_capacity(blocks);
+        self.chunk_displacement.clear();
+        self.chunk_displacement.resize(blocks, 0.0);
         {
             let mut history: &mut [M::History] = &mut contacts.wall_history;
             for b in 0..blocks {
@@ -138,15 +144,14 @@ impl DemPipeline {
             gravity: params.gravity,
             dt,
             kick,
+            drift_next,
             flags,
             mass,
             inertia,
             external_force,
             external_torque,
             material,
-            position,
             radius,
-            orientation,
             principal_inertia,
         };
         let bad = velocity
@@ -154,19 +159,25 @@ impl DemPipeline {
             .zip(angular_velocity.par_chunks_mut(PARTICLE_CHUNK))
             .zip(force.par_chunks_mut(PARTICLE_CHUNK))
             .zip(torque.par_chunks_mut(PARTICLE_CHUNK))
+            .zip(position.par_chunks_mut(PARTICLE_CHUNK))
+            .zip(orientation.par_chunks_mut(PARTICLE_CHUNK))
             .zip(wall_blocks.into_par_iter())
             .zip(wall_sums.par_iter_mut())
+            .zip(self.chunk_displacement.par_iter_mut())
             .enumerate()
-            .filter_map(|(b, (((((v, w), f), t), wall_history), wall_sum))| {
-                let (dissipated, bad) = gather_block_dispatch(
-                    &inputs,
-                    b * PARTICLE_CHUNK,
-                    BlockColumns { v, w, f, t },
-                    wall_history,
-                );
-                *wall_sum = dissipated;
-                bad
-            })
+            .filter_map(
+                |(b, ((((((((v, w), f), t), x), q), wall_history), wall_sum), displacement))| {
+                    let (dissipated, bad, max_disp2) = gather_block_dispatch(
+                        &inputs,
+                        b * PARTICLE_CHUNK,
+                        BlockColumns { v, w, f, t, x, q },
+                        wall_history,
+                    );
+                    *wall_sum = dissipated;
+                    *displacement = max_disp2;
+                    bad
+                },
+            )
             .min();
         self.stats.gather_seconds += clock.elapsed().as_secs_f64();
         if let Some(k) = bad {
@@ -186,7 +197,13 @@ impl DemPipeline {
             .into());
         }
         // Fixed blocks summed in order: the total does not depend on the thread count.
-        Ok(self.chunk_dissipation.iter().sum::<Real>() + shaped_dissipation)
+        let dissipation = self.chunk_dissipation.iter().sum::<Real>() + shaped_dissipation;
+        let displacement = drift_next.map(|_| {
+            self.chunk_displacement
+                .iter()
+                .fold(0.0, |max: Real, &d| max.max(d))
+        });
+        Ok((dissipation, displacement))
     }
 }
 
@@ -805,24 +822,39 @@ struct GatherInputs<'a, M: ContactModel> {
     gravity: Vec3,
     dt: Real,
     kick: bool,
+    drift_next: Option<DriftNext<'a>>,
     flags: &'a [crate::particles::ParticleFlags],
     mass: &'a [Real],
     inertia: &'a [Real],
     external_force: &'a [Vec3],
     external_torque: &'a [Vec3],
     material: &'a [u32],
-    position: &'a [Vec3],
     radius: &'a [Real],
-    orientation: &'a [UnitQuat],
     principal_inertia: &'a [Vec3],
 }
 
-/// The columns pass 2 writes for one block of particles.
+/// The first half kick and drift of the next step, done by the gather right after this
+/// step's second half kick while the particle's state is at hand (one pass over the particles
+/// less per step). Valid only when nothing else changes the particles between the two steps,
+/// as inside [`DemPipeline::run`]; the arithmetic is that of the drift pass
+/// (`integrate::drift_particle`), so the bits are the same as stepping one at a time.
+#[derive(Clone, Copy)]
+pub(super) struct DriftNext<'a> {
+    /// Positions at the last rebuild, m.
+    pub reference: &'a [Vec3],
+    /// Whether sphere orientations are advanced.
+    pub orient: bool,
+}
+
+/// The columns pass 2 writes for one block of particles (positions and orientations only
+/// when it fuses the next drift).
 struct BlockColumns<'a> {
     v: &'a mut [Vec3],
     w: &'a mut [Vec3],
     f: &'a mut [Vec3],
     t: &'a mut [Vec3],
+    x: &'a mut [Vec3],
+    q: &'a mut [UnitQuat],
 }
 
 /// [`gather_block`] compiled for the processor it runs on (see [`pair_block_dispatch`]).
@@ -832,7 +864,7 @@ fn gather_block_dispatch<M: ContactModel>(
     first: usize,
     out: BlockColumns<'_>,
     wall_history: &mut [M::History],
-) -> (Real, Option<usize>) {
+) -> (Real, Option<usize>, Real) {
     #[cfg(target_arch = "x86_64")]
     if std::arch::is_x86_feature_detected!("avx2") && !baseline_only() {
         // SAFETY: the processor supports AVX2 (checked just above).
@@ -848,21 +880,22 @@ fn gather_block_avx2<M: ContactModel>(
     first: usize,
     out: BlockColumns<'_>,
     wall_history: &mut [M::History],
-) -> (Real, Option<usize>) {
+) -> (Real, Option<usize>, Real) {
     gather_block(inputs, first, out, wall_history)
 }
 
 /// Pass 2 for the particles `first..first + out.v.len()`: sums each particle's own total, its
 /// reactions from pass 1, its wall contacts, gravity and external forces; applies the second
-/// half kick. Returns the block's wall dissipation and the first particle whose state is not
-/// finite.
+/// half kick (and the next step's drift if asked). Returns the block's wall dissipation, the
+/// first particle whose state is not finite and the block's largest squared displacement
+/// since the last rebuild (0 without the fused drift).
 #[inline(always)]
 fn gather_block<M: ContactModel>(
     inputs: &GatherInputs<'_, M>,
     first: usize,
     out: BlockColumns<'_>,
     wall_history: &mut [M::History],
-) -> (Real, Option<usize>) {
+) -> (Real, Option<usize>, Real) {
     let GatherInputs {
         model,
         materials,
@@ -875,19 +908,19 @@ fn gather_block<M: ContactModel>(
         gravity,
         dt,
         kick,
+        drift_next,
         flags,
         mass,
         inertia,
         external_force,
         external_torque,
         material,
-        position,
         radius,
-        orientation,
         principal_inertia,
     } = inputs;
     let (gravity, dt, half) = (*gravity, *dt, 0.5 * *dt);
-    let BlockColumns { v, w, f, t } = out;
+    let BlockColumns { v, w, f, t, x, q } = out;
+    let mut max_disp2: Real = 0.0;
     let wall_offset = wall_start[first] as usize;
     let mut dissipated = 0.0;
     let mut bad = None;
@@ -895,7 +928,13 @@ fn gather_block<M: ContactModel>(
     // The block's share of each column, cut to the block length, so that indexing by
     // `m < len` needs no bounds checks.
     let len = v.len();
-    let (w, f, t) = (&mut w[..len], &mut f[..len], &mut t[..len]);
+    let (w, f, t, x, q) = (
+        &mut w[..len],
+        &mut f[..len],
+        &mut t[..len],
+        &mut x[..len],
+        &mut q[..len],
+    );
     let block = first..first + len;
     let (flags_b, mass_b, inertia_b) = (
         &flags[block.clone()],
@@ -929,7 +968,7 @@ fn gather_block<M: ContactModel>(
         let histories =
             &mut wall_history[first_slot - wall_offset..first_slot - wall_offset + entries.len()];
         let particle = WallParticle {
-            x: &position[k],
+            x: &x[m],
             v: &vk,
             omega: &wk,
             radius: radius[k],
@@ -992,13 +1031,7 @@ fn gather_block<M: ContactModel>(
         if *kick && flags_b[m].is_moving() {
             vk += fk * (half / mass_b[m]);
             if flags_b[m].is_shaped() {
-                wk = super::integrate::kick_body(
-                    &orientation[k],
-                    &wk,
-                    &tk,
-                    half,
-                    &principal_inertia[k],
-                );
+                wk = super::integrate::kick_body(&q[m], &wk, &tk, half, &principal_inertia[k]);
             } else {
                 wk += tk * (half / inertia_b[m]);
             }
@@ -1010,8 +1043,32 @@ fn gather_block<M: ContactModel>(
         if !probe.is_finite() && bad.is_none() {
             bad = Some(k);
         }
+        if let Some(next) = drift_next
+            && flags_b[m].is_moving()
+        {
+            let body = DriftBody {
+                shaped: flags_b[m].is_shaped(),
+                force: &fk,
+                torque: &tk,
+                mass: mass_b[m],
+                inertia: inertia_b[m],
+                principal_inertia: &principal_inertia[k],
+            };
+            drift_particle(
+                &body,
+                &mut x[m],
+                &mut vk,
+                &mut q[m],
+                &mut wk,
+                dt,
+                next.orient,
+            );
+            v[m] = vk;
+            w[m] = wk;
+            max_disp2 = max_disp2.max((x[m] - next.reference[k]).norm_squared());
+        }
     }
-    (dissipated, bad)
+    (dissipated, bad, max_disp2)
 }
 
 /// The reaction buffer of pass 1, ordered by second body (`ContactSet::j_pairs` order), written

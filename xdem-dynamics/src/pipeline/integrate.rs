@@ -138,6 +138,56 @@ fn drift_block_avx2(
     drift_block(c, base, x, v, q, w)
 }
 
+/// What the half kick and drift of one moving particle read besides its motion.
+pub(super) struct DriftBody<'a> {
+    /// Whether the body is non-spherical (integrated with its full inertia tensor).
+    pub shaped: bool,
+    /// Force, N.
+    pub force: &'a Vec3,
+    /// Torque, N m.
+    pub torque: &'a Vec3,
+    /// Mass, kg.
+    pub mass: Real,
+    /// Moment of inertia of a sphere, kg m².
+    pub inertia: Real,
+    /// Principal moments of a non-spherical body, kg m².
+    pub principal_inertia: &'a Vec3,
+}
+
+/// Half kick and drift of one moving particle (position `x`, velocity `v`, orientation `q`,
+/// angular velocity `w`) over `dt`; `orient` says whether a sphere's orientation is advanced.
+/// The one place these operations are written: the drift pass and the drift fused into the
+/// previous step's gather give the same bits.
+#[inline(always)]
+pub(super) fn drift_particle(
+    body: &DriftBody<'_>,
+    x: &mut Vec3,
+    v: &mut Vec3,
+    q: &mut UnitQuat,
+    w: &mut Vec3,
+    dt: Real,
+    orient: bool,
+) {
+    let half = 0.5 * dt;
+    *v += body.force * (half / body.mass);
+    *x += *v * dt;
+    if body.shaped {
+        // Full inertia tensor (Euler's equations), whatever `orient` says: the shape's
+        // orientation enters its contacts.
+        let moments = body.principal_inertia;
+        let mut state = RotationState::from_angular_velocity(*q, w, moments);
+        state.angular_momentum += body.torque * half;
+        state.rotate_free(moments, dt);
+        *q = state.orientation;
+        *w = state.angular_velocity(moments);
+    } else {
+        *w += body.torque * (half / body.inertia);
+        if orient {
+            *q = rotate_orientation(q, w, dt);
+        }
+    }
+}
+
 /// Half kick and drift of the particles `base..base + x.len()`; returns their largest squared
 /// displacement since the last rebuild.
 #[inline(always)]
@@ -149,31 +199,23 @@ fn drift_block(
     q: &mut [UnitQuat],
     w: &mut [Vec3],
 ) -> Real {
-    let (dt, orient) = (c.dt, c.orient);
-    let half = 0.5 * dt;
     let mut max_disp2: Real = 0.0;
     for m in 0..x.len() {
         let k = base + m;
         if !c.flags[k].is_moving() {
             continue;
         }
-        v[m] += c.force[k] * (half / c.mass[k]);
-        x[m] += v[m] * dt;
-        if c.flags[k].is_shaped() {
-            // Full inertia tensor (Euler's equations), whatever `orient` says: the shape's
-            // orientation enters its contacts.
-            let moments = &c.principal_inertia[k];
-            let mut state = RotationState::from_angular_velocity(q[m], &w[m], moments);
-            state.angular_momentum += c.torque[k] * half;
-            state.rotate_free(moments, dt);
-            q[m] = state.orientation;
-            w[m] = state.angular_velocity(moments);
-        } else {
-            w[m] += c.torque[k] * (half / c.inertia[k]);
-            if orient {
-                q[m] = rotate_orientation(&q[m], &w[m], dt);
-            }
-        }
+        let body = DriftBody {
+            shaped: c.flags[k].is_shaped(),
+            force: &c.force[k],
+            torque: &c.torque[k],
+            mass: c.mass[k],
+            inertia: c.inertia[k],
+            principal_inertia: &c.principal_inertia[k],
+        };
+        drift_particle(
+            &body, &mut x[m], &mut v[m], &mut q[m], &mut w[m], c.dt, c.orient,
+        );
         max_disp2 = max_disp2.max((x[m] - c.reference[k]).norm_squared());
     }
     max_disp2

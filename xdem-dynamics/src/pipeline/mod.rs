@@ -15,6 +15,10 @@
 //!    give the same bits;
 //! 5. second half kick (fused with the second pass).
 //!
+//! [`DemPipeline::run`] takes several steps at once and also fuses step 1 of each step but the
+//! first into step 5 of the one before (one pass over the particles less per step, the same
+//! bits as single steps).
+//!
 //! The pipeline owns only scratch (buffers, reference positions); it can be dropped and rebuilt
 //! at any time, at the price of one neighbour-list rebuild.
 //!
@@ -118,6 +122,18 @@ pub struct StepReport {
     pub dissipation: Real,
 }
 
+/// What a run of several steps did ([`DemPipeline::run`]).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct RunReport {
+    /// Steps taken.
+    pub steps: u64,
+    /// Neighbour-list rebuilds, including one before the first step if it needed one.
+    pub rebuilds: u64,
+    /// Energy dissipated by contacts over the steps, J (the steps' dissipations summed in
+    /// order).
+    pub dissipation: Real,
+}
+
 /// Counters of a pipeline's work.
 #[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize, serde::Deserialize)]
 pub struct PipelineStats {
@@ -127,13 +143,15 @@ pub struct PipelineStats {
     pub rebuilds: u64,
     /// Energy dissipated by contacts since the pipeline was created, J.
     pub dissipated_energy: Real,
-    /// Wall-clock time in the first half kick and drift, s.
+    /// Wall-clock time in the first half kick and drift, s (in [`DemPipeline::run`] only the
+    /// first step's: the others are fused into the gather and counted there).
     pub drift_seconds: Real,
     /// Wall-clock time in neighbour-list rebuilds (wrap, re-sort, search, history carry), s.
     pub neighbour_seconds: Real,
     /// Wall-clock time evaluating contact laws, s.
     pub contact_seconds: Real,
-    /// Wall-clock time summing forces per particle and the second half kick, s.
+    /// Wall-clock time summing forces per particle and the second half kick (with the next
+    /// step's drift where fused), s.
     pub gather_seconds: Real,
 }
 
@@ -170,6 +188,7 @@ pub struct DemPipeline {
     checked_for: Option<(usize, u64)>,
     time_step_report: Option<TimeStepReport>,
     chunk_dissipation: Vec<Real>,
+    chunk_displacement: Vec<Real>,
     /// Trust the force columns at the first step (restart).
     resume: bool,
     /// Work counters.
@@ -278,6 +297,37 @@ impl DemPipeline {
         materials: &MaterialTable,
         params: &DemParams,
     ) -> Result<StepReport, DemError> {
+        let run = self.run(model, particles, contacts, walls, materials, params, 1)?;
+        Ok(StepReport {
+            rebuilt: run.rebuilds > 0,
+            dissipation: run.dissipation,
+        })
+    }
+
+    /// Advances the particles and walls by `steps` steps of `params.dt`: the same bits as
+    /// `steps` calls of [`DemPipeline::step`], faster, because the first half kick and drift of
+    /// each step but the first are done by the previous step's force gather while each
+    /// particle's state is at hand (the drift's time is then counted in
+    /// [`PipelineStats::gather_seconds`]). Use it wherever nothing has to change the particles
+    /// between the steps.
+    ///
+    /// # Errors
+    /// As [`DemPipeline::step`]; the particles are then left as the failing step found them.
+    #[allow(clippy::too_many_arguments)]
+    pub fn run<M: ContactModel>(
+        &mut self,
+        model: &M,
+        particles: &mut ParticleSet,
+        contacts: &mut ContactSet<M::History>,
+        walls: &mut [Wall],
+        materials: &MaterialTable,
+        params: &DemParams,
+        steps: u64,
+    ) -> Result<RunReport, DemError> {
+        let mut report = RunReport::default();
+        if steps == 0 {
+            return Ok(report);
+        }
         params.validate()?;
         self.images(&params.boundaries)?;
         if self.checked_for != Some((particles.len(), params.dt.to_bits())) {
@@ -294,54 +344,72 @@ impl DemPipeline {
         if self.built_for != Some(layout) || self.reference_wall_origins.len() != tracked_points {
             self.forces_valid = false;
         }
-        let mut rebuilt = false;
         if !self.forces_valid {
             self.rebuild(particles, contacts, walls, materials, params)?;
-            rebuilt = true;
+            report.rebuilds += 1;
             // Forces at the start of the very first step; dt = 0 leaves the histories unchanged.
             // A resumed run trusts the force and torque columns it was handed instead.
             if !std::mem::take(&mut self.resume) {
                 self.compute_forces(
-                    model, particles, contacts, walls, materials, params, 0.0, false,
+                    model, particles, contacts, walls, materials, params, 0.0, false, None,
                 )?;
             }
             self.forces_valid = true;
         }
         let dt = params.dt;
-        let clock = Instant::now();
-        let max_disp2 = kick_drift(
-            particles,
-            &self.reference_positions,
-            dt,
-            params.integrate_orientation,
-        );
-        self.stats.drift_seconds += clock.elapsed().as_secs_f64();
-        let mut max_wall2: Real = 0.0;
-        let mut references = self.reference_wall_origins.iter();
-        for w in walls.iter_mut() {
-            w.advance(dt);
-            let (points, count) = w.tracked_points();
-            for (point, origin) in points[..count].iter().zip(references.by_ref()) {
-                max_wall2 = max_wall2.max((point - origin).norm_squared());
+        // The largest squared displacement after a drift the previous gather already did.
+        let mut drifted: Option<Real> = None;
+        for step in 0..steps {
+            let max_disp2 = match drifted.take() {
+                Some(max_disp2) => max_disp2,
+                None => {
+                    let clock = Instant::now();
+                    let max_disp2 = kick_drift(
+                        particles,
+                        &self.reference_positions,
+                        dt,
+                        params.integrate_orientation,
+                    );
+                    self.stats.drift_seconds += clock.elapsed().as_secs_f64();
+                    max_disp2
+                }
+            };
+            let mut max_wall2: Real = 0.0;
+            let mut references = self.reference_wall_origins.iter();
+            for w in walls.iter_mut() {
+                w.advance(dt);
+                let (points, count) = w.tracked_points();
+                for (point, origin) in points[..count].iter().zip(references.by_ref()) {
+                    max_wall2 = max_wall2.max((point - origin).norm_squared());
+                }
             }
-        }
-        let trigger = 0.25 * params.skin * params.skin;
-        if !(max_disp2 <= trigger && max_wall2 <= trigger) {
-            if !max_disp2.is_finite() {
-                return Err(self.non_finite(particles));
+            let trigger = 0.25 * params.skin * params.skin;
+            if !(max_disp2 <= trigger && max_wall2 <= trigger) {
+                if !max_disp2.is_finite() {
+                    return Err(self.non_finite(particles));
+                }
+                self.rebuild(particles, contacts, walls, materials, params)?;
+                report.rebuilds += 1;
             }
-            self.rebuild(particles, contacts, walls, materials, params)?;
-            rebuilt = true;
+            // Taken out of `self` for the call: the fused drift reads them while the force
+            // passes borrow the pipeline mutably.
+            let reference = std::mem::take(&mut self.reference_positions);
+            let drift_next = (step + 1 < steps).then_some(forces::DriftNext {
+                reference: &reference,
+                orient: params.integrate_orientation,
+            });
+            let result = self.compute_forces(
+                model, particles, contacts, walls, materials, params, dt, true, drift_next,
+            );
+            self.reference_positions = reference;
+            let (dissipation, displacement) = result?;
+            drifted = displacement;
+            self.stats.steps += 1;
+            self.stats.dissipated_energy += dissipation;
+            report.steps += 1;
+            report.dissipation += dissipation;
         }
-        let dissipation = self.compute_forces(
-            model, particles, contacts, walls, materials, params, dt, true,
-        )?;
-        self.stats.steps += 1;
-        self.stats.dissipated_energy += dissipation;
-        Ok(StepReport {
-            rebuilt,
-            dissipation,
-        })
+        Ok(report)
     }
 
     fn non_finite(&self, particles: &ParticleSet) -> DemError {
