@@ -63,7 +63,9 @@
 //! - `raceway.csv` (one row per output time) and `raceway.png` (penetration against time, and
 //!   the maximum particle surface temperature against time);
 //! - `raceway_checkpoint.xdem` every `--checkpoint-interval` (all four sections; continue with
-//!   `--restart output/raceway/raceway_checkpoint.xdem`).
+//!   `--restart output/raceway/raceway_checkpoint.xdem` and the same `--coupling-dt`,
+//!   `--youngs-modulus`, `--radial-cells` and `--blast-speed`: the checkpoint records them, and
+//!   another value is an error rather than a setting silently ignored).
 //!
 //! ```text
 //! cargo run --release --example raceway                 # the paper's case, 10 s
@@ -247,6 +249,43 @@ impl Settings {
         let mut coke = SolidMaterial::coke_table1();
         coke.youngs_modulus = self.youngs_modulus;
         coke
+    }
+
+    /// The settings a checkpoint records (metadata key, value) whose values on a restart come
+    /// from the checkpoint's own state, not from the command line: the particles' stiffness
+    /// and cells, and the blast speed (the gas state keeps its inlet condition, as an
+    /// OpenFOAM time directory does).
+    fn restart_record(&self) -> [(&'static str, String); 3] {
+        [
+            ("raceway.youngs_modulus", self.youngs_modulus.to_string()),
+            ("raceway.radial_cells", self.radial_cells.to_string()),
+            ("raceway.blast_speed", self.blast_speed.to_string()),
+        ]
+    }
+
+    /// Compares the settings recorded in `checkpoint` with these: another value on the command
+    /// line would be ignored silently, so it is an error naming the option.
+    fn check_restart_record(&self, checkpoint: &Checkpoint, path: &Path) -> Result<(), Error> {
+        for (key, value) in self.restart_record() {
+            let Some(recorded) = checkpoint.metadata(key) else {
+                println!(
+                    "raceway: {} does not record {key}; not checked",
+                    path.display()
+                );
+                continue;
+            };
+            if recorded != value {
+                let option = key.trim_start_matches("raceway.").replace('_', "-");
+                return Err(Box::new(RacewayError::Restart {
+                    path: path.to_path_buf(),
+                    reason: format!(
+                        "the run was made with --{option} {recorded}, not {value} (the \
+                         checkpoint keeps its own; restart with the same value)"
+                    ),
+                }));
+            }
+        }
+        Ok(())
     }
 
     /// Identifies a settled bed: a cached bed is reused only if this matches.
@@ -488,7 +527,7 @@ fn run(options: &RunOptions, settings: &Settings, last: &mut LastOutput) -> Resu
                 .clone()
                 .unwrap_or_else(|| PathBuf::from("."))
                 .join("raceway_checkpoint.xdem");
-            save_checkpoint(&world, &path)?;
+            save_checkpoint(&world, settings, &path)?;
             last.checkpoint = Some((world.time, path));
         }
     }
@@ -1017,7 +1056,7 @@ fn build_world(
 }
 
 /// Writes all four sections (DEM, conversion, gas, coupling) atomically to `path`.
-fn save_checkpoint(world: &World, path: &Path) -> Result<(), Error> {
+fn save_checkpoint(world: &World, settings: &Settings, path: &Path) -> Result<(), Error> {
     let mut checkpoint = Checkpoint::new();
     world.dem.save_checkpoint(&mut checkpoint)?;
     world
@@ -1026,6 +1065,9 @@ fn save_checkpoint(world: &World, path: &Path) -> Result<(), Error> {
     world.fluid.solver.save_checkpoint(&mut checkpoint)?;
     world.save_checkpoint(&mut checkpoint)?;
     checkpoint.set_metadata("raceway.case", "raceway");
+    for (key, value) in settings.restart_record() {
+        checkpoint.set_metadata(key, value);
+    }
     checkpoint.write_atomic(path)?;
     Ok(())
 }
@@ -1059,6 +1101,7 @@ fn restore(
         DiFelice::default(),
         WakaoKaguei::default(),
     )?;
+    settings.check_restart_record(&checkpoint, path)?;
     if world.params.fluid_dt != settings.coupling_dt {
         return Err(Box::new(RacewayError::Restart {
             path: path.to_path_buf(),
