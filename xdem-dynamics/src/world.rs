@@ -56,19 +56,7 @@ impl<M: ContactModel> DemWorld<M> {
     /// # Errors
     /// As [`DemPipeline::step`].
     pub fn step(&mut self) -> Result<StepReport, DemError> {
-        if self.clock.dt != self.params.dt {
-            self.clock.set_dt(self.params.dt)?;
-        }
-        let report = self.pipeline.step(
-            &self.model,
-            &mut self.particles,
-            &mut self.contacts,
-            &mut self.walls,
-            &self.materials,
-            &self.params,
-        )?;
-        self.clock.advance();
-        Ok(report)
+        self.run(1).map(StepReport::from)
     }
 
     /// `steps` steps: the same bits as `steps` calls of [`DemWorld::step`], faster (see

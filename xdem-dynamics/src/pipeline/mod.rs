@@ -134,6 +134,16 @@ pub struct RunReport {
     pub dissipation: Real,
 }
 
+impl From<RunReport> for StepReport {
+    /// The report of a run of one step.
+    fn from(run: RunReport) -> Self {
+        Self {
+            rebuilt: run.rebuilds > 0,
+            dissipation: run.dissipation,
+        }
+    }
+}
+
 /// Counters of a pipeline's work.
 #[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize, serde::Deserialize)]
 pub struct PipelineStats {
@@ -297,11 +307,8 @@ impl DemPipeline {
         materials: &MaterialTable,
         params: &DemParams,
     ) -> Result<StepReport, DemError> {
-        let run = self.run(model, particles, contacts, walls, materials, params, 1)?;
-        Ok(StepReport {
-            rebuilt: run.rebuilds > 0,
-            dissipation: run.dissipation,
-        })
+        self.run(model, particles, contacts, walls, materials, params, 1)
+            .map(StepReport::from)
     }
 
     /// Advances the particles and walls by `steps` steps of `params.dt`: the same bits as
