@@ -1,6 +1,7 @@
 //! The bundled examples resume from their last checkpoint after being killed (issue #10): a run
 //! stopped by SIGKILL at an arbitrary moment and restarted with `--restart` ends on the same bits
-//! as a run that never stopped.
+//! as a run that never stopped; the raceway also refuses a restart with settings its checkpoint
+//! keeps its own of.
 //!
 //! The examples are the binaries `cargo test` builds next to this test
 //! (`target/<profile>/examples/`); if one is missing (a filtered `cargo test --test`), it is
@@ -152,6 +153,85 @@ fn packed_bed_heatup_continued_from_a_checkpoint_ends_on_the_same_bits() {
         "1.2",
         "1.6",
     );
+}
+
+#[test]
+fn raceway_continues_on_the_same_bits_and_refuses_other_settings() {
+    let exe = example("raceway");
+    let root = std::env::temp_dir().join(format!("xdem-restart-raceway-{}", std::process::id()));
+    let (straight_dir, stopped_dir) = (root.join("straight"), root.join("stopped"));
+    let args = |dir: &Path, end: &str, extra: &[&str]| -> Vec<String> {
+        let mut args: Vec<String> = [
+            "--quick",
+            "--end-time",
+            end,
+            "--output-interval",
+            "0.01",
+            "--checkpoint-interval",
+            "0.01",
+            "--threads",
+            "2",
+            "--output",
+            &dir.display().to_string(),
+        ]
+        .iter()
+        .map(|s| s.to_string())
+        .collect();
+        args.extend(extra.iter().map(|s| s.to_string()));
+        args
+    };
+    let straight = run(&exe, &as_strs(&args(&straight_dir, "0.03", &[])));
+    // The stopped run reuses the straight run's settled bed.
+    std::fs::create_dir_all(&stopped_dir).unwrap();
+    std::fs::copy(
+        straight_dir.join("settled_bed_quick.xdem"),
+        stopped_dir.join("settled_bed_quick.xdem"),
+    )
+    .unwrap();
+    run(&exe, &as_strs(&args(&stopped_dir, "0.02", &[])));
+    let checkpoint = stopped_dir
+        .join("raceway_checkpoint.xdem")
+        .display()
+        .to_string();
+
+    // Settings the checkpoint keeps its own of: another value is refused, naming the option.
+    for (option, value, recorded, given) in [
+        ("--blast-speed", "60", "20", "60"),
+        ("--youngs-modulus", "3e7", "22000000", "30000000"),
+        ("--radial-cells", "6", "4", "6"),
+    ] {
+        let out = Command::new(&exe)
+            .args(args(
+                &stopped_dir,
+                "0.03",
+                &[option, value, "--restart", &checkpoint],
+            ))
+            .output()
+            .unwrap();
+        let text = String::from_utf8_lossy(&out.stdout).into_owned()
+            + &String::from_utf8_lossy(&out.stderr);
+        assert!(!out.status.success(), "{option} {value} accepted:\n{text}");
+        assert!(
+            text.contains(&format!(
+                "the run was made with {option} {recorded}, not {given}"
+            )),
+            "{text}"
+        );
+    }
+
+    let resumed = run(
+        &exe,
+        &as_strs(&args(&stopped_dir, "0.03", &["--restart", &checkpoint])),
+    );
+    assert!(resumed.contains("restarted from"), "{resumed}");
+    assert_eq!(straight.lines().last(), resumed.lines().last());
+    let csv = |dir: &Path| std::fs::read_to_string(dir.join("raceway.csv")).unwrap();
+    assert_eq!(
+        csv(&straight_dir),
+        csv(&stopped_dir),
+        "the CSV continues row for row"
+    );
+    std::fs::remove_dir_all(&root).unwrap();
 }
 
 /// Runs example `name` with `options` straight to `end`, and stopped at `stop` (its last
