@@ -8,9 +8,9 @@ use super::*;
 
 impl DemPipeline {
     /// Evaluates all contacts, sums forces per particle and, if `kick`, applies the second
-    /// half kick. Returns the energy dissipated in the step and, if `drift_next` is given,
-    /// the largest squared displacement since the last rebuild after the first half kick and
-    /// drift of the next step, fused with the gather (see [`DriftNext`]).
+    /// half kick. Returns the energy dissipated in the step and, if `drift_next` is given (only
+    /// with `kick`), the largest squared displacement since the last rebuild after the first
+    /// half kick and drift of the next step, fused with the gather (see [`DriftNext`]).
     ///
     /// Pass 1 runs over fixed blocks of particles: each particle evaluates the pairs it is the
     /// first body of (they are contiguous), sums their action on itself and leaves the reaction
@@ -31,6 +31,10 @@ impl DemPipeline {
         kick: bool,
         drift_next: Option<DriftNext<'_>>,
     ) -> Result<(Real, Option<Real>), DemError> {
+        debug_assert!(
+            kick || drift_next.is_none(),
+            "a fused drift follows the kick"
+        );
         let clock = Instant::now();
         let images = self.images.as_ref().expect("image table built in step");
         let n = particles.len();
@@ -1028,44 +1032,44 @@ fn gather_block<M: ContactModel>(
         }
         f[m] = fk;
         t[m] = tk;
-        if *kick && flags_b[m].is_moving() {
+        let kicked = *kick && flags_b[m].is_moving();
+        if kicked {
             vk += fk * (half / mass_b[m]);
             if flags_b[m].is_shaped() {
                 wk = super::integrate::kick_body(&q[m], &wk, &tk, half, &principal_inertia[k]);
             } else {
                 wk += tk * (half / inertia_b[m]);
             }
-            v[m] = vk;
-            w[m] = wk;
         }
         // NaN and infinities propagate through the sum.
         let probe = vk.sum() + wk.sum() + fk.sum();
         if !probe.is_finite() && bad.is_none() {
             bad = Some(k);
         }
-        if let Some(next) = drift_next
-            && flags_b[m].is_moving()
-        {
-            let body = DriftBody {
-                shaped: flags_b[m].is_shaped(),
-                force: &fk,
-                torque: &tk,
-                mass: mass_b[m],
-                inertia: inertia_b[m],
-                principal_inertia: &principal_inertia[k],
-            };
-            drift_particle(
-                &body,
-                &mut x[m],
-                &mut vk,
-                &mut q[m],
-                &mut wk,
-                dt,
-                next.orient,
-            );
+        if kicked {
+            if let Some(next) = drift_next {
+                let body = DriftBody {
+                    shaped: flags_b[m].is_shaped(),
+                    force: &fk,
+                    torque: &tk,
+                    mass: mass_b[m],
+                    inertia: inertia_b[m],
+                    principal_inertia: &principal_inertia[k],
+                };
+                drift_particle(
+                    &body,
+                    &mut x[m],
+                    &mut vk,
+                    &mut q[m],
+                    &mut wk,
+                    dt,
+                    next.orient,
+                );
+                max_disp2 = max_disp2.max((x[m] - next.reference[k]).norm_squared());
+            }
+            // Stored once, after the kick and the fused drift.
             v[m] = vk;
             w[m] = wk;
-            max_disp2 = max_disp2.max((x[m] - next.reference[k]).norm_squared());
         }
     }
     (dissipated, bad, max_disp2)

@@ -364,6 +364,7 @@ impl DemPipeline {
             self.forces_valid = true;
         }
         let dt = params.dt;
+        let trigger = 0.25 * params.skin * params.skin;
         // The largest squared displacement after a drift the previous gather already did.
         let mut drifted: Option<Real> = None;
         for step in 0..steps {
@@ -390,7 +391,6 @@ impl DemPipeline {
                     max_wall2 = max_wall2.max((point - origin).norm_squared());
                 }
             }
-            let trigger = 0.25 * params.skin * params.skin;
             if !(max_disp2 <= trigger && max_wall2 <= trigger) {
                 if !max_disp2.is_finite() {
                     return Err(self.non_finite(particles));
