@@ -15,7 +15,7 @@ use crate::error::ConversionError;
 use crate::kinetics::{LocalState, Reaction, ReactionKinetics, need_phase, need_species};
 use crate::phases::SolidPhase;
 use xdem_core::constants::GAS_CONSTANT;
-use xdem_core::{GasMixture, Species};
+use xdem_core::{GasMixture, Species, validate};
 
 /// Arrhenius constants of one rate law.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -32,9 +32,27 @@ impl Arrhenius {
     pub fn at(&self, t: Real) -> Real {
         self.pre_exponential * (-self.activation_energy / (GAS_CONSTANT * t)).exp()
     }
+
+    /// Checks the constants: A finite and > 0 (a rate law with A ≤ 0 would run the reaction
+    /// backwards or not at all), E finite and ≥ 0. `law` names the rate law in the error,
+    /// e.g. `"oxidation"`.
+    ///
+    /// # Errors
+    /// [`ConversionError::Core`] naming `law.pre_exponential` or `law.activation_energy` and
+    /// the value.
+    pub fn validate(&self, law: &str) -> Result<(), ConversionError> {
+        validate::positive(&format!("{law}.pre_exponential"), self.pre_exponential)?;
+        validate::non_negative(&format!("{law}.activation_energy"), self.activation_energy)?;
+        Ok(())
+    }
 }
 
 /// Which built-in reactions to include, and their constants. `None` leaves a reaction out.
+///
+/// [`Default`] holds the two reactions the default model can run (its species O₂, N₂, CO, CO₂
+/// and its one carbon phase, [`crate::ConversionParams::default`]): oxidation and Boudouard.
+/// [`CharKineticsParams::with_steam_and_drying`] adds steam gasification and drying, which need
+/// H₂O and H₂ among the species and a moisture phase.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct CharKineticsParams {
     /// C + ½O₂ → CO (paper Eq. 23). Default: A = 0.002 kg/(m² s Pa), E = 79 kJ/mol, the
@@ -49,17 +67,44 @@ pub struct CharKineticsParams {
     /// **Assumption:** that table prints the unit of A as s⁻¹; we use it as kg/(m² s Pa), the
     /// unit of this surface-rate form (same form as the oxidation constants).
     pub boudouard: Option<Arrhenius>,
-    /// C + H₂O → CO + H₂. Default: A = 0.0782, E = 115 kJ/mol, same source and same unit
-    /// assumption as [`CharKineticsParams::boudouard`].
+    /// C + H₂O → CO + H₂. Default: off (the default species have no H₂O);
+    /// [`CharKineticsParams::STEAM_GASIFICATION`] holds the cited constants.
     pub steam_gasification: Option<Arrhenius>,
-    /// H₂O(l) → H₂O(g). Default: A = 5.13e10 1/s, E = 88 kJ/mol, the drying constants of
-    /// W.-C. R. Chan, M. Kelbon, B. B. Krieger, *Fuel* 64 (1985) 1505, as widely quoted in the
-    /// biomass-pyrolysis literature (not re-checked against the original here).
+    /// H₂O(l) → H₂O(g). Default: off (the default particle has no moisture phase);
+    /// [`CharKineticsParams::DRYING`] holds the cited constants.
     pub drying: Option<Arrhenius>,
     /// Name of the carbon phase. Default `"carbon"`.
     pub carbon_phase: String,
     /// Name of the moisture phase. Default `"moisture"`.
     pub moisture_phase: String,
+}
+
+impl CharKineticsParams {
+    /// C + H₂O → CO + H₂: A = 0.0782, E = 115 kJ/mol, same source and same unit assumption as
+    /// [`CharKineticsParams::boudouard`].
+    pub const STEAM_GASIFICATION: Arrhenius = Arrhenius {
+        pre_exponential: 0.0782,
+        activation_energy: 1.15e5,
+    };
+
+    /// H₂O(l) → H₂O(g): A = 5.13e10 1/s, E = 88 kJ/mol, the drying constants of W.-C. R. Chan,
+    /// M. Kelbon, B. B. Krieger, *Fuel* 64 (1985) 1505, as widely quoted in the
+    /// biomass-pyrolysis literature (not re-checked against the original here).
+    pub const DRYING: Arrhenius = Arrhenius {
+        pre_exponential: 5.13e10,
+        activation_energy: 8.8e4,
+    };
+
+    /// All four built-in reactions with their cited constants: the defaults plus
+    /// [`Self::STEAM_GASIFICATION`] and [`Self::DRYING`] (the model needs H₂O and H₂ and a
+    /// moisture phase).
+    pub fn with_steam_and_drying() -> Self {
+        Self {
+            steam_gasification: Some(Self::STEAM_GASIFICATION),
+            drying: Some(Self::DRYING),
+            ..Self::default()
+        }
+    }
 }
 
 impl Default for CharKineticsParams {
@@ -73,14 +118,8 @@ impl Default for CharKineticsParams {
                 pre_exponential: 0.0732,
                 activation_energy: 1.125e5,
             }),
-            steam_gasification: Some(Arrhenius {
-                pre_exponential: 0.0782,
-                activation_energy: 1.15e5,
-            }),
-            drying: Some(Arrhenius {
-                pre_exponential: 5.13e10,
-                activation_energy: 8.8e4,
-            }),
+            steam_gasification: None,
+            drying: None,
             carbon_phase: "carbon".into(),
             moisture_phase: "moisture".into(),
         }
@@ -114,13 +153,25 @@ impl CharKinetics {
     /// Builds the reactions enabled in `params` for the given gas mixture and solid phases.
     ///
     /// # Errors
-    /// [`ConversionError::MissingParticipant`] if an enabled reaction needs a species or phase
-    /// that is not in the model.
+    /// - [`ConversionError::Core`] naming a rate constant out of range (e.g.
+    ///   `oxidation.pre_exponential` ≤ 0, [`Arrhenius::validate`]);
+    /// - [`ConversionError::MissingParticipant`] if an enabled reaction needs a species or
+    ///   phase that is not in the model.
     pub fn new(
         params: &CharKineticsParams,
         mixture: &GasMixture,
         phases: &[SolidPhase],
     ) -> Result<Self, ConversionError> {
+        for (law, constants) in [
+            ("oxidation", params.oxidation),
+            ("boudouard", params.boudouard),
+            ("steam_gasification", params.steam_gasification),
+            ("drying", params.drying),
+        ] {
+            if let Some(c) = constants {
+                c.validate(law)?;
+            }
+        }
         let mut reactions = Vec::new();
         let mut laws = Vec::new();
         let surface = |name: &str,
@@ -245,8 +296,67 @@ mod tests {
         ])
         .unwrap();
         let phases = vec![SolidPhase::carbon(), SolidPhase::moisture()];
-        let k = CharKinetics::new(&CharKineticsParams::default(), &mix, &phases).unwrap();
+        let k =
+            CharKinetics::new(&CharKineticsParams::with_steam_and_drying(), &mix, &phases).unwrap();
         (mix, phases, k)
+    }
+
+    #[test]
+    fn defaults_work_with_the_default_model() {
+        let params = crate::ConversionParams::default();
+        let mix = GasMixture::new(&params.species).unwrap();
+        let k =
+            CharKinetics::new(&CharKineticsParams::default(), &mix, &params.solid_phases).unwrap();
+        let names: Vec<&str> = k.reactions().iter().map(|r| r.name.as_str()).collect();
+        assert_eq!(names, ["C + 1/2 O2 -> CO", "C + CO2 -> 2 CO"]);
+    }
+
+    #[test]
+    fn rate_constants_out_of_range_are_named() {
+        let (mix, phases, _) = setup();
+        let cases = [
+            ("oxidation.pre_exponential", -1.0, 7.9e4),
+            ("oxidation.pre_exponential", 0.0, 7.9e4),
+            ("oxidation.pre_exponential", Real::NAN, 7.9e4),
+            ("oxidation.activation_energy", 0.002, -5.0),
+            ("oxidation.activation_energy", 0.002, Real::INFINITY),
+        ];
+        for (name, a, e) in cases {
+            let params = CharKineticsParams {
+                oxidation: Some(Arrhenius {
+                    pre_exponential: a,
+                    activation_energy: e,
+                }),
+                ..CharKineticsParams::default()
+            };
+            let err = CharKinetics::new(&params, &mix, &phases).unwrap_err();
+            assert!(
+                matches!(
+                    err,
+                    ConversionError::Core(xdem_core::CoreError::InvalidParameter { .. })
+                ),
+                "{err:?}"
+            );
+            let text = err.to_string();
+            let bad = if text.contains("pre_exponential") {
+                a
+            } else {
+                e
+            };
+            assert!(
+                text.contains(name) && text.contains(&bad.to_string()),
+                "{text}"
+            );
+        }
+        let params = CharKineticsParams {
+            drying: Some(Arrhenius {
+                pre_exponential: -3.0,
+                activation_energy: 8.8e4,
+            }),
+            ..CharKineticsParams::default()
+        };
+        let err = CharKinetics::new(&params, &mix, &phases).unwrap_err();
+        assert!(err.to_string().contains("drying.pre_exponential"), "{err}");
     }
 
     #[test]

@@ -437,7 +437,7 @@ fn drying_conserves_hydrogen_and_energy() {
         &CharKineticsParams {
             oxidation: None,
             boudouard: None,
-            steam_gasification: None,
+            drying: Some(CharKineticsParams::DRYING),
             ..Default::default()
         },
         &mixture,
@@ -532,7 +532,7 @@ fn four_phase_particle_conserves_mass() {
     };
     let mixture = xdem_core::GasMixture::new(&params.species).unwrap();
     let kinetics = CharKinetics::new(
-        &CharKineticsParams::default(),
+        &CharKineticsParams::with_steam_and_drying(),
         &mixture,
         &params.solid_phases,
     )

@@ -25,7 +25,7 @@ fn model() -> ConversionModel<CharKinetics> {
     let mixture = xdem_core::GasMixture::new(&params.species).unwrap();
     let kinetics = CharKinetics::new(
         &CharKineticsParams {
-            drying: None,
+            steam_gasification: Some(CharKineticsParams::STEAM_GASIFICATION),
             ..CharKineticsParams::default()
         },
         &mixture,

@@ -91,6 +91,12 @@ pub enum CoreError {
     /// A species name that xdem does not know.
     #[error("unknown species `{0}`")]
     UnknownSpecies(String),
+    /// A species listed more than once in a species list (a mixture, a composition).
+    #[error("species `{0}` is listed twice")]
+    DuplicateSpecies(String),
+    /// A species that xdem knows but the mixture at hand does not carry.
+    #[error("species `{0}` is not in the mixture")]
+    SpeciesNotInMixture(String),
 }
 
 impl CoreError {

@@ -27,7 +27,7 @@ pub mod time;
 pub mod validate;
 
 pub use error::{CoreError, Location};
-pub use material::SolidMaterial;
+pub use material::{ContactProperties, SolidMaterial, ThermalProperties};
 pub use mixture::GasMixture;
 pub use run_progress::{RunFailure, RunProgress};
 pub use species::Species;

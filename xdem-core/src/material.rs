@@ -36,7 +36,97 @@ pub struct SolidMaterial {
     pub pore_diameter: Real,
 }
 
+/// The mechanical properties of a material that a DEM contact law reads. No defaults: each is
+/// a choice the case must make ([`SolidMaterial::new`]). All SI.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ContactProperties {
+    /// Apparent (particle) density including pores, kg/m³ (> 0).
+    pub density: Real,
+    /// Young's modulus E, Pa (> 0).
+    pub youngs_modulus: Real,
+    /// Poisson ratio ν, in (−1, 0.5).
+    pub poisson_ratio: Real,
+    /// Normal coefficient of restitution e, in (0, 1].
+    pub restitution: Real,
+    /// Coulomb sliding friction coefficient μ, ≥ 0.
+    pub friction: Real,
+    /// Rolling-friction coefficient μ_r, ≥ 0 (0: no rolling resistance).
+    pub rolling_friction: Real,
+}
+
+/// The thermal and pore properties of a material that the conversion model and the coupling
+/// (radiation, contact conduction) read. No defaults ([`SolidMaterial::new`]). All SI.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ThermalProperties {
+    /// Specific heat capacity of the solid, J/(kg K) (> 0).
+    pub heat_capacity: Real,
+    /// Thermal conductivity of the solid skeleton, W/(m K) (> 0; λ_i,solid of paper Eq. 5).
+    pub thermal_conductivity: Real,
+    /// Total hemispherical emissivity of the surface, in (0, 1].
+    pub emissivity: Real,
+    /// Intra-particle porosity ε_p, in (0, 1) (paper Eqs 1, 4–8).
+    pub porosity: Real,
+    /// Tortuosity τ of the pore network, ≥ 1 (paper Eq. 7).
+    pub tortuosity: Real,
+    /// Mean pore diameter, m (> 0).
+    pub pore_diameter: Real,
+}
+
 impl SolidMaterial {
+    /// A material from values the case chooses, checked ([`Self::validate`]): nothing is
+    /// inherited from a preset. (Start from [`Self::coke_table1`] only to mean the paper's coke.)
+    ///
+    /// ```
+    /// use xdem_core::{ContactProperties, SolidMaterial, ThermalProperties};
+    /// let glass = SolidMaterial::new(
+    ///     "glass beads",
+    ///     ContactProperties {
+    ///         density: 2500.0,
+    ///         youngs_modulus: 6.3e10,
+    ///         poisson_ratio: 0.23,
+    ///         restitution: 0.9,
+    ///         friction: 0.3,
+    ///         rolling_friction: 0.0,
+    ///     },
+    ///     ThermalProperties {
+    ///         heat_capacity: 840.0,
+    ///         thermal_conductivity: 1.0,
+    ///         emissivity: 0.9,
+    ///         porosity: 0.01,
+    ///         tortuosity: 1.0,
+    ///         pore_diameter: 1e-6,
+    ///     },
+    /// )?;
+    /// assert_eq!(glass.friction, 0.3);
+    /// # Ok::<(), xdem_core::CoreError>(())
+    /// ```
+    ///
+    /// # Errors
+    /// [`CoreError::InvalidParameter`] naming the first property out of range and its value.
+    pub fn new(
+        name: impl Into<String>,
+        contact: ContactProperties,
+        thermal: ThermalProperties,
+    ) -> Result<Self, CoreError> {
+        let material = Self {
+            name: name.into(),
+            density: contact.density,
+            youngs_modulus: contact.youngs_modulus,
+            poisson_ratio: contact.poisson_ratio,
+            friction: contact.friction,
+            rolling_friction: contact.rolling_friction,
+            restitution: contact.restitution,
+            heat_capacity: thermal.heat_capacity,
+            thermal_conductivity: thermal.thermal_conductivity,
+            emissivity: thermal.emissivity,
+            porosity: thermal.porosity,
+            tortuosity: thermal.tortuosity,
+            pore_diameter: thermal.pore_diameter,
+        };
+        material.validate()?;
+        Ok(material)
+    }
+
     /// The coke of the paper's Table 1: density 1050 kg/m³, E = 22 GPa, ν = 0.3, porosity 0.2,
     /// tortuosity 1.0, friction 1.
     ///
@@ -102,6 +192,58 @@ impl SolidMaterial {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn new_takes_every_value_and_names_a_bad_one() {
+        let contact = ContactProperties {
+            density: 2500.0,
+            youngs_modulus: 1e8,
+            poisson_ratio: 0.25,
+            restitution: 0.8,
+            friction: 0.4,
+            rolling_friction: 0.01,
+        };
+        let thermal = ThermalProperties {
+            heat_capacity: 800.0,
+            thermal_conductivity: 2.0,
+            emissivity: 0.7,
+            porosity: 0.1,
+            tortuosity: 2.0,
+            pore_diameter: 5e-6,
+        };
+        let m = SolidMaterial::new("sand", contact, thermal).unwrap();
+        assert_eq!(
+            (m.density, m.youngs_modulus, m.poisson_ratio, m.restitution),
+            (2500.0, 1e8, 0.25, 0.8)
+        );
+        assert_eq!(
+            (m.friction, m.rolling_friction, m.tortuosity),
+            (0.4, 0.01, 2.0)
+        );
+        assert_eq!(
+            (m.heat_capacity, m.emissivity, m.pore_diameter),
+            (800.0, 0.7, 5e-6)
+        );
+        let bad = ContactProperties {
+            restitution: Real::NAN,
+            ..contact
+        };
+        let err = SolidMaterial::new("sand", bad, thermal).unwrap_err();
+        assert!(matches!(err, CoreError::InvalidParameter { .. }), "{err:?}");
+        assert!(
+            err.to_string().contains("restitution") && err.to_string().contains("NaN"),
+            "{err}"
+        );
+        let bad = ThermalProperties {
+            porosity: 1.5,
+            ..thermal
+        };
+        let err = SolidMaterial::new("sand", contact, bad).unwrap_err();
+        assert!(
+            err.to_string().contains("porosity") && err.to_string().contains("1.5"),
+            "{err}"
+        );
+    }
 
     #[test]
     fn coke_preset_is_table1_and_valid() {

@@ -41,7 +41,7 @@ impl GasMixture {
     /// A mixture of the given species, in this order.
     ///
     /// # Errors
-    /// [`CoreError::LengthMismatch`] for an empty list, [`CoreError::UnknownSpecies`] naming a
+    /// [`CoreError::LengthMismatch`] for an empty list, [`CoreError::DuplicateSpecies`] naming a
     /// species listed twice.
     pub fn new(species: &[Species]) -> Result<Self, CoreError> {
         if species.is_empty() {
@@ -53,7 +53,7 @@ impl GasMixture {
         }
         for (i, s) in species.iter().enumerate() {
             if species[..i].contains(s) {
-                return Err(CoreError::UnknownSpecies(format!("{s} listed twice")));
+                return Err(CoreError::DuplicateSpecies(s.to_string()));
             }
         }
         let diffusivity_prefactors = species
@@ -101,17 +101,21 @@ impl GasMixture {
     /// species not named get zero.
     ///
     /// # Errors
-    /// [`CoreError::UnknownSpecies`] if a named species is not in the mixture; any error of
+    /// [`CoreError::SpeciesNotInMixture`] if a named species is not in the mixture,
+    /// [`CoreError::DuplicateSpecies`] if one is named twice; any error of
     /// [`GasMixture::check_mass_fractions`].
     pub fn mass_fractions_of(
         &self,
         composition: &[(Species, Real)],
     ) -> Result<Vec<Real>, CoreError> {
         let mut y = vec![0.0; self.len()];
-        for &(s, value) in composition {
+        for (k, &(s, value)) in composition.iter().enumerate() {
+            if composition[..k].iter().any(|&(earlier, _)| earlier == s) {
+                return Err(CoreError::DuplicateSpecies(s.to_string()));
+            }
             let i = self
                 .index_of(s)
-                .ok_or_else(|| CoreError::UnknownSpecies(format!("{s} is not in the mixture")))?;
+                .ok_or_else(|| CoreError::SpeciesNotInMixture(s.to_string()))?;
             y[i] = value;
         }
         self.check_mass_fractions(&y, &Location::Other("composition".into()))?;
@@ -446,6 +450,21 @@ mod tests {
     }
 
     #[test]
+    fn species_listed_twice_or_missing_have_their_own_errors() {
+        let err = GasMixture::new(&[Species::O2, Species::N2, Species::O2]).unwrap_err();
+        assert_eq!(err, CoreError::DuplicateSpecies("O2".into()));
+        assert!(err.to_string().contains("`O2`"), "{err}");
+        let mix = GasMixture::new(&[Species::O2, Species::N2]).unwrap();
+        let err = mix
+            .mass_fractions_of(&[(Species::N2, 0.5), (Species::N2, 0.5)])
+            .unwrap_err();
+        assert_eq!(err, CoreError::DuplicateSpecies("N2".into()));
+        let err = mix.mass_fractions_of(&[(Species::CO, 1.0)]).unwrap_err();
+        assert_eq!(err, CoreError::SpeciesNotInMixture("CO".into()));
+        assert!(err.to_string().contains("`CO`"), "{err}");
+    }
+
+    #[test]
     fn serialises_as_its_species_and_rebuilds_the_cache() {
         let mix = GasMixture::new(&[Species::CO2, Species::O2, Species::N2]).unwrap();
         let mut bytes = Vec::new();
@@ -455,7 +474,7 @@ mod tests {
         let mut bytes = Vec::new();
         ciborium::into_writer(&vec![Species::O2, Species::O2], &mut bytes).unwrap();
         let err = ciborium::from_reader::<GasMixture, _>(bytes.as_slice()).unwrap_err();
-        assert!(err.to_string().contains("listed twice"), "{err}");
+        assert!(err.to_string().contains("O2` is listed twice"), "{err}");
     }
 
     fn air() -> (GasMixture, Vec<Real>) {
