@@ -18,6 +18,24 @@ pub enum CfdError {
         /// What is wrong with it.
         reason: String,
     },
+    /// A mesh without cells (no faces, or faces that name no owner).
+    #[error("the mesh has no cells ({faces} faces)")]
+    NoCells {
+        /// Number of faces given.
+        faces: usize,
+    },
+    /// A mesh point with a non-finite coordinate.
+    #[error("point {point} has a non-finite coordinate ({x}, {y}, {z})")]
+    NonFinitePoint {
+        /// Point index.
+        point: usize,
+        /// x, m.
+        x: Real,
+        /// y, m.
+        y: Real,
+        /// z, m.
+        z: Real,
+    },
     /// The owner/neighbour addressing is inconsistent.
     #[error("invalid face addressing at face {face}: {reason}")]
     InvalidAddressing {

@@ -75,6 +75,38 @@ impl Default for LinearSolverParams {
     }
 }
 
+impl LinearSolverParams {
+    /// Checks the controls: `tolerance` finite and ≥ 0, `rel_tol` in [0, 1),
+    /// `max_iterations` ≥ 1 and ≥ `min_iterations`. ([`solve`] checks them before every solve,
+    /// so a NaN tolerance cannot be dropped by the `max` that combines the two tolerances.)
+    ///
+    /// # Errors
+    /// [`CfdError::Core`] naming the control and its value.
+    pub fn validate(&self) -> CfdResult<()> {
+        xdem_core::validate::non_negative("tolerance", self.tolerance)?;
+        if !(self.rel_tol >= 0.0 && self.rel_tol < 1.0) {
+            return Err(xdem_core::CoreError::invalid(
+                "rel_tol",
+                self.rel_tol,
+                "a value in [0, 1)",
+            )
+            .into());
+        }
+        if self.max_iterations == 0 || self.max_iterations < self.min_iterations {
+            return Err(xdem_core::CoreError::invalid(
+                "max_iterations",
+                self.max_iterations as Real,
+                format!(
+                    "at least 1 and at least min_iterations ({})",
+                    self.min_iterations
+                ),
+            )
+            .into());
+        }
+        Ok(())
+    }
+}
+
 /// What one linear solve achieved (OpenFOAM's `SolverPerformance`).
 #[derive(Debug, Clone, PartialEq)]
 pub struct SolverPerformance {
@@ -197,6 +229,7 @@ pub fn solve(
     workspace: &mut SolverWorkspace,
     field: &str,
 ) -> CfdResult<SolverPerformance> {
+    params.validate()?;
     let n = system.n();
     if x.len() != n || b.len() != n {
         return Err(xdem_core::CoreError::LengthMismatch {

@@ -116,7 +116,14 @@ impl BoxMesh {
     }
 
     /// Generates the mesh.
+    ///
+    /// # Errors
+    /// [`crate::CfdError::Core`] naming a non-finite `origin[axis]`, a zero cell count, or a
+    /// length or grading that is not finite and positive.
     pub fn build(&self) -> CfdResult<Mesh> {
+        for axis in 0..3 {
+            validate::finite(&format!("origin[{axis}]"), self.origin[axis])?;
+        }
         for (axis, &n) in self.cells.iter().enumerate() {
             if n == 0 {
                 return Err(CoreError::invalid(format!("cells[{axis}]"), 0.0, "at least 1").into());

@@ -207,6 +207,18 @@ impl Mesh {
             }
             .into());
         }
+        if let Some((point, p)) = points
+            .iter()
+            .enumerate()
+            .find(|(_, p)| !p.iter().all(|x| x.is_finite()))
+        {
+            return Err(CfdError::NonFinitePoint {
+                point,
+                x: p.x,
+                y: p.y,
+                z: p.z,
+            });
+        }
         for (f, face) in faces.iter().enumerate() {
             if face.len() < 3 {
                 return Err(CfdError::InvalidFace {
@@ -227,6 +239,9 @@ impl Mesh {
             .copied()
             .max()
             .map_or(0, |m| m + 1);
+        if n_cells == 0 {
+            return Err(CfdError::NoCells { faces: n_faces });
+        }
         for f in 0..n_internal {
             if owner[f] >= neighbour[f] {
                 return Err(CfdError::InvalidAddressing {
@@ -275,6 +290,23 @@ impl Mesh {
             face_areas.push(a);
         }
         let face_area_magnitudes: Vec<Real> = face_areas.iter().map(|a| a.norm()).collect();
+        // A face of zero area has no normal (NaN): refuse it here, where it can be named, rather
+        // than let it through quality checks that NaN comparisons cannot fail.
+        for (f, (&area, face)) in face_area_magnitudes.iter().zip(&faces).enumerate() {
+            let extent = face
+                .iter()
+                .map(|&p| (points[p] - points[face[0]]).norm())
+                .fold(0.0, Real::max);
+            if !(area > 1e-12 * extent * extent) {
+                return Err(CfdError::InvalidFace {
+                    face: f,
+                    reason: format!(
+                        "zero area ({area:e} m² for points {face:?} spanning {extent:e} m): its \
+                         points coincide or are collinear, so it has no normal"
+                    ),
+                });
+            }
+        }
 
         // Cell → faces (CSR).
         let mut count = vec![0usize; n_cells + 1];

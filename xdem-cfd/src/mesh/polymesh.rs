@@ -268,8 +268,20 @@ pub fn read_polymesh(dir: impl AsRef<Path>) -> CfdResult<Mesh> {
                 })
             }
         };
-        let size = number_of("nFaces")? as usize;
-        let start = number_of("startFace")? as usize;
+        // Face counts and offsets are whole numbers: parsed as such, so that `-1` or `2.5` is
+        // named instead of saturating to another number.
+        let count_of = |key: &str| -> CfdResult<usize> {
+            let word = word_of(key).ok_or_else(|| CfdError::MeshFile {
+                path: path.clone(),
+                reason: format!("patch `{name}`: missing `{key}`"),
+            })?;
+            word.parse().map_err(|_| CfdError::MeshFile {
+                path: path.clone(),
+                reason: format!("patch `{name}`: `{key}` is `{word}`, not a whole number >= 0"),
+            })
+        };
+        let size = count_of("nFaces")?;
+        let start = count_of("startFace")?;
         let kind = match word_of("type").as_deref() {
             Some("wall") => PatchKind::Wall,
             Some("symmetry") | Some("symmetryPlane") => PatchKind::Symmetry,
