@@ -214,6 +214,40 @@ impl ParticleStates {
         if solid_total <= 0.0 {
             return Err(bad("total solid density", solid_total, "a value > 0"));
         }
+        // The solids must fit beside the pores (Eq. 5: Σ_j η_j = 1 − ε with η_j = ρ_j/ρ_int,j);
+        // more solid than that volume would be rescaled by the model's η while its heat capacity
+        // Σ ρ_j c_p,j kept the raw densities. (Less is allowed: the model spreads 1 − ε over the
+        // phases by their volumes.)
+        let solid_volume: Real = init
+            .solid_density
+            .iter()
+            .zip(&params.solid_phases)
+            .map(|(rho, phase)| rho / phase.intrinsic_density)
+            .sum();
+        let room = 1.0 - init.porosity;
+        if solid_volume > room * (1.0 + 1e-9) {
+            let densities: Vec<String> = init
+                .solid_density
+                .iter()
+                .zip(&params.solid_phases)
+                .map(|(rho, phase)| {
+                    format!(
+                        "{} {rho} of intrinsic {}",
+                        phase.name, phase.intrinsic_density
+                    )
+                })
+                .collect();
+            return Err(bad(
+                "solid volume fraction Σ solid_density[j]/intrinsic_density[j]",
+                solid_volume,
+                &format!(
+                    "at most 1 − porosity = {room} (solid densities {} kg/m³ with porosity {}): \
+                     lower the solid densities or the porosity",
+                    densities.join(", "),
+                    init.porosity
+                ),
+            ));
+        }
         if init.gas_mass_fractions.len() != self.species {
             return Err(bad(
                 "gas_mass_fractions length",

@@ -94,6 +94,16 @@ fn bad_particle_input_is_a_typed_error_naming_particle_and_value() {
             "temperature",
             f64::NAN,
         ),
+        (
+            // More carbon than fits beside the pores: 4000 kg/m³ of carbon of intrinsic density
+            // 1312.5 fills 3.05 of the volume, against 1 − 0.2.
+            ParticleInit {
+                solid_density: vec![4000.0],
+                ..coke(17, 1e-2)
+            },
+            "solid volume fraction Σ solid_density[j]/intrinsic_density[j]",
+            4000.0 / 1312.5,
+        ),
     ];
     for (init, field, value) in cases {
         match model.add_particle(&mut states, &init) {
@@ -114,6 +124,20 @@ fn bad_particle_input_is_a_typed_error_naming_particle_and_value() {
         }
     }
     assert!(states.is_empty(), "no bad particle may be added");
+    let err = model
+        .add_particle(
+            &mut states,
+            &ParticleInit {
+                solid_density: vec![4000.0],
+                ..coke(18, 1e-2)
+            },
+        )
+        .unwrap_err()
+        .to_string();
+    assert!(
+        err.contains("particle 18") && err.contains("carbon 4000") && err.contains("porosity 0.2"),
+        "{err}"
+    );
 }
 
 #[test]
@@ -451,7 +475,8 @@ fn drying_conserves_hydrogen_and_energy() {
         radius: 5e-3,
         temperature: 300.0,
         pressure: P,
-        porosity: 0.3,
+        // 800/1312.5 + 100/997 = 0.710 of the volume is solid: porosity below 0.290.
+        porosity: 0.28,
         solid_density: vec![800.0, 100.0],
         gas_mass_fractions: vec![1.0, 0.0],
         inner_surface: 0.0,

@@ -112,7 +112,8 @@ fn shrinking_conserves_solid_gas_and_heat() {
                 radius: 6e-3,
                 temperature: 900.0,
                 pressure: P,
-                porosity: 0.3,
+                // 900/1312.5 + 50/2200 = 0.708 of the volume is solid: porosity below 0.292.
+                porosity: 0.29,
                 solid_density: vec![900.0, 50.0],
                 gas_mass_fractions: vec![0.7, 0.3],
                 inner_surface: 1e5,
