@@ -22,8 +22,8 @@ use xdem::core::checkpoint::Checkpoint;
 use xdem::core::{Real, SolidMaterial, Vec3};
 use xdem::dynamics::{
     BodyInsertionSpec, DemParams, DemWorld, HertzMindlin, InsertionRegion, InsertionSpec,
-    InsertionTarget, MaterialTable, ParticleFlags, ParticleSet, Rng, Shape, TriangleMesh, Wall,
-    insert_random, insert_random_bodies,
+    InsertionTarget, MaterialTable, ParticleSet, Rng, Shape, TriangleMesh, Wall, insert_random,
+    insert_random_bodies,
 };
 use xdem::run::vtk::{ParticleFields, ParticleSeries};
 use xdem::run::{CaseSpec, Progress, RunOptions};
@@ -130,7 +130,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         &mut rng,
     )?;
     let mut kinds = [0usize; 4];
-    for &shape in &world.particles.shape {
+    for &shape in world.particles.shape_ids() {
         kinds[if shape == ParticleSet::SPHERE {
             3
         } else {
@@ -146,7 +146,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         );
     }
     // Bodies that left are inactive: what was discharged before a restart is their mass.
-    let total_mass: Real = world.particles.mass.iter().sum();
+    let total_mass: Real = world.particles.masses().iter().sum();
     let mut discharged = total_mass - world.particles.total_mass();
     println!(
         "bodies={} (cubes {}, clumps {}, ellipsoids {}, spheres {}), mass {total_mass:.4} kg, \
@@ -210,9 +210,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             let particles = &mut world.particles;
             let mut removed = 0;
             for k in 0..particles.len() {
-                if particles.flags[k].is_active() && particles.position[k].z < DISCHARGE_HEIGHT {
-                    particles.flags[k].0 &= !ParticleFlags::ACTIVE;
-                    discharged += particles.mass[k];
+                if particles.flags()[k].is_active() && particles.positions()[k].z < DISCHARGE_HEIGHT
+                {
+                    particles.deactivate(k)?;
+                    discharged += particles.masses()[k];
                     removed += 1;
                 }
             }
@@ -277,19 +278,19 @@ fn write_frame(
     time: Real,
 ) -> Result<(), Box<dyn std::error::Error + Send + Sync>> {
     let shape: Vec<Real> = (0..particles.len())
-        .map(|k| match particles.shape[k] {
+        .map(|k| match particles.shape_ids()[k] {
             ParticleSet::SPHERE => -1.0,
             index => index as Real,
         })
         .collect();
     let active: Vec<Real> = particles
-        .flags
+        .flags()
         .iter()
         .map(|f| if f.is_active() { 1.0 } else { 0.0 })
         .collect();
     let axis = |a: usize| -> Vec<Vec3> {
         particles
-            .orientation
+            .orientations()
             .iter()
             .map(|q| q * Vec3::ith(a, 1.0))
             .collect()

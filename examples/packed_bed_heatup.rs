@@ -182,10 +182,10 @@ fn packed_bed(geometry: &CylinderSector) -> Result<DemWorld<HertzMindlin>, Error
     )?;
     // Settle until the kinetic energy per particle is below 1e-9 J (mm/s speeds).
     dem.settle(1e-9 * PARTICLES as Real, 20_000, 200_000, 1_000)?;
-    for v in dem.particles.velocity.iter_mut() {
+    for v in dem.particles.velocities_mut().iter_mut() {
         *v = Vec3::zeros();
     }
-    for w in dem.particles.angular_velocity.iter_mut() {
+    for w in dem.particles.angular_velocities_mut().iter_mut() {
         *w = Vec3::zeros();
     }
     Ok(dem)
@@ -215,7 +215,7 @@ fn run(options: &RunOptions, coupling_dt: Real) -> Result<(), Error> {
     };
     let top = dem
         .particles
-        .position
+        .positions()
         .iter()
         .map(|p| p.z)
         .fold(0.0, Real::max);
@@ -289,7 +289,7 @@ fn run(options: &RunOptions, coupling_dt: Real) -> Result<(), Error> {
     )?;
     let model = ConversionModel::new(params, kinetics)?;
     let mut states = model.new_states();
-    for &id in &dem.particles.id {
+    for &id in dem.particles.ids() {
         model.add_particle(
             &mut states,
             &ParticleInit {
@@ -355,7 +355,7 @@ fn run(options: &RunOptions, coupling_dt: Real) -> Result<(), Error> {
     // The particles in front of the inlet (fixed: the bed does not move).
     let front = particles_in_front_of_inlet(
         &inlet,
-        &world.dem.particles.position,
+        world.dem.particles.positions(),
         3.0 * DIAMETER,
         inlet.half_width + 0.5 * DIAMETER,
     )?;
@@ -369,14 +369,14 @@ fn run(options: &RunOptions, coupling_dt: Real) -> Result<(), Error> {
     let dem_to_conversion: Vec<usize> = world
         .dem
         .particles
-        .id
+        .ids()
         .iter()
         .map(|id| conversion_index[id])
         .collect();
     let initial_mass: Vec<Real> = world
         .dem
         .particles
-        .id
+        .ids()
         .iter()
         .map(|id| initial_mass_by_id[id])
         .collect();

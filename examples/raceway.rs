@@ -783,7 +783,7 @@ fn empty_dem(
 }
 
 fn mean_speed(dem: &DemWorld<HertzMindlin>) -> Real {
-    let v = &dem.particles.velocity;
+    let v = dem.particles.velocities();
     v.iter().map(|v| v.norm()).sum::<Real>() / v.len().max(1) as Real
 }
 
@@ -865,10 +865,10 @@ fn settled_bed(options: &RunOptions, settings: &Settings) -> Result<DemWorld<Her
     let settle_time = dem.clock.time();
     drop(progress);
     // "At rest": the residual jiggle is removed before the blast starts.
-    for v in dem.particles.velocity.iter_mut() {
+    for v in dem.particles.velocities_mut().iter_mut() {
         *v = Vec3::zeros();
     }
-    for w in dem.particles.angular_velocity.iter_mut() {
+    for w in dem.particles.angular_velocities_mut().iter_mut() {
         *w = Vec3::zeros();
     }
     dem.clock = xdem::core::TimeStep::new(0.0, settings.dem_dt())?;
@@ -890,7 +890,7 @@ fn settled_bed(options: &RunOptions, settings: &Settings) -> Result<DemWorld<Her
 
 /// Height below which 95 % of the particle centres lie, m.
 fn bed_top(dem: &DemWorld<HertzMindlin>) -> Real {
-    let mut z: Vec<Real> = dem.particles.position.iter().map(|p| p.z).collect();
+    let mut z: Vec<Real> = dem.particles.positions().iter().map(|p| p.z).collect();
     z.sort_by(Real::total_cmp);
     z.get((0.95 * z.len() as Real) as usize)
         .copied()
@@ -1028,7 +1028,7 @@ fn build_world(
         })
         .collect::<Vec<_>>();
     let mut states = conversion.new_states();
-    for (&id, &radius) in dem.particles.id.iter().zip(&dem.particles.radius) {
+    for (&id, &radius) in dem.particles.ids().iter().zip(dem.particles.radii()) {
         conversion.add_particle(
             &mut states,
             &ParticleInit {
@@ -1132,7 +1132,7 @@ fn write_output(
 ) -> Result<Vec<Real>, Error> {
     let particles = &world.dem.particles;
     let cells: Vec<Option<usize>> = world.locations().iter().map(|l| Some(l.cell)).collect();
-    let stats = cell_particles(mesh, &cells, &particles.radius, &particles.velocity)?;
+    let stats = cell_particles(mesh, &cells, particles.radii(), particles.velocities())?;
     let solid: Vec<Real> = world
         .void_fraction()
         .gas_volume_fraction
@@ -1154,7 +1154,7 @@ fn write_output(
         .copied()
         .fold(Real::INFINITY, Real::min);
     let max_speed = particles
-        .velocity
+        .velocities()
         .iter()
         .map(|v| v.norm())
         .fold(0.0, Real::max);

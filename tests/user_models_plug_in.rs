@@ -88,12 +88,12 @@ fn a_user_contact_law_runs_in_the_dem() {
         if !world.particle_contacts().is_empty() {
             steps_in_contact += 1;
         }
-        if world.particles.velocity[0].x < 0.0 && world.particle_contacts().is_empty() {
+        if world.particles.velocities()[0].x < 0.0 && world.particle_contacts().is_empty() {
             break;
         }
     }
     // Elastic: the spheres separate with the speed they came in with …
-    let rebound = -world.particles.velocity[0].x / speed;
+    let rebound = -world.particles.velocities()[0].x / speed;
     assert!((rebound - 1.0).abs() < 1e-4, "restitution {rebound}");
     // … after half a period of the pair oscillator, t_c = π √(m*/k).
     let contact_time = steps_in_contact as Real * 1e-6;

@@ -36,12 +36,12 @@ impl ParticleFrame {
     /// The DEM columns of `particles`.
     pub fn from_dem(particles: &ParticleSet) -> Self {
         ParticleFrame {
-            position: particles.position.clone(),
-            radius: particles.radius.clone(),
-            id: particles.id.clone(),
-            material: particles.material.clone(),
-            velocity: particles.velocity.clone(),
-            angular_velocity: particles.angular_velocity.clone(),
+            position: particles.positions().to_vec(),
+            radius: particles.radii().to_vec(),
+            id: particles.ids().to_vec(),
+            material: particles.material_ids().to_vec(),
+            velocity: particles.velocities().to_vec(),
+            angular_velocity: particles.angular_velocities().to_vec(),
             ..Default::default()
         }
     }
@@ -67,7 +67,7 @@ impl ParticleFrame {
         frame.surface_temperature.reserve(n);
         frame.centre_temperature.reserve(n);
         frame.mass_fraction.reserve(n);
-        for &id in &particles.id {
+        for &id in particles.ids() {
             let &k = index.get(&id).ok_or_else(|| {
                 CoreError::invalid(
                     "particle id",

@@ -69,12 +69,12 @@ impl<'a> ParticleFields<'a> {
     /// Position, radius, id, material, velocity and angular velocity of a DEM particle set.
     pub fn from_particles(particles: &'a ParticleSet) -> Self {
         ParticleFields {
-            position: &particles.position,
-            radius: &particles.radius,
-            id: Some(&particles.id),
-            material: Some(&particles.material),
-            velocity: Some(&particles.velocity),
-            angular_velocity: Some(&particles.angular_velocity),
+            position: particles.positions(),
+            radius: particles.radii(),
+            id: Some(particles.ids()),
+            material: Some(particles.material_ids()),
+            velocity: Some(particles.velocities()),
+            angular_velocity: Some(particles.angular_velocities()),
             ..Default::default()
         }
     }

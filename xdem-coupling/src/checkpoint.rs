@@ -75,7 +75,7 @@ where
             params: self.params,
             time: self.time,
             fixed_pairs: self.fixed_pairs.clone(),
-            ids: self.dem.particles.id.clone(),
+            ids: self.dem.particles.ids().to_vec(),
             located: self.locations().to_vec(),
             void_fraction: self.void_fraction().clone(),
             deferred_heat: self.deferred_heat(),
@@ -105,7 +105,7 @@ where
         let saved: SavedCoupling = checkpoint
             .get(COUPLING_SECTION, COUPLING_SECTION_VERSION)
             .map_err(|e| CouplingError::Checkpoint(e.to_string()))?;
-        if saved.ids != dem.particles.id
+        if saved.ids != dem.particles.ids()
             || saved.located.len() != saved.ids.len()
             || saved.void_fraction.gas_volume_fraction.len() != fluid.mesh().n_cells()
         {

@@ -303,7 +303,7 @@ where
             .collect();
         if params.conversion {
             check_particle_sets(
-                &dem.particles.id,
+                dem.particles.ids(),
                 &conversion_index,
                 conversion_states.len(),
             )?;
@@ -446,7 +446,7 @@ where
                 .map(|(k, &id)| (id, k))
                 .collect();
             check_particle_sets(
-                &self.dem.particles.id,
+                self.dem.particles.ids(),
                 &self.conversion_index,
                 self.conversion_states.len(),
             )?;
@@ -462,7 +462,7 @@ where
         let sample_of: HashMap<u64, GasSample> = self
             .dem
             .particles
-            .id
+            .ids()
             .iter()
             .copied()
             .zip(samples.iter().copied())
@@ -471,7 +471,7 @@ where
         // 2. DEM sub-steps with the drag re-evaluated each sub-step and averaged. Sums are kept
         // by slot (the DEM order at the start of the step); `slot[k]` follows the DEM's
         // re-sorts, which happen only at neighbour-list rebuilds.
-        let start_ids = self.dem.particles.id.clone();
+        let start_ids = self.dem.particles.ids().to_vec();
         let mut slot: Vec<usize> = (0..n).collect();
         let mut beta_by_slot = vec![0.0; n];
         let mut force_by_slot = vec![Vec3::zeros(); n];
@@ -495,7 +495,7 @@ where
                 beta_by_slot[slot[k]] += beta;
                 force_by_slot[slot[k]] += drag;
                 if self.params.dynamics {
-                    p.external_force[k] = drag + buoyancy;
+                    p.external_forces_mut()[k] = drag + buoyancy;
                 }
             }
             if self.params.dynamics && self.dem.step()?.rebuilt {
@@ -504,7 +504,13 @@ where
                     .enumerate()
                     .map(|(k, &id)| (id, k))
                     .collect();
-                slot = self.dem.particles.id.iter().map(|id| slot_of[id]).collect();
+                slot = self
+                    .dem
+                    .particles
+                    .ids()
+                    .iter()
+                    .map(|id| slot_of[id])
+                    .collect();
             }
         }
         report.dem_substeps = if self.params.dynamics { substeps } else { 0 };
@@ -540,7 +546,7 @@ where
             let returned: Vec<Real> = self
                 .dem
                 .particles
-                .id
+                .ids()
                 .iter()
                 .map(|id| deferred.get(id).map_or(0.0, |q| q / dt))
                 .collect();
@@ -555,7 +561,7 @@ where
                 &mut self.conversion_outputs,
             )?;
             let ns = self.conversion.mixture().len();
-            for (k, &id) in self.dem.particles.id.iter().enumerate() {
+            for (k, &id) in self.dem.particles.ids().iter().enumerate() {
                 let c = self.conversion_index[&id];
                 let out = &self.conversion_outputs[c];
                 let q = out.heat_to_gas + out.radiation_to_surroundings;
@@ -601,7 +607,7 @@ where
                     ledger.heat_to_ambient += q * dt;
                 }
             }
-            let freed = self.follow_shrinking();
+            let freed = self.follow_shrinking()?;
             shrunk = freed != 0.0;
             report.solid_volume_freed = freed;
         }
@@ -616,7 +622,7 @@ where
                 &self.void_fraction.gas_volume_fraction,
                 dt,
             )?;
-            let ids = &self.dem.particles.id;
+            let ids = self.dem.particles.ids();
             let particles: Vec<ParticleExchange> = ids
                 .iter()
                 .zip(&slot)
@@ -698,7 +704,7 @@ where
         if withheld.is_empty() || cell_conductance.is_empty() {
             return Vec::new();
         }
-        let ids = &self.dem.particles.id;
+        let ids = self.dem.particles.ids();
         particles
             .iter()
             .enumerate()
@@ -730,16 +736,16 @@ where
             .map(|k| {
                 let gas = &samples[slot[k]];
                 let input = DragInput {
-                    diameter: 2.0 * p.radius[k],
+                    diameter: 2.0 * p.radii()[k],
                     gas_volume_fraction: gas.gas_volume_fraction,
                     slip_speed: 0.0,
                     gas_density: gas.density,
                     gas_viscosity: gas.viscosity,
                     sphericity: 1.0,
                 };
-                let drag = drag_force(&self.drag, &input, &gas.velocity, &p.velocity[k])?;
+                let drag = drag_force(&self.drag, &input, &gas.velocity, &p.velocities()[k])?;
                 let buoyancy = if self.params.pressure_gradient_force {
-                    pressure_gradient_force(sphere_volume(p.radius[k]), &gas.pressure_gradient)
+                    pressure_gradient_force(sphere_volume(p.radii()[k]), &gas.pressure_gradient)
                 } else {
                     Vec3::zeros()
                 };
@@ -760,7 +766,7 @@ where
         (0..p.len())
             .map(|k| {
                 let (beta, _, buoyancy) = start[slot[k]];
-                let slip = samples[slot[k]].velocity - p.velocity[k];
+                let slip = samples[slot[k]].velocity - p.velocities()[k];
                 (beta, beta * slip, buoyancy)
             })
             .collect()
@@ -782,8 +788,8 @@ where
         let mut located = Vec::new();
         self.locator.locate_all(
             self.fluid.mesh(),
-            &self.dem.particles.position,
-            &self.dem.particles.id,
+            self.dem.particles.positions(),
+            self.dem.particles.ids(),
             &previous,
             &mut located,
         )?;
@@ -796,8 +802,8 @@ where
             self.fluid.mesh(),
             &self.locator,
             &self.params.void_fraction,
-            &self.dem.particles.radius,
-            &self.dem.particles.id,
+            self.dem.particles.radii(),
+            self.dem.particles.ids(),
             &self.located,
         )
     }
@@ -805,7 +811,7 @@ where
     fn surface_temperatures_by_dem_order(&self) -> Vec<Real> {
         self.dem
             .particles
-            .id
+            .ids()
             .iter()
             .map(|id| {
                 self.conversion_index
@@ -848,7 +854,7 @@ where
         let conductivity = self.particle_conductivity();
         let emissivity = self.conversion.params().emissivity;
         let index_of: HashMap<u64, usize> =
-            p.id.iter().enumerate().map(|(k, &id)| (id, k)).collect();
+            p.ids().iter().enumerate().map(|(k, &id)| (id, k)).collect();
         // (i, j, image) in DEM order.
         let pairs: Vec<(usize, usize, u16)> = if self.params.dynamics {
             self.dem
@@ -868,16 +874,16 @@ where
         let flows: Vec<Real> = pairs
             .par_iter()
             .map(|&(i, j, image)| {
-                let xj = self.images.apply_point(image, &p.position[j]);
-                let distance = (xj - p.position[i]).norm();
+                let xj = self.images.apply_point(image, &p.positions()[j]);
+                let distance = (xj - p.positions()[i]).norm();
                 let state = |k: usize| SurfaceState {
-                    radius: p.radius[k],
+                    radius: p.radii()[k],
                     conductivity,
                     emissivity: emissivity.max(Real::MIN_POSITIVE),
                     temperature: surface[k],
                 };
                 let gas_conductivity = if pair_params.fluid_lens.is_some() {
-                    let g = &sample_of[&p.id[i]];
+                    let g = &sample_of[&p.ids()[i]];
                     let ns = self.conversion.mixture().len();
                     self.conversion
                         .mixture()
@@ -914,7 +920,7 @@ where
         let p = &self.dem.particles;
         let mut contact_of = vec![0.0; self.conversion_states.len()];
         let mut dem_of = vec![usize::MAX; self.conversion_states.len()];
-        for (k, id) in p.id.iter().enumerate() {
+        for (k, id) in p.ids().iter().enumerate() {
             let c = self.conversion_index[id];
             contact_of[c] = contact[k];
             dem_of[c] = k;
@@ -934,11 +940,11 @@ where
                     s.contact_heat = contact_of[c];
                     return Ok((s, 0.0));
                 }
-                let gas = &sample_of[&p.id[k]];
+                let gas = &sample_of[&p.ids()[k]];
                 let y = &gas.mass_fractions[..ns];
                 let mixture = self.conversion.mixture();
-                let slip = (gas.velocity - p.velocity[k]).norm();
-                let diameter = 2.0 * p.radius[k];
+                let slip = (gas.velocity - p.velocities()[k]).norm();
+                let diameter = 2.0 * p.radii()[k];
                 let heat = heat_transfer_coefficient(
                     &self.heat_transfer,
                     &HeatTransferInput {
@@ -986,22 +992,23 @@ where
     }
 
     /// The DEM particle takes the conversion's equivalent radius and solid mass; returns the
-    /// particle volume freed, Σ (V_old − V_new), m³.
-    fn follow_shrinking(&mut self) -> Real {
+    /// particle volume freed, Σ (V_old − V_new), m³ (an error if the conversion reports a
+    /// non-finite size).
+    fn follow_shrinking(&mut self) -> Result<Real, CouplingError> {
         let p = &mut self.dem.particles;
         let mut freed = 0.0;
         for k in 0..p.len() {
-            let c = self.conversion_index[&p.id[k]];
+            let c = self.conversion_index[&p.ids()[k]];
             let out = &self.conversion_outputs[c];
-            if out.equivalent_radius > 0.0 && out.mass > 0.0 && out.equivalent_radius != p.radius[k]
+            if out.equivalent_radius > 0.0
+                && out.mass > 0.0
+                && out.equivalent_radius != p.radii()[k]
             {
-                freed += sphere_volume(p.radius[k]) - sphere_volume(out.equivalent_radius);
-                p.radius[k] = out.equivalent_radius;
-                p.mass[k] = out.mass;
-                p.inertia[k] = 0.4 * out.mass * out.equivalent_radius * out.equivalent_radius;
+                freed += sphere_volume(p.radii()[k]) - sphere_volume(out.equivalent_radius);
+                p.set_sphere_size(k, out.equivalent_radius, out.mass)?;
             }
         }
-        freed
+        Ok(freed)
     }
 
     /// Pairs with a surface gap below `static_neighbour_gap` (ids; periodic images included).
@@ -1009,30 +1016,31 @@ where
         let p = &self.dem.particles;
         let n = p.len();
         let gap = self.params.static_neighbour_gap;
-        let r_max = p.radius.iter().copied().fold(0.0, Real::max);
+        let r_max = p.radii().iter().copied().fold(0.0, Real::max);
         let cutoff = 2.0 * r_max + gap;
         let mut codes = Vec::new();
         let mut pairs = Vec::new();
         // Sweep along x: sort by x, compare only within the cut-off (images: all codes).
         let mut order: Vec<usize> = (0..n).collect();
-        order.sort_by(|&a, &b| p.position[a].x.total_cmp(&p.position[b].x));
+        order.sort_by(|&a, &b| p.positions()[a].x.total_cmp(&p.positions()[b].x));
         let has_images = self.dem.params.boundaries.has_images();
         for a in 0..n {
             let i = order[a];
             for &j in &order[a + 1..] {
-                if p.position[j].x - p.position[i].x > cutoff && !has_images {
+                if p.positions()[j].x - p.positions()[i].x > cutoff && !has_images {
                     break;
                 }
                 codes.clear();
                 codes.push(0u16);
                 if has_images {
-                    self.images.ghost_codes(&p.position[j], cutoff, &mut codes);
+                    self.images
+                        .ghost_codes(&p.positions()[j], cutoff, &mut codes);
                 }
                 for &code in &codes {
-                    let xj = self.images.apply_point(code, &p.position[j]);
-                    let d = (xj - p.position[i]).norm();
-                    if d - p.radius[i] - p.radius[j] < gap {
-                        let (first, second) = (p.id[i], p.id[j]);
+                    let xj = self.images.apply_point(code, &p.positions()[j]);
+                    let d = (xj - p.positions()[i]).norm();
+                    if d - p.radii()[i] - p.radii()[j] < gap {
+                        let (first, second) = (p.ids()[i], p.ids()[j]);
                         pairs.push(FixedPair {
                             first,
                             second,
@@ -1050,9 +1058,9 @@ where
 /// Every DEM particle has a conversion state and the counts agree.
 /// The coupling is for spheres: a non-spherical body is an error naming it.
 fn check_spherical(particles: &xdem_dynamics::ParticleSet) -> Result<(), CouplingError> {
-    match (0..particles.len()).find(|&k| particles.flags[k].is_shaped()) {
+    match (0..particles.len()).find(|&k| particles.flags()[k].is_shaped()) {
         Some(k) => Err(CouplingError::NonSphericalParticle {
-            particle: particles.id[k],
+            particle: particles.ids()[k],
         }),
         None => Ok(()),
     }

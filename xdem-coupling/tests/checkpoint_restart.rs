@@ -64,7 +64,7 @@ fn falling_world() -> World {
     }
     let model = ConversionModel::new(ConversionParams::default(), NoReactions).unwrap();
     let mut states = model.new_states();
-    for (k, &id) in dem.particles.id.iter().enumerate() {
+    for (k, &id) in dem.particles.ids().iter().enumerate() {
         model
             .add_particle(
                 &mut states,
@@ -130,14 +130,14 @@ fn same_bits(a: &World, b: &World) {
             .collect::<Vec<_>>()
     };
     assert_eq!(a.time.to_bits(), b.time.to_bits());
-    assert_eq!(a.dem.particles.id, b.dem.particles.id);
+    assert_eq!(a.dem.particles.ids(), b.dem.particles.ids());
     assert_eq!(
-        vbits(&a.dem.particles.position),
-        vbits(&b.dem.particles.position)
+        vbits(a.dem.particles.positions()),
+        vbits(b.dem.particles.positions())
     );
     assert_eq!(
-        vbits(&a.dem.particles.velocity),
-        vbits(&b.dem.particles.velocity)
+        vbits(a.dem.particles.velocities()),
+        vbits(b.dem.particles.velocities())
     );
     assert_eq!(
         bits(&a.conversion_states.temperature),
@@ -172,7 +172,14 @@ fn falling_particles_continue_bit_for_bit() {
         resumed.step().unwrap();
     }
     // The particles did move and touch the wall or each other during the run.
-    assert!(straight.dem.particles.position.iter().any(|x| x.z < 0.0055));
+    assert!(
+        straight
+            .dem
+            .particles
+            .positions()
+            .iter()
+            .any(|x| x.z < 0.0055)
+    );
     same_bits(&straight, &resumed);
 }
 

@@ -73,7 +73,7 @@ fn off() -> CouplingParams {
 #[test]
 fn particle_outside_the_mesh_at_start() {
     let (dem, model, states, gas) = parts(Vec3::new(0.5, 0.5, 1.5));
-    let id = dem.particles.id[0];
+    let id = dem.particles.ids()[0];
     let err = couple((dem, model, states, gas), off()).err().unwrap();
     assert!(
         matches!(err, CouplingError::ParticleOutsideMesh { particle, .. } if particle == id),
@@ -125,7 +125,7 @@ fn removing_a_conversion_state_mid_run_is_an_error_not_a_panic() {
         .add_particle(
             &mut states,
             &xdem_conversion::ParticleInit {
-                id: dem.particles.id[0],
+                id: dem.particles.ids()[0],
                 radius: 0.01,
                 temperature: 300.0,
                 pressure: 101_325.0,

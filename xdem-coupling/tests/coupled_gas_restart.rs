@@ -138,7 +138,7 @@ fn world(semi_implicit_exchange: bool) -> World {
     let (dem, conversion) = parts();
     let mut states = conversion.new_states();
     let carbon = &conversion.params().solid_phases[0];
-    for (k, &id) in dem.particles.id.iter().enumerate() {
+    for (k, &id) in dem.particles.ids().iter().enumerate() {
         conversion
             .add_particle(
                 &mut states,
@@ -230,14 +230,14 @@ fn restart_is_exact(threads: usize, semi_implicit_exchange: bool) {
         }
         let (a, b) = (&straight, &resumed);
         assert_eq!(a.time.to_bits(), b.time.to_bits());
-        assert_eq!(a.dem.particles.id, b.dem.particles.id);
+        assert_eq!(a.dem.particles.ids(), b.dem.particles.ids());
         assert_eq!(
-            vbits(&a.dem.particles.position),
-            vbits(&b.dem.particles.position)
+            vbits(a.dem.particles.positions()),
+            vbits(b.dem.particles.positions())
         );
         assert_eq!(
-            vbits(&a.dem.particles.velocity),
-            vbits(&b.dem.particles.velocity)
+            vbits(a.dem.particles.velocities()),
+            vbits(b.dem.particles.velocities())
         );
         assert_eq!(
             bits(&a.conversion_states.temperature),
@@ -262,8 +262,8 @@ fn restart_is_exact(threads: usize, semi_implicit_exchange: bool) {
         // Something happened: the particles moved and exchanged heat with the gas.
         let start = world(semi_implicit_exchange);
         assert_ne!(
-            vbits(&start.dem.particles.position),
-            vbits(&a.dem.particles.position)
+            vbits(start.dem.particles.positions()),
+            vbits(a.dem.particles.positions())
         );
         assert_ne!(bits(start.fluid.temperature()), bits(a.fluid.temperature()));
     });

@@ -102,7 +102,7 @@ fn settle<L: DragLaw>(
         assert_eq!(report.dem_substeps, substeps);
         worst = worst.max(report.ledger.momentum_imbalance());
     }
-    (-world.dem.particles.velocity[0].z, worst)
+    (-world.dem.particles.velocities()[0].z, worst)
 }
 
 fn sphere(d: f64) -> SettlingSphere {

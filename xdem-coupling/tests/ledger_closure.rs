@@ -69,7 +69,7 @@ fn ledgers_close_for_a_reacting_bed() {
     .unwrap();
     let model = ConversionModel::new(params, kinetics).unwrap();
     let mut states = model.new_states();
-    for (k, &id) in dem.particles.id.iter().enumerate() {
+    for (k, &id) in dem.particles.ids().iter().enumerate() {
         model
             .add_particle(
                 &mut states,

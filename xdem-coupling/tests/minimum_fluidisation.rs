@@ -83,7 +83,7 @@ fn poured_bed() -> DemWorld<HertzMindlin> {
 }
 
 fn mean_height(dem: &DemWorld<HertzMindlin>) -> f64 {
-    dem.particles.position.iter().map(|x| x.z).sum::<f64>() / dem.particles.len() as f64
+    dem.particles.positions().iter().map(|x| x.z).sum::<f64>() / dem.particles.len() as f64
 }
 
 fn gas(mass_flow: f64) -> PorousReactingSolver {
@@ -212,7 +212,7 @@ fn bed_lifts_near_the_wen_yu_minimum_fluidisation_velocity() {
     let probe = coupled(&bed, 0.1, rho);
     let top = bed
         .particles
-        .position
+        .positions()
         .iter()
         .map(|x| x.z)
         .fold(0.0, f64::max);

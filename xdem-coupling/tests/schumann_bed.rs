@@ -146,7 +146,7 @@ fn schumann_bed(fluid_dt: f64, semi_implicit_exchange: bool) -> f64 {
     params.solid_phases[0].thermal_conductivity = 50.0;
     let model = ConversionModel::new(params, NoReactions).unwrap();
     let mut states = model.new_states();
-    for &id in &dem.particles.id {
+    for &id in dem.particles.ids() {
         model
             .add_particle(
                 &mut states,

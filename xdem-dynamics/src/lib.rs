@@ -49,7 +49,7 @@
 //!     ..Default::default()
 //! }).unwrap();
 //! world.run(1000).unwrap();
-//! assert!(world.particles.position[0].z < 0.05);
+//! assert!(world.particles.positions()[0].z < 0.05);
 //! ```
 //!
 //! ## A non-spherical body
@@ -72,7 +72,7 @@
 //!     ..Default::default()
 //! }).unwrap();
 //! world.run(2000).unwrap();
-//! assert!(world.particles.position[0].z < 0.03);
+//! assert!(world.particles.positions()[0].z < 0.03);
 //! ```
 #![warn(missing_docs)]
 

@@ -118,7 +118,7 @@ pub fn beta_from_restitution(restitution: Real) -> Real {
 }
 
 /// The materials of a simulation and the parameters of every pair of them, looked up by the
-/// material indices stored in [`crate::ParticleSet::material`] and [`crate::Wall::material`].
+/// material indices stored in [`crate::ParticleSet::material_ids`] and [`crate::Wall::material`].
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct MaterialTable {
     materials: Vec<SolidMaterial>,

@@ -1,8 +1,12 @@
 //! [`ParticleSet`]: the particle state as a structure of arrays.
 //!
-//! Every column is a public `Vec` of the same length; index `k` in every column is the same
+//! Every column is a `Vec` of the same length, private to the crate so that the pipeline's hot
+//! loops index it directly while everyone else reads it through slices
+//! ([`ParticleSet::positions`], …) and changes it only through methods that keep the columns
+//! consistent: no column can be resized from outside, and columns tied together (radius, mass
+//! and inertia; flags and shape) change together. Index `k` in every column is the same
 //! particle. Indices change when the pipeline re-sorts the particles spatially (see
-//! [`ParticleSet::layout_version`]); the persistent [`ParticleSet::id`] never changes.
+//! [`ParticleSet::layout_version`]); the persistent id ([`ParticleSet::ids`]) never changes.
 
 use crate::body_shape::BodyShape;
 use crate::error::DemError;
@@ -19,7 +23,7 @@ impl ParticleFlags {
     pub const ACTIVE: u8 = 1;
     /// The particle is held in place (not integrated) but still exerts contact forces.
     pub const FIXED: u8 = 2;
-    /// The particle is a non-spherical body ([`ParticleSet::shape`] names its shape): its
+    /// The particle is a non-spherical body ([`ParticleSet::shape_ids`] names its shape): its
     /// contacts go through the narrow phase and its rotation through the full inertia tensor.
     pub const SHAPED: u8 = 4;
 
@@ -140,45 +144,45 @@ impl Default for BodySpec {
 #[derive(Debug, Clone, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct ParticleSet {
     /// Persistent particle id (never reused, unchanged by re-sorting).
-    pub id: Vec<u64>,
+    pub(crate) id: Vec<u64>,
     /// Centre of mass, m.
-    pub position: Vec<Vec3>,
+    pub(crate) position: Vec<Vec3>,
     /// Velocity of the centre of mass, m/s.
-    pub velocity: Vec<Vec3>,
+    pub(crate) velocity: Vec<Vec3>,
     /// Orientation, body frame → world frame.
-    pub orientation: Vec<UnitQuat>,
+    pub(crate) orientation: Vec<UnitQuat>,
     /// Angular velocity in the world frame, rad/s.
-    pub angular_velocity: Vec<Vec3>,
+    pub(crate) angular_velocity: Vec<Vec3>,
     /// Total force of the last step (contacts, walls, gravity, external), N.
-    pub force: Vec<Vec3>,
+    pub(crate) force: Vec<Vec3>,
     /// Total torque about the centre of the last step, N m.
-    pub torque: Vec<Vec3>,
+    pub(crate) torque: Vec<Vec3>,
     /// Radius, m.
-    pub radius: Vec<Real>,
+    pub(crate) radius: Vec<Real>,
     /// Mass, kg.
-    pub mass: Vec<Real>,
+    pub(crate) mass: Vec<Real>,
     /// Scalar moment of inertia about the centre, kg m² (2/5 m r² for a solid sphere; the
     /// mean principal moment of a non-spherical body, used by rolling laws and time-step
     /// checks).
-    pub inertia: Vec<Real>,
+    pub(crate) inertia: Vec<Real>,
     /// Principal moments of inertia, kg m² (all equal for a sphere).
-    pub principal_inertia: Vec<Vec3>,
+    pub(crate) principal_inertia: Vec<Vec3>,
     /// Index into [`ParticleSet::shapes`], or [`ParticleSet::SPHERE`] for a plain sphere.
-    pub shape: Vec<u32>,
+    pub(crate) shape: Vec<u32>,
     /// Material index into the [`crate::MaterialTable`].
-    pub material: Vec<u32>,
+    pub(crate) material: Vec<u32>,
     /// Active / fixed flags.
-    pub flags: Vec<ParticleFlags>,
+    pub(crate) flags: Vec<ParticleFlags>,
     /// Force applied from outside the DEM (drag, buoyancy from the coupling), N. Kept until
     /// overwritten.
-    pub external_force: Vec<Vec3>,
+    pub(crate) external_force: Vec<Vec3>,
     /// Torque applied from outside the DEM, N m. Kept until overwritten.
-    pub external_torque: Vec<Vec3>,
+    pub(crate) external_torque: Vec<Vec3>,
     /// Heat input from outside (convection, radiation, contact conduction), W. The DEM only
     /// carries it (through re-sorts) for the coupling and conversion crates.
-    pub heat_input: Vec<Real>,
+    pub(crate) heat_input: Vec<Real>,
     /// The shapes of the non-spherical bodies (shared by every particle that names them).
-    pub shapes: Vec<BodyShape>,
+    pub(crate) shapes: Vec<BodyShape>,
     next_id: u64,
     layout_version: u64,
     /// Admissible overlap of a newly added particle with existing ones, m.
@@ -186,7 +190,7 @@ pub struct ParticleSet {
 }
 
 impl ParticleSet {
-    /// The [`ParticleSet::shape`] of a plain sphere.
+    /// The shape of a plain sphere in [`ParticleSet::shape_ids`].
     pub const SPHERE: u32 = u32::MAX;
 
     /// An empty set with overlap tolerance 1 nm.
@@ -205,6 +209,217 @@ impl ParticleSet {
     /// Whether the set is empty.
     pub fn is_empty(&self) -> bool {
         self.id.is_empty()
+    }
+
+    /// Persistent particle ids, one per particle (never reused, unchanged by re-sorting).
+    #[inline]
+    pub fn ids(&self) -> &[u64] {
+        &self.id
+    }
+
+    /// Centres of mass, m.
+    #[inline]
+    pub fn positions(&self) -> &[Vec3] {
+        &self.position
+    }
+
+    /// Centres of mass, m, for moving particles by hand. The set caches nothing that depends
+    /// on them; the pipeline notices the displacement at its next step (and rebuilds its
+    /// neighbour list if a particle moved more than half the skin), but the force columns
+    /// stay those of the old positions until then (call [`crate::DemPipeline::invalidate`] to
+    /// have them re-evaluated). Non-finite values are reported by the next step.
+    #[inline]
+    pub fn positions_mut(&mut self) -> &mut [Vec3] {
+        &mut self.position
+    }
+
+    /// Velocities of the centres of mass, m/s.
+    #[inline]
+    pub fn velocities(&self) -> &[Vec3] {
+        &self.velocity
+    }
+
+    /// Velocities of the centres of mass, m/s, to set by hand (any finite value; a
+    /// non-finite one is reported by the next step).
+    #[inline]
+    pub fn velocities_mut(&mut self) -> &mut [Vec3] {
+        &mut self.velocity
+    }
+
+    /// Orientations, body frame → world frame.
+    #[inline]
+    pub fn orientations(&self) -> &[UnitQuat] {
+        &self.orientation
+    }
+
+    /// Angular velocities in the world frame, rad/s.
+    #[inline]
+    pub fn angular_velocities(&self) -> &[Vec3] {
+        &self.angular_velocity
+    }
+
+    /// Angular velocities in the world frame, rad/s, to set by hand (any finite value).
+    #[inline]
+    pub fn angular_velocities_mut(&mut self) -> &mut [Vec3] {
+        &mut self.angular_velocity
+    }
+
+    /// Total forces of the last step (contacts, walls, gravity, external), N.
+    #[inline]
+    pub fn forces(&self) -> &[Vec3] {
+        &self.force
+    }
+
+    /// Total torques about the centres of the last step, N m.
+    #[inline]
+    pub fn torques(&self) -> &[Vec3] {
+        &self.torque
+    }
+
+    /// Radii, m (the bounding radius of a non-spherical body).
+    #[inline]
+    pub fn radii(&self) -> &[Real] {
+        &self.radius
+    }
+
+    /// Masses, kg.
+    #[inline]
+    pub fn masses(&self) -> &[Real] {
+        &self.mass
+    }
+
+    /// Scalar moments of inertia about the centres, kg m² (2/5 m r² for a solid sphere; the
+    /// mean principal moment of a non-spherical body).
+    #[inline]
+    pub fn inertias(&self) -> &[Real] {
+        &self.inertia
+    }
+
+    /// Principal moments of inertia, kg m² (all equal for a sphere).
+    #[inline]
+    pub fn principal_inertias(&self) -> &[Vec3] {
+        &self.principal_inertia
+    }
+
+    /// Shape of each particle in [`ParticleSet::shapes`], [`ParticleSet::SPHERE`] for a plain
+    /// sphere.
+    #[inline]
+    pub fn shape_ids(&self) -> &[u32] {
+        &self.shape
+    }
+
+    /// Material of each particle in the [`crate::MaterialTable`].
+    #[inline]
+    pub fn material_ids(&self) -> &[u32] {
+        &self.material
+    }
+
+    /// Active / fixed / shaped flags.
+    #[inline]
+    pub fn flags(&self) -> &[ParticleFlags] {
+        &self.flags
+    }
+
+    /// Forces applied from outside the DEM (drag, buoyancy from the coupling), N. Kept until
+    /// overwritten.
+    #[inline]
+    pub fn external_forces(&self) -> &[Vec3] {
+        &self.external_force
+    }
+
+    /// Forces applied from outside the DEM, N, to set (any finite value).
+    #[inline]
+    pub fn external_forces_mut(&mut self) -> &mut [Vec3] {
+        &mut self.external_force
+    }
+
+    /// Torques applied from outside the DEM, N m. Kept until overwritten.
+    #[inline]
+    pub fn external_torques(&self) -> &[Vec3] {
+        &self.external_torque
+    }
+
+    /// Torques applied from outside the DEM, N m, to set (any finite value).
+    #[inline]
+    pub fn external_torques_mut(&mut self) -> &mut [Vec3] {
+        &mut self.external_torque
+    }
+
+    /// Heat inputs from outside (convection, radiation, contact conduction), W. The DEM only
+    /// carries them (through re-sorts) for the coupling and conversion crates.
+    #[inline]
+    pub fn heat_inputs(&self) -> &[Real] {
+        &self.heat_input
+    }
+
+    /// Heat inputs from outside, W, to set (any finite value).
+    #[inline]
+    pub fn heat_inputs_mut(&mut self) -> &mut [Real] {
+        &mut self.heat_input
+    }
+
+    /// The registered shapes of the non-spherical bodies ([`ParticleSet::add_shape`]), shared
+    /// by every particle that names them.
+    #[inline]
+    pub fn shapes(&self) -> &[BodyShape] {
+        &self.shapes
+    }
+
+    /// The id of particle `k`, or an error naming the index if it is past the set.
+    fn check_index(&self, k: usize) -> Result<u64, DemError> {
+        self.id.get(k).copied().ok_or_else(|| {
+            CoreError::invalid(
+                "particle index",
+                k as Real,
+                format!("an index below the particle count {}", self.len()),
+            )
+            .into()
+        })
+    }
+
+    /// Takes particle `k` out of the simulation (it keeps its index and its columns, but no
+    /// longer moves, touches or counts in the totals): a particle that left the domain. Call
+    /// [`crate::DemPipeline::invalidate`] afterwards so the neighbour list forgets it.
+    ///
+    /// # Errors
+    /// [`CoreError::InvalidParameter`] for an index past the set.
+    pub fn deactivate(&mut self, k: usize) -> Result<(), DemError> {
+        self.check_index(k)?;
+        self.flags[k].0 &= !ParticleFlags::ACTIVE;
+        Ok(())
+    }
+
+    /// Gives sphere `k` a new radius `radius` (m) and mass `mass` (kg), and the moment of
+    /// inertia of a solid sphere, I = 0.4 m r² (also as its three principal moments): a
+    /// particle shrinking or growing by conversion.
+    ///
+    /// # Errors
+    /// [`CoreError::InvalidParameter`] for an index past the set; [`DemError::InvalidParticle`]
+    /// naming the particle for a non-spherical body or a radius or mass that is not finite and
+    /// > 0. The set is then unchanged.
+    pub fn set_sphere_size(&mut self, k: usize, radius: Real, mass: Real) -> Result<(), DemError> {
+        let id = self.check_index(k)?;
+        let bad = |quantity, value, expected| DemError::InvalidParticle {
+            id,
+            quantity,
+            value,
+            expected,
+        };
+        if self.flags[k].is_shaped() {
+            return Err(bad("radius", radius, "a sphere, not a non-spherical body"));
+        }
+        if !(radius.is_finite() && radius > 0.0) {
+            return Err(bad("radius", radius, "a finite value > 0"));
+        }
+        if !(mass.is_finite() && mass > 0.0) {
+            return Err(bad("mass", mass, "a finite value > 0"));
+        }
+        let inertia = 0.4 * mass * radius * radius;
+        self.radius[k] = radius;
+        self.mass[k] = mass;
+        self.inertia[k] = inertia;
+        self.principal_inertia[k] = Vec3::repeat(inertia);
+        Ok(())
     }
 
     /// Counter that changes whenever indices change (re-sort, removal). Code that caches

@@ -151,7 +151,7 @@ fn momentum_is_conserved_in_a_periodic_box_without_gravity() {
         .unwrap();
     let p0 = w.particles.momentum();
     let scale: Real = (0..w.particles.len())
-        .map(|k| w.particles.mass[k] * w.particles.velocity[k].norm())
+        .map(|k| w.particles.masses()[k] * w.particles.velocities()[k].norm())
         .sum();
     w.run(3000).unwrap();
     let drift = (w.particles.momentum() - p0).norm() / scale;
@@ -162,7 +162,7 @@ fn momentum_is_conserved_in_a_periodic_box_without_gravity() {
     assert!(w.energy().dissipated > 0.0, "the particles must collide");
     assert!(drift < 1e-13, "momentum drift {drift}");
     // Everything was wrapped back into the box at the last rebuild (within the half skin since).
-    for x in &w.particles.position {
+    for x in w.particles.positions() {
         assert!(x.iter().all(|c| *c > -0.001 && *c < l + 0.001), "{x}");
     }
 }
@@ -178,7 +178,7 @@ fn slab_solid_fraction(w: &DemWorld<HertzMindlin>, z0: Real, z1: Real, area: Rea
     let p = &w.particles;
     let volume: Real = (0..p.len())
         .map(|k| {
-            let (z, r) = (p.position[k].z, p.radius[k]);
+            let (z, r) = (p.positions()[k].z, p.radii()[k]);
             below(r, z1 - (z - r)) - below(r, z0 - (z - r))
         })
         .sum();
@@ -235,7 +235,7 @@ fn poured_monodisperse_bed_packs_to_random_packing_fraction() {
     let steps = w.settle(threshold, 4000, 60_000, 200).unwrap();
     let top = w
         .particles
-        .position
+        .positions()
         .iter()
         .map(|x| x.z)
         .fold(0.0, Real::max);
@@ -288,18 +288,18 @@ fn cyclic_crossing_keeps_speed_and_distance_from_axis() {
     let rotation = xdem_core::UnitQuat::from_axis_angle(&Vec3::z_axis(), -angle);
     let p = &w.particles;
     assert!(
-        (p.position[0] - rotation * free).norm() < 1e-12,
+        (p.positions()[0] - rotation * free).norm() < 1e-12,
         "{} vs {}",
-        p.position[0],
+        p.positions()[0],
         rotation * free
     );
-    assert!((p.velocity[0] - rotation * v0).norm() < 1e-12);
-    assert!((p.angular_velocity[0] - rotation * omega0).norm() < 1e-12);
+    assert!((p.velocities()[0] - rotation * v0).norm() < 1e-12);
+    assert!((p.angular_velocities()[0] - rotation * omega0).norm() < 1e-12);
     let radius = |x: &Vec3| x.x.hypot(x.y);
-    assert!((radius(&p.position[0]) - radius(&free)).abs() < 1e-12);
-    assert!((p.velocity[0].norm() - v0.norm()).abs() < 1e-12);
+    assert!((radius(&p.positions()[0]) - radius(&free)).abs() < 1e-12);
+    assert!((p.velocities()[0].norm() - v0.norm()).abs() < 1e-12);
     let expected_q = rotation * xdem_core::UnitQuat::from_scaled_axis(omega0 * t);
-    assert!(p.orientation[0].angle_to(&expected_q) < 1e-9);
+    assert!(p.orientations()[0].angle_to(&expected_q) < 1e-9);
 }
 
 #[test]
@@ -352,14 +352,14 @@ fn contacts_are_found_across_the_cyclic_seam() {
     // Equal masses, head-on, e = 1: the velocities are exchanged across the seam, so each
     // sphere moves back away from it.
     assert!(
-        (w.particles.velocity[a] - Vec3::new(0.0, v, 0.0)).norm() < 1e-3 * v,
+        (w.particles.velocities()[a] - Vec3::new(0.0, v, 0.0)).norm() < 1e-3 * v,
         "{}",
-        w.particles.velocity[a]
+        w.particles.velocities()[a]
     );
     assert!(
-        (w.particles.velocity[b] - Vec3::new(v, 0.0, 0.0)).norm() < 1e-3 * v,
+        (w.particles.velocities()[b] - Vec3::new(v, 0.0, 0.0)).norm() < 1e-3 * v,
         "{}",
-        w.particles.velocity[b]
+        w.particles.velocities()[b]
     );
 }
 
@@ -442,14 +442,14 @@ fn dense_box(threads: usize, steps: u64, one_run: bool) -> BoxState {
             "enough pairs for several parallel chunks"
         );
         let p = &w.particles;
-        let fixed = p.flags.iter().position(|f| f.is_fixed()).unwrap();
-        assert_eq!(p.position[fixed], fixed_position);
+        let fixed = p.flags().iter().position(|f| f.is_fixed()).unwrap();
+        assert_eq!(p.positions()[fixed], fixed_position);
         (
-            p.id.clone(),
-            p.position.clone(),
-            p.velocity.clone(),
-            p.angular_velocity.clone(),
-            p.orientation.clone(),
+            p.ids().to_vec(),
+            p.positions().to_vec(),
+            p.velocities().to_vec(),
+            p.angular_velocities().to_vec(),
+            p.orientations().to_vec(),
             w.energy().dissipated,
             w.clock.time(),
         )
@@ -519,9 +519,9 @@ proptest! {
         for _ in 0..5 {
             w.step().unwrap();
             let p = &w.particles;
-            prop_assert_eq!(p.force[0] + p.force[1], Vec3::zeros());
-            let moment = (p.position[0] - p.position[1]).cross(&p.force[0]) + p.torque[0] + p.torque[1];
-            let scale = p.force[0].norm() * 0.02 + p.torque[0].norm() + 1e-30;
+            prop_assert_eq!(p.forces()[0] + p.forces()[1], Vec3::zeros());
+            let moment = (p.positions()[0] - p.positions()[1]).cross(&p.forces()[0]) + p.torques()[0] + p.torques()[1];
+            let scale = p.forces()[0].norm() * 0.02 + p.torques()[0].norm() + 1e-30;
             prop_assert!(moment.norm() <= 1e-12 * scale, "moment {} scale {}", moment, scale);
         }
     }
@@ -551,7 +551,7 @@ fn non_finite_state_is_an_error_naming_the_particle() {
         .unwrap();
     w.run(3).unwrap();
     let k = w.particles.index_of(1).unwrap();
-    w.particles.external_force[k] = Vec3::new(0.0, Real::NAN, 0.0);
+    w.particles.external_forces_mut()[k] = Vec3::new(0.0, Real::NAN, 0.0);
     let err = w.step().unwrap_err();
     assert!(
         matches!(
@@ -598,9 +598,9 @@ fn contact_history_is_carried_across_rebuilds_and_resorts() {
         let mut state: Vec<(u64, Vec3, Vec3)> = (0..w.particles.len())
             .map(|k| {
                 (
-                    w.particles.id[k],
-                    w.particles.position[k],
-                    w.particles.angular_velocity[k],
+                    w.particles.ids()[k],
+                    w.particles.positions()[k],
+                    w.particles.angular_velocities()[k],
                 )
             })
             .collect();

@@ -163,13 +163,13 @@ where
     );
     assert!(straight.contacts.pair_count() > 100, "a dense bed");
     let (a, b) = (&straight.particles, &restarted.particles);
-    assert_eq!(a.id, b.id, "same order after re-sorts");
-    assert_eq!(a.position, b.position);
-    assert_eq!(a.velocity, b.velocity);
-    assert_eq!(a.orientation, b.orientation);
-    assert_eq!(a.angular_velocity, b.angular_velocity);
-    assert_eq!(a.force, b.force);
-    assert_eq!(a.torque, b.torque);
+    assert_eq!(a.ids(), b.ids(), "same order after re-sorts");
+    assert_eq!(a.positions(), b.positions());
+    assert_eq!(a.velocities(), b.velocities());
+    assert_eq!(a.orientations(), b.orientations());
+    assert_eq!(a.angular_velocities(), b.angular_velocities());
+    assert_eq!(a.forces(), b.forces());
+    assert_eq!(a.torques(), b.torques());
     assert_eq!(straight.contacts, restarted.contacts);
     assert_eq!(straight.walls, restarted.walls);
     assert_eq!(straight.clock, restarted.clock);
@@ -302,9 +302,9 @@ fn blow_up_names_the_particle_and_the_saved_state_loads() {
     assert!(
         restored
             .particles
-            .position
+            .positions()
             .iter()
-            .chain(&restored.particles.velocity)
+            .chain(restored.particles.velocities())
             .all(|v| v.iter().all(|x| x.is_finite()))
     );
     assert_eq!(

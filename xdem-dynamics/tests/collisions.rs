@@ -64,7 +64,7 @@ fn binary_collision<M: ContactModel>(model: M, restitution: Real, dt: Real) -> (
     let mut touched = false;
     for _ in 0..200_000 {
         w.step().unwrap();
-        let gap = (w.particles.position[1] - w.particles.position[0]).norm() - 2.0 * RADIUS;
+        let gap = (w.particles.positions()[1] - w.particles.positions()[0]).norm() - 2.0 * RADIUS;
         if gap < 0.0 {
             touched = true;
             steps_in_contact += 1;
@@ -75,7 +75,7 @@ fn binary_collision<M: ContactModel>(model: M, restitution: Real, dt: Real) -> (
     assert!(touched);
     let i0 = w.particles.index_of(0).unwrap();
     let i1 = w.particles.index_of(1).unwrap();
-    let separation = (w.particles.velocity[i1] - w.particles.velocity[i0]).x;
+    let separation = (w.particles.velocities()[i1] - w.particles.velocities()[i0]).x;
     (separation / (2.0 * v), steps_in_contact as Real * dt)
 }
 
@@ -95,14 +95,17 @@ fn wall_impact<M: ContactModel>(model: M, restitution: Real, dt: Real) -> (Real,
     let mut touched = false;
     for _ in 0..200_000 {
         w.step().unwrap();
-        if w.particles.position[0].z < RADIUS {
+        if w.particles.positions()[0].z < RADIUS {
             touched = true;
             steps_in_contact += 1;
         } else if touched {
             break;
         }
     }
-    (w.particles.velocity[0].z / v, steps_in_contact as Real * dt)
+    (
+        w.particles.velocities()[0].z / v,
+        steps_in_contact as Real * dt,
+    )
 }
 
 fn assert_within(label: &str, measured: Real, expected: Real, tolerance: Real) {
@@ -198,8 +201,8 @@ fn oblique_impact(
     let mut compressive_impulse = 0.0;
     for _ in 0..1_000_000 {
         w.step().unwrap();
-        compressive_impulse += w.particles.force[0].z.max(0.0) * dt;
-        if w.particles.position[0].z < RADIUS {
+        compressive_impulse += w.particles.forces()[0].z.max(0.0) * dt;
+        if w.particles.positions()[0].z < RADIUS {
             touched = true;
         } else if touched {
             break;
@@ -207,10 +210,10 @@ fn oblique_impact(
     }
     let p = &w.particles;
     (
-        p.velocity[0].x,
-        p.angular_velocity[0].y,
-        p.velocity[0].z,
-        compressive_impulse / p.mass[0],
+        p.velocities()[0].x,
+        p.angular_velocities()[0].y,
+        p.velocities()[0].z,
+        compressive_impulse / p.masses()[0],
     )
 }
 
@@ -322,7 +325,7 @@ fn moving_wall_launches_a_resting_sphere_at_one_plus_e_times_its_speed() {
     let mut touched = false;
     for _ in 0..100_000 {
         w.step().unwrap();
-        let gap = w.particles.position[0].z - RADIUS - w.walls[0].origin().z;
+        let gap = w.particles.positions()[0].z - RADIUS - w.walls[0].origin().z;
         if gap < 0.0 {
             touched = true;
         } else if touched {
@@ -332,7 +335,7 @@ fn moving_wall_launches_a_resting_sphere_at_one_plus_e_times_its_speed() {
     assert!(touched);
     assert_within(
         "moving wall launch speed",
-        w.particles.velocity[0].z,
+        w.particles.velocities()[0].z,
         (1.0 + e) * u,
         5e-3,
     );
@@ -365,7 +368,7 @@ fn cylinder_walls_reflect_with_the_set_restitution() {
         assert!(w.wall_contacts().is_empty());
         assert_within(
             &format!("{side:?} cylinder restitution"),
-            -w.particles.velocity[0].dot(&velocity) / velocity.norm_squared(),
+            -w.particles.velocities()[0].dot(&velocity) / velocity.norm_squared(),
             e,
             5e-3,
         );

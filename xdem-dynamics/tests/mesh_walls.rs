@@ -231,7 +231,7 @@ fn resting_force(walls: Vec<Wall>, position: Vec3) -> (Vec3, usize) {
     w.particles.overlap_tolerance = 1.0;
     w.particles.add_sphere(sphere(position)).unwrap();
     w.step().unwrap();
-    (w.particles.force[0], w.wall_contacts().len())
+    (w.particles.forces()[0], w.wall_contacts().len())
 }
 
 fn assert_same_force(mesh: (Vec3, usize), analytic: (Vec3, usize), contacts: usize, what: &str) {
@@ -360,7 +360,7 @@ fn forces_on_a_held_sphere(walls: Vec<Wall>, position: Vec3, steps: usize) -> Ve
     (0..steps)
         .map(|_| {
             w.step().unwrap();
-            w.particles.force[0]
+            w.particles.forces()[0]
         })
         .collect()
 }
@@ -411,9 +411,9 @@ fn exit_speed(walls: Vec<Wall>, angle: Real, start: Real, length: Real) -> (Real
     w.particles.add_sphere(sphere(x0)).unwrap();
     for _ in 0..200_000 {
         w.step().unwrap();
-        let x = w.particles.position[0];
+        let x = w.particles.positions()[0];
         if x.dot(&downhill) >= length {
-            return (w.particles.velocity[0].norm(), x0.z - x.z);
+            return (w.particles.velocities()[0].norm(), x0.z - x.z);
         }
     }
     panic!("the sphere did not leave the ramp");
@@ -480,7 +480,7 @@ fn a_spinning_mesh_drags_a_resting_sphere_along() {
         .unwrap();
     let corner_before = w.walls[0].shape;
     w.run(5000).unwrap();
-    let v = w.particles.velocity[0];
+    let v = w.particles.velocities()[0];
     assert!(v.y > 0.01, "dragged along +y: {v}");
     assert!(w.wall_contacts().len() == 1, "one contact on the fan");
     assert_ne!(w.walls[0].shape, corner_before, "the mesh turned");
@@ -574,12 +574,12 @@ fn a_bed_on_a_spinning_mesh_gives_the_same_bits_on_one_and_two_threads() {
     let touching_mesh = one.wall_contacts().iter().filter(|c| c.wall > 0).count();
     assert!(touching_mesh > 20, "{touching_mesh} mesh contacts");
     assert!(one.pipeline.stats.rebuilds > 2);
-    assert_eq!(one.particles.id, two.particles.id);
-    assert_eq!(one.particles.position, two.particles.position);
-    assert_eq!(one.particles.velocity, two.particles.velocity);
+    assert_eq!(one.particles.ids(), two.particles.ids());
+    assert_eq!(one.particles.positions(), two.particles.positions());
+    assert_eq!(one.particles.velocities(), two.particles.velocities());
     assert_eq!(
-        one.particles.angular_velocity,
-        two.particles.angular_velocity
+        one.particles.angular_velocities(),
+        two.particles.angular_velocities()
     );
     assert_eq!(one.contacts, two.contacts);
     assert_eq!(one.walls, two.walls);
@@ -607,11 +607,11 @@ fn a_bed_on_a_spinning_mesh_restarts_bitwise_from_a_checkpoint() {
     });
     assert!(rebuilds > 0, "the continued segment crosses rebuilds");
     let (a, b) = (&straight.particles, &restarted.particles);
-    assert_eq!(a.id, b.id);
-    assert_eq!(a.position, b.position);
-    assert_eq!(a.velocity, b.velocity);
-    assert_eq!(a.angular_velocity, b.angular_velocity);
-    assert_eq!(a.force, b.force);
+    assert_eq!(a.ids(), b.ids());
+    assert_eq!(a.positions(), b.positions());
+    assert_eq!(a.velocities(), b.velocities());
+    assert_eq!(a.angular_velocities(), b.angular_velocities());
+    assert_eq!(a.forces(), b.forces());
     assert_eq!(straight.contacts, restarted.contacts);
     assert_eq!(straight.walls, restarted.walls);
     assert_eq!(

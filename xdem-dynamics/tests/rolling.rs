@@ -41,12 +41,12 @@ fn stopping_time<M: ContactModel>(model: M, v0: Real) -> Real {
         .unwrap();
     // Come to rest on the floor first.
     w.run(5000).unwrap();
-    let arm = w.particles.position[0].z;
-    w.particles.velocity[0] = Vec3::new(v0, 0.0, 0.0);
-    w.particles.angular_velocity[0] = Vec3::new(0.0, v0 / arm, 0.0);
+    let arm = w.particles.positions()[0].z;
+    w.particles.velocities_mut()[0] = Vec3::new(v0, 0.0, 0.0);
+    w.particles.angular_velocities_mut()[0] = Vec3::new(0.0, v0 / arm, 0.0);
     for step in 1..1_000_000 {
         w.step().unwrap();
-        if w.particles.velocity[0].x <= 0.0 {
+        if w.particles.velocities()[0].x <= 0.0 {
             return step as Real * dt;
         }
     }
@@ -102,14 +102,14 @@ fn without_rolling_resistance_the_sphere_keeps_rolling() {
         })
         .unwrap();
     w.run(5000).unwrap();
-    let arm = w.particles.position[0].z;
-    w.particles.velocity[0] = Vec3::new(0.05, 0.0, 0.0);
-    w.particles.angular_velocity[0] = Vec3::new(0.0, 0.05 / arm, 0.0);
+    let arm = w.particles.positions()[0].z;
+    w.particles.velocities_mut()[0] = Vec3::new(0.05, 0.0, 0.0);
+    w.particles.angular_velocities_mut()[0] = Vec3::new(0.0, 0.05 / arm, 0.0);
     w.run(10_000).unwrap();
     assert!(
-        (w.particles.velocity[0].x - 0.05).abs() < 1e-3 * 0.05,
+        (w.particles.velocities()[0].x - 0.05).abs() < 1e-3 * 0.05,
         "{}",
-        w.particles.velocity[0].x
+        w.particles.velocities()[0].x
     );
 }
 
@@ -153,7 +153,7 @@ fn contact_history_survives_a_restart_through_keyed_histories() {
     straight.run(4000).unwrap();
     let mut restarted = make();
     restarted.run(2000).unwrap();
-    let ids = restarted.particles.id.clone();
+    let ids = restarted.particles.ids().to_vec();
     let saved = (
         restarted.contacts.keyed_pair_history(&ids),
         restarted.contacts.keyed_wall_history(&ids),
@@ -165,9 +165,12 @@ fn contact_history_survives_a_restart_through_keyed_histories() {
     restarted.contacts = ContactSet::restore(saved.0, saved.1);
     restarted.pipeline = DemPipeline::resuming();
     restarted.run(2000).unwrap();
-    assert_eq!(straight.particles.position, restarted.particles.position);
     assert_eq!(
-        straight.particles.angular_velocity,
-        restarted.particles.angular_velocity
+        straight.particles.positions(),
+        restarted.particles.positions()
+    );
+    assert_eq!(
+        straight.particles.angular_velocities(),
+        restarted.particles.angular_velocities()
     );
 }

@@ -15,8 +15,9 @@ use std::f64::consts::PI;
 use xdem_core::checkpoint::Checkpoint;
 use xdem_core::{Real, SolidMaterial, UnitQuat, Vec3};
 use xdem_dynamics::{
-    BodySpec, ContactModel, DemError, DemParams, DemWorld, ElasticPlasticRolling, HertzMindlin,
-    MaterialTable, Rng, RotationState, Shape, SphereSpec, TriangleMesh, Wall, WithRolling,
+    BodySpec, ContactModel, DYNAMICS_SECTION, DYNAMICS_SECTION_VERSION, DemError, DemParams,
+    DemWorld, ElasticPlasticRolling, HertzMindlin, MaterialTable, Rng, RotationState, Shape,
+    SphereSpec, TriangleMesh, Wall, WithRolling,
 };
 
 const DENSITY: Real = 1000.0;
@@ -100,7 +101,7 @@ fn add<M: ContactModel>(
 /// The rotation of the body's own frame (the frame its shape was given in) into the world.
 fn shape_frame<M: ContactModel>(world: &DemWorld<M>, k: usize) -> UnitQuat {
     let shape = world.particles.shape_of(k).unwrap();
-    world.particles.orientation[k] * shape.record().principal_to_shape.inverse()
+    world.particles.orientations()[k] * shape.record().principal_to_shape.inverse()
 }
 
 /// Angle between the world vertical and the nearest of the body's own ±x, ±y, ±z axes, rad.
@@ -113,7 +114,7 @@ fn tilt(frame: &UnitQuat) -> Real {
 }
 
 fn speed<M: ContactModel>(world: &DemWorld<M>, k: usize) -> Real {
-    world.particles.velocity[k].norm() + world.particles.angular_velocity[k].norm() * SIDE
+    world.particles.velocities()[k].norm() + world.particles.angular_velocities()[k].norm() * SIDE
 }
 
 #[test]
@@ -128,7 +129,7 @@ fn cube_dropped_on_a_plane_comes_to_rest_flat() {
             .push(Wall::plane(Vec3::zeros(), Vec3::z(), 0).unwrap());
         add(&mut w, &cube(), Vec3::new(0.0, 0.0, height), orientation);
         w.run(40_000).unwrap();
-        let z = w.particles.position[0].z;
+        let z = w.particles.positions()[0].z;
         let angle = tilt(&shape_frame(&w, 0));
         println!(
             "cube from {height} m: rests at z = {z:.6} m, tilt {angle:.2e} rad, speed {:.1e}",
@@ -136,7 +137,8 @@ fn cube_dropped_on_a_plane_comes_to_rest_flat() {
         );
         println!(
             "v {:?} w {:?}",
-            w.particles.velocity[0], w.particles.angular_velocity[0]
+            w.particles.velocities()[0],
+            w.particles.angular_velocities()[0]
         );
         assert!(angle < 1e-3, "face flat on the plane: tilt {angle} rad");
         // Resting on a face: four corner contacts with the plane, listed for output.
@@ -174,7 +176,7 @@ fn slope_displacement(slope: Real, time: Real) -> Real {
         tilt_now < 1e-2,
         "the cube slides on its face, tilt {tilt_now}"
     );
-    -w.particles.position[0].y
+    -w.particles.positions()[0].y
 }
 
 #[test]
@@ -206,15 +208,15 @@ fn free_asymmetric_body_keeps_its_momentum_and_tumbles_about_the_intermediate_ax
         Vec3::zeros(),
         UnitQuat::from_euler_angles(0.3, -0.2, 1.1),
     );
-    let moments = w.particles.principal_inertia[0];
+    let moments = w.particles.principal_inertias()[0];
     assert!(moments.x < moments.y && moments.y < moments.z);
     // Spin about the intermediate principal axis, slightly perturbed.
-    let q = w.particles.orientation[0];
-    w.particles.angular_velocity[0] = q * Vec3::new(0.01, 10.0, 0.01);
+    let q = w.particles.orientations()[0];
+    w.particles.angular_velocities_mut()[0] = q * Vec3::new(0.01, 10.0, 0.01);
     let state = |w: &DemWorld<HertzMindlin>| {
         RotationState::from_angular_velocity(
-            w.particles.orientation[0],
-            &w.particles.angular_velocity[0],
+            w.particles.orientations()[0],
+            &w.particles.angular_velocities()[0],
             &moments,
         )
     };
@@ -228,7 +230,7 @@ fn free_asymmetric_body_keeps_its_momentum_and_tumbles_about_the_intermediate_ax
         worst_e = worst_e.max((w.energy().rotational - e0).abs() / e0);
         let body_y = s
             .orientation
-            .inverse_transform_vector(&w.particles.angular_velocity[0])
+            .inverse_transform_vector(&w.particles.angular_velocities()[0])
             .y;
         if body_y * sign < 0.0 {
             flips += 1;
@@ -264,7 +266,7 @@ fn clump_and_ellipsoid_come_to_rest_in_their_stable_poses() {
     );
     w.run(50_000).unwrap();
     let axis = shape_frame(&w, 0) * Vec3::x();
-    let z = w.particles.position[0].z;
+    let z = w.particles.positions()[0].z;
     println!("clump: axis·z = {:.2e}, z = {z:.6} m", axis.z);
     assert!(
         axis.z.abs() < 1e-3,
@@ -293,7 +295,7 @@ fn clump_and_ellipsoid_come_to_rest_in_their_stable_poses() {
     );
     w.run(100_000).unwrap();
     let short_axis = shape_frame(&w, 0) * Vec3::z();
-    let z = w.particles.position[0].z;
+    let z = w.particles.positions()[0].z;
     println!(
         "ellipsoid: short axis·z = {:.6}, z = {z:.6} m, speed {:.1e}",
         short_axis.z.abs(),
@@ -338,7 +340,7 @@ fn cube_rests_on_a_meshed_plane_as_on_the_analytic_plane() {
             UnitQuat::from_axis_angle(&Vec3::z_axis(), 0.3),
         );
         w.run(30_000).unwrap();
-        w.particles.position[0].z
+        w.particles.positions()[0].z
     };
     let (on_plane, on_mesh) = (rest(false), rest(true));
     let overlap = SIDE / 2.0 - on_plane;
@@ -440,11 +442,11 @@ fn mixed_bed_gives_the_same_bits_on_one_and_two_threads_and_across_a_restart() {
         !one.contacts.part_history.is_empty(),
         "contacts with history"
     );
-    assert_eq!(one.particles.position, two.particles.position);
-    assert_eq!(one.particles.orientation, two.particles.orientation);
+    assert_eq!(one.particles.positions(), two.particles.positions());
+    assert_eq!(one.particles.orientations(), two.particles.orientations());
     assert_eq!(
-        one.particles.angular_velocity,
-        two.particles.angular_velocity
+        one.particles.angular_velocities(),
+        two.particles.angular_velocities()
     );
     assert_eq!(one.contacts, two.contacts);
     // One run of many steps (each drift fused into the previous gather) against single steps.
@@ -554,9 +556,10 @@ fn bad_bodies_are_typed_errors() {
         .unwrap_err();
     assert!(matches!(err, DemError::Overlap { other: 0, .. }), "{err}");
     // A checkpoint whose body names a shape it does not carry is refused, naming the body.
-    w.particles.shape[0] = 7;
+    // (The columns are private, so the saved section is edited instead.)
     let mut checkpoint = Checkpoint::new();
     w.save_checkpoint(&mut checkpoint).unwrap();
+    set_saved_shape(&mut checkpoint, 0, 7);
     let Err(err) = DemWorld::<HertzMindlin>::from_checkpoint(&checkpoint) else {
         panic!("a body naming a missing shape was restored");
     };
@@ -583,11 +586,11 @@ fn cube_stacked_on_a_cube_rests_flat_on_it() {
     w.run(30_000).unwrap();
     let index = |id| w.particles.index_of(id).unwrap();
     let (b, t) = (index(bottom), index(top));
-    let (zb, zt) = (w.particles.position[b].z, w.particles.position[t].z);
+    let (zb, zt) = (w.particles.positions()[b].z, w.particles.positions()[t].z);
     let tilt_top = tilt(&shape_frame(&w, t));
     println!(
         "stack: bottom z {zb:.6} m, top z {zt:.6} m, top tilt {tilt_top:.1e} rad, offset {:.4} m",
-        (w.particles.position[t] - w.particles.position[b])
+        (w.particles.positions()[t] - w.particles.positions()[b])
             .xy()
             .norm()
     );
@@ -599,7 +602,7 @@ fn cube_stacked_on_a_cube_rests_flat_on_it() {
     assert!((zt - zb - SIDE).abs() < 2e-4, "face on face: {}", zt - zb);
     assert!(speed(&w, b) + speed(&w, t) < 1e-4, "at rest");
     assert!(
-        ((w.particles.position[t] - w.particles.position[b]).xy()
+        ((w.particles.positions()[t] - w.particles.positions()[b]).xy()
             - Vec3::new(0.003, -0.002, 0.0).xy())
         .norm()
             < 1e-4,
@@ -630,10 +633,10 @@ fn cubes_touch_across_a_periodic_boundary() {
         w.particles.index_of(a).unwrap(),
         w.particles.index_of(b).unwrap(),
     );
-    let (va, vb) = (w.particles.velocity[ka], w.particles.velocity[kb]);
+    let (va, vb) = (w.particles.velocities()[ka], w.particles.velocities()[kb]);
     println!(
         "periodic: v_a {va:?}, v_b {vb:?} m/s, w {:?}",
-        w.particles.angular_velocity
+        w.particles.angular_velocities()
     );
     assert!(
         va.x < -1e-3 && vb.x > 1e-3,
@@ -733,13 +736,13 @@ fn spinning_cube_sliding_across_a_cyclic_seam_moves_as_without_it() {
         for _ in 0..4_000 {
             w.step().unwrap();
             let k = w.particles.index_of(id).unwrap();
-            crossed |= w.particles.position[k].x > 0.0;
+            crossed |= w.particles.positions()[k].x > 0.0;
         }
         let k = w.particles.index_of(id).unwrap();
         (
-            w.particles.velocity[k].norm(),
-            w.particles.angular_velocity[k],
-            w.particles.position[k].xy().norm(),
+            w.particles.velocities()[k].norm(),
+            w.particles.angular_velocities()[k],
+            w.particles.positions()[k].xy().norm(),
             crossed,
         )
     };
@@ -757,4 +760,30 @@ fn spinning_cube_sliding_across_a_cyclic_seam_moves_as_without_it() {
     assert!((v_cyclic - v_plain).abs() < 1e-8 * v_plain);
     assert!((w_cyclic.z - w_plain.z).abs() < 1e-8 * w_plain.z.abs());
     assert!((r_cyclic - r_plain).abs() < 1e-9);
+}
+
+/// Overwrites the shape index of particle `k` in the DEM section of `checkpoint`, as a
+/// corrupted or hand-edited file would have it.
+fn set_saved_shape(checkpoint: &mut Checkpoint, k: usize, shape: u32) {
+    use ciborium::Value;
+    fn field<'a>(map: &'a mut Value, name: &str) -> &'a mut Value {
+        let Value::Map(entries) = map else {
+            panic!("expected a map around `{name}`")
+        };
+        let (_, value) = entries
+            .iter_mut()
+            .find(|(key, _)| key.as_text() == Some(name))
+            .unwrap_or_else(|| panic!("no field `{name}`"));
+        value
+    }
+    let mut section: Value = checkpoint
+        .get(DYNAMICS_SECTION, DYNAMICS_SECTION_VERSION)
+        .unwrap();
+    let Value::Array(column) = field(field(&mut section, "particles"), "shape") else {
+        panic!("the shape column is not an array")
+    };
+    column[k] = Value::Integer(shape.into());
+    checkpoint
+        .insert(DYNAMICS_SECTION, DYNAMICS_SECTION_VERSION, &section)
+        .unwrap();
 }

@@ -96,7 +96,7 @@ pub fn static_vacuum_bed(
             .add_particle(
                 &mut states,
                 &ParticleInit {
-                    id: dem.particles.id[k],
+                    id: dem.particles.ids()[k],
                     radius,
                     temperature: t,
                     pressure: 101_325.0,
