@@ -30,6 +30,7 @@ use std::time::Instant;
 use xdem::core::checkpoint::Checkpoint;
 use xdem::core::{Real, SolidMaterial, Vec3, constants::BOLTZMANN};
 use xdem::core::{RunFailure, RunProgress};
+use xdem::dynamics::MaterialId;
 use xdem::dynamics::{DemParams, DemWorld, HertzMindlin, MaterialTable, Rng, SphereSpec, Wall};
 use xdem::run::vtk::{ParticleFields, ParticleSeries};
 use xdem::run::{CaseSpec, ExtraOption, Progress, RunOptions};
@@ -118,7 +119,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         (Vec3::new(0.0, ly, 0.0), -Vec3::y()),
         (Vec3::zeros(), Vec3::z()),
     ] {
-        world.walls.push(Wall::plane(point, normal, 0)?);
+        world
+            .walls
+            .push(Wall::plane(point, normal, MaterialId::new(0))?);
     }
 
     // LAMMPS `lattice sc 0.0205 origin 0.5 0.5 0.5` inside [0.011, 0.389]² × [0.011, 0.81].

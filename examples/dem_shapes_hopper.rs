@@ -25,6 +25,7 @@ use xdem::dynamics::{
     InsertionTarget, MaterialTable, ParticleSet, Rng, Shape, TriangleMesh, Wall, insert_random,
     insert_random_bodies,
 };
+use xdem::dynamics::{MaterialId, ShapeId};
 use xdem::run::vtk::{ParticleFields, ParticleSeries};
 use xdem::run::{CaseSpec, Progress, RunOptions};
 
@@ -71,11 +72,13 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     )?;
     let stl = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("data/hopper.stl");
     let hopper = TriangleMesh::read_stl(&stl, 1e-3)?;
-    world.walls.extend(hopper.walls(0, 0)?);
+    world.walls.extend(hopper.walls(0, MaterialId::new(0))?);
     // The gate: a plane across the outlet, removed when the discharge starts (the last wall).
-    world
-        .walls
-        .push(Wall::plane(Vec3::new(0.0, 0.0, 0.1), Vec3::z(), 0)?);
+    world.walls.push(Wall::plane(
+        Vec3::new(0.0, 0.0, 0.1),
+        Vec3::z(),
+        MaterialId::new(0),
+    )?);
 
     let half = 0.005;
     let mut cube = Vec::new();
@@ -123,7 +126,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         &BodyInsertionSpec {
             templates: shapes.iter().map(|&s| (s, 1.0)).collect(),
             density,
-            material: 0,
+            material: MaterialId::new(0),
             velocity: Vec3::zeros(),
             max_attempts: 1_000_000,
         },
@@ -131,10 +134,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     )?;
     let mut kinds = [0usize; 4];
     for &shape in world.particles.shape_ids() {
-        kinds[if shape == ParticleSet::SPHERE {
+        kinds[if shape == ShapeId::SPHERE {
             3
         } else {
-            shape as usize
+            shape.index()
         }] += 1;
     }
     if let Some(path) = &options.restart {
@@ -279,8 +282,8 @@ fn write_frame(
 ) -> Result<(), Box<dyn std::error::Error + Send + Sync>> {
     let shape: Vec<Real> = (0..particles.len())
         .map(|k| match particles.shape_ids()[k] {
-            ParticleSet::SPHERE => -1.0,
-            index => index as Real,
+            ShapeId::SPHERE => -1.0,
+            index => index.get() as Real,
         })
         .collect();
     let active: Vec<Real> = particles

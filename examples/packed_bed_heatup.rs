@@ -63,6 +63,7 @@ use xdem::core::{GasMixture, Real, RunFailure, RunProgress, SolidMaterial, Speci
 use xdem::coupling::drag::DiFelice;
 use xdem::coupling::heat_transfer::WakaoKaguei;
 use xdem::coupling::{CoupledWorld, CouplingParams};
+use xdem::dynamics::MaterialId;
 use xdem::dynamics::boundary::{Boundaries, CyclicSector};
 use xdem::dynamics::insertion::{InsertionRegion, InsertionSpec, InsertionTarget, insert_random};
 use xdem::dynamics::walls::CylinderSide;
@@ -153,14 +154,15 @@ fn packed_bed(geometry: &CylinderSector) -> Result<DemWorld<HertzMindlin>, Error
         MaterialTable::single(material)?,
         params,
     )?;
-    dem.walls.push(Wall::plane(Vec3::zeros(), Vec3::z(), 0)?);
+    dem.walls
+        .push(Wall::plane(Vec3::zeros(), Vec3::z(), MaterialId::new(0))?);
     dem.walls.push(Wall::cylinder(
         Vec3::zeros(),
         Vec3::z(),
         geometry.radius,
         CylinderSide::Inside,
         None,
-        0,
+        MaterialId::new(0),
     )?);
     let mut rng = Rng::seed_from_u64(20_260_214);
     insert_random(

@@ -98,6 +98,7 @@ use xdem::coupling::drag::DiFelice;
 use xdem::coupling::heat_transfer::WakaoKaguei;
 use xdem::coupling::void_fraction::VoidFractionParams;
 use xdem::coupling::{Ambient, CoupledWorld, CouplingParams};
+use xdem::dynamics::MaterialId;
 use xdem::dynamics::{
     Boundaries, CyclicSector, CylinderSide, DemParams, DemWorld, HertzMindlin, InsertionRegion,
     InsertionSpec, InsertionTarget, MaterialTable, Rng, Wall, insert_random,
@@ -757,11 +758,12 @@ fn empty_dem(
         MaterialTable::single(settings.material())?,
         params,
     )?;
-    dem.walls.push(Wall::plane(Vec3::zeros(), Vec3::z(), 0)?);
+    dem.walls
+        .push(Wall::plane(Vec3::zeros(), Vec3::z(), MaterialId::new(0))?);
     dem.walls.push(Wall::plane(
         Vec3::new(0.0, 0.0, sector.height),
         -Vec3::z(),
-        0,
+        MaterialId::new(0),
     )?);
     dem.walls.push(Wall::cylinder(
         Vec3::zeros(),
@@ -769,7 +771,7 @@ fn empty_dem(
         sector.radius,
         CylinderSide::Inside,
         None,
-        0,
+        MaterialId::new(0),
     )?);
     dem.walls.push(Wall::cylinder(
         Vec3::zeros(),
@@ -777,7 +779,7 @@ fn empty_dem(
         AXIS_ROD_RADIUS,
         CylinderSide::Outside,
         None,
-        0,
+        MaterialId::new(0),
     )?);
     Ok(dem)
 }

@@ -9,6 +9,7 @@ use std::path::{Path, PathBuf};
 use xdem::cfd::mesh::block::BoxMesh;
 use xdem::cfd::vtk::CellData;
 use xdem::core::{Real, Vec3};
+use xdem::dynamics::MaterialId;
 use xdem::run::vtk::{GasSeries, ParticleFields, ParticleSeries};
 use xdem::run::{CaseSpec, ExtraOption, OptionError, Parsed, RunOptions};
 
@@ -166,7 +167,7 @@ fn particle_series_reads_back_exactly() {
             .collect();
         let radius: Vec<Real> = (0..n).map(|i| 0.01 + 1e-5 * i as Real).collect();
         let id: Vec<u64> = (0..n).map(|i| 1_000_000_007 * i as u64 + 3).collect();
-        let material: Vec<u32> = (0..n).map(|i| (i % 3) as u32).collect();
+        let material: Vec<MaterialId> = (0..n).map(|i| MaterialId::new((i % 3) as u32)).collect();
         let velocity: Vec<Vec3> = (0..n).map(|i| Vec3::new(-(i as Real), s, 1e-300)).collect();
         let angular: Vec<Vec3> = (0..n)
             .map(|i| Vec3::new(0.0, 0.0, i as Real * 0.5))
@@ -226,7 +227,7 @@ fn particle_series_reads_back_exactly() {
         assert_eq!(&ids.unsigned, id);
         let materials = get("PointData", "material");
         assert_eq!(materials.scalar_type, "UInt32");
-        let expected: Vec<u64> = material.iter().map(|&m| m as u64).collect();
+        let expected: Vec<u64> = material.iter().map(|&m| u64::from(m.get())).collect();
         assert_eq!(materials.unsigned, expected);
         let connectivity = get("Verts", "connectivity");
         let offsets = get("Verts", "offsets");

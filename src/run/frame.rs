@@ -5,7 +5,7 @@ use super::RunError;
 use super::vtk::ParticleFields;
 use crate::conversion::{ConversionModel, ParticleStates, ReactionKinetics};
 use crate::core::{CoreError, Real, Vec3};
-use crate::dynamics::ParticleSet;
+use crate::dynamics::{MaterialId, ParticleSet};
 use std::collections::HashMap;
 
 /// One output time of the particles, in DEM order. The conversion columns are empty for a
@@ -18,8 +18,8 @@ pub struct ParticleFrame {
     pub radius: Vec<Real>,
     /// Persistent ids.
     pub id: Vec<u64>,
-    /// Material indices.
-    pub material: Vec<u32>,
+    /// Materials in the material table.
+    pub material: Vec<MaterialId>,
     /// Velocities (m/s).
     pub velocity: Vec<Vec3>,
     /// Angular velocities (rad/s).

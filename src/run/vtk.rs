@@ -31,7 +31,7 @@ use super::files::{atomic_write_with, create_dir};
 use crate::cfd::mesh::Mesh;
 use crate::cfd::vtk::{CellData, PvdCollection, write_vtu};
 use crate::core::{Real, Vec3};
-use crate::dynamics::ParticleSet;
+use crate::dynamics::{MaterialId, ParticleSet};
 use std::path::{Path, PathBuf};
 use vtkio::model::{
     Attribute, Attributes, ByteOrder, DataSet, PolyDataPiece, Version, VertexNumbers, Vtk,
@@ -47,8 +47,8 @@ pub struct ParticleFields<'a> {
     pub radius: &'a [Real],
     /// Persistent particle ids.
     pub id: Option<&'a [u64]>,
-    /// Material indices.
-    pub material: Option<&'a [u32]>,
+    /// Materials (written as their indices in the material table).
+    pub material: Option<&'a [MaterialId]>,
     /// Velocities (m/s).
     pub velocity: Option<&'a [Vec3]>,
     /// Angular velocities (rad/s).
@@ -130,7 +130,10 @@ impl<'a> ParticleFields<'a> {
         }
         if let Some(material) = self.material {
             check("material", material.len())?;
-            out.push(Attribute::scalars("material", 1).with_data(material.to_vec()));
+            out.push(
+                Attribute::scalars("material", 1)
+                    .with_data(material.iter().map(|m| m.get()).collect::<Vec<u32>>()),
+            );
         }
         for (name, values) in [
             ("velocity", self.velocity),

@@ -14,6 +14,7 @@ use xdem_coupling::drag::DiFelice;
 use xdem_coupling::heat_transfer::RanzMarshall;
 use xdem_coupling::prescribed_gas::PrescribedGas;
 use xdem_coupling::{CoupledWorld, CouplingParams};
+use xdem_dynamics::MaterialId;
 use xdem_dynamics::{DemParams, DemWorld, HertzMindlin, MaterialTable, SphereSpec, Wall};
 
 type World = CoupledWorld<HertzMindlin, DiFelice, RanzMarshall, NoReactions, PrescribedGas>;
@@ -50,7 +51,7 @@ fn falling_world() -> World {
     )
     .unwrap();
     dem.walls
-        .push(Wall::plane(Vec3::zeros(), Vec3::z(), 0).unwrap());
+        .push(Wall::plane(Vec3::zeros(), Vec3::z(), MaterialId::new(0)).unwrap());
     for k in 0..8 {
         let a = k as f64 * 0.8;
         dem.particles

@@ -16,6 +16,7 @@ use xdem_core::{GasMixture, SolidMaterial, Species, Vec3};
 use xdem_coupling::drag::DiFelice;
 use xdem_coupling::heat_transfer::RanzMarshall;
 use xdem_coupling::{CoupledWorld, CouplingParams};
+use xdem_dynamics::MaterialId;
 use xdem_dynamics::{DemParams, DemWorld, HertzMindlin, MaterialTable, SphereSpec, Wall};
 
 type World = CoupledWorld<HertzMindlin, DiFelice, RanzMarshall, CharKinetics, PorousReactingSolver>;
@@ -94,7 +95,8 @@ fn parts() -> (DemWorld<HertzMindlin>, ConversionModel<CharKinetics>) {
         (Vec3::new(0.0, 0.06, 0.0), -Vec3::y()),
         (Vec3::zeros(), Vec3::z()),
     ] {
-        dem.walls.push(Wall::plane(point, normal, 0).unwrap());
+        dem.walls
+            .push(Wall::plane(point, normal, MaterialId::new(0)).unwrap());
     }
     let mut specs = Vec::new();
     for k in 0..4 {

@@ -19,6 +19,7 @@ use xdem_coupling::drag::Ergun;
 use xdem_coupling::fluidisation::{FluidisationCase, UmfCorrelation, umf_correlation};
 use xdem_coupling::heat_transfer::RanzMarshall;
 use xdem_coupling::{CoupledWorld, CouplingParams};
+use xdem_dynamics::MaterialId;
 use xdem_dynamics::{
     Boundaries, DemParams, DemWorld, HertzMindlin, InsertionRegion, InsertionSpec, InsertionTarget,
     MaterialTable, Rng, Wall, insert_random,
@@ -60,7 +61,7 @@ fn poured_bed() -> DemWorld<HertzMindlin> {
     )
     .unwrap();
     dem.walls
-        .push(Wall::plane(Vec3::zeros(), Vec3::z(), 0).unwrap());
+        .push(Wall::plane(Vec3::zeros(), Vec3::z(), MaterialId::new(0)).unwrap());
     let mut rng = Rng::seed_from_u64(7);
     insert_random(
         &mut dem.particles,

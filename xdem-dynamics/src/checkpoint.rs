@@ -110,21 +110,10 @@ where
             clock,
             neighbours,
         } = saved;
-        particles
-            .check_columns()
-            .map_err(|e| inconsistent(e.to_string()))?;
+        // The particle columns were checked as they were decoded (`ParticleSet`'s
+        // `Deserialize`): equal lengths, bodies naming registered shapes.
         params.validate().map_err(|e| inconsistent(e.to_string()))?;
         let n = particles.len();
-        if let Some(k) = (0..n).find(|&k| {
-            particles.flags[k].is_shaped() && particles.shape[k] as usize >= particles.shapes.len()
-        }) {
-            return Err(inconsistent(format!(
-                "body {} names shape {} but the set has {} shapes",
-                particles.id[k],
-                particles.shape[k],
-                particles.shapes.len()
-            )));
-        }
         if contacts.history.len() != contacts.pairs.len()
             || contacts.wall_history.len() != contacts.wall_pairs.len()
         {

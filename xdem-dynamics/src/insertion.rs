@@ -6,7 +6,8 @@
 //! inserting loosely and letting the particles settle ([`crate::DemWorld::settle`]).
 
 use crate::error::DemError;
-use crate::particles::{ParticleSet, SphereSpec};
+use crate::materials::MaterialId;
+use crate::particles::{ParticleSet, ShapeId, SphereSpec};
 use crate::rng::Rng;
 use std::collections::HashMap;
 use xdem_core::{CoreError, Real, Vec3, validate};
@@ -184,7 +185,7 @@ pub struct InsertionSpec {
     /// Density, kg/m³.
     pub density: Real,
     /// Material index.
-    pub material: u32,
+    pub material: MaterialId,
     /// Initial velocity, m/s.
     pub velocity: Vec3,
     /// Give up after this many rejected draws in total.
@@ -197,7 +198,7 @@ impl Default for InsertionSpec {
             radius_min: 0.01,
             radius_max: 0.01,
             density: 1000.0,
-            material: 0,
+            material: MaterialId::default(),
             velocity: Vec3::zeros(),
             max_attempts: 1_000_000,
         }
@@ -331,11 +332,11 @@ pub fn insert_random(
 pub struct BodyInsertionSpec {
     /// Templates: (shape index in [`ParticleSet::shapes`], relative weight > 0). Each body draws
     /// its template with probability proportional to the weight.
-    pub templates: Vec<(u32, Real)>,
+    pub templates: Vec<(ShapeId, Real)>,
     /// Density, kg/m³.
     pub density: Real,
     /// Material index.
-    pub material: u32,
+    pub material: MaterialId,
     /// Initial velocity, m/s.
     pub velocity: Vec3,
     /// Give up after this many rejected draws in total.
@@ -384,7 +385,7 @@ pub fn insert_random_bodies(
     let mut total_weight = 0.0;
     for &(shape, weight) in &spec.templates {
         validate::positive("template weight", weight)?;
-        if shape as usize >= particles.shapes.len() {
+        if shape.index() >= particles.shapes.len() {
             return Err(DemError::InvalidShape(format!(
                 "template names shape {shape} but the set has {} shapes",
                 particles.shapes.len()
@@ -393,7 +394,7 @@ pub fn insert_random_bodies(
         total_weight += weight;
     }
     let (count_goal, volume_goal) = target.goals(region)?;
-    let bounding = |shape: u32| particles.shapes[shape as usize].bounding_radius();
+    let bounding = |shape: ShapeId| particles.shapes[shape.index()].bounding_radius();
     let largest = spec
         .templates
         .iter()
@@ -432,7 +433,7 @@ pub fn insert_random_bodies(
             continue;
         }
         grid.insert(x, r);
-        volume += particles.shapes[shape as usize].volume();
+        volume += particles.shapes[shape.index()].volume();
         placed.push(crate::particles::BodySpec {
             shape,
             position: x,
@@ -485,7 +486,7 @@ mod tests {
             let spec = BodyInsertionSpec {
                 templates: vec![(shapes[0], 1.0), (shapes[1], 3.0)],
                 density: 1000.0,
-                material: 0,
+                material: MaterialId::default(),
                 velocity: Vec3::zeros(),
                 max_attempts: 100_000,
             };
@@ -501,7 +502,7 @@ mod tests {
         };
         let (n, set) = insert(3);
         assert_eq!(n, 300);
-        let ellipsoids = set.shape.iter().filter(|&&s| s == 1).count();
+        let ellipsoids = set.shape.iter().filter(|&&s| s == ShapeId::new(1)).count();
         // Weights 1 : 3 (binomial, σ ≈ 7.5 of 225).
         assert!((195..=255).contains(&ellipsoids), "{ellipsoids} ellipsoids");
         for k in 0..set.len() {
@@ -518,9 +519,9 @@ mod tests {
                 &region,
                 InsertionTarget::Count(1),
                 &BodyInsertionSpec {
-                    templates: vec![(0, 1.0)],
+                    templates: vec![(ShapeId::new(0), 1.0)],
                     density: 1000.0,
-                    material: 0,
+                    material: MaterialId::default(),
                     velocity: Vec3::zeros(),
                     max_attempts: 10,
                 },

@@ -34,14 +34,14 @@
 //!
 //! ## A minimal run
 //! ```
-//! use xdem_dynamics::{DemParams, DemWorld, HertzMindlin, MaterialTable, SphereSpec, Wall};
+//! use xdem_dynamics::{DemParams, DemWorld, HertzMindlin, MaterialId, MaterialTable, SphereSpec, Wall};
 //! use xdem_core::{SolidMaterial, Vec3};
 //!
 //! let mut material = SolidMaterial::coke_table1();
 //! material.youngs_modulus = 5e7;
 //! let materials = MaterialTable::single(material).unwrap();
 //! let mut world = DemWorld::new(HertzMindlin::default(), materials, DemParams::default()).unwrap();
-//! world.walls.push(Wall::plane(Vec3::zeros(), Vec3::z(), 0).unwrap());
+//! world.walls.push(Wall::plane(Vec3::zeros(), Vec3::z(), MaterialId::new(0)).unwrap());
 //! world.particles.add_sphere(SphereSpec {
 //!     position: Vec3::new(0.0, 0.0, 0.05),
 //!     radius: 0.01,
@@ -54,14 +54,16 @@
 //!
 //! ## A non-spherical body
 //! ```
-//! use xdem_dynamics::{BodySpec, DemParams, DemWorld, HertzMindlin, MaterialTable, Shape, Wall};
+//! use xdem_dynamics::{
+//!     BodySpec, DemParams, DemWorld, HertzMindlin, MaterialId, MaterialTable, Shape, Wall,
+//! };
 //! use xdem_core::{SolidMaterial, UnitQuat, Vec3};
 //!
 //! let mut material = SolidMaterial::coke_table1();
 //! material.youngs_modulus = 5e7;
 //! let materials = MaterialTable::single(material).unwrap();
 //! let mut world = DemWorld::new(HertzMindlin::default(), materials, DemParams::default()).unwrap();
-//! world.walls.push(Wall::plane(Vec3::zeros(), Vec3::z(), 0).unwrap());
+//! world.walls.push(Wall::plane(Vec3::zeros(), Vec3::z(), MaterialId::new(0)).unwrap());
 //! // A shape is registered once and shared by every body made of it.
 //! let ellipsoid = world.particles.add_shape(&Shape::ellipsoid(0.015, 0.01, 0.006).unwrap()).unwrap();
 //! world.particles.add_body(BodySpec {
@@ -111,9 +113,9 @@ pub use insertion::{
     BodyInsertionSpec, InsertionRegion, InsertionSpec, InsertionTarget, insert_random,
     insert_random_bodies, random_orientation,
 };
-pub use materials::{MaterialTable, PairParameters};
+pub use materials::{MaterialId, MaterialTable, PairParameters};
 pub use mesh::{ClosestPoint, TriangleMesh, TriangleRegion};
-pub use particles::{BodySpec, ParticleFlags, ParticleSet, SphereSpec};
+pub use particles::{BodySpec, ParticleFlags, ParticleSet, ShapeId, SphereSpec};
 pub use pipeline::{DemParams, DemPipeline, NeighbourState, PipelineStats, RunReport, StepReport};
 pub use rigid_body::RotationState;
 pub use rng::Rng;

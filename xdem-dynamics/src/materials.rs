@@ -3,6 +3,52 @@
 use crate::error::DemError;
 use xdem_core::{CoreError, Real, SolidMaterial, validate};
 
+/// Which material of a [`MaterialTable`] a particle or a wall is made of: its position in the
+/// table, as given to [`MaterialTable::new`]. The default is the first material.
+///
+/// Saved as the bare index (`serde(transparent)`), so checkpoints keep their bytes.
+#[derive(
+    Debug,
+    Clone,
+    Copy,
+    Default,
+    PartialEq,
+    Eq,
+    Hash,
+    PartialOrd,
+    Ord,
+    serde::Serialize,
+    serde::Deserialize,
+)]
+#[serde(transparent)]
+pub struct MaterialId(u32);
+
+impl MaterialId {
+    /// The material at position `index` of the table.
+    #[inline]
+    pub const fn new(index: u32) -> Self {
+        Self(index)
+    }
+
+    /// Position in the table.
+    #[inline]
+    pub const fn index(self) -> usize {
+        self.0 as usize
+    }
+
+    /// Position in the table, as stored.
+    #[inline]
+    pub const fn get(self) -> u32 {
+        self.0
+    }
+}
+
+impl std::fmt::Display for MaterialId {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        self.0.fmt(f)
+    }
+}
+
 /// Parameters of the contact between two materials (validation-data §6c).
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct PairParameters {
@@ -118,7 +164,7 @@ pub fn beta_from_restitution(restitution: Real) -> Real {
 }
 
 /// The materials of a simulation and the parameters of every pair of them, looked up by the
-/// material indices stored in [`crate::ParticleSet::material_ids`] and [`crate::Wall::material`].
+/// [`MaterialId`]s stored in [`crate::ParticleSet::material_ids`] and [`crate::Wall::material`].
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct MaterialTable {
     materials: Vec<SolidMaterial>,
@@ -167,32 +213,49 @@ impl MaterialTable {
         &self.materials
     }
 
-    /// Parameters of the pair (a, b). Panics if an index is out of range; the pipeline checks
-    /// indices with [`MaterialTable::check_index`] first.
+    /// Parameters of the pair (a, b). Panics if an id is past the table; the pipeline checks
+    /// ids with [`MaterialTable::check_id`] first.
     #[inline]
-    pub fn pair(&self, a: u32, b: u32) -> &PairParameters {
-        &self.pairs[a as usize * self.materials.len() + b as usize]
+    pub fn pair(&self, a: MaterialId, b: MaterialId) -> &PairParameters {
+        &self.pairs[a.index() * self.materials.len() + b.index()]
     }
 
     /// Overrides the parameters of the pair (a, b) and (b, a).
     ///
     /// # Errors
-    /// [`DemError::UnknownMaterial`] for a bad index, [`DemError::Core`] for bad values.
-    pub fn set_pair(&mut self, a: usize, b: usize, params: PairParameters) -> Result<(), DemError> {
-        self.check_index(a)?;
-        self.check_index(b)?;
+    /// [`DemError::UnknownMaterial`] for an id past the table, [`DemError::Core`] for bad
+    /// values.
+    pub fn set_pair(
+        &mut self,
+        a: MaterialId,
+        b: MaterialId,
+        params: PairParameters,
+    ) -> Result<(), DemError> {
+        self.check_id(a)?;
+        self.check_id(b)?;
         params.validate()?;
         let n = self.materials.len();
+        let (a, b) = (a.index(), b.index());
         self.pairs[a * n + b] = params;
         self.pairs[b * n + a] = params;
         Ok(())
     }
 
-    /// `Ok` if `index` names a material.
+    /// The material `id` names.
+    ///
+    /// # Errors
+    /// [`DemError::UnknownMaterial`] for an id past the table.
+    pub fn material(&self, id: MaterialId) -> Result<&SolidMaterial, DemError> {
+        self.check_id(id)?;
+        Ok(&self.materials[id.index()])
+    }
+
+    /// `Ok` if `id` names a material of the table.
     ///
     /// # Errors
     /// [`DemError::UnknownMaterial`].
-    pub fn check_index(&self, index: usize) -> Result<(), DemError> {
+    pub fn check_id(&self, id: MaterialId) -> Result<(), DemError> {
+        let index = id.index();
         if index < self.materials.len() {
             Ok(())
         } else {
@@ -241,7 +304,7 @@ mod tests {
         ));
         let table = MaterialTable::single(SolidMaterial::coke_table1()).unwrap();
         assert!(matches!(
-            table.check_index(3),
+            table.check_id(MaterialId::new(3)),
             Err(DemError::UnknownMaterial { index: 3, count: 1 })
         ));
     }

@@ -8,12 +8,12 @@
 //!
 //! ```no_run
 //! use xdem_core::Vec3;
-//! use xdem_dynamics::{TriangleMesh, Wall};
+//! use xdem_dynamics::{MaterialId, TriangleMesh, Wall};
 //! # fn main() -> Result<(), xdem_dynamics::DemError> {
 //! // A hopper drawn in millimetres, turning at 1 rad/s about the vertical axis.
 //! let hopper = TriangleMesh::read_stl("hopper.stl", 1e-3)?;
 //! let walls: Vec<Wall> = hopper
-//!     .walls(0, 0)?
+//!     .walls(0, MaterialId::new(0))?
 //!     .into_iter()
 //!     .map(|w| w.rotating(Vec3::new(0.0, 0.0, 1.0), Vec3::zeros()))
 //!     .collect();
@@ -22,6 +22,7 @@
 //! ```
 
 use crate::error::DemError;
+use crate::materials::MaterialId;
 use crate::walls::Wall;
 use std::io::{Read, Seek};
 use std::path::Path;
@@ -251,7 +252,7 @@ impl TriangleMesh {
     /// # Errors
     /// [`DemError::Core`] for a degenerate triangle (only if the mesh was altered since it was
     /// checked).
-    pub fn walls(&self, mesh: u32, material: u32) -> Result<Vec<Wall>, DemError> {
+    pub fn walls(&self, mesh: u32, material: MaterialId) -> Result<Vec<Wall>, DemError> {
         self.triangles
             .iter()
             .map(|[a, b, c]| Wall::triangle(*a, *b, *c, mesh, material))

@@ -10,9 +10,55 @@
 
 use crate::body_shape::BodyShape;
 use crate::error::DemError;
+use crate::materials::MaterialId;
 use crate::shape::Shape;
 use std::collections::HashMap;
 use xdem_core::{CoreError, Real, UnitQuat, Vec3};
+
+/// Which registered shape a non-spherical body has ([`ParticleSet::add_shape`] returns it):
+/// its position in [`ParticleSet::shapes`]; [`ShapeId::SPHERE`] for a plain sphere.
+///
+/// Saved as the bare index (`serde(transparent)`), so checkpoints keep their bytes.
+#[derive(
+    Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, serde::Serialize, serde::Deserialize,
+)]
+#[serde(transparent)]
+pub struct ShapeId(u32);
+
+impl ShapeId {
+    /// The shape of a plain sphere (no registered shape).
+    pub const SPHERE: Self = Self(u32::MAX);
+
+    /// The shape at position `index` of [`ParticleSet::shapes`].
+    #[inline]
+    pub const fn new(index: u32) -> Self {
+        Self(index)
+    }
+
+    /// Position in [`ParticleSet::shapes`] (`u32::MAX` for [`ShapeId::SPHERE`]).
+    #[inline]
+    pub const fn index(self) -> usize {
+        self.0 as usize
+    }
+
+    /// Position in [`ParticleSet::shapes`], as stored.
+    #[inline]
+    pub const fn get(self) -> u32 {
+        self.0
+    }
+
+    /// Whether this is [`ShapeId::SPHERE`].
+    #[inline]
+    pub const fn is_sphere(self) -> bool {
+        self.0 == u32::MAX
+    }
+}
+
+impl std::fmt::Display for ShapeId {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        self.0.fmt(f)
+    }
+}
 
 /// Bit flags of one particle.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
@@ -73,8 +119,8 @@ pub struct SphereSpec {
     pub angular_velocity: Vec3,
     /// Orientation (body frame → world frame).
     pub orientation: UnitQuat,
-    /// Index into the [`crate::MaterialTable`].
-    pub material: u32,
+    /// Material in the [`crate::MaterialTable`].
+    pub material: MaterialId,
     /// Hold the particle in place.
     pub fixed: bool,
 }
@@ -88,7 +134,7 @@ impl Default for SphereSpec {
             velocity: Vec3::zeros(),
             angular_velocity: Vec3::zeros(),
             orientation: UnitQuat::identity(),
-            material: 0,
+            material: MaterialId::default(),
             fixed: false,
         }
     }
@@ -101,8 +147,8 @@ type Placed = (Vec3, Real, u64, Option<usize>);
 /// Everything needed to add one non-spherical body ([`ParticleSet::add_body`]).
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct BodySpec {
-    /// Index of the shape ([`ParticleSet::add_shape`]).
-    pub shape: u32,
+    /// The shape, as [`ParticleSet::add_shape`] returned it.
+    pub shape: ShapeId,
     /// Centre of mass, m.
     pub position: Vec3,
     /// Rotation of the shape's own frame (the frame its points were given in) into the world.
@@ -113,8 +159,8 @@ pub struct BodySpec {
     pub velocity: Vec3,
     /// Angular velocity in the world frame, rad/s.
     pub angular_velocity: Vec3,
-    /// Index into the [`crate::MaterialTable`].
-    pub material: u32,
+    /// Material in the [`crate::MaterialTable`].
+    pub material: MaterialId,
     /// Hold the body in place.
     pub fixed: bool,
 }
@@ -122,13 +168,13 @@ pub struct BodySpec {
 impl Default for BodySpec {
     fn default() -> Self {
         Self {
-            shape: 0,
+            shape: ShapeId::new(0),
             position: Vec3::zeros(),
             orientation: UnitQuat::identity(),
             density: 1000.0,
             velocity: Vec3::zeros(),
             angular_velocity: Vec3::zeros(),
-            material: 0,
+            material: MaterialId::default(),
             fixed: false,
         }
     }
@@ -142,6 +188,7 @@ impl Default for BodySpec {
 /// [`ParticleSet::shapes`], `orientation` turns their principal frame into the world and
 /// `principal_inertia` holds their principal moments.
 #[derive(Debug, Clone, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(try_from = "SavedParticleSet")]
 pub struct ParticleSet {
     /// Persistent particle id (never reused, unchanged by re-sorting).
     pub(crate) id: Vec<u64>,
@@ -167,10 +214,10 @@ pub struct ParticleSet {
     pub(crate) inertia: Vec<Real>,
     /// Principal moments of inertia, kg m² (all equal for a sphere).
     pub(crate) principal_inertia: Vec<Vec3>,
-    /// Index into [`ParticleSet::shapes`], or [`ParticleSet::SPHERE`] for a plain sphere.
-    pub(crate) shape: Vec<u32>,
+    /// Shape in [`ParticleSet::shapes`], or [`ShapeId::SPHERE`] for a plain sphere.
+    pub(crate) shape: Vec<ShapeId>,
     /// Material index into the [`crate::MaterialTable`].
-    pub(crate) material: Vec<u32>,
+    pub(crate) material: Vec<MaterialId>,
     /// Active / fixed flags.
     pub(crate) flags: Vec<ParticleFlags>,
     /// Force applied from outside the DEM (drag, buoyancy from the coupling), N. Kept until
@@ -189,10 +236,79 @@ pub struct ParticleSet {
     pub overlap_tolerance: Real,
 }
 
-impl ParticleSet {
-    /// The shape of a plain sphere in [`ParticleSet::shape_ids`].
-    pub const SPHERE: u32 = u32::MAX;
+/// A [`ParticleSet`] as read from a file (a checkpoint), before its columns are checked: the
+/// same fields in the same order, so the encoding is the set's own.
+#[derive(serde::Deserialize)]
+struct SavedParticleSet {
+    id: Vec<u64>,
+    position: Vec<Vec3>,
+    velocity: Vec<Vec3>,
+    orientation: Vec<UnitQuat>,
+    angular_velocity: Vec<Vec3>,
+    force: Vec<Vec3>,
+    torque: Vec<Vec3>,
+    radius: Vec<Real>,
+    mass: Vec<Real>,
+    inertia: Vec<Real>,
+    principal_inertia: Vec<Vec3>,
+    shape: Vec<ShapeId>,
+    material: Vec<MaterialId>,
+    flags: Vec<ParticleFlags>,
+    external_force: Vec<Vec3>,
+    external_torque: Vec<Vec3>,
+    heat_input: Vec<Real>,
+    shapes: Vec<BodyShape>,
+    next_id: u64,
+    layout_version: u64,
+    overlap_tolerance: Real,
+}
 
+impl TryFrom<SavedParticleSet> for ParticleSet {
+    type Error = DemError;
+
+    /// The set, if its columns fit together: one entry per particle in every column, and every
+    /// non-spherical body naming a registered shape. This is the only way into a set other
+    /// than its own methods, so the pipeline may index every column by any particle index.
+    fn try_from(saved: SavedParticleSet) -> Result<Self, DemError> {
+        let set = Self {
+            id: saved.id,
+            position: saved.position,
+            velocity: saved.velocity,
+            orientation: saved.orientation,
+            angular_velocity: saved.angular_velocity,
+            force: saved.force,
+            torque: saved.torque,
+            radius: saved.radius,
+            mass: saved.mass,
+            inertia: saved.inertia,
+            principal_inertia: saved.principal_inertia,
+            shape: saved.shape,
+            material: saved.material,
+            flags: saved.flags,
+            external_force: saved.external_force,
+            external_torque: saved.external_torque,
+            heat_input: saved.heat_input,
+            shapes: saved.shapes,
+            next_id: saved.next_id,
+            layout_version: saved.layout_version,
+            overlap_tolerance: saved.overlap_tolerance,
+        };
+        set.check_columns()?;
+        if let Some(k) = (0..set.len())
+            .find(|&k| set.flags[k].is_shaped() && set.shape[k].index() >= set.shapes.len())
+        {
+            return Err(DemError::InvalidShape(format!(
+                "body {} names shape {} but the set has {} shapes",
+                set.id[k],
+                set.shape[k],
+                set.shapes.len()
+            )));
+        }
+        Ok(set)
+    }
+}
+
+impl ParticleSet {
     /// An empty set with overlap tolerance 1 nm.
     pub fn new() -> Self {
         Self {
@@ -301,16 +417,16 @@ impl ParticleSet {
         &self.principal_inertia
     }
 
-    /// Shape of each particle in [`ParticleSet::shapes`], [`ParticleSet::SPHERE`] for a plain
+    /// Shape of each particle in [`ParticleSet::shapes`], [`ShapeId::SPHERE`] for a plain
     /// sphere.
     #[inline]
-    pub fn shape_ids(&self) -> &[u32] {
+    pub fn shape_ids(&self) -> &[ShapeId] {
         &self.shape
     }
 
     /// Material of each particle in the [`crate::MaterialTable`].
     #[inline]
-    pub fn material_ids(&self) -> &[u32] {
+    pub fn material_ids(&self) -> &[MaterialId] {
         &self.material
     }
 
@@ -433,12 +549,12 @@ impl ParticleSet {
         self.id.iter().position(|&x| x == id)
     }
 
-    /// Checks that every column has one entry per particle (a set assembled by hand or read
-    /// from a file).
+    /// Checks that every column has one entry per particle (a set read from a file; the
+    /// methods keep it so).
     ///
     /// # Errors
     /// [`CoreError::LengthMismatch`] naming the first column of the wrong length.
-    pub fn check_columns(&self) -> Result<(), DemError> {
+    fn check_columns(&self) -> Result<(), DemError> {
         let n = self.id.len();
         let lengths = [
             ("position", self.position.len()),
@@ -521,7 +637,7 @@ impl ParticleSet {
         let inertia = 0.4 * mass * spec.radius * spec.radius;
         self.inertia.push(inertia);
         self.principal_inertia.push(Vec3::repeat(inertia));
-        self.shape.push(Self::SPHERE);
+        self.shape.push(ShapeId::SPHERE);
         self.material.push(spec.material);
         self.flags.push(if spec.fixed {
             ParticleFlags::fixed()
@@ -726,7 +842,7 @@ impl ParticleSet {
     /// The shape of particle `k`, `None` for a plain sphere.
     #[inline]
     pub fn shape_of(&self, k: usize) -> Option<&BodyShape> {
-        self.shapes.get(self.shape[k] as usize)
+        self.shapes.get(self.shape[k].index())
     }
 
     /// Whether any particle is a non-spherical body.
@@ -734,14 +850,19 @@ impl ParticleSet {
         !self.shapes.is_empty() && self.flags.iter().any(|f| f.is_shaped())
     }
 
-    /// Registers `shape` for bodies added with [`BodySpec::shape`] and returns its index.
+    /// Registers `shape` for bodies added with [`BodySpec::shape`] and returns its id.
     ///
     /// # Errors
-    /// [`DemError::InvalidShape`] if the principal-frame geometry cannot be built.
-    pub fn add_shape(&mut self, shape: &Shape) -> Result<u32, DemError> {
+    /// [`DemError::InvalidShape`] if the principal-frame geometry cannot be built, or if the
+    /// set already has 2³² − 1 shapes.
+    pub fn add_shape(&mut self, shape: &Shape) -> Result<ShapeId, DemError> {
+        let id = u32::try_from(self.shapes.len())
+            .ok()
+            .filter(|&k| k != u32::MAX)
+            .ok_or_else(|| DemError::InvalidShape("the set has 2^32 - 1 shapes already".into()))?;
         let body = BodyShape::new(shape)?;
         self.shapes.push(body);
-        Ok((self.shapes.len() - 1) as u32)
+        Ok(ShapeId::new(id))
     }
 
     /// Rotational kinetic energy of particle `k`, J (½ Σ I_a ω_a² in the principal frame).
@@ -765,7 +886,7 @@ impl ParticleSet {
     /// overlaps an existing particle by more than [`ParticleSet::overlap_tolerance`].
     pub fn add_body(&mut self, spec: BodySpec) -> Result<u64, DemError> {
         let id = self.next_id;
-        let Some(shape) = self.shapes.get(spec.shape as usize) else {
+        let Some(shape) = self.shapes.get(spec.shape.index()) else {
             return Err(DemError::InvalidShape(format!(
                 "body {id} names shape {} but the set has {} shapes",
                 spec.shape,

@@ -107,8 +107,7 @@ pub fn check_time_step(
             continue;
         }
         let index = particles.material[k];
-        materials.check_index(index as usize)?;
-        let material = &materials.materials()[index as usize];
+        let material = materials.material(index)?;
         rayleigh = rayleigh.min(rayleigh_time(particles.radius[k], material));
         let pair = materials.pair(index, index);
         hertz = hertz.min(hertz_contact_time(

@@ -4,6 +4,7 @@
 //! their own contact history.
 
 use crate::error::DemError;
+use crate::materials::MaterialId;
 use xdem_core::{CoreError, Real, Vec3, validate};
 
 /// Which side of a cylinder wall the particles are on.
@@ -74,8 +75,8 @@ pub struct Wall {
     pub shape: WallShape,
     /// Prescribed translation velocity, m/s (the wall moves by `velocity · dt` each step).
     pub velocity: Vec3,
-    /// Index into the [`crate::MaterialTable`].
-    pub material: u32,
+    /// Material in the [`crate::MaterialTable`].
+    pub material: MaterialId,
     /// Prescribed rotation, if any (the surface velocity at x is then
     /// `velocity + angular_velocity × (x − centre)`).
     #[serde(default)]
@@ -97,7 +98,7 @@ impl Wall {
     ///
     /// # Errors
     /// [`DemError::Core`] for a zero or non-finite normal or point.
-    pub fn plane(point: Vec3, normal: Vec3, material: u32) -> Result<Self, DemError> {
+    pub fn plane(point: Vec3, normal: Vec3, material: MaterialId) -> Result<Self, DemError> {
         validate::finite_vec_at(
             "wall point",
             &point,
@@ -124,7 +125,7 @@ impl Wall {
         radius: Real,
         side: CylinderSide,
         extent: Option<(Real, Real)>,
-        material: u32,
+        material: MaterialId,
     ) -> Result<Self, DemError> {
         validate::positive("cylinder radius", radius)?;
         if let Some((lo, hi)) = extent
@@ -151,7 +152,13 @@ impl Wall {
     ///
     /// # Errors
     /// [`DemError::Core`] for a non-finite corner or a degenerate (zero-area) triangle.
-    pub fn triangle(a: Vec3, b: Vec3, c: Vec3, mesh: u32, material: u32) -> Result<Self, DemError> {
+    pub fn triangle(
+        a: Vec3,
+        b: Vec3,
+        c: Vec3,
+        mesh: u32,
+        material: MaterialId,
+    ) -> Result<Self, DemError> {
         for (name, corner) in [
             ("triangle corner a", a),
             ("triangle corner b", b),
@@ -320,7 +327,8 @@ mod tests {
 
     #[test]
     fn distances_and_normals() {
-        let floor = Wall::plane(Vec3::zeros(), Vec3::new(0.0, 0.0, 2.0), 0).unwrap();
+        let floor =
+            Wall::plane(Vec3::zeros(), Vec3::new(0.0, 0.0, 2.0), MaterialId::new(0)).unwrap();
         let (d, n) = floor.distance(&Vec3::new(1.0, 2.0, 0.3)).unwrap();
         assert_relative_eq!(d, 0.3);
         assert_relative_eq!(n, -Vec3::z());
@@ -330,7 +338,7 @@ mod tests {
             1.0,
             CylinderSide::Inside,
             Some((0.0, 2.0)),
-            0,
+            MaterialId::new(0),
         )
         .unwrap();
         let (d, n) = tube.distance(&Vec3::new(0.6, 0.0, 1.0)).unwrap();
@@ -343,18 +351,18 @@ mod tests {
             0.1,
             CylinderSide::Outside,
             None,
-            0,
+            MaterialId::new(0),
         )
         .unwrap();
         let (d, n) = rod.distance(&Vec3::new(0.0, 0.5, 0.0)).unwrap();
         assert_relative_eq!(d, 0.4);
         assert_relative_eq!(n, -Vec3::y());
-        assert!(Wall::plane(Vec3::zeros(), Vec3::zeros(), 0).is_err());
+        assert!(Wall::plane(Vec3::zeros(), Vec3::zeros(), MaterialId::new(0)).is_err());
     }
 
     #[test]
     fn triangles_are_touched_from_both_sides_and_rotate() {
-        let t = Wall::triangle(Vec3::zeros(), Vec3::x(), Vec3::y(), 0, 0).unwrap();
+        let t = Wall::triangle(Vec3::zeros(), Vec3::x(), Vec3::y(), 0, MaterialId::new(0)).unwrap();
         let (d, n) = t.distance(&Vec3::new(0.2, 0.2, 0.5)).unwrap();
         assert_relative_eq!(d, 0.5);
         assert_relative_eq!(n, -Vec3::z());
@@ -364,7 +372,16 @@ mod tests {
         let (d, n) = t.distance(&Vec3::new(-0.3, -0.4, 0.0)).unwrap();
         assert_relative_eq!(d, 0.5);
         assert_relative_eq!(n, Vec3::new(0.6, 0.8, 0.0));
-        assert!(Wall::triangle(Vec3::zeros(), Vec3::x(), Vec3::x() * 3.0, 0, 0).is_err());
+        assert!(
+            Wall::triangle(
+                Vec3::zeros(),
+                Vec3::x(),
+                Vec3::x() * 3.0,
+                0,
+                MaterialId::new(0)
+            )
+            .is_err()
+        );
         let mut spinning = t.rotating(Vec3::new(0.0, 0.0, 1.0), Vec3::zeros());
         assert_relative_eq!(spinning.velocity_at(&Vec3::x()), Vec3::y());
         spinning.advance(std::f64::consts::FRAC_PI_2);
@@ -379,7 +396,7 @@ mod tests {
 
     #[test]
     fn moving_wall_advances() {
-        let mut w = Wall::plane(Vec3::zeros(), Vec3::z(), 0)
+        let mut w = Wall::plane(Vec3::zeros(), Vec3::z(), MaterialId::new(0))
             .unwrap()
             .moving(Vec3::new(0.0, 0.0, 1.0));
         w.advance(0.5);

@@ -4,6 +4,7 @@
 use approx::assert_relative_eq;
 use proptest::prelude::*;
 use xdem_core::{Real, SolidMaterial, Vec3};
+use xdem_dynamics::MaterialId;
 use xdem_dynamics::{
     Boundaries, ContactModel, CyclicSector, DemParams, DemWorld, ElasticPlasticRolling,
     HertzMindlin, InsertionRegion, InsertionSpec, InsertionTarget, MaterialTable, Rng, SphereSpec,
@@ -32,12 +33,12 @@ fn new_world<M: ContactModel>(model: M, material: SolidMaterial, params: DemPara
 
 fn box_walls(size: Vec3) -> Vec<Wall> {
     vec![
-        Wall::plane(Vec3::zeros(), Vec3::x(), 0).unwrap(),
-        Wall::plane(Vec3::new(size.x, 0.0, 0.0), -Vec3::x(), 0).unwrap(),
-        Wall::plane(Vec3::zeros(), Vec3::y(), 0).unwrap(),
-        Wall::plane(Vec3::new(0.0, size.y, 0.0), -Vec3::y(), 0).unwrap(),
-        Wall::plane(Vec3::zeros(), Vec3::z(), 0).unwrap(),
-        Wall::plane(Vec3::new(0.0, 0.0, size.z), -Vec3::z(), 0).unwrap(),
+        Wall::plane(Vec3::zeros(), Vec3::x(), MaterialId::new(0)).unwrap(),
+        Wall::plane(Vec3::new(size.x, 0.0, 0.0), -Vec3::x(), MaterialId::new(0)).unwrap(),
+        Wall::plane(Vec3::zeros(), Vec3::y(), MaterialId::new(0)).unwrap(),
+        Wall::plane(Vec3::new(0.0, size.y, 0.0), -Vec3::y(), MaterialId::new(0)).unwrap(),
+        Wall::plane(Vec3::zeros(), Vec3::z(), MaterialId::new(0)).unwrap(),
+        Wall::plane(Vec3::new(0.0, 0.0, size.z), -Vec3::z(), MaterialId::new(0)).unwrap(),
     ]
 }
 
@@ -211,7 +212,7 @@ fn poured_monodisperse_bed_packs_to_random_packing_fraction() {
         params,
     );
     w.walls
-        .push(Wall::plane(Vec3::zeros(), Vec3::z(), 0).unwrap());
+        .push(Wall::plane(Vec3::zeros(), Vec3::z(), MaterialId::new(0)).unwrap());
     let region = InsertionRegion::Box {
         min: Vec3::zeros(),
         max: Vec3::new(l, l, 0.175),

@@ -6,6 +6,7 @@ mod common;
 use common::in_pool;
 use xdem_core::checkpoint::{Checkpoint, CheckpointError};
 use xdem_core::{Real, SolidMaterial, Vec3};
+use xdem_dynamics::MaterialId;
 use xdem_dynamics::{
     Boundaries, CyclicSector, CylinderSide, DemParams, DemWorld, ElasticPlasticRolling,
     HertzMindlin, LinearSpringDashpot, MaterialTable, Rng, SphereSpec, Wall, WithRolling,
@@ -43,11 +44,11 @@ fn periodic_box() -> DemWorld<Model> {
     };
     let mut w = DemWorld::new(model, MaterialTable::single(material()).unwrap(), params).unwrap();
     w.walls = vec![
-        Wall::plane(Vec3::zeros(), Vec3::y(), 0).unwrap(),
-        Wall::plane(Vec3::new(0.0, 0.1, 0.0), -Vec3::y(), 0).unwrap(),
-        Wall::plane(Vec3::zeros(), Vec3::z(), 0).unwrap(),
+        Wall::plane(Vec3::zeros(), Vec3::y(), MaterialId::new(0)).unwrap(),
+        Wall::plane(Vec3::new(0.0, 0.1, 0.0), -Vec3::y(), MaterialId::new(0)).unwrap(),
+        Wall::plane(Vec3::zeros(), Vec3::z(), MaterialId::new(0)).unwrap(),
     ];
-    let mut lid = Wall::plane(Vec3::new(0.0, 0.0, 0.09), -Vec3::z(), 0).unwrap();
+    let mut lid = Wall::plane(Vec3::new(0.0, 0.0, 0.09), -Vec3::z(), MaterialId::new(0)).unwrap();
     lid.velocity = Vec3::new(0.0, 0.0, -0.05);
     w.walls.push(lid);
     let mut rng = Rng::seed_from_u64(7);
@@ -96,14 +97,14 @@ fn cyclic_sector() -> DemWorld<LinearSpringDashpot> {
     let model = LinearSpringDashpot::new(2e3).unwrap();
     let mut w = DemWorld::new(model, MaterialTable::single(material()).unwrap(), params).unwrap();
     w.walls = vec![
-        Wall::plane(Vec3::zeros(), Vec3::z(), 0).unwrap(),
+        Wall::plane(Vec3::zeros(), Vec3::z(), MaterialId::new(0)).unwrap(),
         Wall::cylinder(
             Vec3::zeros(),
             Vec3::z(),
             0.08,
             CylinderSide::Inside,
             None,
-            0,
+            MaterialId::new(0),
         )
         .unwrap(),
     ];

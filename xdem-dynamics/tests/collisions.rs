@@ -2,6 +2,7 @@
 //! duration, oblique impacts (sticking and sliding), energy bookkeeping.
 
 use xdem_core::{Real, SolidMaterial, Vec3};
+use xdem_dynamics::MaterialId;
 use xdem_dynamics::timestep::hertz_max_overlap;
 use xdem_dynamics::{
     ContactModel, DemParams, DemWorld, HertzMindlin, LinearSpringDashpot, MaterialTable,
@@ -84,7 +85,7 @@ fn wall_impact<M: ContactModel>(model: M, restitution: Real, dt: Real) -> (Real,
     let v = 0.8;
     let mut w = world(model, restitution, 0.0, dt);
     w.walls
-        .push(Wall::plane(Vec3::zeros(), Vec3::z(), 0).unwrap());
+        .push(Wall::plane(Vec3::zeros(), Vec3::z(), MaterialId::new(0)).unwrap());
     w.particles
         .add_sphere(sphere(
             Vec3::new(0.0, 0.0, RADIUS + 1e-4),
@@ -145,7 +146,9 @@ fn hertz_contact_duration_matches_analytic() {
     let (_, duration) = binary_collision(HertzMindlin::default(), 1.0, dt);
     let m = DENSITY * 4.0 / 3.0 * std::f64::consts::PI * RADIUS.powi(3);
     let pair = MaterialTable::single(material(1.0, 0.0)).unwrap();
-    let y = pair.pair(0, 0).effective_youngs_modulus;
+    let y = pair
+        .pair(MaterialId::new(0), MaterialId::new(0))
+        .effective_youngs_modulus;
     let v = 1.0; // closing speed
     let expected = 2.94328 * hertz_max_overlap(0.5 * m, 0.5 * RADIUS, y, v) / v;
     assert_within("Hertz contact duration", duration, expected, 1e-2);
@@ -190,7 +193,7 @@ fn oblique_impact(
     };
     let mut w = world_with(model, material_with_modulus(restitution, friction, 5e9), dt);
     w.walls
-        .push(Wall::plane(Vec3::zeros(), Vec3::z(), 0).unwrap());
+        .push(Wall::plane(Vec3::zeros(), Vec3::z(), MaterialId::new(0)).unwrap());
     w.particles
         .add_sphere(sphere(
             Vec3::new(0.0, 0.0, RADIUS + 1e-5),
@@ -315,7 +318,7 @@ fn moving_wall_launches_a_resting_sphere_at_one_plus_e_times_its_speed() {
     let (u, e) = (0.3, 0.5);
     let mut w = world(HertzMindlin::default(), e, 0.0, 2e-6);
     w.walls.push(
-        Wall::plane(Vec3::zeros(), Vec3::z(), 0)
+        Wall::plane(Vec3::zeros(), Vec3::z(), MaterialId::new(0))
             .unwrap()
             .moving(Vec3::new(0.0, 0.0, u)),
     );
@@ -359,7 +362,15 @@ fn cylinder_walls_reflect_with_the_set_restitution() {
     ] {
         let mut w = world(HertzMindlin::default(), e, 0.0, 2e-6);
         w.walls.push(
-            Wall::cylinder(Vec3::zeros(), Vec3::z(), 0.1, side, Some((-1.0, 1.0)), 0).unwrap(),
+            Wall::cylinder(
+                Vec3::zeros(),
+                Vec3::z(),
+                0.1,
+                side,
+                Some((-1.0, 1.0)),
+                MaterialId::new(0),
+            )
+            .unwrap(),
         );
         w.particles.add_sphere(sphere(start, velocity)).unwrap();
         for _ in 0..4000 {

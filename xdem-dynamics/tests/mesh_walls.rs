@@ -8,6 +8,7 @@ use common::in_pool;
 use std::path::PathBuf;
 use xdem_core::checkpoint::Checkpoint;
 use xdem_core::{CoreError, Real, SolidMaterial, Vec3};
+use xdem_dynamics::MaterialId;
 use xdem_dynamics::{
     CylinderSide, DemError, DemParams, DemWorld, HertzMindlin, MaterialTable, Rng, SphereSpec,
     TriangleMesh, Wall, WallShape,
@@ -131,7 +132,7 @@ fn ascii_and_binary_stl_give_the_same_triangles_and_scale_applies() {
             assert!((r - w * 1e-3).norm() < 1e-9, "{r} vs {w} mm");
         }
     }
-    let walls = from_binary.walls(7, 0).unwrap();
+    let walls = from_binary.walls(7, MaterialId::new(0)).unwrap();
     assert_eq!(walls.len(), 4);
     assert!(matches!(
         walls[3].shape,
@@ -249,7 +250,7 @@ fn assert_same_force(mesh: (Vec3, usize), analytic: (Vec3, usize), contacts: usi
 #[test]
 fn a_flat_mesh_pushes_like_a_plane_on_shared_edges_and_vertices() {
     let depth = 2e-4;
-    let floor = || vec![Wall::plane(Vec3::zeros(), Vec3::z(), 0).unwrap()];
+    let floor = || vec![Wall::plane(Vec3::zeros(), Vec3::z(), MaterialId::new(0)).unwrap()];
     let height = RADIUS - depth;
     let square = TriangleMesh::new(square(0.05), "square").unwrap();
     let fan = TriangleMesh::new(fan(0.05), "fan").unwrap();
@@ -272,7 +273,7 @@ fn a_flat_mesh_pushes_like_a_plane_on_shared_edges_and_vertices() {
         ("interior", &square, Vec3::new(0.03, -0.02, height)),
     ] {
         assert_same_force(
-            resting_force(mesh.walls(0, 0).unwrap(), at),
+            resting_force(mesh.walls(0, MaterialId::new(0)).unwrap(), at),
             resting_force(floor(), at),
             1,
             what,
@@ -285,11 +286,11 @@ fn a_mesh_split_into_two_runs_of_walls_is_a_typed_error() {
     // Triangles of mesh 0, then a plane, then more triangles of mesh 0: the force pass could
     // not de-duplicate across the two runs, so the step refuses the wall list.
     let mesh = TriangleMesh::new(square(0.05), "square").unwrap();
-    let triangles = mesh.walls(0, 0).unwrap();
+    let triangles = mesh.walls(0, MaterialId::new(0)).unwrap();
     let mut w = world(Vec3::zeros(), 1e-5);
     w.walls = vec![
         triangles[0],
-        Wall::plane(Vec3::new(0.0, 0.0, -1.0), Vec3::z(), 0).unwrap(),
+        Wall::plane(Vec3::new(0.0, 0.0, -1.0), Vec3::z(), MaterialId::new(0)).unwrap(),
         triangles[1],
     ];
     w.particles
@@ -306,7 +307,7 @@ fn a_mesh_split_into_two_runs_of_walls_is_a_typed_error() {
     w.walls = vec![
         triangles[0],
         triangles[1],
-        Wall::plane(Vec3::new(0.0, 0.0, -1.0), Vec3::z(), 0).unwrap(),
+        Wall::plane(Vec3::new(0.0, 0.0, -1.0), Vec3::z(), MaterialId::new(0)).unwrap(),
     ];
     w.step().unwrap();
 }
@@ -333,12 +334,12 @@ fn a_concave_crease_gives_two_face_contacts() {
     triangles.extend(quad(&side));
     let mesh = TriangleMesh::new(triangles, "crease").unwrap();
     let planes = vec![
-        Wall::plane(Vec3::zeros(), Vec3::z(), 0).unwrap(),
-        Wall::plane(Vec3::zeros(), Vec3::x(), 0).unwrap(),
+        Wall::plane(Vec3::zeros(), Vec3::z(), MaterialId::new(0)).unwrap(),
+        Wall::plane(Vec3::zeros(), Vec3::x(), MaterialId::new(0)).unwrap(),
     ];
     let at = Vec3::new(RADIUS - 1e-4, 0.013, RADIUS - 2e-4);
     assert_same_force(
-        resting_force(mesh.walls(0, 0).unwrap(), at),
+        resting_force(mesh.walls(0, MaterialId::new(0)).unwrap(), at),
         resting_force(planes, at),
         2,
         "crease",
@@ -374,12 +375,12 @@ fn the_tangential_spring_carries_over_a_shared_edge() {
     let at = Vec3::new(0.011, 0.013, RADIUS - 2e-4);
     let mesh: Vec<Wall> = TriangleMesh::new(square(0.05), "square")
         .unwrap()
-        .walls(0, 0)
+        .walls(0, MaterialId::new(0))
         .unwrap()
         .into_iter()
         .map(|w| w.moving(velocity))
         .collect();
-    let plane = Wall::plane(Vec3::zeros(), Vec3::z(), 0)
+    let plane = Wall::plane(Vec3::zeros(), Vec3::z(), MaterialId::new(0))
         .unwrap()
         .moving(velocity);
     let steps = 8000;
@@ -439,12 +440,12 @@ fn a_sphere_leaves_an_stl_ramp_as_fast_as_an_analytic_one() {
     );
     let ramp = TriangleMesh::read_stl(&file, 1e-3).unwrap();
     std::fs::remove_dir_all(&dir).ok();
-    let walls = ramp.walls(0, 0).unwrap();
+    let walls = ramp.walls(0, MaterialId::new(0)).unwrap();
     // The analytic plane through the triangles as read (f32 corners).
     let WallShape::Triangle { a, normal, .. } = walls[0].shape else {
         unreachable!()
     };
-    let plane = Wall::plane(a, normal, 0).unwrap();
+    let plane = Wall::plane(a, normal, MaterialId::new(0)).unwrap();
     let start = 0.02;
     let (mesh_speed, mesh_drop) = exit_speed(walls, angle, start, length);
     let (plane_speed, plane_drop) = exit_speed(vec![plane], angle, start, length);
@@ -467,7 +468,7 @@ fn a_spinning_mesh_drags_a_resting_sphere_along() {
     let spin = 2.0;
     let walls: Vec<Wall> = TriangleMesh::new(fan(0.1), "turntable")
         .unwrap()
-        .walls(0, 0)
+        .walls(0, MaterialId::new(0))
         .unwrap()
         .into_iter()
         .map(|w| w.rotating(Vec3::new(0.0, 0.0, spin), Vec3::zeros()))
@@ -522,12 +523,12 @@ fn trough_bed() -> DemWorld<HertzMindlin> {
             0.05,
             CylinderSide::Inside,
             None,
-            0,
+            MaterialId::new(0),
         )
         .unwrap(),
     );
     w.walls.extend(
-        mesh.walls(0, 0)
+        mesh.walls(0, MaterialId::new(0))
             .unwrap()
             .into_iter()
             .map(|t| t.rotating(Vec3::new(0.0, 0.0, 3.0), Vec3::zeros())),

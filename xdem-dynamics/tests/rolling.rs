@@ -4,6 +4,7 @@
 //! elastic–plastic spring–dashpot laws (the spring is at its plastic limit while rolling).
 
 use xdem_core::{Real, SolidMaterial, Vec3};
+use xdem_dynamics::MaterialId;
 use xdem_dynamics::{
     ConstantDirectionalTorque, ContactModel, DemParams, DemWorld, ElasticPlasticRolling,
     HertzMindlin, MaterialTable, SphereSpec, Wall, WithRolling,
@@ -30,7 +31,7 @@ fn stopping_time<M: ContactModel>(model: M, v0: Real) -> Real {
     };
     let mut w = DemWorld::new(model, MaterialTable::single(m).unwrap(), params).unwrap();
     w.walls
-        .push(Wall::plane(Vec3::zeros(), Vec3::z(), 0).unwrap());
+        .push(Wall::plane(Vec3::zeros(), Vec3::z(), MaterialId::new(0)).unwrap());
     w.particles
         .add_sphere(SphereSpec {
             position: Vec3::new(0.0, 0.0, RADIUS),
@@ -92,7 +93,7 @@ fn without_rolling_resistance_the_sphere_keeps_rolling() {
     };
     let mut w = DemWorld::new(model, MaterialTable::single(m).unwrap(), params).unwrap();
     w.walls
-        .push(Wall::plane(Vec3::zeros(), Vec3::z(), 0).unwrap());
+        .push(Wall::plane(Vec3::zeros(), Vec3::z(), MaterialId::new(0)).unwrap());
     w.particles
         .add_sphere(SphereSpec {
             position: Vec3::new(0.0, 0.0, RADIUS),
@@ -137,7 +138,7 @@ fn contact_history_survives_a_restart_through_keyed_histories() {
         let mut w =
             DemWorld::new(model, MaterialTable::single(m.clone()).unwrap(), params).unwrap();
         w.walls
-            .push(Wall::plane(Vec3::zeros(), Vec3::z(), 0).unwrap());
+            .push(Wall::plane(Vec3::zeros(), Vec3::z(), MaterialId::new(0)).unwrap());
         w.particles
             .add_sphere(SphereSpec {
                 position: Vec3::new(0.0, 0.0, RADIUS),

@@ -19,6 +19,7 @@ use xdem_dynamics::{
     DemWorld, ElasticPlasticRolling, HertzMindlin, MaterialTable, Rng, RotationState, Shape,
     SphereSpec, TriangleMesh, Wall, WithRolling,
 };
+use xdem_dynamics::{MaterialId, ShapeId};
 
 const DENSITY: Real = 1000.0;
 const SIDE: Real = 0.02;
@@ -126,7 +127,7 @@ fn cube_dropped_on_a_plane_comes_to_rest_flat() {
     for (orientation, height) in [(UnitQuat::identity(), 0.0105), (tilted, 0.02)] {
         let mut w = world(Vec3::new(0.0, 0.0, -G), 2e-5);
         w.walls
-            .push(Wall::plane(Vec3::zeros(), Vec3::z(), 0).unwrap());
+            .push(Wall::plane(Vec3::zeros(), Vec3::z(), MaterialId::new(0)).unwrap());
         add(&mut w, &cube(), Vec3::new(0.0, 0.0, height), orientation);
         w.run(40_000).unwrap();
         let z = w.particles.positions()[0].z;
@@ -163,7 +164,7 @@ fn slope_displacement(slope: Real, time: Real) -> Real {
     let dt = 2e-5;
     let mut w = world(G * Vec3::new(0.0, -slope.sin(), -slope.cos()), dt);
     w.walls
-        .push(Wall::plane(Vec3::zeros(), Vec3::z(), 0).unwrap());
+        .push(Wall::plane(Vec3::zeros(), Vec3::z(), MaterialId::new(0)).unwrap());
     add(
         &mut w,
         &cube(),
@@ -257,7 +258,7 @@ fn clump_and_ellipsoid_come_to_rest_in_their_stable_poses() {
     .unwrap();
     let mut w = world(Vec3::new(0.0, 0.0, -G), 2e-5);
     w.walls
-        .push(Wall::plane(Vec3::zeros(), Vec3::z(), 0).unwrap());
+        .push(Wall::plane(Vec3::zeros(), Vec3::z(), MaterialId::new(0)).unwrap());
     add(
         &mut w,
         &clump,
@@ -286,7 +287,7 @@ fn clump_and_ellipsoid_come_to_rest_in_their_stable_poses() {
     rolling.rolling_friction = 0.1;
     let mut w = world_with(model, rolling, Vec3::new(0.0, 0.0, -G), 2e-5);
     w.walls
-        .push(Wall::plane(Vec3::zeros(), Vec3::z(), 0).unwrap());
+        .push(Wall::plane(Vec3::zeros(), Vec3::z(), MaterialId::new(0)).unwrap());
     add(
         &mut w,
         &Shape::ellipsoid(0.015, 0.01, c).unwrap(),
@@ -326,12 +327,12 @@ fn cube_rests_on_a_meshed_plane_as_on_the_analytic_plane() {
                 .collect();
             let walls = TriangleMesh::new(triangles, "square")
                 .unwrap()
-                .walls(0, 0)
+                .walls(0, MaterialId::new(0))
                 .unwrap();
             w.walls.extend(walls);
         } else {
             w.walls
-                .push(Wall::plane(Vec3::zeros(), Vec3::z(), 0).unwrap());
+                .push(Wall::plane(Vec3::zeros(), Vec3::z(), MaterialId::new(0)).unwrap());
         }
         add(
             &mut w,
@@ -362,7 +363,8 @@ fn mixed_bed() -> DemWorld<HertzMindlin> {
         (Vec3::new(0.0, -l / 2.0, 0.0), Vec3::y()),
         (Vec3::new(0.0, l / 2.0, 0.0), -Vec3::y()),
     ] {
-        w.walls.push(Wall::plane(point, normal, 0).unwrap());
+        w.walls
+            .push(Wall::plane(point, normal, MaterialId::new(0)).unwrap());
     }
     let shapes = [
         w.particles.add_shape(&cube()).unwrap(),
@@ -492,7 +494,7 @@ fn bad_bodies_are_typed_errors() {
     let err = w
         .particles
         .add_body(BodySpec {
-            shape: 3,
+            shape: ShapeId::new(3),
             ..Default::default()
         })
         .unwrap_err();
@@ -570,7 +572,7 @@ fn bad_bodies_are_typed_errors() {
 fn cube_stacked_on_a_cube_rests_flat_on_it() {
     let mut w = world(Vec3::new(0.0, 0.0, -G), 2e-5);
     w.walls
-        .push(Wall::plane(Vec3::zeros(), Vec3::z(), 0).unwrap());
+        .push(Wall::plane(Vec3::zeros(), Vec3::z(), MaterialId::new(0)).unwrap());
     let bottom = add(
         &mut w,
         &cube(),
@@ -657,7 +659,7 @@ fn ledger_drift(shape: &Shape, dt: Real) -> Real {
     m.friction = 0.0;
     let mut w = world_with(HertzMindlin::default(), m, Vec3::new(0.0, 0.0, -G), dt);
     w.walls
-        .push(Wall::plane(Vec3::zeros(), Vec3::z(), 0).unwrap());
+        .push(Wall::plane(Vec3::zeros(), Vec3::z(), MaterialId::new(0)).unwrap());
     let index = w.particles.add_shape(shape).unwrap();
     w.particles
         .add_body(BodySpec {
@@ -718,7 +720,7 @@ fn spinning_cube_sliding_across_a_cyclic_seam_moves_as_without_it() {
             });
         }
         w.walls
-            .push(Wall::plane(Vec3::zeros(), Vec3::z(), 0).unwrap());
+            .push(Wall::plane(Vec3::zeros(), Vec3::z(), MaterialId::new(0)).unwrap());
         let phi: Real = 87.0_f64.to_radians();
         let shape = w.particles.add_shape(&cube()).unwrap();
         let id = w

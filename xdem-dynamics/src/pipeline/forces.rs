@@ -71,7 +71,7 @@ impl DemPipeline {
         {
             let inputs = PairInputs {
                 model,
-                columns: PairColumns::new(particles)?,
+                columns: PairColumns::new(particles),
                 materials,
                 images,
                 pairs: &contacts.pairs,
@@ -219,7 +219,7 @@ pub(super) fn pair_geometry(
     e: &PairEntry,
 ) -> Option<ContactGeometry> {
     let (i, j) = (e.i as usize, e.j as usize);
-    let columns = PairColumns::new(p).expect("particle columns of equal length");
+    let columns = PairColumns::new(p);
     assert!(
         i.max(j) < columns.len,
         "neighbour pair past the particle set"
@@ -304,9 +304,10 @@ fn pair_geometry_from(
 
 /// The particle columns the pair pass reads, indexed without per-access bounds checks: the
 /// pair loop reads about a dozen of them per pair, and the checks were a tenth of its
-/// instructions. Built only after checking that the columns have equal length; every index
-/// passed to the accessors must be below [`PairColumns::len`] — the pair pass checks all pair
-/// indices through `ContactSet::indexed_for`).
+/// instructions. The columns have equal length (an invariant of [`ParticleSet`]: they are
+/// private to this crate, grown only together, and checked when a set is deserialised);
+/// every index passed to the accessors must be below [`PairColumns::len`] — the pair pass
+/// checks all pair indices through `ContactSet::indexed_for`).
 #[derive(Clone, Copy)]
 struct PairColumns<'a> {
     len: usize,
@@ -316,7 +317,7 @@ struct PairColumns<'a> {
     radius: &'a [Real],
     mass: &'a [Real],
     inertia: &'a [Real],
-    material: &'a [u32],
+    material: &'a [MaterialId],
 }
 
 macro_rules! unchecked_column {
@@ -325,16 +326,15 @@ macro_rules! unchecked_column {
         fn $name(&self, k: usize) -> $ty {
             debug_assert!(k < self.len);
             // SAFETY: `k < self.len` (the contract of this type, checked per step for the pair
-            // indices), and every column has `self.len` entries (checked in `new`).
+            // indices), and every column has `self.len` entries (a `ParticleSet` invariant).
             unsafe { *self.$name.get_unchecked(k) }
         }
     };
 }
 
 impl<'a> PairColumns<'a> {
-    fn new(p: &'a ParticleSet) -> Result<Self, DemError> {
-        p.check_columns()?;
-        Ok(Self {
+    fn new(p: &'a ParticleSet) -> Self {
+        Self {
             len: p.len(),
             position: &p.position,
             velocity: &p.velocity,
@@ -343,7 +343,7 @@ impl<'a> PairColumns<'a> {
             mass: &p.mass,
             inertia: &p.inertia,
             material: &p.material,
-        })
+        }
     }
     unchecked_column!(position, Vec3);
     unchecked_column!(velocity, Vec3);
@@ -351,7 +351,7 @@ impl<'a> PairColumns<'a> {
     unchecked_column!(radius, Real);
     unchecked_column!(mass, Real);
     unchecked_column!(inertia, Real);
-    unchecked_column!(material, u32);
+    unchecked_column!(material, MaterialId);
 }
 
 /// Geometry of particle `k` touching `wall` at `distance` (m) along the unit `normal` (from
@@ -490,8 +490,8 @@ struct WallParticle<'a> {
     mass: Real,
     /// Moment of inertia, kg m².
     inertia: Real,
-    /// Material index.
-    material: u32,
+    /// Material.
+    material: MaterialId,
 }
 
 /// The contact law of `particle` against `wall` given the wall's `contact` (distance, m, and
@@ -832,7 +832,7 @@ struct GatherInputs<'a, M: ContactModel> {
     inertia: &'a [Real],
     external_force: &'a [Vec3],
     external_torque: &'a [Vec3],
-    material: &'a [u32],
+    material: &'a [MaterialId],
     radius: &'a [Real],
     principal_inertia: &'a [Vec3],
 }
@@ -1148,7 +1148,8 @@ mod tests {
             }
         }
         let mut contacts = ContactSet::new();
-        let mut walls = vec![Wall::plane(Vec3::new(0.0, 0.0, -0.005), Vec3::z(), 0).unwrap()];
+        let mut walls =
+            vec![Wall::plane(Vec3::new(0.0, 0.0, -0.005), Vec3::z(), MaterialId::new(0)).unwrap()];
         let mut pipeline = DemPipeline::new();
         for _ in 0..400 {
             pipeline

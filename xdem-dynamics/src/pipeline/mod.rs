@@ -35,7 +35,7 @@ use crate::contacts::{
 };
 use crate::energy::EnergyReport;
 use crate::error::DemError;
-use crate::materials::MaterialTable;
+use crate::materials::{MaterialId, MaterialTable};
 use crate::particles::ParticleSet;
 use crate::timestep::{TimeStepLimits, TimeStepReport, check_time_step};
 use crate::walls::Wall;

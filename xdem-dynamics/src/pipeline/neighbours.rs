@@ -62,7 +62,7 @@ impl DemPipeline {
         let clock = Instant::now();
         let images = self.images.as_ref().expect("image table built in step");
         for w in walls {
-            materials.check_index(w.material as usize)?;
+            materials.check_id(w.material)?;
         }
         check_mesh_runs(walls)?;
         let n = particles.len();
@@ -95,7 +95,7 @@ impl DemPipeline {
             if !particles.flags[k].is_active() {
                 continue;
             }
-            materials.check_index(particles.material[k] as usize)?;
+            materials.check_id(particles.material[k])?;
             for _ in 0..3 {
                 let code = images.wrap_code(&particles.position[k]);
                 if code == IDENTITY_IMAGE {

@@ -31,7 +31,7 @@ struct Kinematics {
 pub(super) struct ShapedContact {
     pub key: PartKey,
     pub geometry: ContactGeometry,
-    pub material_j: u32,
+    pub material_j: MaterialId,
 }
 
 fn pose<'a>(p: &'a ParticleSet, k: usize, position: Vec3, orientation: UnitQuat) -> BodyPose<'a> {
@@ -221,7 +221,7 @@ struct Outcome<H> {
 fn evaluate<M: ContactModel>(
     model: &M,
     materials: &MaterialTable,
-    material_i: u32,
+    material_i: MaterialId,
     contacts: &[ShapedContact],
     old: &[PartHistory<M::History>],
     dt: Real,

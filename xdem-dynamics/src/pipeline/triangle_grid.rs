@@ -110,6 +110,7 @@ impl TriangleGrid {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::materials::MaterialId;
     use crate::rng::Rng;
     use crate::walls::CylinderSide;
 
@@ -125,7 +126,7 @@ mod tests {
                 rng.range(-1.0, 1.0),
             ) * scale
         };
-        let mut walls = vec![Wall::plane(Vec3::zeros(), Vec3::z(), 0).unwrap()];
+        let mut walls = vec![Wall::plane(Vec3::zeros(), Vec3::z(), MaterialId::new(0)).unwrap()];
         for k in 0..300 {
             let size = if k % 50 == 0 { 0.8 } else { 0.05 };
             let centre = point(1.0);
@@ -134,11 +135,18 @@ mod tests {
                 centre + point(size),
                 centre + point(size),
             );
-            walls.push(Wall::triangle(a, b, c, 0, 0).unwrap());
+            walls.push(Wall::triangle(a, b, c, 0, MaterialId::new(0)).unwrap());
             if k == 150 {
                 walls.push(
-                    Wall::cylinder(Vec3::zeros(), Vec3::x(), 0.3, CylinderSide::Inside, None, 0)
-                        .unwrap(),
+                    Wall::cylinder(
+                        Vec3::zeros(),
+                        Vec3::x(),
+                        0.3,
+                        CylinderSide::Inside,
+                        None,
+                        MaterialId::new(0),
+                    )
+                    .unwrap(),
                 );
             }
         }
