@@ -861,7 +861,7 @@ where
                 .contacts
                 .pairs()
                 .iter()
-                .map(|e| (e.i as usize, e.j as usize, e.image))
+                .map(|e| (e.first as usize, e.second as usize, e.image))
                 .collect()
         } else {
             self.fixed_pairs

@@ -125,11 +125,11 @@ where
             .pairs
             .iter()
             .chain(&contacts.shaped_pairs)
-            .find(|p| p.i as usize >= n || p.j as usize >= n)
+            .find(|p| p.first as usize >= n || p.second as usize >= n)
         {
             return Err(inconsistent(format!(
                 "neighbour pair ({}, {}) refers past the {n} particles",
-                bad.i, bad.j
+                bad.first, bad.second
             )));
         }
         if let Some(bad) = contacts

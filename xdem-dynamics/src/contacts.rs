@@ -10,16 +10,18 @@
 use crate::contact::ContactHistory;
 use xdem_core::{Real, Vec3};
 
-/// A particle–particle neighbour pair: `i` and `j` are current particle indices, with
-/// `id[i] < id[j]`; `image` is the boundary image of `j` seen from `i`
-/// ([`crate::boundary::IDENTITY_IMAGE`] without periodic or cyclic boundaries).
+/// A particle–particle neighbour pair: `first` and `second` are current particle indices, the
+/// first with the lower persistent id; `image` is the boundary image of the second seen from
+/// the first ([`crate::boundary::IDENTITY_IMAGE`] without periodic or cyclic boundaries).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub struct PairEntry {
-    /// Index of the first particle (the one with the lower id).
-    pub i: u32,
-    /// Index of the second particle.
-    pub j: u32,
-    /// Image code of `j` (see [`crate::boundary::ImageTable`]).
+    /// Index of the first particle (the one with the lower id). Saved as `i`.
+    #[serde(rename = "i")]
+    pub first: u32,
+    /// Index of the second particle. Saved as `j`.
+    #[serde(rename = "j")]
+    pub second: u32,
+    /// Image code of the second particle (see [`crate::boundary::ImageTable`]).
     pub image: u16,
 }
 
@@ -36,7 +38,7 @@ pub struct WallEntry {
 /// [`crate::ContactModel::History`]).
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct ContactSet<H> {
-    /// Particle–particle neighbour pairs, grouped by `i` in index order (read through
+    /// Particle–particle neighbour pairs, grouped by `first` in index order (read through
     /// [`ContactSet::pairs`]: the force pass relies on every index being below
     /// `indexed_for`, which only the pipeline and the checkpoint reader establish).
     pub(crate) pairs: Vec<PairEntry>,
@@ -46,10 +48,11 @@ pub struct ContactSet<H> {
     pub wall_pairs: Vec<WallEntry>,
     /// History of each particle–wall pair.
     pub wall_history: Vec<H>,
-    /// `pairs[i_start[p]..i_start[p+1]]` are the pairs with `i == p`.
+    /// `pairs[i_start[p]..i_start[p+1]]` are the pairs with `first == p`.
     #[serde(skip)]
     pub(crate) i_start: Vec<u32>,
-    /// `j_pairs[j_start[p]..j_start[p+1]]` are the indices of the pairs with `j == p`, ascending.
+    /// `j_pairs[j_start[p]..j_start[p+1]]` are the indices of the pairs with `second == p`,
+    /// ascending.
     #[serde(skip)]
     pub(crate) j_start: Vec<u32>,
     #[serde(skip)]
@@ -61,7 +64,7 @@ pub struct ContactSet<H> {
     #[serde(skip)]
     pub(crate) wall_start: Vec<u32>,
     /// Neighbour pairs with a non-spherical body (evaluated by the narrow phase, not the
-    /// sphere pass), grouped by `i` in index order.
+    /// sphere pass), grouped by `first` in index order.
     pub(crate) shaped_pairs: Vec<PairEntry>,
     /// Wall neighbours of non-spherical bodies, grouped by particle in index order.
     pub(crate) shaped_wall_pairs: Vec<WallEntry>,
@@ -175,7 +178,7 @@ impl<H: ContactHistory> ContactSet<H> {
             .zip(&self.history)
             .filter(|(_, h)| **h != H::default())
             .map(|(p, h)| KeyedHistory {
-                key: (ids[p.i as usize], ids[p.j as usize]),
+                key: (ids[p.first as usize], ids[p.second as usize]),
                 history: *h,
             })
             .collect();
@@ -219,7 +222,7 @@ impl<H: ContactHistory> ContactSet<H> {
         debug_assert!(
             self.pairs
                 .iter()
-                .all(|p| (p.i as usize) < n && (p.j as usize) < n)
+                .all(|p| (p.first as usize) < n && (p.second as usize) < n)
         );
         self.indexed_for = Some(n);
         self.i_start.clear();
@@ -227,8 +230,8 @@ impl<H: ContactHistory> ContactSet<H> {
         self.j_start.clear();
         self.j_start.resize(n + 1, 0);
         for p in &self.pairs {
-            self.i_start[p.i as usize + 1] += 1;
-            self.j_start[p.j as usize + 1] += 1;
+            self.i_start[p.first as usize + 1] += 1;
+            self.j_start[p.second as usize + 1] += 1;
         }
         for k in 0..n {
             self.i_start[k + 1] += self.i_start[k];
@@ -240,7 +243,7 @@ impl<H: ContactHistory> ContactSet<H> {
         self.j_slot.resize(self.pairs.len(), 0);
         let mut fill: Vec<u32> = self.j_start[..n].to_vec();
         for (k, p) in self.pairs.iter().enumerate() {
-            let slot = &mut fill[p.j as usize];
+            let slot = &mut fill[p.second as usize];
             self.j_pairs[*slot as usize] = k as u32;
             self.j_slot[k] = *slot;
             *slot += 1;
@@ -260,21 +263,26 @@ impl<H: ContactHistory> ContactSet<H> {
 /// conduction, force-chain output).
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct ParticleContact {
-    /// Index of the first particle.
-    pub i: usize,
-    /// Index of the second particle.
-    pub j: usize,
-    /// Persistent id of `i`.
-    pub id_i: u64,
-    /// Persistent id of `j`.
-    pub id_j: u64,
-    /// Unit normal from `i` towards `j` (the image of `j` across a boundary), in `i`'s frame.
+    /// Index of the first particle (serialised as `i`).
+    #[serde(rename = "i")]
+    pub first: usize,
+    /// Index of the second particle (serialised as `j`).
+    #[serde(rename = "j")]
+    pub second: usize,
+    /// Persistent id of the first particle (serialised as `id_i`).
+    #[serde(rename = "id_i")]
+    pub first_id: u64,
+    /// Persistent id of the second particle (serialised as `id_j`).
+    #[serde(rename = "id_j")]
+    pub second_id: u64,
+    /// Unit normal from the first particle towards the second (its image across a boundary),
+    /// in the first particle's frame.
     pub normal: Vec3,
     /// Overlap δ, m.
     pub overlap: Real,
     /// Hertzian contact radius √(R* δ), m.
     pub contact_radius: Real,
-    /// Image code of `j`.
+    /// Image code of the second particle.
     pub image: u16,
 }
 

@@ -40,8 +40,8 @@ impl DemPipeline {
         let n = particles.len();
         let blocks = n.div_ceil(PARTICLE_CHUNK);
         self.reaction
-            .resize(contacts.pairs.len(), Reaction::default());
-        self.own.resize(n, Reaction::default());
+            .resize(contacts.pairs.len(), ForceTorque::default());
+        self.own.resize(n, ForceTorque::default());
         self.chunk_dissipation.clear();
         self.chunk_dissipation.resize(2 * blocks, 0.0);
         let (pair_sums, wall_sums) = self.chunk_dissipation.split_at_mut(blocks);
@@ -218,7 +218,7 @@ pub(super) fn pair_geometry(
     images: &ImageTable,
     e: &PairEntry,
 ) -> Option<ContactGeometry> {
-    let (i, j) = (e.i as usize, e.j as usize);
+    let (i, j) = (e.first as usize, e.second as usize);
     let columns = PairColumns::new(p);
     assert!(
         i.max(j) < columns.len,
@@ -266,7 +266,7 @@ fn pair_geometry_from(
     effective_mass: Real,
     contact_radius: Real,
 ) -> ContactGeometry {
-    let (i, j) = (e.i as usize, e.j as usize);
+    let (i, j) = (e.first as usize, e.second as usize);
     let (vj, wj) = if e.image != IDENTITY_IMAGE && images.get(e.image).rotates {
         let t = images.get(e.image);
         (
@@ -592,7 +592,7 @@ impl BatchGeometry {
     #[inline(always)]
     fn load(&mut self, p: &PairColumns<'_>, images: &ImageTable, batch: &[PairEntry]) {
         for (s, e) in batch.iter().enumerate() {
-            let (i, j) = (e.i as usize, e.j as usize);
+            let (i, j) = (e.first as usize, e.second as usize);
             let xj = if e.image == IDENTITY_IMAGE {
                 p.position(j)
             } else {
@@ -672,7 +672,7 @@ fn pair_block<M: ContactModel>(
     first: usize,
     offset: usize,
     history: &mut [M::History],
-    own: &mut [Reaction],
+    own: &mut [ForceTorque],
 ) -> Real {
     let PairInputs {
         model,
@@ -685,7 +685,7 @@ fn pair_block<M: ContactModel>(
         dt,
     } = inputs;
     let dt = *dt;
-    own.fill(Reaction::default());
+    own.fill(ForceTorque::default());
     let block_pairs = &pairs[offset..offset + history.len()];
     let mut dissipated = 0.0;
     let mut batch_geometry = BatchGeometry::default();
@@ -727,13 +727,13 @@ fn pair_block<M: ContactModel>(
         for &s in &lanes[separated_from..batch.len()] {
             let s = usize::from(s);
             history[s] = M::History::default();
-            reaction.write(slots[s], Reaction::default());
+            reaction.write(slots[s], ForceTorque::default());
         }
         // Laws, for the pairs in contact, in pair order.
         for &s in &lanes[..touching_count] {
             let s = usize::from(s);
             let (e, h, slot) = (&batch[s], &mut history[s], slots[s]);
-            let (i, j) = (e.i as usize, e.j as usize);
+            let (i, j) = (e.first as usize, e.second as usize);
             let g = pair_geometry_from(
                 p,
                 images,
@@ -754,12 +754,12 @@ fn pair_block<M: ContactModel>(
             let on_j = if e.image != IDENTITY_IMAGE && images.get(e.image).rotates {
                 // Back from i's frame into j's.
                 let back = images.get(e.image).rotation.transpose();
-                Reaction {
+                ForceTorque {
                     force: back * force,
                     torque: back * torque,
                 }
             } else {
-                Reaction { force, torque }
+                ForceTorque { force, torque }
             };
             reaction.write(slot, on_j);
         }
@@ -776,7 +776,7 @@ fn pair_block_dispatch<M: ContactModel>(
     first: usize,
     offset: usize,
     history: &mut [M::History],
-    own: &mut [Reaction],
+    own: &mut [ForceTorque],
 ) -> Real {
     #[cfg(target_arch = "x86_64")]
     if std::arch::is_x86_feature_detected!("avx2") && !baseline_only() {
@@ -808,7 +808,7 @@ fn pair_block_avx2<M: ContactModel>(
     first: usize,
     offset: usize,
     history: &mut [M::History],
-    own: &mut [Reaction],
+    own: &mut [ForceTorque],
 ) -> Real {
     pair_block(inputs, first, offset, history, own)
 }
@@ -818,8 +818,8 @@ struct GatherInputs<'a, M: ContactModel> {
     model: &'a M,
     materials: &'a MaterialTable,
     walls: &'a [Wall],
-    reaction: &'a [Reaction],
-    own: &'a [Reaction],
+    reaction: &'a [ForceTorque],
+    own: &'a [ForceTorque],
     j_start: &'a [u32],
     wall_pairs: &'a [WallEntry],
     wall_start: &'a [u32],
@@ -1078,9 +1078,9 @@ fn gather_block<M: ContactModel>(
 /// The reaction buffer of pass 1, ordered by second body (`ContactSet::j_pairs` order), written
 /// from several threads at once: pass 2 then reads each particle's reactions contiguously.
 struct ReactionSlots<'a> {
-    start: *mut Reaction,
+    start: *mut ForceTorque,
     len: usize,
-    _buffer: std::marker::PhantomData<&'a mut [Reaction]>,
+    _buffer: std::marker::PhantomData<&'a mut [ForceTorque]>,
 }
 
 // SAFETY: the slots are only written through `write`, and every slot is written by exactly one
@@ -1089,7 +1089,7 @@ struct ReactionSlots<'a> {
 unsafe impl Sync for ReactionSlots<'_> {}
 
 impl<'a> ReactionSlots<'a> {
-    fn new(buffer: &'a mut [Reaction]) -> Self {
+    fn new(buffer: &'a mut [ForceTorque]) -> Self {
         Self {
             start: buffer.as_mut_ptr(),
             len: buffer.len(),
@@ -1099,7 +1099,7 @@ impl<'a> ReactionSlots<'a> {
 
     /// Stores the reaction of the pair whose slot is `slot` (each slot once per pass).
     #[inline(always)]
-    fn write(&self, slot: u32, value: Reaction) {
+    fn write(&self, slot: u32, value: ForceTorque) {
         let slot = slot as usize;
         assert!(slot < self.len, "reaction slot out of range");
         // SAFETY: in bounds (checked above) and written by this pair only (see the Sync impl).

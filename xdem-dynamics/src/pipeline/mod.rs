@@ -106,10 +106,14 @@ impl DemParams {
     }
 }
 
-/// Action of one contact on its second body for one step, in the frame of the first body.
+/// The force and torque of contacts on one body for one step: a pair's reaction on its second
+/// body (in the frame of the first body), or the share a first body keeps of its own pairs.
+/// (Not the conversion's chemical `xdem_conversion::Reaction`.)
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
-struct Reaction {
+struct ForceTorque {
+    /// Force, N.
     force: Vec3,
+    /// Torque about the body's centre, N m.
     torque: Vec3,
 }
 
@@ -188,8 +192,8 @@ const PARTICLE_CHUNK: usize = 512;
 #[derive(Debug, Clone, Default)]
 pub struct DemPipeline {
     images: Option<ImageTable>,
-    reaction: Vec<Reaction>,
-    own: Vec<Reaction>,
+    reaction: Vec<ForceTorque>,
+    own: Vec<ForceTorque>,
     reference_positions: Vec<Vec3>,
     reference_wall_origins: Vec<Vec3>,
     /// (particle count, layout version) the contact set was built for.
@@ -459,7 +463,7 @@ impl DemPipeline {
             .pairs
             .iter()
             .filter_map(|e| {
-                let (i, j) = (e.i as usize, e.j as usize);
+                let (i, j) = (e.first as usize, e.second as usize);
                 let d = images.apply_point(e.image, &particles.position[j]) - particles.position[i];
                 let dist = d.norm();
                 let overlap = particles.radius[i] + particles.radius[j] - dist;
@@ -467,10 +471,10 @@ impl DemPipeline {
                     let r_eff = particles.radius[i] * particles.radius[j]
                         / (particles.radius[i] + particles.radius[j]);
                     ParticleContact {
-                        i,
-                        j,
-                        id_i: particles.id[i],
-                        id_j: particles.id[j],
+                        first: i,
+                        second: j,
+                        first_id: particles.id[i],
+                        second_id: particles.id[j],
                         normal: d / dist,
                         overlap,
                         contact_radius: (r_eff * overlap).sqrt(),
@@ -481,10 +485,10 @@ impl DemPipeline {
             .collect();
         shaped::for_each_shaped_pair_contact(particles, images, contacts, |e, c| {
             out.push(ParticleContact {
-                i: e.i as usize,
-                j: e.j as usize,
-                id_i: particles.id[e.i as usize],
-                id_j: particles.id[e.j as usize],
+                first: e.first as usize,
+                second: e.second as usize,
+                first_id: particles.id[e.first as usize],
+                second_id: particles.id[e.second as usize],
                 normal: c.geometry.normal,
                 overlap: c.geometry.overlap,
                 contact_radius: c.geometry.contact_radius,
@@ -588,8 +592,8 @@ impl DemPipeline {
         for (e, h) in contacts.pairs.iter().zip(&contacts.history) {
             if let Some(g) = pair_geometry(particles, images, e) {
                 let pair = materials.pair(
-                    particles.material[e.i as usize],
-                    particles.material[e.j as usize],
+                    particles.material[e.first as usize],
+                    particles.material[e.second as usize],
                 );
                 report.elastic += model.elastic_energy(pair, &g, h);
             }

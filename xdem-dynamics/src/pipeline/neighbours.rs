@@ -240,8 +240,8 @@ impl DemPipeline {
                                 let reach = rk + p.radius[q] + skin;
                                 if (sorted_pos[e] - x).norm_squared() < reach * reach {
                                     out.push(PairEntry {
-                                        i: k as u32,
-                                        j: q as u32,
+                                        first: k as u32,
+                                        second: q as u32,
                                         image: sorted_image[e],
                                     });
                                 }
@@ -262,10 +262,10 @@ impl DemPipeline {
         contacts.shaped_pairs.clear();
         if shaped {
             let flags = &p.flags;
-            let (narrow, plain): (Vec<PairEntry>, Vec<PairEntry>) = contacts
-                .pairs
-                .iter()
-                .partition(|e| flags[e.i as usize].is_shaped() || flags[e.j as usize].is_shaped());
+            let (narrow, plain): (Vec<PairEntry>, Vec<PairEntry>) =
+                contacts.pairs.iter().partition(|e| {
+                    flags[e.first as usize].is_shaped() || flags[e.second as usize].is_shaped()
+                });
             contacts.pairs = plain;
             contacts.shaped_pairs = narrow;
         }
@@ -289,8 +289,8 @@ impl DemPipeline {
             .map(|e| {
                 lookup(
                     &old_pairs,
-                    (p.id[e.i as usize], p.id[e.j as usize]),
-                    wrap_rotation[e.i as usize],
+                    (p.id[e.first as usize], p.id[e.second as usize]),
+                    wrap_rotation[e.first as usize],
                 )
             })
             .collect();

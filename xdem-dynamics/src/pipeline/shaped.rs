@@ -83,7 +83,7 @@ pub(super) fn shaped_pair_contacts(
     scratch: &mut Vec<PartContact>,
     out: &mut Vec<ShapedContact>,
 ) {
-    let (i, j) = (e.i as usize, e.j as usize);
+    let (i, j) = (e.first as usize, e.second as usize);
     let ki = Kinematics {
         position: p.position[i],
         velocity: p.velocity[i],
@@ -212,8 +212,8 @@ pub(super) fn shaped_wall_contacts(
 /// dissipation and the new histories.
 #[derive(Default)]
 struct Outcome<H> {
-    first: Reaction,
-    second: Reaction,
+    first: ForceTorque,
+    second: ForceTorque,
     dissipation: Real,
     histories: Vec<PartHistory<H>>,
 }
@@ -277,7 +277,7 @@ pub(super) struct ShapedInputs<'a, M: ContactModel> {
 pub(super) fn shaped_forces<M: ContactModel>(
     inputs: &ShapedInputs<'_, M>,
     contacts: &mut ContactSet<M::History>,
-    own: &mut [Reaction],
+    own: &mut [ForceTorque],
 ) -> Real {
     let ShapedInputs {
         model,
@@ -303,7 +303,14 @@ pub(super) fn shaped_forces<M: ContactModel>(
                 |(scratch, found), e| {
                     found.clear();
                     shaped_pair_contacts(p, images, e, scratch, found);
-                    evaluate(model, materials, p.material[e.i as usize], found, old, dt)
+                    evaluate(
+                        model,
+                        materials,
+                        p.material[e.first as usize],
+                        found,
+                        old,
+                        dt,
+                    )
                 },
             )
             .collect();
@@ -332,7 +339,7 @@ pub(super) fn shaped_forces<M: ContactModel>(
         let mut dissipation = 0.0;
         let mut histories = Vec::new();
         for (e, outcome) in contacts.shaped_pairs.iter().zip(pair_outcomes) {
-            let (i, j) = (e.i as usize, e.j as usize);
+            let (i, j) = (e.first as usize, e.second as usize);
             own[i].force += outcome.first.force;
             own[i].torque += outcome.first.torque;
             let (mut force, mut torque) = (outcome.second.force, outcome.second.torque);
@@ -413,7 +420,7 @@ impl DemPipeline {
         };
         let mut energy = 0.0;
         for_each_shaped_pair_contact(particles, images, contacts, |e, c| {
-            let pair = materials.pair(particles.material[e.i as usize], c.material_j);
+            let pair = materials.pair(particles.material[e.first as usize], c.material_j);
             let h = find_part_history(&contacts.part_history, &c.key);
             energy += model.elastic_energy(pair, &c.geometry, &h);
         });
