@@ -184,9 +184,14 @@ impl Default for BodySpec {
 ///
 /// The state lives here and only here: pipelines own scratch memory, so a restart needs only
 /// the sets. Non-spherical bodies ([`ParticleSet::add_body`]) are particles too: their radius
-/// is the bounding radius the broad phase uses, `shape` names their [`BodyShape`] in
-/// [`ParticleSet::shapes`], `orientation` turns their principal frame into the world and
-/// `principal_inertia` holds their principal moments.
+/// is the bounding radius the broad phase uses, their [`ShapeId`] ([`ParticleSet::shape_ids`])
+/// names their [`BodyShape`] in [`ParticleSet::shapes`], their orientation turns their
+/// principal frame into the world and [`ParticleSet::principal_inertias`] holds their
+/// principal moments.
+///
+/// The columns are read through slices and changed through methods that keep them
+/// consistent (see the module documentation); a set read from a file is checked as it is
+/// decoded.
 #[derive(Debug, Clone, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(try_from = "SavedParticleSet")]
 pub struct ParticleSet {
@@ -1033,5 +1038,82 @@ mod tests {
         let m = 1050.0 * 4.0 / 3.0 * std::f64::consts::PI * 1e-6;
         approx::assert_relative_eq!(set.mass[0], m, max_relative = 1e-14);
         approx::assert_relative_eq!(set.inertia[0], 0.4 * m * 1e-4, max_relative = 1e-14);
+    }
+
+    #[test]
+    fn sphere_size_keeps_mass_and_inertia_together() {
+        let mut set = ParticleSet::new();
+        set.add_sphere(SphereSpec::default()).unwrap();
+        let (r, m) = (0.008, 2.1e-3);
+        set.set_sphere_size(0, r, m).unwrap();
+        assert_eq!((set.radii()[0], set.masses()[0]), (r, m));
+        assert_eq!(set.inertias()[0].to_bits(), (0.4 * m * r * r).to_bits());
+        assert_eq!(set.principal_inertias()[0], Vec3::repeat(0.4 * m * r * r));
+        let before = set.clone();
+        for (radius, mass, quantity) in [
+            (Real::NAN, m, "radius"),
+            (-r, m, "radius"),
+            (r, 0.0, "mass"),
+            (r, Real::INFINITY, "mass"),
+        ] {
+            let err = set.set_sphere_size(0, radius, mass).unwrap_err();
+            assert!(
+                matches!(err, DemError::InvalidParticle { id: 0, quantity: q, .. } if q == quantity),
+                "{err}"
+            );
+        }
+        assert!(matches!(
+            set.set_sphere_size(1, r, m),
+            Err(DemError::Core(CoreError::InvalidParameter { ref name, .. })) if name == "particle index"
+        ));
+        assert!(set.deactivate(1).is_err());
+        assert_eq!(set, before);
+        set.deactivate(0).unwrap();
+        assert!(!set.flags()[0].is_active());
+        assert_eq!(set.total_mass(), 0.0);
+    }
+
+    #[test]
+    fn typed_ids_encode_as_bare_indices() {
+        fn cbor<T: serde::Serialize>(value: &T) -> Vec<u8> {
+            let mut out = Vec::new();
+            ciborium::into_writer(value, &mut out).unwrap();
+            out
+        }
+        assert_eq!(cbor(&ShapeId::new(3)), cbor(&3u32));
+        assert_eq!(cbor(&ShapeId::SPHERE), cbor(&u32::MAX));
+        assert_eq!(cbor(&MaterialId::new(2)), cbor(&2u32));
+    }
+
+    #[test]
+    fn a_decoded_set_with_a_short_column_is_refused() {
+        use ciborium::Value;
+        let mut set = ParticleSet::new();
+        set.add_sphere(SphereSpec::default()).unwrap();
+        set.add_sphere(SphereSpec {
+            position: Vec3::new(0.1, 0.0, 0.0),
+            ..Default::default()
+        })
+        .unwrap();
+        let mut bytes = Vec::new();
+        ciborium::into_writer(&set, &mut bytes).unwrap();
+        let decoded: ParticleSet = ciborium::from_reader(bytes.as_slice()).unwrap();
+        assert_eq!(decoded, set);
+        let mut value: Value = ciborium::from_reader(bytes.as_slice()).unwrap();
+        let Value::Map(fields) = &mut value else {
+            panic!("a set encodes as a map")
+        };
+        let (_, mass) = fields
+            .iter_mut()
+            .find(|(key, _)| key.as_text() == Some("mass"))
+            .unwrap();
+        let Value::Array(mass) = mass else {
+            panic!("a column encodes as an array")
+        };
+        mass.pop();
+        let mut bytes = Vec::new();
+        ciborium::into_writer(&value, &mut bytes).unwrap();
+        let err = ciborium::from_reader::<ParticleSet, _>(bytes.as_slice()).unwrap_err();
+        assert!(err.to_string().contains("mass"), "{err}");
     }
 }
