@@ -16,6 +16,7 @@ use xdem_core::{GasMixture, SolidMaterial, Species, Vec3};
 use xdem_coupling::drag::DiFelice;
 use xdem_coupling::heat_transfer::RanzMarshall;
 use xdem_coupling::{CoupledWorld, CouplingParams};
+use xdem_dynamics::MaterialId;
 use xdem_dynamics::{DemParams, DemWorld, HertzMindlin, MaterialTable, SphereSpec, Wall};
 
 type World = CoupledWorld<HertzMindlin, DiFelice, RanzMarshall, CharKinetics, PorousReactingSolver>;
@@ -94,7 +95,8 @@ fn parts() -> (DemWorld<HertzMindlin>, ConversionModel<CharKinetics>) {
         (Vec3::new(0.0, 0.06, 0.0), -Vec3::y()),
         (Vec3::zeros(), Vec3::z()),
     ] {
-        dem.walls.push(Wall::plane(point, normal, 0).unwrap());
+        dem.walls
+            .push(Wall::plane(point, normal, MaterialId::new(0)).unwrap());
     }
     let mut specs = Vec::new();
     for k in 0..4 {
@@ -138,7 +140,7 @@ fn world(semi_implicit_exchange: bool) -> World {
     let (dem, conversion) = parts();
     let mut states = conversion.new_states();
     let carbon = &conversion.params().solid_phases[0];
-    for (k, &id) in dem.particles.id.iter().enumerate() {
+    for (k, &id) in dem.particles.ids().iter().enumerate() {
         conversion
             .add_particle(
                 &mut states,
@@ -230,14 +232,14 @@ fn restart_is_exact(threads: usize, semi_implicit_exchange: bool) {
         }
         let (a, b) = (&straight, &resumed);
         assert_eq!(a.time.to_bits(), b.time.to_bits());
-        assert_eq!(a.dem.particles.id, b.dem.particles.id);
+        assert_eq!(a.dem.particles.ids(), b.dem.particles.ids());
         assert_eq!(
-            vbits(&a.dem.particles.position),
-            vbits(&b.dem.particles.position)
+            vbits(a.dem.particles.positions()),
+            vbits(b.dem.particles.positions())
         );
         assert_eq!(
-            vbits(&a.dem.particles.velocity),
-            vbits(&b.dem.particles.velocity)
+            vbits(a.dem.particles.velocities()),
+            vbits(b.dem.particles.velocities())
         );
         assert_eq!(
             bits(&a.conversion_states.temperature),
@@ -262,8 +264,8 @@ fn restart_is_exact(threads: usize, semi_implicit_exchange: bool) {
         // Something happened: the particles moved and exchanged heat with the gas.
         let start = world(semi_implicit_exchange);
         assert_ne!(
-            vbits(&start.dem.particles.position),
-            vbits(&a.dem.particles.position)
+            vbits(start.dem.particles.positions()),
+            vbits(a.dem.particles.positions())
         );
         assert_ne!(bits(start.fluid.temperature()), bits(a.fluid.temperature()));
     });

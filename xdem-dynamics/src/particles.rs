@@ -1,14 +1,64 @@
 //! [`ParticleSet`]: the particle state as a structure of arrays.
 //!
-//! Every column is a public `Vec` of the same length; index `k` in every column is the same
+//! Every column is a `Vec` of the same length, private to the crate so that the pipeline's hot
+//! loops index it directly while everyone else reads it through slices
+//! ([`ParticleSet::positions`], …) and changes it only through methods that keep the columns
+//! consistent: no column can be resized from outside, and columns tied together (radius, mass
+//! and inertia; flags and shape) change together. Index `k` in every column is the same
 //! particle. Indices change when the pipeline re-sorts the particles spatially (see
-//! [`ParticleSet::layout_version`]); the persistent [`ParticleSet::id`] never changes.
+//! [`ParticleSet::layout_version`]); the persistent id ([`ParticleSet::ids`]) never changes.
 
 use crate::body_shape::BodyShape;
 use crate::error::DemError;
+use crate::materials::MaterialId;
 use crate::shape::Shape;
 use std::collections::HashMap;
 use xdem_core::{CoreError, Real, UnitQuat, Vec3};
+
+/// Which registered shape a non-spherical body has ([`ParticleSet::add_shape`] returns it):
+/// its position in [`ParticleSet::shapes`]; [`ShapeId::SPHERE`] for a plain sphere.
+///
+/// Saved as the bare index (`serde(transparent)`), so checkpoints keep their bytes.
+#[derive(
+    Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, serde::Serialize, serde::Deserialize,
+)]
+#[serde(transparent)]
+pub struct ShapeId(u32);
+
+impl ShapeId {
+    /// The shape of a plain sphere (no registered shape).
+    pub const SPHERE: Self = Self(u32::MAX);
+
+    /// The shape at position `index` of [`ParticleSet::shapes`].
+    #[inline]
+    pub const fn new(index: u32) -> Self {
+        Self(index)
+    }
+
+    /// Position in [`ParticleSet::shapes`] (`u32::MAX` for [`ShapeId::SPHERE`]).
+    #[inline]
+    pub const fn index(self) -> usize {
+        self.0 as usize
+    }
+
+    /// Position in [`ParticleSet::shapes`], as stored.
+    #[inline]
+    pub const fn get(self) -> u32 {
+        self.0
+    }
+
+    /// Whether this is [`ShapeId::SPHERE`].
+    #[inline]
+    pub const fn is_sphere(self) -> bool {
+        self.0 == u32::MAX
+    }
+}
+
+impl std::fmt::Display for ShapeId {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        self.0.fmt(f)
+    }
+}
 
 /// Bit flags of one particle.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
@@ -19,7 +69,7 @@ impl ParticleFlags {
     pub const ACTIVE: u8 = 1;
     /// The particle is held in place (not integrated) but still exerts contact forces.
     pub const FIXED: u8 = 2;
-    /// The particle is a non-spherical body ([`ParticleSet::shape`] names its shape): its
+    /// The particle is a non-spherical body ([`ParticleSet::shape_ids`] names its shape): its
     /// contacts go through the narrow phase and its rotation through the full inertia tensor.
     pub const SHAPED: u8 = 4;
 
@@ -69,8 +119,8 @@ pub struct SphereSpec {
     pub angular_velocity: Vec3,
     /// Orientation (body frame → world frame).
     pub orientation: UnitQuat,
-    /// Index into the [`crate::MaterialTable`].
-    pub material: u32,
+    /// Material in the [`crate::MaterialTable`].
+    pub material: MaterialId,
     /// Hold the particle in place.
     pub fixed: bool,
 }
@@ -84,7 +134,7 @@ impl Default for SphereSpec {
             velocity: Vec3::zeros(),
             angular_velocity: Vec3::zeros(),
             orientation: UnitQuat::identity(),
-            material: 0,
+            material: MaterialId::default(),
             fixed: false,
         }
     }
@@ -97,8 +147,8 @@ type Placed = (Vec3, Real, u64, Option<usize>);
 /// Everything needed to add one non-spherical body ([`ParticleSet::add_body`]).
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct BodySpec {
-    /// Index of the shape ([`ParticleSet::add_shape`]).
-    pub shape: u32,
+    /// The shape, as [`ParticleSet::add_shape`] returned it.
+    pub shape: ShapeId,
     /// Centre of mass, m.
     pub position: Vec3,
     /// Rotation of the shape's own frame (the frame its points were given in) into the world.
@@ -109,8 +159,8 @@ pub struct BodySpec {
     pub velocity: Vec3,
     /// Angular velocity in the world frame, rad/s.
     pub angular_velocity: Vec3,
-    /// Index into the [`crate::MaterialTable`].
-    pub material: u32,
+    /// Material in the [`crate::MaterialTable`].
+    pub material: MaterialId,
     /// Hold the body in place.
     pub fixed: bool,
 }
@@ -118,13 +168,13 @@ pub struct BodySpec {
 impl Default for BodySpec {
     fn default() -> Self {
         Self {
-            shape: 0,
+            shape: ShapeId::new(0),
             position: Vec3::zeros(),
             orientation: UnitQuat::identity(),
             density: 1000.0,
             velocity: Vec3::zeros(),
             angular_velocity: Vec3::zeros(),
-            material: 0,
+            material: MaterialId::default(),
             fixed: false,
         }
     }
@@ -134,61 +184,136 @@ impl Default for BodySpec {
 ///
 /// The state lives here and only here: pipelines own scratch memory, so a restart needs only
 /// the sets. Non-spherical bodies ([`ParticleSet::add_body`]) are particles too: their radius
-/// is the bounding radius the broad phase uses, `shape` names their [`BodyShape`] in
-/// [`ParticleSet::shapes`], `orientation` turns their principal frame into the world and
-/// `principal_inertia` holds their principal moments.
+/// is the bounding radius the broad phase uses, their [`ShapeId`] ([`ParticleSet::shape_ids`])
+/// names their [`BodyShape`] in [`ParticleSet::shapes`], their orientation turns their
+/// principal frame into the world and [`ParticleSet::principal_inertias`] holds their
+/// principal moments.
+///
+/// The columns are read through slices and changed through methods that keep them
+/// consistent (see the module documentation); a set read from a file is checked as it is
+/// decoded.
 #[derive(Debug, Clone, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(try_from = "SavedParticleSet")]
 pub struct ParticleSet {
     /// Persistent particle id (never reused, unchanged by re-sorting).
-    pub id: Vec<u64>,
+    pub(crate) id: Vec<u64>,
     /// Centre of mass, m.
-    pub position: Vec<Vec3>,
+    pub(crate) position: Vec<Vec3>,
     /// Velocity of the centre of mass, m/s.
-    pub velocity: Vec<Vec3>,
+    pub(crate) velocity: Vec<Vec3>,
     /// Orientation, body frame → world frame.
-    pub orientation: Vec<UnitQuat>,
+    pub(crate) orientation: Vec<UnitQuat>,
     /// Angular velocity in the world frame, rad/s.
-    pub angular_velocity: Vec<Vec3>,
+    pub(crate) angular_velocity: Vec<Vec3>,
     /// Total force of the last step (contacts, walls, gravity, external), N.
-    pub force: Vec<Vec3>,
+    pub(crate) force: Vec<Vec3>,
     /// Total torque about the centre of the last step, N m.
-    pub torque: Vec<Vec3>,
+    pub(crate) torque: Vec<Vec3>,
     /// Radius, m.
-    pub radius: Vec<Real>,
+    pub(crate) radius: Vec<Real>,
     /// Mass, kg.
-    pub mass: Vec<Real>,
+    pub(crate) mass: Vec<Real>,
     /// Scalar moment of inertia about the centre, kg m² (2/5 m r² for a solid sphere; the
     /// mean principal moment of a non-spherical body, used by rolling laws and time-step
     /// checks).
-    pub inertia: Vec<Real>,
+    pub(crate) inertia: Vec<Real>,
     /// Principal moments of inertia, kg m² (all equal for a sphere).
-    pub principal_inertia: Vec<Vec3>,
-    /// Index into [`ParticleSet::shapes`], or [`ParticleSet::SPHERE`] for a plain sphere.
-    pub shape: Vec<u32>,
+    pub(crate) principal_inertia: Vec<Vec3>,
+    /// Shape in [`ParticleSet::shapes`], or [`ShapeId::SPHERE`] for a plain sphere.
+    pub(crate) shape: Vec<ShapeId>,
     /// Material index into the [`crate::MaterialTable`].
-    pub material: Vec<u32>,
+    pub(crate) material: Vec<MaterialId>,
     /// Active / fixed flags.
-    pub flags: Vec<ParticleFlags>,
+    pub(crate) flags: Vec<ParticleFlags>,
     /// Force applied from outside the DEM (drag, buoyancy from the coupling), N. Kept until
     /// overwritten.
-    pub external_force: Vec<Vec3>,
+    pub(crate) external_force: Vec<Vec3>,
     /// Torque applied from outside the DEM, N m. Kept until overwritten.
-    pub external_torque: Vec<Vec3>,
+    pub(crate) external_torque: Vec<Vec3>,
     /// Heat input from outside (convection, radiation, contact conduction), W. The DEM only
     /// carries it (through re-sorts) for the coupling and conversion crates.
-    pub heat_input: Vec<Real>,
+    pub(crate) heat_input: Vec<Real>,
     /// The shapes of the non-spherical bodies (shared by every particle that names them).
-    pub shapes: Vec<BodyShape>,
+    pub(crate) shapes: Vec<BodyShape>,
     next_id: u64,
     layout_version: u64,
     /// Admissible overlap of a newly added particle with existing ones, m.
     pub overlap_tolerance: Real,
 }
 
-impl ParticleSet {
-    /// The [`ParticleSet::shape`] of a plain sphere.
-    pub const SPHERE: u32 = u32::MAX;
+/// A [`ParticleSet`] as read from a file (a checkpoint), before its columns are checked: the
+/// same fields in the same order, so the encoding is the set's own.
+#[derive(serde::Deserialize)]
+struct SavedParticleSet {
+    id: Vec<u64>,
+    position: Vec<Vec3>,
+    velocity: Vec<Vec3>,
+    orientation: Vec<UnitQuat>,
+    angular_velocity: Vec<Vec3>,
+    force: Vec<Vec3>,
+    torque: Vec<Vec3>,
+    radius: Vec<Real>,
+    mass: Vec<Real>,
+    inertia: Vec<Real>,
+    principal_inertia: Vec<Vec3>,
+    shape: Vec<ShapeId>,
+    material: Vec<MaterialId>,
+    flags: Vec<ParticleFlags>,
+    external_force: Vec<Vec3>,
+    external_torque: Vec<Vec3>,
+    heat_input: Vec<Real>,
+    shapes: Vec<BodyShape>,
+    next_id: u64,
+    layout_version: u64,
+    overlap_tolerance: Real,
+}
 
+impl TryFrom<SavedParticleSet> for ParticleSet {
+    type Error = DemError;
+
+    /// The set, if its columns fit together: one entry per particle in every column, and every
+    /// non-spherical body naming a registered shape. This is the only way into a set other
+    /// than its own methods, so the pipeline may index every column by any particle index.
+    fn try_from(saved: SavedParticleSet) -> Result<Self, DemError> {
+        let set = Self {
+            id: saved.id,
+            position: saved.position,
+            velocity: saved.velocity,
+            orientation: saved.orientation,
+            angular_velocity: saved.angular_velocity,
+            force: saved.force,
+            torque: saved.torque,
+            radius: saved.radius,
+            mass: saved.mass,
+            inertia: saved.inertia,
+            principal_inertia: saved.principal_inertia,
+            shape: saved.shape,
+            material: saved.material,
+            flags: saved.flags,
+            external_force: saved.external_force,
+            external_torque: saved.external_torque,
+            heat_input: saved.heat_input,
+            shapes: saved.shapes,
+            next_id: saved.next_id,
+            layout_version: saved.layout_version,
+            overlap_tolerance: saved.overlap_tolerance,
+        };
+        set.check_columns()?;
+        if let Some(k) = (0..set.len())
+            .find(|&k| set.flags[k].is_shaped() && set.shape[k].index() >= set.shapes.len())
+        {
+            return Err(DemError::InvalidShape(format!(
+                "body {} names shape {} but the set has {} shapes",
+                set.id[k],
+                set.shape[k],
+                set.shapes.len()
+            )));
+        }
+        Ok(set)
+    }
+}
+
+impl ParticleSet {
     /// An empty set with overlap tolerance 1 nm.
     pub fn new() -> Self {
         Self {
@@ -207,6 +332,217 @@ impl ParticleSet {
         self.id.is_empty()
     }
 
+    /// Persistent particle ids, one per particle (never reused, unchanged by re-sorting).
+    #[inline]
+    pub fn ids(&self) -> &[u64] {
+        &self.id
+    }
+
+    /// Centres of mass, m.
+    #[inline]
+    pub fn positions(&self) -> &[Vec3] {
+        &self.position
+    }
+
+    /// Centres of mass, m, for moving particles by hand. The set caches nothing that depends
+    /// on them; the pipeline notices the displacement at its next step (and rebuilds its
+    /// neighbour list if a particle moved more than half the skin), but the force columns
+    /// stay those of the old positions until then (call [`crate::DemPipeline::invalidate`] to
+    /// have them re-evaluated). Non-finite values are reported by the next step.
+    #[inline]
+    pub fn positions_mut(&mut self) -> &mut [Vec3] {
+        &mut self.position
+    }
+
+    /// Velocities of the centres of mass, m/s.
+    #[inline]
+    pub fn velocities(&self) -> &[Vec3] {
+        &self.velocity
+    }
+
+    /// Velocities of the centres of mass, m/s, to set by hand (any finite value; a
+    /// non-finite one is reported by the next step).
+    #[inline]
+    pub fn velocities_mut(&mut self) -> &mut [Vec3] {
+        &mut self.velocity
+    }
+
+    /// Orientations, body frame → world frame.
+    #[inline]
+    pub fn orientations(&self) -> &[UnitQuat] {
+        &self.orientation
+    }
+
+    /// Angular velocities in the world frame, rad/s.
+    #[inline]
+    pub fn angular_velocities(&self) -> &[Vec3] {
+        &self.angular_velocity
+    }
+
+    /// Angular velocities in the world frame, rad/s, to set by hand (any finite value).
+    #[inline]
+    pub fn angular_velocities_mut(&mut self) -> &mut [Vec3] {
+        &mut self.angular_velocity
+    }
+
+    /// Total forces of the last step (contacts, walls, gravity, external), N.
+    #[inline]
+    pub fn forces(&self) -> &[Vec3] {
+        &self.force
+    }
+
+    /// Total torques about the centres of the last step, N m.
+    #[inline]
+    pub fn torques(&self) -> &[Vec3] {
+        &self.torque
+    }
+
+    /// Radii, m (the bounding radius of a non-spherical body).
+    #[inline]
+    pub fn radii(&self) -> &[Real] {
+        &self.radius
+    }
+
+    /// Masses, kg.
+    #[inline]
+    pub fn masses(&self) -> &[Real] {
+        &self.mass
+    }
+
+    /// Scalar moments of inertia about the centres, kg m² (2/5 m r² for a solid sphere; the
+    /// mean principal moment of a non-spherical body).
+    #[inline]
+    pub fn inertias(&self) -> &[Real] {
+        &self.inertia
+    }
+
+    /// Principal moments of inertia, kg m² (all equal for a sphere).
+    #[inline]
+    pub fn principal_inertias(&self) -> &[Vec3] {
+        &self.principal_inertia
+    }
+
+    /// Shape of each particle in [`ParticleSet::shapes`], [`ShapeId::SPHERE`] for a plain
+    /// sphere.
+    #[inline]
+    pub fn shape_ids(&self) -> &[ShapeId] {
+        &self.shape
+    }
+
+    /// Material of each particle in the [`crate::MaterialTable`].
+    #[inline]
+    pub fn material_ids(&self) -> &[MaterialId] {
+        &self.material
+    }
+
+    /// Active / fixed / shaped flags.
+    #[inline]
+    pub fn flags(&self) -> &[ParticleFlags] {
+        &self.flags
+    }
+
+    /// Forces applied from outside the DEM (drag, buoyancy from the coupling), N. Kept until
+    /// overwritten.
+    #[inline]
+    pub fn external_forces(&self) -> &[Vec3] {
+        &self.external_force
+    }
+
+    /// Forces applied from outside the DEM, N, to set (any finite value).
+    #[inline]
+    pub fn external_forces_mut(&mut self) -> &mut [Vec3] {
+        &mut self.external_force
+    }
+
+    /// Torques applied from outside the DEM, N m. Kept until overwritten.
+    #[inline]
+    pub fn external_torques(&self) -> &[Vec3] {
+        &self.external_torque
+    }
+
+    /// Torques applied from outside the DEM, N m, to set (any finite value).
+    #[inline]
+    pub fn external_torques_mut(&mut self) -> &mut [Vec3] {
+        &mut self.external_torque
+    }
+
+    /// Heat inputs from outside (convection, radiation, contact conduction), W. The DEM only
+    /// carries them (through re-sorts) for the coupling and conversion crates.
+    #[inline]
+    pub fn heat_inputs(&self) -> &[Real] {
+        &self.heat_input
+    }
+
+    /// Heat inputs from outside, W, to set (any finite value).
+    #[inline]
+    pub fn heat_inputs_mut(&mut self) -> &mut [Real] {
+        &mut self.heat_input
+    }
+
+    /// The registered shapes of the non-spherical bodies ([`ParticleSet::add_shape`]), shared
+    /// by every particle that names them.
+    #[inline]
+    pub fn shapes(&self) -> &[BodyShape] {
+        &self.shapes
+    }
+
+    /// The id of particle `k`, or an error naming the index if it is past the set.
+    fn check_index(&self, k: usize) -> Result<u64, DemError> {
+        self.id.get(k).copied().ok_or_else(|| {
+            CoreError::invalid(
+                "particle index",
+                k as Real,
+                format!("an index below the particle count {}", self.len()),
+            )
+            .into()
+        })
+    }
+
+    /// Takes particle `k` out of the simulation (it keeps its index and its columns, but no
+    /// longer moves, touches or counts in the totals): a particle that left the domain. Call
+    /// [`crate::DemPipeline::invalidate`] afterwards so the neighbour list forgets it.
+    ///
+    /// # Errors
+    /// [`CoreError::InvalidParameter`] for an index past the set.
+    pub fn deactivate(&mut self, k: usize) -> Result<(), DemError> {
+        self.check_index(k)?;
+        self.flags[k].0 &= !ParticleFlags::ACTIVE;
+        Ok(())
+    }
+
+    /// Gives sphere `k` a new radius `radius` (m) and mass `mass` (kg), and the moment of
+    /// inertia of a solid sphere, I = 0.4 m r² (also as its three principal moments): a
+    /// particle shrinking or growing by conversion.
+    ///
+    /// # Errors
+    /// [`CoreError::InvalidParameter`] for an index past the set; [`DemError::InvalidParticle`]
+    /// naming the particle for a non-spherical body or a radius or mass that is not finite and
+    /// > 0. The set is then unchanged.
+    pub fn set_sphere_size(&mut self, k: usize, radius: Real, mass: Real) -> Result<(), DemError> {
+        let id = self.check_index(k)?;
+        let bad = |quantity, value, expected| DemError::InvalidParticle {
+            id,
+            quantity,
+            value,
+            expected,
+        };
+        if self.flags[k].is_shaped() {
+            return Err(bad("radius", radius, "a sphere, not a non-spherical body"));
+        }
+        if !(radius.is_finite() && radius > 0.0) {
+            return Err(bad("radius", radius, "a finite value > 0"));
+        }
+        if !(mass.is_finite() && mass > 0.0) {
+            return Err(bad("mass", mass, "a finite value > 0"));
+        }
+        let inertia = 0.4 * mass * radius * radius;
+        self.radius[k] = radius;
+        self.mass[k] = mass;
+        self.inertia[k] = inertia;
+        self.principal_inertia[k] = Vec3::repeat(inertia);
+        Ok(())
+    }
+
     /// Counter that changes whenever indices change (re-sort, removal). Code that caches
     /// indices compares it with the value it saw.
     pub fn layout_version(&self) -> u64 {
@@ -218,12 +554,12 @@ impl ParticleSet {
         self.id.iter().position(|&x| x == id)
     }
 
-    /// Checks that every column has one entry per particle (a set assembled by hand or read
-    /// from a file).
+    /// Checks that every column has one entry per particle (a set read from a file; the
+    /// methods keep it so).
     ///
     /// # Errors
     /// [`CoreError::LengthMismatch`] naming the first column of the wrong length.
-    pub fn check_columns(&self) -> Result<(), DemError> {
+    fn check_columns(&self) -> Result<(), DemError> {
         let n = self.id.len();
         let lengths = [
             ("position", self.position.len()),
@@ -306,7 +642,7 @@ impl ParticleSet {
         let inertia = 0.4 * mass * spec.radius * spec.radius;
         self.inertia.push(inertia);
         self.principal_inertia.push(Vec3::repeat(inertia));
-        self.shape.push(Self::SPHERE);
+        self.shape.push(ShapeId::SPHERE);
         self.material.push(spec.material);
         self.flags.push(if spec.fixed {
             ParticleFlags::fixed()
@@ -511,7 +847,7 @@ impl ParticleSet {
     /// The shape of particle `k`, `None` for a plain sphere.
     #[inline]
     pub fn shape_of(&self, k: usize) -> Option<&BodyShape> {
-        self.shapes.get(self.shape[k] as usize)
+        self.shapes.get(self.shape[k].index())
     }
 
     /// Whether any particle is a non-spherical body.
@@ -519,14 +855,19 @@ impl ParticleSet {
         !self.shapes.is_empty() && self.flags.iter().any(|f| f.is_shaped())
     }
 
-    /// Registers `shape` for bodies added with [`BodySpec::shape`] and returns its index.
+    /// Registers `shape` for bodies added with [`BodySpec::shape`] and returns its id.
     ///
     /// # Errors
-    /// [`DemError::InvalidShape`] if the principal-frame geometry cannot be built.
-    pub fn add_shape(&mut self, shape: &Shape) -> Result<u32, DemError> {
+    /// [`DemError::InvalidShape`] if the principal-frame geometry cannot be built, or if the
+    /// set already has 2³² − 1 shapes.
+    pub fn add_shape(&mut self, shape: &Shape) -> Result<ShapeId, DemError> {
+        let id = u32::try_from(self.shapes.len())
+            .ok()
+            .filter(|&k| k != u32::MAX)
+            .ok_or_else(|| DemError::InvalidShape("the set has 2^32 - 1 shapes already".into()))?;
         let body = BodyShape::new(shape)?;
         self.shapes.push(body);
-        Ok((self.shapes.len() - 1) as u32)
+        Ok(ShapeId::new(id))
     }
 
     /// Rotational kinetic energy of particle `k`, J (½ Σ I_a ω_a² in the principal frame).
@@ -550,7 +891,7 @@ impl ParticleSet {
     /// overlaps an existing particle by more than [`ParticleSet::overlap_tolerance`].
     pub fn add_body(&mut self, spec: BodySpec) -> Result<u64, DemError> {
         let id = self.next_id;
-        let Some(shape) = self.shapes.get(spec.shape as usize) else {
+        let Some(shape) = self.shapes.get(spec.shape.index()) else {
             return Err(DemError::InvalidShape(format!(
                 "body {id} names shape {} but the set has {} shapes",
                 spec.shape,
@@ -697,5 +1038,82 @@ mod tests {
         let m = 1050.0 * 4.0 / 3.0 * std::f64::consts::PI * 1e-6;
         approx::assert_relative_eq!(set.mass[0], m, max_relative = 1e-14);
         approx::assert_relative_eq!(set.inertia[0], 0.4 * m * 1e-4, max_relative = 1e-14);
+    }
+
+    #[test]
+    fn sphere_size_keeps_mass_and_inertia_together() {
+        let mut set = ParticleSet::new();
+        set.add_sphere(SphereSpec::default()).unwrap();
+        let (r, m) = (0.008, 2.1e-3);
+        set.set_sphere_size(0, r, m).unwrap();
+        assert_eq!((set.radii()[0], set.masses()[0]), (r, m));
+        assert_eq!(set.inertias()[0].to_bits(), (0.4 * m * r * r).to_bits());
+        assert_eq!(set.principal_inertias()[0], Vec3::repeat(0.4 * m * r * r));
+        let before = set.clone();
+        for (radius, mass, quantity) in [
+            (Real::NAN, m, "radius"),
+            (-r, m, "radius"),
+            (r, 0.0, "mass"),
+            (r, Real::INFINITY, "mass"),
+        ] {
+            let err = set.set_sphere_size(0, radius, mass).unwrap_err();
+            assert!(
+                matches!(err, DemError::InvalidParticle { id: 0, quantity: q, .. } if q == quantity),
+                "{err}"
+            );
+        }
+        assert!(matches!(
+            set.set_sphere_size(1, r, m),
+            Err(DemError::Core(CoreError::InvalidParameter { ref name, .. })) if name == "particle index"
+        ));
+        assert!(set.deactivate(1).is_err());
+        assert_eq!(set, before);
+        set.deactivate(0).unwrap();
+        assert!(!set.flags()[0].is_active());
+        assert_eq!(set.total_mass(), 0.0);
+    }
+
+    #[test]
+    fn typed_ids_encode_as_bare_indices() {
+        fn cbor<T: serde::Serialize>(value: &T) -> Vec<u8> {
+            let mut out = Vec::new();
+            ciborium::into_writer(value, &mut out).unwrap();
+            out
+        }
+        assert_eq!(cbor(&ShapeId::new(3)), cbor(&3u32));
+        assert_eq!(cbor(&ShapeId::SPHERE), cbor(&u32::MAX));
+        assert_eq!(cbor(&MaterialId::new(2)), cbor(&2u32));
+    }
+
+    #[test]
+    fn a_decoded_set_with_a_short_column_is_refused() {
+        use ciborium::Value;
+        let mut set = ParticleSet::new();
+        set.add_sphere(SphereSpec::default()).unwrap();
+        set.add_sphere(SphereSpec {
+            position: Vec3::new(0.1, 0.0, 0.0),
+            ..Default::default()
+        })
+        .unwrap();
+        let mut bytes = Vec::new();
+        ciborium::into_writer(&set, &mut bytes).unwrap();
+        let decoded: ParticleSet = ciborium::from_reader(bytes.as_slice()).unwrap();
+        assert_eq!(decoded, set);
+        let mut value: Value = ciborium::from_reader(bytes.as_slice()).unwrap();
+        let Value::Map(fields) = &mut value else {
+            panic!("a set encodes as a map")
+        };
+        let (_, mass) = fields
+            .iter_mut()
+            .find(|(key, _)| key.as_text() == Some("mass"))
+            .unwrap();
+        let Value::Array(mass) = mass else {
+            panic!("a column encodes as an array")
+        };
+        mass.pop();
+        let mut bytes = Vec::new();
+        ciborium::into_writer(&value, &mut bytes).unwrap();
+        let err = ciborium::from_reader::<ParticleSet, _>(bytes.as_slice()).unwrap_err();
+        assert!(err.to_string().contains("mass"), "{err}");
     }
 }

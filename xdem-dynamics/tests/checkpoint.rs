@@ -6,6 +6,7 @@ mod common;
 use common::in_pool;
 use xdem_core::checkpoint::{Checkpoint, CheckpointError};
 use xdem_core::{Real, SolidMaterial, Vec3};
+use xdem_dynamics::MaterialId;
 use xdem_dynamics::{
     Boundaries, CyclicSector, CylinderSide, DemParams, DemWorld, ElasticPlasticRolling,
     HertzMindlin, LinearSpringDashpot, MaterialTable, Rng, SphereSpec, Wall, WithRolling,
@@ -43,11 +44,11 @@ fn periodic_box() -> DemWorld<Model> {
     };
     let mut w = DemWorld::new(model, MaterialTable::single(material()).unwrap(), params).unwrap();
     w.walls = vec![
-        Wall::plane(Vec3::zeros(), Vec3::y(), 0).unwrap(),
-        Wall::plane(Vec3::new(0.0, 0.1, 0.0), -Vec3::y(), 0).unwrap(),
-        Wall::plane(Vec3::zeros(), Vec3::z(), 0).unwrap(),
+        Wall::plane(Vec3::zeros(), Vec3::y(), MaterialId::new(0)).unwrap(),
+        Wall::plane(Vec3::new(0.0, 0.1, 0.0), -Vec3::y(), MaterialId::new(0)).unwrap(),
+        Wall::plane(Vec3::zeros(), Vec3::z(), MaterialId::new(0)).unwrap(),
     ];
-    let mut lid = Wall::plane(Vec3::new(0.0, 0.0, 0.09), -Vec3::z(), 0).unwrap();
+    let mut lid = Wall::plane(Vec3::new(0.0, 0.0, 0.09), -Vec3::z(), MaterialId::new(0)).unwrap();
     lid.velocity = Vec3::new(0.0, 0.0, -0.05);
     w.walls.push(lid);
     let mut rng = Rng::seed_from_u64(7);
@@ -96,14 +97,14 @@ fn cyclic_sector() -> DemWorld<LinearSpringDashpot> {
     let model = LinearSpringDashpot::new(2e3).unwrap();
     let mut w = DemWorld::new(model, MaterialTable::single(material()).unwrap(), params).unwrap();
     w.walls = vec![
-        Wall::plane(Vec3::zeros(), Vec3::z(), 0).unwrap(),
+        Wall::plane(Vec3::zeros(), Vec3::z(), MaterialId::new(0)).unwrap(),
         Wall::cylinder(
             Vec3::zeros(),
             Vec3::z(),
             0.08,
             CylinderSide::Inside,
             None,
-            0,
+            MaterialId::new(0),
         )
         .unwrap(),
     ];
@@ -163,13 +164,13 @@ where
     );
     assert!(straight.contacts.pair_count() > 100, "a dense bed");
     let (a, b) = (&straight.particles, &restarted.particles);
-    assert_eq!(a.id, b.id, "same order after re-sorts");
-    assert_eq!(a.position, b.position);
-    assert_eq!(a.velocity, b.velocity);
-    assert_eq!(a.orientation, b.orientation);
-    assert_eq!(a.angular_velocity, b.angular_velocity);
-    assert_eq!(a.force, b.force);
-    assert_eq!(a.torque, b.torque);
+    assert_eq!(a.ids(), b.ids(), "same order after re-sorts");
+    assert_eq!(a.positions(), b.positions());
+    assert_eq!(a.velocities(), b.velocities());
+    assert_eq!(a.orientations(), b.orientations());
+    assert_eq!(a.angular_velocities(), b.angular_velocities());
+    assert_eq!(a.forces(), b.forces());
+    assert_eq!(a.torques(), b.torques());
     assert_eq!(straight.contacts, restarted.contacts);
     assert_eq!(straight.walls, restarted.walls);
     assert_eq!(straight.clock, restarted.clock);
@@ -302,9 +303,9 @@ fn blow_up_names_the_particle_and_the_saved_state_loads() {
     assert!(
         restored
             .particles
-            .position
+            .positions()
             .iter()
-            .chain(&restored.particles.velocity)
+            .chain(restored.particles.velocities())
             .all(|v| v.iter().all(|x| x.is_finite()))
     );
     assert_eq!(

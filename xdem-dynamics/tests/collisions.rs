@@ -2,6 +2,7 @@
 //! duration, oblique impacts (sticking and sliding), energy bookkeeping.
 
 use xdem_core::{Real, SolidMaterial, Vec3};
+use xdem_dynamics::MaterialId;
 use xdem_dynamics::timestep::hertz_max_overlap;
 use xdem_dynamics::{
     ContactModel, DemParams, DemWorld, HertzMindlin, LinearSpringDashpot, MaterialTable,
@@ -64,7 +65,7 @@ fn binary_collision<M: ContactModel>(model: M, restitution: Real, dt: Real) -> (
     let mut touched = false;
     for _ in 0..200_000 {
         w.step().unwrap();
-        let gap = (w.particles.position[1] - w.particles.position[0]).norm() - 2.0 * RADIUS;
+        let gap = (w.particles.positions()[1] - w.particles.positions()[0]).norm() - 2.0 * RADIUS;
         if gap < 0.0 {
             touched = true;
             steps_in_contact += 1;
@@ -75,7 +76,7 @@ fn binary_collision<M: ContactModel>(model: M, restitution: Real, dt: Real) -> (
     assert!(touched);
     let i0 = w.particles.index_of(0).unwrap();
     let i1 = w.particles.index_of(1).unwrap();
-    let separation = (w.particles.velocity[i1] - w.particles.velocity[i0]).x;
+    let separation = (w.particles.velocities()[i1] - w.particles.velocities()[i0]).x;
     (separation / (2.0 * v), steps_in_contact as Real * dt)
 }
 
@@ -84,7 +85,7 @@ fn wall_impact<M: ContactModel>(model: M, restitution: Real, dt: Real) -> (Real,
     let v = 0.8;
     let mut w = world(model, restitution, 0.0, dt);
     w.walls
-        .push(Wall::plane(Vec3::zeros(), Vec3::z(), 0).unwrap());
+        .push(Wall::plane(Vec3::zeros(), Vec3::z(), MaterialId::new(0)).unwrap());
     w.particles
         .add_sphere(sphere(
             Vec3::new(0.0, 0.0, RADIUS + 1e-4),
@@ -95,14 +96,17 @@ fn wall_impact<M: ContactModel>(model: M, restitution: Real, dt: Real) -> (Real,
     let mut touched = false;
     for _ in 0..200_000 {
         w.step().unwrap();
-        if w.particles.position[0].z < RADIUS {
+        if w.particles.positions()[0].z < RADIUS {
             touched = true;
             steps_in_contact += 1;
         } else if touched {
             break;
         }
     }
-    (w.particles.velocity[0].z / v, steps_in_contact as Real * dt)
+    (
+        w.particles.velocities()[0].z / v,
+        steps_in_contact as Real * dt,
+    )
 }
 
 fn assert_within(label: &str, measured: Real, expected: Real, tolerance: Real) {
@@ -142,7 +146,9 @@ fn hertz_contact_duration_matches_analytic() {
     let (_, duration) = binary_collision(HertzMindlin::default(), 1.0, dt);
     let m = DENSITY * 4.0 / 3.0 * std::f64::consts::PI * RADIUS.powi(3);
     let pair = MaterialTable::single(material(1.0, 0.0)).unwrap();
-    let y = pair.pair(0, 0).effective_youngs_modulus;
+    let y = pair
+        .pair(MaterialId::new(0), MaterialId::new(0))
+        .effective_youngs_modulus;
     let v = 1.0; // closing speed
     let expected = 2.94328 * hertz_max_overlap(0.5 * m, 0.5 * RADIUS, y, v) / v;
     assert_within("Hertz contact duration", duration, expected, 1e-2);
@@ -187,7 +193,7 @@ fn oblique_impact(
     };
     let mut w = world_with(model, material_with_modulus(restitution, friction, 5e9), dt);
     w.walls
-        .push(Wall::plane(Vec3::zeros(), Vec3::z(), 0).unwrap());
+        .push(Wall::plane(Vec3::zeros(), Vec3::z(), MaterialId::new(0)).unwrap());
     w.particles
         .add_sphere(sphere(
             Vec3::new(0.0, 0.0, RADIUS + 1e-5),
@@ -198,8 +204,8 @@ fn oblique_impact(
     let mut compressive_impulse = 0.0;
     for _ in 0..1_000_000 {
         w.step().unwrap();
-        compressive_impulse += w.particles.force[0].z.max(0.0) * dt;
-        if w.particles.position[0].z < RADIUS {
+        compressive_impulse += w.particles.forces()[0].z.max(0.0) * dt;
+        if w.particles.positions()[0].z < RADIUS {
             touched = true;
         } else if touched {
             break;
@@ -207,10 +213,10 @@ fn oblique_impact(
     }
     let p = &w.particles;
     (
-        p.velocity[0].x,
-        p.angular_velocity[0].y,
-        p.velocity[0].z,
-        compressive_impulse / p.mass[0],
+        p.velocities()[0].x,
+        p.angular_velocities()[0].y,
+        p.velocities()[0].z,
+        compressive_impulse / p.masses()[0],
     )
 }
 
@@ -312,7 +318,7 @@ fn moving_wall_launches_a_resting_sphere_at_one_plus_e_times_its_speed() {
     let (u, e) = (0.3, 0.5);
     let mut w = world(HertzMindlin::default(), e, 0.0, 2e-6);
     w.walls.push(
-        Wall::plane(Vec3::zeros(), Vec3::z(), 0)
+        Wall::plane(Vec3::zeros(), Vec3::z(), MaterialId::new(0))
             .unwrap()
             .moving(Vec3::new(0.0, 0.0, u)),
     );
@@ -322,7 +328,7 @@ fn moving_wall_launches_a_resting_sphere_at_one_plus_e_times_its_speed() {
     let mut touched = false;
     for _ in 0..100_000 {
         w.step().unwrap();
-        let gap = w.particles.position[0].z - RADIUS - w.walls[0].origin().z;
+        let gap = w.particles.positions()[0].z - RADIUS - w.walls[0].origin().z;
         if gap < 0.0 {
             touched = true;
         } else if touched {
@@ -332,7 +338,7 @@ fn moving_wall_launches_a_resting_sphere_at_one_plus_e_times_its_speed() {
     assert!(touched);
     assert_within(
         "moving wall launch speed",
-        w.particles.velocity[0].z,
+        w.particles.velocities()[0].z,
         (1.0 + e) * u,
         5e-3,
     );
@@ -356,7 +362,15 @@ fn cylinder_walls_reflect_with_the_set_restitution() {
     ] {
         let mut w = world(HertzMindlin::default(), e, 0.0, 2e-6);
         w.walls.push(
-            Wall::cylinder(Vec3::zeros(), Vec3::z(), 0.1, side, Some((-1.0, 1.0)), 0).unwrap(),
+            Wall::cylinder(
+                Vec3::zeros(),
+                Vec3::z(),
+                0.1,
+                side,
+                Some((-1.0, 1.0)),
+                MaterialId::new(0),
+            )
+            .unwrap(),
         );
         w.particles.add_sphere(sphere(start, velocity)).unwrap();
         for _ in 0..4000 {
@@ -365,7 +379,7 @@ fn cylinder_walls_reflect_with_the_set_restitution() {
         assert!(w.wall_contacts().is_empty());
         assert_within(
             &format!("{side:?} cylinder restitution"),
-            -w.particles.velocity[0].dot(&velocity) / velocity.norm_squared(),
+            -w.particles.velocities()[0].dot(&velocity) / velocity.norm_squared(),
             e,
             5e-3,
         );

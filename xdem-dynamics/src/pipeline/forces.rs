@@ -40,8 +40,8 @@ impl DemPipeline {
         let n = particles.len();
         let blocks = n.div_ceil(PARTICLE_CHUNK);
         self.reaction
-            .resize(contacts.pairs.len(), Reaction::default());
-        self.own.resize(n, Reaction::default());
+            .resize(contacts.pairs.len(), ForceTorque::default());
+        self.own.resize(n, ForceTorque::default());
         self.chunk_dissipation.clear();
         self.chunk_dissipation.resize(2 * blocks, 0.0);
         let (pair_sums, wall_sums) = self.chunk_dissipation.split_at_mut(blocks);
@@ -71,7 +71,7 @@ impl DemPipeline {
         {
             let inputs = PairInputs {
                 model,
-                columns: PairColumns::new(particles)?,
+                columns: PairColumns::new(particles),
                 materials,
                 images,
                 pairs: &contacts.pairs,
@@ -218,8 +218,8 @@ pub(super) fn pair_geometry(
     images: &ImageTable,
     e: &PairEntry,
 ) -> Option<ContactGeometry> {
-    let (i, j) = (e.i as usize, e.j as usize);
-    let columns = PairColumns::new(p).expect("particle columns of equal length");
+    let (i, j) = (e.first as usize, e.second as usize);
+    let columns = PairColumns::new(p);
     assert!(
         i.max(j) < columns.len,
         "neighbour pair past the particle set"
@@ -266,7 +266,7 @@ fn pair_geometry_from(
     effective_mass: Real,
     contact_radius: Real,
 ) -> ContactGeometry {
-    let (i, j) = (e.i as usize, e.j as usize);
+    let (i, j) = (e.first as usize, e.second as usize);
     let (vj, wj) = if e.image != IDENTITY_IMAGE && images.get(e.image).rotates {
         let t = images.get(e.image);
         (
@@ -304,9 +304,10 @@ fn pair_geometry_from(
 
 /// The particle columns the pair pass reads, indexed without per-access bounds checks: the
 /// pair loop reads about a dozen of them per pair, and the checks were a tenth of its
-/// instructions. Built only after checking that the columns have equal length; every index
-/// passed to the accessors must be below [`PairColumns::len`] — the pair pass checks all pair
-/// indices through `ContactSet::indexed_for`).
+/// instructions. The columns have equal length (an invariant of [`ParticleSet`]: they are
+/// private to this crate, grown only together, and checked when a set is deserialised);
+/// every index passed to the accessors must be below [`PairColumns::len`] — the pair pass
+/// checks all pair indices through `ContactSet::indexed_for`).
 #[derive(Clone, Copy)]
 struct PairColumns<'a> {
     len: usize,
@@ -316,7 +317,7 @@ struct PairColumns<'a> {
     radius: &'a [Real],
     mass: &'a [Real],
     inertia: &'a [Real],
-    material: &'a [u32],
+    material: &'a [MaterialId],
 }
 
 macro_rules! unchecked_column {
@@ -325,16 +326,15 @@ macro_rules! unchecked_column {
         fn $name(&self, k: usize) -> $ty {
             debug_assert!(k < self.len);
             // SAFETY: `k < self.len` (the contract of this type, checked per step for the pair
-            // indices), and every column has `self.len` entries (checked in `new`).
+            // indices), and every column has `self.len` entries (a `ParticleSet` invariant).
             unsafe { *self.$name.get_unchecked(k) }
         }
     };
 }
 
 impl<'a> PairColumns<'a> {
-    fn new(p: &'a ParticleSet) -> Result<Self, DemError> {
-        p.check_columns()?;
-        Ok(Self {
+    fn new(p: &'a ParticleSet) -> Self {
+        Self {
             len: p.len(),
             position: &p.position,
             velocity: &p.velocity,
@@ -343,7 +343,7 @@ impl<'a> PairColumns<'a> {
             mass: &p.mass,
             inertia: &p.inertia,
             material: &p.material,
-        })
+        }
     }
     unchecked_column!(position, Vec3);
     unchecked_column!(velocity, Vec3);
@@ -351,7 +351,7 @@ impl<'a> PairColumns<'a> {
     unchecked_column!(radius, Real);
     unchecked_column!(mass, Real);
     unchecked_column!(inertia, Real);
-    unchecked_column!(material, u32);
+    unchecked_column!(material, MaterialId);
 }
 
 /// Geometry of particle `k` touching `wall` at `distance` (m) along the unit `normal` (from
@@ -490,8 +490,8 @@ struct WallParticle<'a> {
     mass: Real,
     /// Moment of inertia, kg m².
     inertia: Real,
-    /// Material index.
-    material: u32,
+    /// Material.
+    material: MaterialId,
 }
 
 /// The contact law of `particle` against `wall` given the wall's `contact` (distance, m, and
@@ -592,7 +592,7 @@ impl BatchGeometry {
     #[inline(always)]
     fn load(&mut self, p: &PairColumns<'_>, images: &ImageTable, batch: &[PairEntry]) {
         for (s, e) in batch.iter().enumerate() {
-            let (i, j) = (e.i as usize, e.j as usize);
+            let (i, j) = (e.first as usize, e.second as usize);
             let xj = if e.image == IDENTITY_IMAGE {
                 p.position(j)
             } else {
@@ -672,7 +672,7 @@ fn pair_block<M: ContactModel>(
     first: usize,
     offset: usize,
     history: &mut [M::History],
-    own: &mut [Reaction],
+    own: &mut [ForceTorque],
 ) -> Real {
     let PairInputs {
         model,
@@ -685,7 +685,7 @@ fn pair_block<M: ContactModel>(
         dt,
     } = inputs;
     let dt = *dt;
-    own.fill(Reaction::default());
+    own.fill(ForceTorque::default());
     let block_pairs = &pairs[offset..offset + history.len()];
     let mut dissipated = 0.0;
     let mut batch_geometry = BatchGeometry::default();
@@ -727,13 +727,13 @@ fn pair_block<M: ContactModel>(
         for &s in &lanes[separated_from..batch.len()] {
             let s = usize::from(s);
             history[s] = M::History::default();
-            reaction.write(slots[s], Reaction::default());
+            reaction.write(slots[s], ForceTorque::default());
         }
         // Laws, for the pairs in contact, in pair order.
         for &s in &lanes[..touching_count] {
             let s = usize::from(s);
             let (e, h, slot) = (&batch[s], &mut history[s], slots[s]);
-            let (i, j) = (e.i as usize, e.j as usize);
+            let (i, j) = (e.first as usize, e.second as usize);
             let g = pair_geometry_from(
                 p,
                 images,
@@ -754,12 +754,12 @@ fn pair_block<M: ContactModel>(
             let on_j = if e.image != IDENTITY_IMAGE && images.get(e.image).rotates {
                 // Back from i's frame into j's.
                 let back = images.get(e.image).rotation.transpose();
-                Reaction {
+                ForceTorque {
                     force: back * force,
                     torque: back * torque,
                 }
             } else {
-                Reaction { force, torque }
+                ForceTorque { force, torque }
             };
             reaction.write(slot, on_j);
         }
@@ -776,7 +776,7 @@ fn pair_block_dispatch<M: ContactModel>(
     first: usize,
     offset: usize,
     history: &mut [M::History],
-    own: &mut [Reaction],
+    own: &mut [ForceTorque],
 ) -> Real {
     #[cfg(target_arch = "x86_64")]
     if std::arch::is_x86_feature_detected!("avx2") && !baseline_only() {
@@ -808,7 +808,7 @@ fn pair_block_avx2<M: ContactModel>(
     first: usize,
     offset: usize,
     history: &mut [M::History],
-    own: &mut [Reaction],
+    own: &mut [ForceTorque],
 ) -> Real {
     pair_block(inputs, first, offset, history, own)
 }
@@ -818,8 +818,8 @@ struct GatherInputs<'a, M: ContactModel> {
     model: &'a M,
     materials: &'a MaterialTable,
     walls: &'a [Wall],
-    reaction: &'a [Reaction],
-    own: &'a [Reaction],
+    reaction: &'a [ForceTorque],
+    own: &'a [ForceTorque],
     j_start: &'a [u32],
     wall_pairs: &'a [WallEntry],
     wall_start: &'a [u32],
@@ -832,7 +832,7 @@ struct GatherInputs<'a, M: ContactModel> {
     inertia: &'a [Real],
     external_force: &'a [Vec3],
     external_torque: &'a [Vec3],
-    material: &'a [u32],
+    material: &'a [MaterialId],
     radius: &'a [Real],
     principal_inertia: &'a [Vec3],
 }
@@ -1078,9 +1078,9 @@ fn gather_block<M: ContactModel>(
 /// The reaction buffer of pass 1, ordered by second body (`ContactSet::j_pairs` order), written
 /// from several threads at once: pass 2 then reads each particle's reactions contiguously.
 struct ReactionSlots<'a> {
-    start: *mut Reaction,
+    start: *mut ForceTorque,
     len: usize,
-    _buffer: std::marker::PhantomData<&'a mut [Reaction]>,
+    _buffer: std::marker::PhantomData<&'a mut [ForceTorque]>,
 }
 
 // SAFETY: the slots are only written through `write`, and every slot is written by exactly one
@@ -1089,7 +1089,7 @@ struct ReactionSlots<'a> {
 unsafe impl Sync for ReactionSlots<'_> {}
 
 impl<'a> ReactionSlots<'a> {
-    fn new(buffer: &'a mut [Reaction]) -> Self {
+    fn new(buffer: &'a mut [ForceTorque]) -> Self {
         Self {
             start: buffer.as_mut_ptr(),
             len: buffer.len(),
@@ -1099,7 +1099,7 @@ impl<'a> ReactionSlots<'a> {
 
     /// Stores the reaction of the pair whose slot is `slot` (each slot once per pass).
     #[inline(always)]
-    fn write(&self, slot: u32, value: Reaction) {
+    fn write(&self, slot: u32, value: ForceTorque) {
         let slot = slot as usize;
         assert!(slot < self.len, "reaction slot out of range");
         // SAFETY: in bounds (checked above) and written by this pair only (see the Sync impl).
@@ -1148,7 +1148,8 @@ mod tests {
             }
         }
         let mut contacts = ContactSet::new();
-        let mut walls = vec![Wall::plane(Vec3::new(0.0, 0.0, -0.005), Vec3::z(), 0).unwrap()];
+        let mut walls =
+            vec![Wall::plane(Vec3::new(0.0, 0.0, -0.005), Vec3::z(), MaterialId::new(0)).unwrap()];
         let mut pipeline = DemPipeline::new();
         for _ in 0..400 {
             pipeline
