@@ -297,7 +297,7 @@ impl Mesh {
                 .iter()
                 .map(|&p| (points[p] - points[face[0]]).norm())
                 .fold(0.0, Real::max);
-            if !(area > 1e-12 * extent * extent) {
+            if area.is_nan() || area <= 1e-12 * extent * extent {
                 return Err(CfdError::InvalidFace {
                     face: f,
                     reason: format!(
