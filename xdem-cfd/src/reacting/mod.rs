@@ -11,11 +11,20 @@
 //! - [`turbulence`]: standard k–ε with wall functions, or laminar;
 //! - [`ledger`]: the per-step conservation report (gas mass, elements C, H, O, N, Ar, energy).
 
+mod balances;
 pub mod bed;
+mod energy;
+mod gas_boundaries;
+mod k_epsilon;
 pub mod ledger;
+mod momentum;
 pub mod params;
+mod pimple_loop;
+mod pressure;
 pub mod resistance;
 pub mod solver;
+mod species;
+mod thermo;
 pub mod turbulence;
 
 pub use bed::StaticBedHeat;

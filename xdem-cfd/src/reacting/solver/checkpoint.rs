@@ -10,9 +10,10 @@
 //! solver that wrote it. The mesh and the resistance law are not stored (the restoring solver
 //! brings them; the cell, face and species counts are checked).
 
-use super::{PorousReactingSolver, TurbulenceFields};
+use super::PorousReactingSolver;
 use crate::field::{VolScalarField, VolVectorField};
 use crate::reacting::bed::StaticBedHeat;
+use crate::reacting::k_epsilon::TurbulenceFields;
 use crate::reacting::params::{GasBoundary, PorousReactingParams};
 use crate::reacting::resistance::PorousResistance;
 use serde::{Deserialize, Serialize};

@@ -1,0 +1,127 @@
+//! The balances of a step (gas mass of Eq. 16, species and elements of Eq. 19, enthalpy of
+//! Eq. 18), formed after the solves from the state before and after and the boundary and source
+//! terms the equations recorded; and the continuity error of the equation of state.
+
+use super::ledger::{Balance, ConservationReport, EnergyBalance};
+use super::resistance::PorousResistance;
+use super::solver::PorousReactingSolver;
+use crate::fluid::Exchange;
+use crate::mesh::PatchKind;
+use xdem_core::Real;
+use xdem_core::species::Element;
+
+/// Per-step data the balances need, filled by the equations as they are solved.
+#[derive(Debug, Default)]
+pub(super) struct StepBalanceTerms {
+    pub(super) species_outflow: Vec<Real>,
+    pub(super) species_sources: Vec<Real>,
+    /// Mass the bounding at zero moved into each species (kg; see `species_bounding`).
+    pub(super) species_bounding: Vec<Real>,
+    pub(super) enthalpy_outflow: Real,
+    pub(super) heat_source: Real,
+    pub(super) species_enthalpy: Real,
+    pub(super) pressure_work: Real,
+}
+
+impl<R: PorousResistance> PorousReactingSolver<R> {
+    /// Outflow through the non-coupled patches of the flux of an operator (per face), summed.
+    pub(super) fn boundary_sum(&self, face_values: &[Real]) -> Real {
+        let mesh = &*self.mesh;
+        let mut total = 0.0;
+        for (p, patch) in mesh.patches().iter().enumerate() {
+            if mesh.cyclic(p).is_some() || matches!(patch.kind, PatchKind::Empty) {
+                continue;
+            }
+            for f in patch.faces() {
+                total += face_values[f];
+            }
+        }
+        total
+    }
+
+    /// The balances of the step just taken.
+    pub(super) fn balances(
+        &self,
+        dt: Real,
+        ledger: &StepBalanceTerms,
+        exchange: &Exchange,
+    ) -> ConservationReport {
+        let mesh = &*self.mesh;
+        let n = mesh.n_cells();
+        let volumes = mesh.cell_volumes();
+        let content: Vec<Real> = (0..n).map(|c| self.porosity[c] * self.density[c]).collect();
+        let sum = |f: &dyn Fn(usize) -> Real| (0..n).map(|c| f(c) * volumes[c]).sum::<Real>();
+        let mass_sources: Real = exchange
+            .species_mass_source
+            .iter()
+            .map(|s| dt * sum(&|c| s[c]))
+            .sum();
+        let mass = Balance {
+            before: sum(&|c| self.content_old[c]),
+            after: sum(&|c| content[c]),
+            outflow: dt * self.boundary_sum(&self.flux),
+            sources: mass_sources,
+        };
+        let species: Vec<Balance> = (0..self.mixture.len())
+            .map(|i| {
+                let y = &self.mass_fractions[i];
+                Balance {
+                    before: sum(&|c| self.content_old[c] * y.old[c]),
+                    after: sum(&|c| content[c] * y.values[c]),
+                    outflow: ledger.species_outflow[i],
+                    sources: ledger.species_sources[i],
+                }
+            })
+            .collect();
+        let mut elements = Vec::new();
+        for element in Element::ALL {
+            let fractions: Vec<Real> = self
+                .mixture
+                .species()
+                .iter()
+                .map(|s| s.element_mass_fraction(element))
+                .collect();
+            if fractions.iter().all(|&a| a == 0.0) {
+                continue;
+            }
+            let mut balance = Balance::default();
+            for (b, a) in species.iter().zip(&fractions) {
+                balance.accumulate(b, *a);
+            }
+            elements.push((element, balance));
+        }
+        let energy = EnergyBalance {
+            enthalpy: Balance {
+                before: sum(&|c| self.content_old[c] * self.enthalpy.old[c]),
+                after: sum(&|c| content[c] * self.enthalpy.values[c]),
+                outflow: ledger.enthalpy_outflow,
+                sources: ledger.heat_source + ledger.species_enthalpy + ledger.pressure_work,
+            },
+            heat_source: ledger.heat_source,
+            species_enthalpy: ledger.species_enthalpy,
+            pressure_work: ledger.pressure_work,
+        };
+        ConservationReport {
+            dt,
+            mass,
+            species,
+            elements,
+            energy,
+            species_bounding: ledger.species_bounding.clone(),
+        }
+    }
+
+    /// Σ|ρ − p ψ| / Σ ρ: how far the continuity density is from the equation of state at the
+    /// end of the step (rhoPimpleFoam's continuity error).
+    pub(super) fn continuity_error(&self) -> Real {
+        let n = self.mesh.n_cells();
+        let mut difference = 0.0;
+        let mut total = 0.0;
+        for c in 0..n {
+            let eos = self.pressure.values[c] / (self.gas_constant[c] * self.temperature[c]);
+            difference += (self.density[c] - eos).abs();
+            total += self.density[c];
+        }
+        difference / total
+    }
+}

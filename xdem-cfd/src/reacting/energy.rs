@@ -1,0 +1,151 @@
+//! The enthalpy equation (paper Eq. 18, formation enthalpy included) with pressure work, the
+//! particles' heat (Eq. 22), a static bed's heat and the enthalpy of the species sources;
+//! rhoPimpleFoam's `EEqn.H`.
+
+use super::balances::StepBalanceTerms;
+use super::resistance::PorousResistance;
+use super::solver::PorousReactingSolver;
+use super::turbulence::TurbulenceModel;
+use crate::error::CfdResult;
+use crate::fluid::Exchange;
+use crate::fvm;
+use std::sync::Arc;
+use xdem_core::Real;
+
+impl<R: PorousResistance> PorousReactingSolver<R> {
+    /// Enthalpy (Eq. 18) with pressure work, particle heat and the enthalpy of the species
+    /// sources.
+    pub(super) fn solve_enthalpy(
+        &mut self,
+        dt: Real,
+        exchange: &Exchange,
+        final_outer: bool,
+        ledger: &mut StepBalanceTerms,
+        residuals: &mut Vec<(String, Real)>,
+    ) -> CfdResult<()> {
+        let mesh = Arc::clone(&self.mesh);
+        let mesh = &*mesh;
+        let n = mesh.n_cells();
+        let volumes = mesh.cell_volumes();
+        self.update_enthalpy_boundaries();
+        self.enthalpy.correct_boundary(mesh, Some(&self.flux));
+        let content: Vec<Real> = (0..n).map(|c| self.porosity[c] * self.density[c]).collect();
+        let gamma = if self.params.heat_conduction {
+            let prandtl_t = match self.params.turbulence {
+                TurbulenceModel::KEpsilon(tp) => tp.prandtl_turbulent,
+                TurbulenceModel::Laminar => 1.0,
+            };
+            let cells: Vec<Real> = (0..n)
+                .map(|c| {
+                    self.porosity[c]
+                        * (self.conductivity[c] / self.heat_capacity[c]
+                            + self.eddy_viscosity(c) / prandtl_t)
+                })
+                .collect();
+            self.interpolate_cells(&cells)
+        } else {
+            vec![0.0; mesh.n_faces()]
+        };
+        let species = self.mixture.species().to_vec();
+        let mut heat = vec![0.0; n];
+        let mut species_enthalpy = vec![0.0; n];
+        let mut work = vec![0.0; n];
+        for c in 0..n {
+            if !exchange.heat_source.is_empty() {
+                heat[c] = exchange.heat_source[c];
+            }
+            for (i, source) in exchange.species_mass_source.iter().enumerate() {
+                let h = match &self.params.constant_properties {
+                    Some(gas) => gas.enthalpy(self.temperature[c]),
+                    None => species[i].enthalpy_mass(self.temperature[c]),
+                };
+                species_enthalpy[c] += self.realised_species_source(exchange, i, c, source) * h;
+            }
+            if self.params.pressure_work {
+                let dp_dt = (self.pressure.values[c] - self.pressure.old[c]) / dt;
+                work[c] = self.porosity[c]
+                    * (dp_dt + self.velocity.values[c].dot(&self.pressure_gradient[c]));
+            }
+        }
+        let total: Vec<Real> = (0..n)
+            .map(|c| heat[c] + species_enthalpy[c] + work[c])
+            .collect();
+        let integrate = |values: &[Real]| dt * (0..n).map(|c| values[c] * volumes[c]).sum::<Real>();
+        ledger.heat_source = integrate(&heat);
+        ledger.species_enthalpy = integrate(&species_enthalpy);
+        ledger.pressure_work = integrate(&work);
+        let field = &self.enthalpy;
+        let convection = fvm::div(mesh, &self.flux, field, self.params.scalar_convection);
+        let conduction = fvm::laplacian(mesh, &gamma, field, self.params.non_orthogonal_correction);
+        let mut eqn = (fvm::ddt_conservative(mesh, &content, &self.content_old, field, dt)
+            + convection.clone()
+            - conduction.clone())
+        .equals_field(mesh, &total);
+        // Static bed: q = h_eff (T_s⁰ − T_f), with T_f linearised about the current state,
+        // T_f ≈ T* + (h − h*)/c_p, so the exchange is implicit in h.
+        let bed_linearisation: Option<(Vec<Real>, Vec<Real>)> = self.bed.as_ref().map(|bed| {
+            let implicit: Vec<Real> = (0..n)
+                .map(|c| bed.effective_coefficient(c, dt) / self.heat_capacity[c])
+                .collect();
+            let explicit: Vec<Real> = (0..n)
+                .map(|c| {
+                    bed.effective_coefficient(c, dt)
+                        * (self.bed_temperature_old[c] - self.temperature[c])
+                        + implicit[c] * self.enthalpy.values[c]
+                })
+                .collect();
+            (implicit, explicit)
+        });
+        if let Some((implicit, explicit)) = &bed_linearisation {
+            eqn = (eqn + fvm::sp(mesh, implicit, field)).equals_field(mesh, explicit);
+        }
+        // Particles, semi-implicit: −G (T − T⁰) with T ≈ T* + (h − h*)/c_p, the h part implicit.
+        let particle_linearisation: Option<(Vec<Real>, Vec<Real>)> =
+            (!exchange.heat_implicit.is_empty()).then(|| {
+                let implicit: Vec<Real> = (0..n)
+                    .map(|c| exchange.heat_implicit[c] / self.heat_capacity[c])
+                    .collect();
+                let explicit: Vec<Real> = (0..n)
+                    .map(|c| {
+                        implicit[c] * self.enthalpy.values[c]
+                            - exchange.heat_implicit[c]
+                                * (self.temperature[c] - self.exchange_temperature[c])
+                    })
+                    .collect();
+                (implicit, explicit)
+            });
+        if let Some((implicit, explicit)) = &particle_linearisation {
+            eqn = (eqn + fvm::sp(mesh, implicit, field)).equals_field(mesh, explicit);
+        }
+        if !final_outer {
+            eqn.relax(mesh, field, self.params.relaxation_scalars);
+        }
+        let performance = eqn.solve(
+            mesh,
+            &mut self.enthalpy,
+            &self.params.scalar_solver,
+            &mut self.scalar_workspace,
+            Some(&self.flux),
+        )?;
+        residuals.push(("h".into(), performance[0].initial_residual));
+        self.enthalpy.check_finite()?;
+        if let Some((implicit, explicit)) = &bed_linearisation {
+            let bed_heat: Vec<Real> = (0..n)
+                .map(|c| explicit[c] - implicit[c] * self.enthalpy.values[c])
+                .collect();
+            ledger.heat_source += integrate(&bed_heat);
+        }
+        if let Some((implicit, explicit)) = &particle_linearisation {
+            // −G (T − T⁰) at the new h.
+            let particle_heat: Vec<Real> = (0..n)
+                .map(|c| explicit[c] - implicit[c] * self.enthalpy.values[c])
+                .collect();
+            ledger.heat_source += integrate(&particle_heat);
+            self.step_heat_withheld = particle_heat.iter().map(|q| -q * dt).collect();
+        }
+        let convective = self.boundary_sum(&convection.flux(mesh, &self.enthalpy));
+        let conductive = -self.boundary_sum(&conduction.flux(mesh, &self.enthalpy));
+        ledger.enthalpy_outflow = dt * (convective + conductive);
+        Ok(())
+    }
+}

@@ -1,0 +1,178 @@
+//! Face values of the gas: interpolation of cell quantities to faces, ε ρ on the faces (the
+//! equation of state at the patch's state on the boundary), and the boundary conditions that
+//! follow the state (mass-flow inlets' velocity, fixed-temperature walls' enthalpy).
+
+use super::params::GasBoundary;
+use super::resistance::PorousResistance;
+use super::solver::{MAX_SPECIES, PorousReactingSolver, check_positive_at, invalid_at};
+use super::thermo::{enthalpy_at, gas_constant_of};
+use super::turbulence::TurbulenceModel;
+use crate::boundary::BoundaryCondition;
+use crate::error::CfdResult;
+use crate::mesh::PatchKind;
+use std::sync::Arc;
+use xdem_core::{GasMixture, Location, Real, Vec3, validate};
+
+impl<R: PorousResistance> PorousReactingSolver<R> {
+    /// Linear interpolation of a cell quantity to faces; boundary faces take the owner value,
+    /// cyclic faces interpolate with the far cell.
+    pub(super) fn interpolate_cells(&self, values: &[Real]) -> Vec<Real> {
+        let mesh = &*self.mesh;
+        let mut out = Vec::with_capacity(mesh.n_faces());
+        let w = mesh.weights();
+        for f in 0..mesh.n_internal_faces() {
+            out.push(w[f] * values[mesh.owner()[f]] + (1.0 - w[f]) * values[mesh.neighbour()[f]]);
+        }
+        for (p, patch) in mesh.patches().iter().enumerate() {
+            let coupling = mesh.cyclic(p);
+            for i in 0..patch.size {
+                let own = values[mesh.owner()[patch.start + i]];
+                out.push(match coupling {
+                    Some(c) => {
+                        c.weights[i] * own + (1.0 - c.weights[i]) * values[c.neighbour_cells[i]]
+                    }
+                    None => own,
+                });
+            }
+        }
+        out
+    }
+
+    /// ε ρ per face: interpolated inside, and on non-coupled patches ε of the owner times the
+    /// equation-of-state density at the patch's pressure, temperature and composition.
+    pub(super) fn face_gas_content(&self) -> Vec<Real> {
+        let mesh = &*self.mesh;
+        let n = mesh.n_cells();
+        let content: Vec<Real> = (0..n).map(|c| self.porosity[c] * self.density[c]).collect();
+        let mut faces = self.interpolate_cells(&content);
+        let ns = self.mixture.len();
+        for (p, patch) in mesh.patches().iter().enumerate() {
+            if mesh.cyclic(p).is_some() || matches!(patch.kind, PatchKind::Empty) {
+                continue;
+            }
+            let fixed_t = self.boundaries[p]
+                .as_ref()
+                .and_then(|b| b.fixed_temperature());
+            for i in 0..patch.size {
+                let f = patch.start + i;
+                let o = mesh.owner()[f];
+                let mut y = [0.0; MAX_SPECIES];
+                for (k, field) in self.mass_fractions.iter().enumerate() {
+                    y[k] = field.boundary[p].values[i];
+                }
+                let t = fixed_t.unwrap_or(self.temperature[o]);
+                let p_face = self.pressure.boundary[p].values[i];
+                let r = gas_constant_of(
+                    &self.mixture,
+                    self.params.constant_properties.as_ref(),
+                    &y[..ns],
+                );
+                faces[f] = self.porosity[o] * p_face / (r * t);
+            }
+        }
+        faces
+    }
+
+    /// Mass-flow inlets: the face velocity that carries the patch's mass flow uniformly per
+    /// area along the inward normal, for the current density and porosity.
+    pub(super) fn update_mass_flow_inlets(&mut self) {
+        let mesh = Arc::clone(&self.mesh);
+        let needs = self
+            .boundaries
+            .iter()
+            .any(|b| matches!(b, Some(GasBoundary::MassFlowInlet { .. })));
+        if !needs {
+            return;
+        }
+        let content = self.face_gas_content();
+        for (p, patch) in mesh.patches().iter().enumerate() {
+            let Some(GasBoundary::MassFlowInlet { mass_flow, .. }) = &self.boundaries[p] else {
+                continue;
+            };
+            let area: Real = patch.faces().map(|f| mesh.face_area_magnitudes()[f]).sum();
+            let mass_flux_per_area = mass_flow / area;
+            let values: Vec<Vec3> = patch
+                .faces()
+                .map(|f| {
+                    let inward = -mesh.face_areas()[f] / mesh.face_area_magnitudes()[f];
+                    inward * (mass_flux_per_area / content[f])
+                })
+                .collect();
+            if let (Some(t), TurbulenceModel::KEpsilon(tp)) =
+                (&mut self.turbulence, self.params.turbulence)
+            {
+                let k: Vec<Real> = values.iter().map(|u| tp.inlet_k(u.norm())).collect();
+                let e: Vec<Real> = k.iter().map(|&k| tp.inlet_epsilon(k)).collect();
+                t.k.boundary[p].condition = BoundaryCondition::FixedValues(k);
+                t.epsilon.boundary[p].condition = BoundaryCondition::FixedValues(e);
+            }
+            self.velocity.boundary[p].condition = BoundaryCondition::FixedValues(values);
+        }
+    }
+
+    /// Fixed-temperature walls: h on the face at the wall temperature and the face composition.
+    pub(super) fn update_enthalpy_boundaries(&mut self) {
+        let mesh = Arc::clone(&self.mesh);
+        let ns = self.mixture.len();
+        for (p, patch) in mesh.patches().iter().enumerate() {
+            let Some(boundary) = &self.boundaries[p] else {
+                continue;
+            };
+            if boundary.fixed_mass_fractions().is_some() {
+                continue;
+            }
+            let Some(t_wall) = boundary.fixed_temperature() else {
+                continue;
+            };
+            let values: Vec<Real> = (0..patch.size)
+                .map(|i| {
+                    let mut y = [0.0; MAX_SPECIES];
+                    for (k, field) in self.mass_fractions.iter().enumerate() {
+                        y[k] = field.boundary[p].values[i];
+                    }
+                    enthalpy_at(
+                        &self.mixture,
+                        self.params.constant_properties.as_ref(),
+                        t_wall,
+                        &y[..ns],
+                    )
+                })
+                .collect();
+            self.enthalpy.boundary[p].condition = BoundaryCondition::FixedValues(values);
+        }
+    }
+}
+
+pub(super) fn check_boundary(
+    mixture: &GasMixture,
+    patch: &str,
+    boundary: &GasBoundary,
+) -> CfdResult<()> {
+    let location = Location::Patch(patch.to_string());
+    if let Some(t) = boundary.fixed_temperature() {
+        check_positive_at("temperature", t, location.clone())?;
+    }
+    if let Some(y) = boundary.fixed_mass_fractions() {
+        mixture.check_mass_fractions(y, &location)?;
+    }
+    match boundary {
+        GasBoundary::PressureOutlet { pressure } => {
+            check_positive_at("pressure", *pressure, location)?
+        }
+        GasBoundary::MassFlowInlet { mass_flow, .. }
+            if !(mass_flow.is_finite() && *mass_flow >= 0.0) =>
+        {
+            return Err(invalid_at(
+                "mass_flow",
+                *mass_flow,
+                location,
+                "a finite value ≥ 0",
+            ));
+        }
+        GasBoundary::VelocityInlet { velocity, .. } | GasBoundary::MovingWall { velocity, .. } => {
+            validate::finite_vec_at("velocity", velocity, location)?
+        }
+        _ => {}
+    }
+    Ok(())
+}

@@ -1,0 +1,359 @@
+//! The time loop and the PIMPLE loop (paper Eqs 16–21 in turn), as rhoPimpleFoam.C: per time
+//! step, outer correctors of momentum (`UEqn.H`), pressure correctors (`pEqn.H`), species
+//! (`YEqn.H`), energy (`EEqn.H`) and thermo, then turbulence on the last outer corrector; the
+//! balances after. Sub-steps under Courant control.
+
+use super::balances::StepBalanceTerms;
+use super::ledger::ConservationReport;
+use super::params::TimeStepControl;
+use super::resistance::PorousResistance;
+use super::solver::{PorousReactingSolver, invalid_at};
+use crate::error::{CfdError, CfdResult};
+use crate::fluid::{Exchange, FluidSolver, SolveReport};
+use crate::mesh::Mesh;
+use std::sync::Arc;
+use xdem_core::{CoreError, Location, Real, Vec3, validate};
+
+/// Largest growth factor of one sub-step over the previous one under Courant control.
+pub(super) const MAX_STEP_GROWTH: Real = 1.2;
+
+impl<R: PorousResistance> PorousReactingSolver<R> {
+    /// ε_f at the start and at the end of an advance of `dt`: the end value from the exchange
+    /// (or the fixed zone); the start value from ε − Δt ∂ε/∂t if the rate is given, else the
+    /// value of the previous step, else (rate dropped) the end value.
+    fn porosity_for_step(
+        &self,
+        dt: Real,
+        exchange: &Exchange,
+    ) -> CfdResult<(Vec<Real>, Vec<Real>)> {
+        let now = if exchange.gas_volume_fraction.is_empty() {
+            self.base_porosity.clone()
+        } else {
+            exchange.gas_volume_fraction.clone()
+        };
+        let old = if !self.params.porosity_rate {
+            now.clone()
+        } else if !exchange.gas_volume_fraction_rate.is_empty() {
+            let old: Vec<Real> = now
+                .iter()
+                .zip(&exchange.gas_volume_fraction_rate)
+                .map(|(e, r)| e - dt * r)
+                .collect();
+            for (c, &e) in old.iter().enumerate() {
+                if !(e > 0.0 && e <= 1.0 + 1e-12) {
+                    return Err(invalid_at(
+                        "gas volume fraction at the old time level (ε − Δt ∂ε/∂t)",
+                        e,
+                        Location::Cell(c),
+                        "a value in (0, 1]",
+                    ));
+                }
+            }
+            old
+        } else {
+            self.porosity_previous.clone()
+        };
+        Ok((now, old))
+    }
+
+    /// One time step of `dt` from porosity `porosity_old` to `porosity_now`.
+    fn step(
+        &mut self,
+        dt: Real,
+        exchange: &Exchange,
+        porosity_old: Vec<Real>,
+        porosity_now: Vec<Real>,
+    ) -> CfdResult<SolveReport> {
+        let mesh = Arc::clone(&self.mesh);
+        let n = mesh.n_cells();
+        self.velocity.store_old_time();
+        self.pressure.store_old_time();
+        self.enthalpy.store_old_time();
+        for y in &mut self.mass_fractions {
+            y.store_old_time();
+        }
+        self.flux_old.clone_from(&self.flux);
+        if let Some(t) = &mut self.turbulence {
+            t.k.store_old_time();
+            t.epsilon.store_old_time();
+        }
+        if let Some(bed) = &self.bed {
+            self.bed_temperature_old.clone_from(&bed.temperature);
+        }
+        self.content_old = (0..n).map(|c| porosity_old[c] * self.density[c]).collect();
+        let mut ledger = StepBalanceTerms {
+            species_outflow: vec![0.0; self.mixture.len()],
+            species_sources: vec![0.0; self.mixture.len()],
+            species_bounding: vec![0.0; self.mixture.len()],
+            ..StepBalanceTerms::default()
+        };
+        self.porosity = porosity_now;
+        let mass_source: Vec<Real> = (0..n)
+            .map(|c| exchange.species_mass_source.iter().map(|s| s[c]).sum())
+            .collect();
+
+        let mut report = SolveReport::default();
+        let n_outer = self.params.n_outer_correctors;
+        for outer in 0..n_outer {
+            let final_outer = outer + 1 == n_outer;
+            let mut residuals = Vec::new();
+            self.update_mass_flow_inlets();
+            let flux = self.flux.clone();
+            self.velocity.correct_boundary(&mesh, Some(&flux));
+            let u_eqn = self.momentum_equation(dt, exchange, final_outer, &mut residuals)?;
+            for corrector in 0..self.params.n_correctors {
+                let final_solve = final_outer && corrector + 1 == self.params.n_correctors;
+                let residual = self.correct_pressure(&u_eqn, dt, &mass_source, final_solve)?;
+                if corrector == 0 {
+                    residuals.push(("p".into(), residual));
+                }
+            }
+            self.solve_species(dt, exchange, final_outer, &mut ledger, &mut residuals)?;
+            self.solve_enthalpy(dt, exchange, final_outer, &mut ledger, &mut residuals)?;
+            self.update_thermo()?;
+            if final_outer && self.turbulence.is_some() {
+                self.solve_turbulence(dt, &mut residuals)?;
+            }
+            if let Some(bed) = &mut self.bed {
+                for c in 0..n {
+                    bed.temperature[c] = bed.updated_temperature(
+                        c,
+                        self.bed_temperature_old[c],
+                        self.temperature[c],
+                        dt,
+                    );
+                }
+            }
+            let worst = residuals.iter().map(|(_, r)| *r).fold(0.0, Real::max);
+            if !worst.is_finite() {
+                return Err(CfdError::Diverged {
+                    field: "gas".into(),
+                    iteration: outer,
+                    residual: worst,
+                });
+            }
+            report.outer_iterations = outer + 1;
+            report.residuals = residuals;
+            if worst < self.params.outer_tolerance {
+                report.converged = true;
+                break;
+            }
+        }
+        self.time += dt;
+        self.steps += 1;
+        self.porosity_previous.clone_from(&self.porosity);
+        let step_report = self.balances(dt, &ledger, exchange);
+        self.report.chain(&step_report);
+        report.time = self.time;
+        report.continuity_error = self.continuity_error();
+        report.max_courant = self.max_courant(dt);
+        Ok(report)
+    }
+
+    /// Largest cell Courant number `0.5 Σ_f |φ_f| Δt / (ε ρ V)`.
+    fn max_courant(&self, dt: Real) -> Real {
+        let mesh = &*self.mesh;
+        let mut outflow = vec![0.0; mesh.n_cells()];
+        for f in 0..mesh.n_faces() {
+            outflow[mesh.owner()[f]] += self.flux[f].abs();
+            if f < mesh.n_internal_faces() {
+                outflow[mesh.neighbour()[f]] += self.flux[f].abs();
+            }
+        }
+        (0..mesh.n_cells())
+            .map(|c| {
+                0.5 * outflow[c] * dt
+                    / (self.porosity[c] * self.density[c] * mesh.cell_volumes()[c])
+            })
+            .fold(0.0, Real::max)
+    }
+
+    /// Courant number `0.5 u Σ_f |S_f| Δt / V` if the fastest speed of the current velocity
+    /// field (cells and boundary faces) were everywhere.
+    fn speed_courant(&self, dt: Real) -> Real {
+        let mesh = &*self.mesh;
+        let boundary_speed = self
+            .velocity
+            .boundary
+            .iter()
+            .flat_map(|b| b.values.iter())
+            .map(|u| u.norm())
+            .fold(0.0, Real::max);
+        let speed = self
+            .velocity
+            .values
+            .iter()
+            .map(|u| u.norm())
+            .fold(boundary_speed, Real::max);
+        let mut area = vec![0.0; mesh.n_cells()];
+        for f in 0..mesh.n_faces() {
+            area[mesh.owner()[f]] += mesh.face_area_magnitudes()[f];
+            if f < mesh.n_internal_faces() {
+                area[mesh.neighbour()[f]] += mesh.face_area_magnitudes()[f];
+            }
+        }
+        (0..mesh.n_cells())
+            .map(|c| 0.5 * speed * area[c] * dt / mesh.cell_volumes()[c])
+            .fold(0.0, Real::max)
+    }
+
+    /// Checks the exchange against the mesh and the mixture, naming the field and the cell.
+    fn validate_exchange(&self, exchange: &Exchange) -> CfdResult<()> {
+        let n = self.mesh.n_cells();
+        exchange.validate(n)?;
+        let ns = self.mixture.len();
+        if !exchange.species_mass_source.is_empty() && exchange.species_mass_source.len() != ns {
+            return Err(CoreError::LengthMismatch {
+                name: "species_mass_source (one vector per species)".into(),
+                expected: ns,
+                actual: exchange.species_mass_source.len(),
+            }
+            .into());
+        }
+        for (c, &q) in exchange.heat_source.iter().enumerate() {
+            validate::finite_at("heat_source", q, Location::Cell(c))?;
+        }
+        for (i, source) in exchange.species_mass_source.iter().enumerate() {
+            for (c, &s) in source.iter().enumerate() {
+                validate::finite_at(
+                    &format!("species_mass_source of {}", self.species_names[i]),
+                    s,
+                    Location::Cell(c),
+                )?;
+            }
+        }
+        for (c, &r) in exchange.gas_volume_fraction_rate.iter().enumerate() {
+            validate::finite_at("gas_volume_fraction_rate", r, Location::Cell(c))?;
+        }
+        Ok(())
+    }
+}
+
+impl<R: PorousResistance> FluidSolver for PorousReactingSolver<R> {
+    fn mesh(&self) -> &Mesh {
+        &self.mesh
+    }
+
+    /// Advances by `dt` (s): one step, or with [`TimeStepControl::Courant`] as many equal
+    /// sub-steps as the Courant limit requires. Honours every [`Exchange`] field.
+    fn advance(&mut self, dt: Real, exchange: &Exchange) -> Result<SolveReport, CfdError> {
+        validate::positive("dt", dt)?;
+        self.validate_exchange(exchange)?;
+        self.report = ConservationReport::default();
+        let (porosity_end, porosity_start) = self.porosity_for_step(dt, exchange)?;
+        // The state the particles saw: the semi-implicit exchange is linearised about it over
+        // all sub-steps.
+        self.advance_heat_withheld.clear();
+        self.step_heat_withheld.clear();
+        if exchange.heat_implicit.is_empty() {
+            self.exchange_temperature.clear();
+        } else {
+            self.exchange_temperature.clone_from(&self.temperature);
+            self.advance_heat_withheld = vec![0.0; self.mesh.n_cells()];
+        }
+        self.exchange_mass_fractions.clear();
+        if !exchange.species_implicit.is_empty() {
+            for y in &self.mass_fractions {
+                self.exchange_mass_fractions.push(y.values.clone());
+            }
+        }
+        let mut remaining = dt;
+        let mut report = SolveReport::default();
+        let mut courant = 0.0 as Real;
+        while remaining > 1e-12 * dt {
+            let step = match self.params.time_step {
+                TimeStepControl::Fixed => remaining,
+                TimeStepControl::Courant { max_courant } => {
+                    // Courant number of the current flow, and at most 20 % growth over the
+                    // last sub-step (the flow may speed up within a step, as OpenFOAM's
+                    // adjustTimeStep also assumes); equal sub-steps fill the rest.
+                    let at_remaining = match self.last_step {
+                        Some(_) => self.max_courant(remaining),
+                        // First step: the flow may still be at rest inside; assume the fastest
+                        // speed on any face or cell everywhere.
+                        None => self
+                            .max_courant(remaining)
+                            .max(self.speed_courant(remaining)),
+                    };
+                    let mut limit = if at_remaining > max_courant {
+                        remaining * max_courant / at_remaining
+                    } else {
+                        remaining
+                    };
+                    if let Some(last) = self.last_step {
+                        limit = limit.min(MAX_STEP_GROWTH * last);
+                    }
+                    let sub_steps = (remaining / limit * (1.0 - 1e-12)).ceil().max(1.0);
+                    remaining / sub_steps
+                }
+            };
+            // ε varies linearly over the advance, so sub-steps chain without jumps.
+            let fraction_done = (dt - remaining) / dt;
+            let fraction_after = (dt - remaining + step) / dt;
+            let at = |fraction: Real| -> Vec<Real> {
+                porosity_start
+                    .iter()
+                    .zip(&porosity_end)
+                    .map(|(a, b)| a + fraction * (b - a))
+                    .collect()
+            };
+            let last = remaining - step <= 1e-12 * dt;
+            let old = at(fraction_done);
+            let new = if last {
+                porosity_end.clone()
+            } else {
+                at(fraction_after)
+            };
+            report = self.step(step, exchange, old, new)?;
+            for (total, part) in self
+                .advance_heat_withheld
+                .iter_mut()
+                .zip(&self.step_heat_withheld)
+            {
+                *total += part;
+            }
+            self.last_step = Some(step);
+            courant = courant.max(report.max_courant);
+            remaining -= step;
+        }
+        report.max_courant = courant;
+        report
+            .exchange_heat_withheld
+            .clone_from(&self.advance_heat_withheld);
+        Ok(report)
+    }
+
+    fn velocity(&self) -> &[Vec3] {
+        &self.velocity.values
+    }
+    fn pressure(&self) -> &[Real] {
+        &self.pressure.values
+    }
+    fn pressure_gradient(&self) -> &[Vec3] {
+        &self.pressure_gradient
+    }
+    fn temperature(&self) -> &[Real] {
+        &self.temperature
+    }
+    fn density(&self) -> &[Real] {
+        &self.density
+    }
+    fn viscosity(&self) -> &[Real] {
+        &self.viscosity
+    }
+    fn species_names(&self) -> &[String] {
+        &self.species_names
+    }
+    fn mass_fraction(&self, index: usize) -> Option<&[Real]> {
+        self.mass_fractions.get(index).map(|f| f.values.as_slice())
+    }
+    fn gas_volume_fraction(&self) -> Option<&[Real]> {
+        Some(&self.porosity)
+    }
+    fn heat_capacity(&self) -> Option<&[Real]> {
+        Some(&self.heat_capacity)
+    }
+    fn thermal_conductivity(&self) -> Option<&[Real]> {
+        Some(&self.conductivity)
+    }
+}

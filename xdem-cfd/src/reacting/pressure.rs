@@ -1,0 +1,136 @@
+//! The compressible pressure correction (paper Eq. 16): the Rhie–Chow predicted flux, the
+//! pressure equation, the conservative flux, the density from continuity and the corrected
+//! velocity; rhoPimpleFoam's `pEqn.H`.
+
+use super::resistance::PorousResistance;
+use super::solver::PorousReactingSolver;
+use crate::error::CfdResult;
+use crate::fvc;
+use crate::fvm;
+use crate::matrix::FvMatrix;
+use std::sync::Arc;
+use xdem_core::{CoreError, Location, Real, Vec3};
+
+impl<R: PorousResistance> PorousReactingSolver<R> {
+    /// One pressure correction (Eq. 16); returns the initial residual of the pressure solve.
+    pub(super) fn correct_pressure(
+        &mut self,
+        u_eqn: &FvMatrix<Vec3>,
+        dt: Real,
+        mass_source: &[Real],
+        final_solve: bool,
+    ) -> CfdResult<Real> {
+        let mesh = Arc::clone(&self.mesh);
+        let mesh = &*mesh;
+        let n = mesh.n_cells();
+        let volumes = mesh.cell_volumes();
+        let r_au: Vec<Real> = u_eqn.a(mesh).iter().map(|a| 1.0 / a).collect();
+        let h = u_eqn.h(mesh, &self.velocity);
+        let mut hby_a = self.velocity.clone();
+        hby_a.name = "HbyA".into();
+        for c in 0..n {
+            hby_a.values[c] = h[c] * r_au[c];
+        }
+        hby_a.correct_boundary(mesh, Some(&self.flux));
+        let content_faces = self.face_gas_content();
+        let mut phi_hby_a: Vec<Real> = fvc::flux(mesh, &hby_a)
+            .iter()
+            .zip(&content_faces)
+            .map(|(u, rho)| u * rho)
+            .collect();
+        if self.params.ddt_flux_correction {
+            self.add_ddt_flux_correction(&mut phi_hby_a, &r_au, dt);
+        }
+        let gamma_cells: Vec<Real> = (0..n)
+            .map(|c| self.porosity[c] * self.density[c] * self.porosity[c] * r_au[c])
+            .collect();
+        let gamma = self.interpolate_cells(&gamma_cells);
+        let divergence = fvc::surface_sum(mesh, &phi_hby_a);
+        let mut p_eqn = fvm::laplacian(
+            mesh,
+            &gamma,
+            &self.pressure,
+            self.params.non_orthogonal_correction,
+        );
+        for c in 0..n {
+            let psi = 1.0 / (self.gas_constant[c] * self.temperature[c]);
+            p_eqn.diag[c] -= self.porosity[c] * psi * volumes[c] / dt;
+            p_eqn.source[c] +=
+                divergence[c] - self.content_old[c] * volumes[c] / dt - mass_source[c] * volumes[c];
+        }
+        let solver = if final_solve {
+            self.params.p_final_solver
+        } else {
+            self.params.p_solver
+        };
+        let performance = p_eqn.solve(
+            mesh,
+            &mut self.pressure,
+            &solver,
+            &mut self.p_workspace,
+            None,
+        )?;
+        self.pressure.check_finite()?;
+        let pressure_flux = p_eqn.flux(mesh, &self.pressure);
+        for f in 0..mesh.n_faces() {
+            self.flux[f] = phi_hby_a[f] - pressure_flux[f];
+        }
+        // Continuity (Eq. 16) for the density: gas mass is conserved to round-off.
+        let net = fvc::surface_sum(mesh, &self.flux);
+        for c in 0..n {
+            let content = self.content_old[c] + dt * (mass_source[c] - net[c] / volumes[c]);
+            let rho = content / self.porosity[c];
+            if !(rho.is_finite() && rho > 0.0) {
+                return Err(CoreError::NonFinite {
+                    quantity: "gas density from continuity (must stay > 0)".into(),
+                    value: rho,
+                    location: Location::Cell(c),
+                }
+                .into());
+            }
+            self.density[c] = rho;
+        }
+        self.pressure.correct_boundary(mesh, Some(&self.flux));
+        self.pressure_gradient = fvc::grad(mesh, &self.pressure, self.params.pressure_gradient);
+        for c in 0..n {
+            self.velocity.values[c] =
+                hby_a.values[c] - self.pressure_gradient[c] * (r_au[c] * self.porosity[c]);
+        }
+        self.velocity.correct_boundary(mesh, Some(&self.flux));
+        self.velocity.check_finite()?;
+        Ok(performance[0].initial_residual)
+    }
+
+    /// Transient Rhie–Chow term (OpenFOAM `ddtCorr` for a compressible gas):
+    /// `φ* += c_f (ε ρ/A)_f (φ⁰_f − (ε⁰ ρ⁰ u⁰)_f·S_f)/Δt` on internal and cyclic faces, with
+    /// `c_f = 1 − min(|φ⁰_f − (ε⁰ρ⁰u⁰)_f·S_f| / |φ⁰_f|, 1)`.
+    fn add_ddt_flux_correction(&self, phi: &mut [Real], r_au: &[Real], dt: Real) {
+        let mesh = &*self.mesh;
+        let n = mesh.n_cells();
+        let mut old_momentum = self.velocity.clone();
+        for c in 0..n {
+            old_momentum.values[c] = self.velocity.old[c] * self.content_old[c];
+        }
+        old_momentum.correct_boundary(mesh, Some(&self.flux_old));
+        let old_flux = fvc::flux(mesh, &old_momentum);
+        let coefficient_cells: Vec<Real> = (0..n)
+            .map(|c| self.porosity[c] * self.density[c] * r_au[c])
+            .collect();
+        let coefficient_faces = self.interpolate_cells(&coefficient_cells);
+        let mut coupled = vec![false; mesh.n_faces()];
+        coupled[..mesh.n_internal_faces()].fill(true);
+        for (p, patch) in mesh.patches().iter().enumerate() {
+            if mesh.cyclic(p).is_some() {
+                coupled[patch.faces()].fill(true);
+            }
+        }
+        for f in 0..mesh.n_faces() {
+            if !coupled[f] {
+                continue;
+            }
+            let difference = self.flux_old[f] - old_flux[f];
+            let c = 1.0 - (difference.abs() / (self.flux_old[f].abs() + 1e-300)).min(1.0);
+            phi[f] += c * coefficient_faces[f] * difference / dt;
+        }
+    }
+}

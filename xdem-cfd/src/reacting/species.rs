@@ -1,0 +1,182 @@
+//! Species transport (paper Eq. 19): one equation per species but the last, which closes the
+//! composition as 1 − Σ Y_i, each solved fraction bounded at zero; rhoPimpleFoam's `YEqn.H`.
+
+use super::balances::StepBalanceTerms;
+use super::resistance::PorousResistance;
+use super::solver::PorousReactingSolver;
+use super::turbulence::TurbulenceModel;
+use crate::error::CfdResult;
+use crate::fluid::Exchange;
+use crate::fvc;
+use crate::fvm;
+use std::sync::Arc;
+use xdem_core::Real;
+
+impl<R: PorousResistance> PorousReactingSolver<R> {
+    /// Species transport (Eq. 19) for all but the last species; the last takes 1 − Σ Y_i.
+    pub(super) fn solve_species(
+        &mut self,
+        dt: Real,
+        exchange: &Exchange,
+        final_outer: bool,
+        ledger: &mut StepBalanceTerms,
+        residuals: &mut Vec<(String, Real)>,
+    ) -> CfdResult<()> {
+        let mesh = Arc::clone(&self.mesh);
+        let mesh = &*mesh;
+        let n = mesh.n_cells();
+        let ns = self.mixture.len();
+        let volumes = mesh.cell_volumes();
+        for i in 0..ns {
+            ledger.species_sources[i] = exchange.species_mass_source.get(i).map_or(0.0, |s| {
+                dt * (0..n).map(|c| s[c] * volumes[c]).sum::<Real>()
+            });
+        }
+        if ns == 1 {
+            let outflow = dt * self.boundary_sum(&self.flux);
+            ledger.species_outflow[0] = outflow;
+            return Ok(());
+        }
+        let content: Vec<Real> = (0..n).map(|c| self.porosity[c] * self.density[c]).collect();
+        let mut diffusive_outflow_of_solved = 0.0;
+        for i in 0..ns - 1 {
+            let gamma = if self.params.species_diffusion {
+                let schmidt_t = match self.params.turbulence {
+                    TurbulenceModel::KEpsilon(tp) => tp.schmidt_turbulent,
+                    TurbulenceModel::Laminar => 1.0,
+                };
+                let cells: Vec<Real> = (0..n)
+                    .map(|c| {
+                        content[c] * self.diffusivities[i][c]
+                            + self.porosity[c] * self.eddy_viscosity(c) / schmidt_t
+                    })
+                    .collect();
+                self.interpolate_cells(&cells)
+            } else {
+                vec![0.0; mesh.n_faces()]
+            };
+            let field = &self.mass_fractions[i];
+            let convection = fvm::div(mesh, &self.flux, field, self.params.scalar_convection);
+            let diffusion =
+                fvm::laplacian(mesh, &gamma, field, self.params.non_orthogonal_correction);
+            let mut eqn = fvm::ddt_conservative(mesh, &content, &self.content_old, field, dt)
+                + convection.clone()
+                - diffusion.clone();
+            if let Some(source) = exchange.species_mass_source.get(i) {
+                eqn = eqn.equals_field(mesh, source);
+            }
+            // Particles, semi-implicit: −G (Y_i − Y_i⁰).
+            if !exchange.species_implicit.is_empty() {
+                let start = &self.exchange_mass_fractions[i];
+                let explicit: Vec<Real> = (0..n)
+                    .map(|c| exchange.species_implicit[c] * start[c])
+                    .collect();
+                eqn = (eqn + fvm::sp(mesh, &exchange.species_implicit, field))
+                    .equals_field(mesh, &explicit);
+            }
+            if !final_outer {
+                eqn.relax(mesh, field, self.params.relaxation_scalars);
+            }
+            let performance = eqn.solve(
+                mesh,
+                &mut self.mass_fractions[i],
+                &self.params.scalar_solver,
+                &mut self.scalar_workspace,
+                Some(&self.flux),
+            )?;
+            residuals.push((
+                performance[0].field.clone(),
+                performance[0].initial_residual,
+            ));
+            self.mass_fractions[i].check_finite()?;
+            let bounded = bound_at_zero(&mut self.mass_fractions[i].values, &content, volumes);
+            if bounded != 0.0 {
+                self.mass_fractions[i].correct_boundary(mesh, Some(&self.flux));
+            }
+            ledger.species_bounding[i] = bounded;
+            let field = &self.mass_fractions[i];
+            let convective = self.boundary_sum(&convection.flux(mesh, field));
+            let diffusive = -self.boundary_sum(&diffusion.flux(mesh, field));
+            diffusive_outflow_of_solved += diffusive;
+            ledger.species_outflow[i] = dt * (convective + diffusive);
+        }
+        // The carrier species closes the composition; its diffusive flux is minus the sum of
+        // the others' (it absorbs the mixture-averaged model's inconsistency).
+        let last = ns - 1;
+        let mut overshoot = false;
+        for c in 0..n {
+            let others: Real = (0..last).map(|i| self.mass_fractions[i].values[c]).sum();
+            let unbounded = 1.0 - others;
+            if unbounded < 0.0 {
+                overshoot = true;
+                // The solved species overshoot the unit sum: scaled onto it, no carrier left.
+                for i in 0..last {
+                    let y = &mut self.mass_fractions[i].values[c];
+                    let scaled = *y / others;
+                    ledger.species_bounding[i] += content[c] * (scaled - *y) * volumes[c];
+                    *y = scaled;
+                }
+                self.mass_fractions[last].values[c] = 0.0;
+            } else {
+                self.mass_fractions[last].values[c] = unbounded;
+            }
+        }
+        if overshoot {
+            for i in 0..last {
+                self.mass_fractions[i].correct_boundary(mesh, Some(&self.flux));
+            }
+        }
+        // What the others gained by their bounding, the carrier (1 − Σ) lost.
+        let others_bounding: Real = ledger.species_bounding[..last].iter().sum();
+        ledger.species_bounding[last] = -others_bounding;
+        self.mass_fractions[last].correct_boundary(mesh, Some(&self.flux));
+        let face_values = fvc::interpolate(mesh, &self.mass_fractions[last]);
+        let convective: Vec<Real> = (0..mesh.n_faces())
+            .map(|f| self.flux[f] * face_values[f])
+            .collect();
+        ledger.species_outflow[last] =
+            dt * (self.boundary_sum(&convective) - diffusive_outflow_of_solved);
+        if !exchange.species_implicit.is_empty() {
+            for (i, source) in exchange.species_mass_source.iter().enumerate() {
+                ledger.species_sources[i] = dt
+                    * (0..n)
+                        .map(|c| self.realised_species_source(exchange, i, c, source) * volumes[c])
+                        .sum::<Real>();
+            }
+        }
+        Ok(())
+    }
+
+    /// The source of species `i` the gas took in cell `c` (kg/(m³·s)): `ṁ − G (Y − Y⁰)` with
+    /// the semi-implicit exchange, else `ṁ` (`source`: the exchange's `ṁ` of that species).
+    pub(super) fn realised_species_source(
+        &self,
+        exchange: &Exchange,
+        i: usize,
+        c: usize,
+        source: &[Real],
+    ) -> Real {
+        match exchange.species_implicit.get(c) {
+            Some(g) => {
+                source[c]
+                    - g * (self.mass_fractions[i].values[c] - self.exchange_mass_fractions[i][c])
+            }
+            None => source[c],
+        }
+    }
+}
+
+/// Bounds the mass fractions `values` at zero (as OpenFOAM's `Yi.max(0)`): the linear solver's
+/// tolerance and the convection scheme's deferred correction leave values of that order below
+/// zero where a species is absent, which the particles would be handed. Returns the mass added,
+/// Σ ε ρ (0 − Y) V over the cells below zero (kg; `content` ε ρ per cell, `volumes` m³).
+pub(super) fn bound_at_zero(values: &mut [Real], content: &[Real], volumes: &[Real]) -> Real {
+    let mut added = 0.0;
+    for ((y, content), volume) in values.iter_mut().zip(content).zip(volumes) {
+        if *y < 0.0 {
+            added -= content * *y * volume;
+            *y = 0.0;
+        }
+    }
+    added
+}
