@@ -49,7 +49,7 @@ impl<R: PorousResistance> PorousReactingSolver<R> {
         let mesh = &*self.mesh;
         let n = mesh.n_cells();
         let volumes = mesh.cell_volumes();
-        let content: Vec<Real> = (0..n).map(|c| self.porosity[c] * self.density[c]).collect();
+        let gas_mass = &self.work.gas_mass_per_volume;
         let sum = |f: &dyn Fn(usize) -> Real| (0..n).map(|c| f(c) * volumes[c]).sum::<Real>();
         let mass_sources: Real = exchange
             .species_mass_source
@@ -57,17 +57,17 @@ impl<R: PorousResistance> PorousReactingSolver<R> {
             .map(|s| dt * sum(&|c| s[c]))
             .sum();
         let mass = Balance {
-            before: sum(&|c| self.content_old[c]),
-            after: sum(&|c| content[c]),
-            outflow: dt * self.boundary_sum(&self.flux),
+            before: sum(&|c| self.state.gas_mass_per_volume_old[c]),
+            after: sum(&|c| gas_mass[c]),
+            outflow: dt * self.boundary_sum(&self.state.flux),
             sources: mass_sources,
         };
         let species: Vec<Balance> = (0..self.mixture.len())
             .map(|i| {
-                let y = &self.mass_fractions[i];
+                let y = &self.state.mass_fractions[i];
                 Balance {
-                    before: sum(&|c| self.content_old[c] * y.old[c]),
-                    after: sum(&|c| content[c] * y.values[c]),
+                    before: sum(&|c| self.state.gas_mass_per_volume_old[c] * y.old[c]),
+                    after: sum(&|c| gas_mass[c] * y.values[c]),
                     outflow: ledger.species_outflow[i],
                     sources: ledger.species_sources[i],
                 }
@@ -92,8 +92,10 @@ impl<R: PorousResistance> PorousReactingSolver<R> {
         }
         let energy = EnergyBalance {
             enthalpy: Balance {
-                before: sum(&|c| self.content_old[c] * self.enthalpy.old[c]),
-                after: sum(&|c| content[c] * self.enthalpy.values[c]),
+                before: sum(&|c| {
+                    self.state.gas_mass_per_volume_old[c] * self.state.enthalpy.old[c]
+                }),
+                after: sum(&|c| gas_mass[c] * self.state.enthalpy.values[c]),
                 outflow: ledger.enthalpy_outflow,
                 sources: ledger.heat_source + ledger.species_enthalpy + ledger.pressure_work,
             },
@@ -118,9 +120,10 @@ impl<R: PorousResistance> PorousReactingSolver<R> {
         let mut difference = 0.0;
         let mut total = 0.0;
         for c in 0..n {
-            let eos = self.pressure.values[c] / (self.gas_constant[c] * self.temperature[c]);
-            difference += (self.density[c] - eos).abs();
-            total += self.density[c];
+            let eos = self.state.pressure.values[c]
+                / (self.state.gas_constant[c] * self.state.temperature[c]);
+            difference += (self.state.density[c] - eos).abs();
+            total += self.state.density[c];
         }
         difference / total
     }

@@ -9,7 +9,6 @@ use super::turbulence::TurbulenceModel;
 use crate::error::CfdResult;
 use crate::fluid::Exchange;
 use crate::fvm;
-use std::sync::Arc;
 use xdem_core::Real;
 
 impl<R: PorousResistance> PorousReactingSolver<R> {
@@ -23,13 +22,14 @@ impl<R: PorousResistance> PorousReactingSolver<R> {
         ledger: &mut StepBalanceTerms,
         residuals: &mut Vec<(String, Real)>,
     ) -> CfdResult<()> {
-        let mesh = Arc::clone(&self.mesh);
-        let mesh = &*mesh;
+        self.update_enthalpy_boundaries();
+        let mesh = &*self.mesh;
         let n = mesh.n_cells();
         let volumes = mesh.cell_volumes();
-        self.update_enthalpy_boundaries();
-        self.enthalpy.correct_boundary(mesh, Some(&self.flux));
-        let content: Vec<Real> = (0..n).map(|c| self.porosity[c] * self.density[c]).collect();
+        self.state
+            .enthalpy
+            .correct_boundary(mesh, Some(&self.state.flux));
+        let gas_mass = &self.work.gas_mass_per_volume;
         let gamma = if self.params.heat_conduction {
             let prandtl_t = match self.params.turbulence {
                 TurbulenceModel::KEpsilon(tp) => tp.prandtl_turbulent,
@@ -37,8 +37,8 @@ impl<R: PorousResistance> PorousReactingSolver<R> {
             };
             let cells: Vec<Real> = (0..n)
                 .map(|c| {
-                    self.porosity[c]
-                        * (self.conductivity[c] / self.heat_capacity[c]
+                    self.state.porosity[c]
+                        * (self.state.conductivity[c] / self.state.heat_capacity[c]
                             + self.eddy_viscosity(c) / prandtl_t)
                 })
                 .collect();
@@ -56,15 +56,15 @@ impl<R: PorousResistance> PorousReactingSolver<R> {
             }
             for (i, source) in exchange.species_mass_source.iter().enumerate() {
                 let h = match &self.params.constant_properties {
-                    Some(gas) => gas.enthalpy(self.temperature[c]),
-                    None => species[i].enthalpy_mass(self.temperature[c]),
+                    Some(gas) => gas.enthalpy(self.state.temperature[c]),
+                    None => species[i].enthalpy_mass(self.state.temperature[c]),
                 };
                 species_enthalpy[c] += self.realised_species_source(exchange, i, c, source) * h;
             }
             if self.params.pressure_work {
-                let dp_dt = (self.pressure.values[c] - self.pressure.old[c]) / dt;
-                work[c] = self.porosity[c]
-                    * (dp_dt + self.velocity.values[c].dot(&self.pressure_gradient[c]));
+                let dp_dt = (self.state.pressure.values[c] - self.state.pressure.old[c]) / dt;
+                work[c] = self.state.porosity[c]
+                    * (dp_dt + self.state.velocity.values[c].dot(&self.state.pressure_gradient[c]));
             }
         }
         let total: Vec<Real> = (0..n)
@@ -74,28 +74,34 @@ impl<R: PorousResistance> PorousReactingSolver<R> {
         ledger.heat_source = integrate(&heat);
         ledger.species_enthalpy = integrate(&species_enthalpy);
         ledger.pressure_work = integrate(&work);
-        let field = &self.enthalpy;
-        let convection = fvm::div(mesh, &self.flux, field, self.params.scalar_convection);
+        let field = &self.state.enthalpy;
+        let convection = fvm::div(mesh, &self.state.flux, field, self.params.scalar_convection);
         let conduction = fvm::laplacian(mesh, &gamma, field, self.params.non_orthogonal_correction);
-        let mut eqn = (fvm::ddt_conservative(mesh, &content, &self.content_old, field, dt)
-            + convection.clone()
+        let mut eqn = (fvm::ddt_conservative(
+            mesh,
+            gas_mass,
+            &self.state.gas_mass_per_volume_old,
+            field,
+            dt,
+        ) + convection.clone()
             - conduction.clone())
         .equals_field(mesh, &total);
         // Static bed: q = h_eff (T_s⁰ − T_f), with T_f linearised about the current state,
         // T_f ≈ T* + (h − h*)/c_p, so the exchange is implicit in h.
-        let bed_linearisation: Option<(Vec<Real>, Vec<Real>)> = self.bed.as_ref().map(|bed| {
-            let implicit: Vec<Real> = (0..n)
-                .map(|c| bed.effective_coefficient(c, dt) / self.heat_capacity[c])
-                .collect();
-            let explicit: Vec<Real> = (0..n)
-                .map(|c| {
-                    bed.effective_coefficient(c, dt)
-                        * (self.bed_temperature_old[c] - self.temperature[c])
-                        + implicit[c] * self.enthalpy.values[c]
-                })
-                .collect();
-            (implicit, explicit)
-        });
+        let bed_linearisation: Option<(Vec<Real>, Vec<Real>)> =
+            self.state.bed.as_ref().map(|bed| {
+                let implicit: Vec<Real> = (0..n)
+                    .map(|c| bed.effective_coefficient(c, dt) / self.state.heat_capacity[c])
+                    .collect();
+                let explicit: Vec<Real> = (0..n)
+                    .map(|c| {
+                        bed.effective_coefficient(c, dt)
+                            * (self.state.bed_temperature_old[c] - self.state.temperature[c])
+                            + implicit[c] * self.state.enthalpy.values[c]
+                    })
+                    .collect();
+                (implicit, explicit)
+            });
         if let Some((implicit, explicit)) = &bed_linearisation {
             eqn = (eqn + fvm::sp(mesh, implicit, field)).equals_field(mesh, explicit);
         }
@@ -103,13 +109,13 @@ impl<R: PorousResistance> PorousReactingSolver<R> {
         let particle_linearisation: Option<(Vec<Real>, Vec<Real>)> =
             (!exchange.heat_implicit.is_empty()).then(|| {
                 let implicit: Vec<Real> = (0..n)
-                    .map(|c| exchange.heat_implicit[c] / self.heat_capacity[c])
+                    .map(|c| exchange.heat_implicit[c] / self.state.heat_capacity[c])
                     .collect();
                 let explicit: Vec<Real> = (0..n)
                     .map(|c| {
-                        implicit[c] * self.enthalpy.values[c]
+                        implicit[c] * self.state.enthalpy.values[c]
                             - exchange.heat_implicit[c]
-                                * (self.temperature[c] - self.exchange_temperature[c])
+                                * (self.state.temperature[c] - self.work.exchange_temperature[c])
                     })
                     .collect();
                 (implicit, explicit)
@@ -122,29 +128,29 @@ impl<R: PorousResistance> PorousReactingSolver<R> {
         }
         let performance = eqn.solve(
             mesh,
-            &mut self.enthalpy,
+            &mut self.state.enthalpy,
             &self.params.scalar_solver,
-            &mut self.scalar_workspace,
-            Some(&self.flux),
+            &mut self.work.scalar_workspace,
+            Some(&self.state.flux),
         )?;
         residuals.push(("h".into(), performance[0].initial_residual));
-        self.enthalpy.check_finite()?;
+        self.state.enthalpy.check_finite()?;
         if let Some((implicit, explicit)) = &bed_linearisation {
             let bed_heat: Vec<Real> = (0..n)
-                .map(|c| explicit[c] - implicit[c] * self.enthalpy.values[c])
+                .map(|c| explicit[c] - implicit[c] * self.state.enthalpy.values[c])
                 .collect();
             ledger.heat_source += integrate(&bed_heat);
         }
         if let Some((implicit, explicit)) = &particle_linearisation {
             // −G (T − T⁰) at the new h.
             let particle_heat: Vec<Real> = (0..n)
-                .map(|c| explicit[c] - implicit[c] * self.enthalpy.values[c])
+                .map(|c| explicit[c] - implicit[c] * self.state.enthalpy.values[c])
                 .collect();
             ledger.heat_source += integrate(&particle_heat);
-            self.step_heat_withheld = particle_heat.iter().map(|q| -q * dt).collect();
+            self.work.step_heat_withheld = particle_heat.iter().map(|q| -q * dt).collect();
         }
-        let convective = self.boundary_sum(&convection.flux(mesh, &self.enthalpy));
-        let conductive = -self.boundary_sum(&conduction.flux(mesh, &self.enthalpy));
+        let convective = self.boundary_sum(&convection.flux(mesh, &self.state.enthalpy));
+        let conductive = -self.boundary_sum(&conduction.flux(mesh, &self.state.enthalpy));
         ledger.enthalpy_outflow = dt * (convective + conductive);
         Ok(())
     }

@@ -10,7 +10,6 @@ use super::turbulence::TurbulenceModel;
 use crate::boundary::BoundaryCondition;
 use crate::error::CfdResult;
 use crate::mesh::PatchKind;
-use std::sync::Arc;
 use xdem_core::{GasMixture, Location, Real, Vec3, validate};
 
 impl<R: PorousResistance> PorousReactingSolver<R> {
@@ -38,13 +37,11 @@ impl<R: PorousResistance> PorousReactingSolver<R> {
         out
     }
 
-    /// ε ρ per face: interpolated inside, and on non-coupled patches ε of the owner times the
-    /// equation-of-state density at the patch's pressure, temperature and composition.
-    pub(super) fn face_gas_content(&self) -> Vec<Real> {
+    /// ε_f ρ per face (kg of gas per m³ of bed): interpolated inside, and on non-coupled
+    /// patches ε of the owner times the equation-of-state density at the patch's pressure, temperature and composition.
+    pub(super) fn face_gas_mass_per_volume(&self) -> Vec<Real> {
         let mesh = &*self.mesh;
-        let n = mesh.n_cells();
-        let content: Vec<Real> = (0..n).map(|c| self.porosity[c] * self.density[c]).collect();
-        let mut faces = self.interpolate_cells(&content);
+        let mut faces = self.interpolate_cells(&self.work.gas_mass_per_volume);
         let ns = self.mixture.len();
         for (p, patch) in mesh.patches().iter().enumerate() {
             if mesh.cyclic(p).is_some() || matches!(patch.kind, PatchKind::Empty) {
@@ -57,17 +54,17 @@ impl<R: PorousResistance> PorousReactingSolver<R> {
                 let f = patch.start + i;
                 let o = mesh.owner()[f];
                 let mut y = [0.0; MAX_SPECIES];
-                for (k, field) in self.mass_fractions.iter().enumerate() {
+                for (k, field) in self.state.mass_fractions.iter().enumerate() {
                     y[k] = field.boundary[p].values[i];
                 }
-                let t = fixed_t.unwrap_or(self.temperature[o]);
-                let p_face = self.pressure.boundary[p].values[i];
+                let t = fixed_t.unwrap_or(self.state.temperature[o]);
+                let p_face = self.state.pressure.boundary[p].values[i];
                 let r = gas_constant_of(
                     &self.mixture,
                     self.params.constant_properties.as_ref(),
                     &y[..ns],
                 );
-                faces[f] = self.porosity[o] * p_face / (r * t);
+                faces[f] = self.state.porosity[o] * p_face / (r * t);
             }
         }
         faces
@@ -76,7 +73,7 @@ impl<R: PorousResistance> PorousReactingSolver<R> {
     /// Mass-flow inlets: the face velocity that carries the patch's mass flow uniformly per
     /// area along the inward normal, for the current density and porosity.
     pub(super) fn update_mass_flow_inlets(&mut self) {
-        let mesh = Arc::clone(&self.mesh);
+        let mesh = &*self.mesh;
         let needs = self
             .boundaries
             .iter()
@@ -84,7 +81,7 @@ impl<R: PorousResistance> PorousReactingSolver<R> {
         if !needs {
             return;
         }
-        let content = self.face_gas_content();
+        let face_gas_mass = self.face_gas_mass_per_volume();
         for (p, patch) in mesh.patches().iter().enumerate() {
             let Some(GasBoundary::MassFlowInlet { mass_flow, .. }) = &self.boundaries[p] else {
                 continue;
@@ -95,24 +92,24 @@ impl<R: PorousResistance> PorousReactingSolver<R> {
                 .faces()
                 .map(|f| {
                     let inward = -mesh.face_areas()[f] / mesh.face_area_magnitudes()[f];
-                    inward * (mass_flux_per_area / content[f])
+                    inward * (mass_flux_per_area / face_gas_mass[f])
                 })
                 .collect();
             if let (Some(t), TurbulenceModel::KEpsilon(tp)) =
-                (&mut self.turbulence, self.params.turbulence)
+                (&mut self.state.turbulence, self.params.turbulence)
             {
                 let k: Vec<Real> = values.iter().map(|u| tp.inlet_k(u.norm())).collect();
                 let e: Vec<Real> = k.iter().map(|&k| tp.inlet_epsilon(k)).collect();
                 t.k.boundary[p].condition = BoundaryCondition::FixedValues(k);
                 t.epsilon.boundary[p].condition = BoundaryCondition::FixedValues(e);
             }
-            self.velocity.boundary[p].condition = BoundaryCondition::FixedValues(values);
+            self.state.velocity.boundary[p].condition = BoundaryCondition::FixedValues(values);
         }
     }
 
     /// Fixed-temperature walls: h on the face at the wall temperature and the face composition.
     pub(super) fn update_enthalpy_boundaries(&mut self) {
-        let mesh = Arc::clone(&self.mesh);
+        let mesh = &*self.mesh;
         let ns = self.mixture.len();
         for (p, patch) in mesh.patches().iter().enumerate() {
             let Some(boundary) = &self.boundaries[p] else {
@@ -127,7 +124,7 @@ impl<R: PorousResistance> PorousReactingSolver<R> {
             let values: Vec<Real> = (0..patch.size)
                 .map(|i| {
                     let mut y = [0.0; MAX_SPECIES];
-                    for (k, field) in self.mass_fractions.iter().enumerate() {
+                    for (k, field) in self.state.mass_fractions.iter().enumerate() {
                         y[k] = field.boundary[p].values[i];
                     }
                     enthalpy_at(
@@ -138,7 +135,7 @@ impl<R: PorousResistance> PorousReactingSolver<R> {
                     )
                 })
                 .collect();
-            self.enthalpy.boundary[p].condition = BoundaryCondition::FixedValues(values);
+            self.state.enthalpy.boundary[p].condition = BoundaryCondition::FixedValues(values);
         }
     }
 }

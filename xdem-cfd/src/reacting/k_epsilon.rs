@@ -10,7 +10,6 @@ use crate::error::CfdResult;
 use crate::field::VolScalarField;
 use crate::fvc;
 use crate::fvm;
-use std::sync::Arc;
 use xdem_core::Real;
 
 /// The k–ε state: fields, eddy viscosity per cell and on wall faces.
@@ -27,7 +26,7 @@ pub(super) struct TurbulenceFields {
 impl<R: PorousResistance> PorousReactingSolver<R> {
     /// Eddy viscosity μ_t (Pa·s) of cell `c` (0 when laminar).
     pub(super) fn eddy_viscosity(&self, c: usize) -> Real {
-        self.turbulence.as_ref().map_or(0.0, |t| t.mu_t[c])
+        self.state.turbulence.as_ref().map_or(0.0, |t| t.mu_t[c])
     }
 
     /// Whether patch `p` is a no-slip wall (wall functions apply).
@@ -43,16 +42,16 @@ impl<R: PorousResistance> PorousReactingSolver<R> {
         let TurbulenceModel::KEpsilon(tp) = self.params.turbulence else {
             return;
         };
-        let mesh = Arc::clone(&self.mesh);
+        let mesh = &*self.mesh;
         let y_plus_lam = tp.y_plus_laminar();
         let walls: Vec<bool> = (0..mesh.patches().len()).map(|p| self.is_wall(p)).collect();
-        let Some(t) = &mut self.turbulence else {
+        let Some(t) = &mut self.state.turbulence else {
             return;
         };
         for c in 0..mesh.n_cells() {
             let k = t.k.values[c];
             let e = t.epsilon.values[c];
-            t.mu_t[c] = self.density[c] * tp.c_mu * k * k / e;
+            t.mu_t[c] = self.state.density[c] * tp.c_mu * k * k / e;
         }
         for (p, patch) in mesh.patches().iter().enumerate() {
             if !walls[p] {
@@ -64,8 +63,8 @@ impl<R: PorousResistance> PorousReactingSolver<R> {
                 t.mu_t_wall[f] = tp.wall_viscosity(
                     t.k.values[o],
                     y,
-                    self.viscosity[o],
-                    self.density[o],
+                    self.state.viscosity[o],
+                    self.state.density[o],
                     y_plus_lam,
                 );
             }
@@ -81,13 +80,16 @@ impl<R: PorousResistance> PorousReactingSolver<R> {
         let TurbulenceModel::KEpsilon(tp) = self.params.turbulence else {
             return Ok(());
         };
-        let mesh = Arc::clone(&self.mesh);
-        let mesh = &*mesh;
+        let mesh = &*self.mesh;
         let n = mesh.n_cells();
         const K_MIN: Real = 1e-15;
         const EPSILON_MIN: Real = 1e-15;
-        let grad_u = fvc::grad(mesh, &self.velocity, crate::fvc::GradScheme::GaussLinear);
-        let Some(turbulence) = self.turbulence.as_ref() else {
+        let grad_u = fvc::grad(
+            mesh,
+            &self.state.velocity,
+            crate::fvc::GradScheme::GaussLinear,
+        );
+        let Some(turbulence) = self.state.turbulence.as_ref() else {
             return Ok(());
         };
         let k_now = turbulence.k.values.clone();
@@ -124,12 +126,13 @@ impl<R: PorousResistance> PorousReactingSolver<R> {
                 let weight = 1.0 / wall_faces_of_cell[o] as Real;
                 let y = 1.0 / mesh.delta_coeffs()[f];
                 let normal = mesh.face_areas()[f] / mesh.face_area_magnitudes()[f];
-                let relative = self.velocity.values[o] - self.velocity.boundary[p].values[i];
+                let relative =
+                    self.state.velocity.values[o] - self.state.velocity.boundary[p].values[i];
                 let tangential = relative - normal * relative.dot(&normal);
                 let shear_rate = tangential.norm() / y;
                 let k = k_now[o].max(K_MIN);
                 wall_production[o] += weight
-                    * (self.viscosity[o] + mu_t_wall[f])
+                    * (self.state.viscosity[o] + mu_t_wall[f])
                     * shear_rate
                     * c_mu_quarter
                     * k.sqrt()
@@ -142,10 +145,10 @@ impl<R: PorousResistance> PorousReactingSolver<R> {
                 production[c] = wall_production[c];
             }
         }
-        let content: Vec<Real> = (0..n).map(|c| self.porosity[c] * self.density[c]).collect();
+        let gas_mass = &self.work.gas_mass_per_volume;
         let diffusivity = |sigma: Real| -> Vec<Real> {
             let cells: Vec<Real> = (0..n)
-                .map(|c| self.porosity[c] * (self.viscosity[c] + mu_t[c] / sigma))
+                .map(|c| self.state.porosity[c] * (self.state.viscosity[c] + mu_t[c] / sigma))
                 .collect();
             self.interpolate_cells(&cells)
         };
@@ -157,24 +160,28 @@ impl<R: PorousResistance> PorousReactingSolver<R> {
         let mut explicit = vec![0.0; n];
         for c in 0..n {
             let ratio = epsilon_now[c] / k_now[c].max(K_MIN);
-            explicit[c] = self.porosity[c] * tp.c1 * production[c] * ratio;
-            implicit[c] = self.porosity[c] * tp.c2 * self.density[c] * ratio;
-            let compression = 2.0 / 3.0 * tp.c1 * content[c] * divergence[c];
+            explicit[c] = self.state.porosity[c] * tp.c1 * production[c] * ratio;
+            implicit[c] = self.state.porosity[c] * tp.c2 * self.state.density[c] * ratio;
+            let compression = 2.0 / 3.0 * tp.c1 * gas_mass[c] * divergence[c];
             if compression > 0.0 {
                 implicit[c] += compression;
             } else {
                 explicit[c] -= compression * epsilon_now[c];
             }
         }
-        let turbulence = self.turbulence.as_mut().expect("checked above");
+        let turbulence = self.state.turbulence.as_mut().expect("checked above");
         let scheme = self.params.scalar_convection;
         let corrected = self.params.non_orthogonal_correction;
-        let mut eqn =
-            (fvm::ddt_conservative(mesh, &content, &self.content_old, &turbulence.epsilon, dt)
-                + fvm::div(mesh, &self.flux, &turbulence.epsilon, scheme)
-                - fvm::laplacian(mesh, &gamma_epsilon, &turbulence.epsilon, corrected)
-                + fvm::sp(mesh, &implicit, &turbulence.epsilon))
-            .equals_field(mesh, &explicit);
+        let mut eqn = (fvm::ddt_conservative(
+            mesh,
+            gas_mass,
+            &self.state.gas_mass_per_volume_old,
+            &turbulence.epsilon,
+            dt,
+        ) + fvm::div(mesh, &self.state.flux, &turbulence.epsilon, scheme)
+            - fvm::laplacian(mesh, &gamma_epsilon, &turbulence.epsilon, corrected)
+            + fvm::sp(mesh, &implicit, &turbulence.epsilon))
+        .equals_field(mesh, &explicit);
         // Wall cells: ϵ fixed to its log-law value by a dominant implicit source.
         for c in 0..n {
             if wall_faces_of_cell[c] > 0 {
@@ -187,8 +194,8 @@ impl<R: PorousResistance> PorousReactingSolver<R> {
             mesh,
             &mut turbulence.epsilon,
             &self.params.scalar_solver,
-            &mut self.scalar_workspace,
-            Some(&self.flux),
+            &mut self.work.scalar_workspace,
+            Some(&self.state.flux),
         )?;
         residuals.push(("epsilon".into(), performance[0].initial_residual));
         for v in &mut turbulence.epsilon.values {
@@ -198,17 +205,22 @@ impl<R: PorousResistance> PorousReactingSolver<R> {
 
         // k equation (ϵ/k from the new ϵ, implicit in k).
         for c in 0..n {
-            explicit[c] = self.porosity[c] * production[c];
-            implicit[c] = content[c] * turbulence.epsilon.values[c] / k_now[c].max(K_MIN);
-            let compression = 2.0 / 3.0 * content[c] * divergence[c];
+            explicit[c] = self.state.porosity[c] * production[c];
+            implicit[c] = gas_mass[c] * turbulence.epsilon.values[c] / k_now[c].max(K_MIN);
+            let compression = 2.0 / 3.0 * gas_mass[c] * divergence[c];
             if compression > 0.0 {
                 implicit[c] += compression;
             } else {
                 explicit[c] -= compression * k_now[c];
             }
         }
-        let eqn = (fvm::ddt_conservative(mesh, &content, &self.content_old, &turbulence.k, dt)
-            + fvm::div(mesh, &self.flux, &turbulence.k, scheme)
+        let eqn = (fvm::ddt_conservative(
+            mesh,
+            gas_mass,
+            &self.state.gas_mass_per_volume_old,
+            &turbulence.k,
+            dt,
+        ) + fvm::div(mesh, &self.state.flux, &turbulence.k, scheme)
             - fvm::laplacian(mesh, &gamma_k, &turbulence.k, corrected)
             + fvm::sp(mesh, &implicit, &turbulence.k))
         .equals_field(mesh, &explicit);
@@ -216,16 +228,18 @@ impl<R: PorousResistance> PorousReactingSolver<R> {
             mesh,
             &mut turbulence.k,
             &self.params.scalar_solver,
-            &mut self.scalar_workspace,
-            Some(&self.flux),
+            &mut self.work.scalar_workspace,
+            Some(&self.state.flux),
         )?;
         residuals.push(("k".into(), performance[0].initial_residual));
         for v in &mut turbulence.k.values {
             *v = v.max(K_MIN);
         }
         turbulence.k.check_finite()?;
-        turbulence.k.correct_boundary(mesh, Some(&self.flux));
-        turbulence.epsilon.correct_boundary(mesh, Some(&self.flux));
+        turbulence.k.correct_boundary(mesh, Some(&self.state.flux));
+        turbulence
+            .epsilon
+            .correct_boundary(mesh, Some(&self.state.flux));
         self.update_eddy_viscosity();
         Ok(())
     }

@@ -9,7 +9,6 @@ use crate::fvc;
 use crate::fvm;
 use crate::matrix::FvMatrix;
 use crate::mesh::PatchKind;
-use std::sync::Arc;
 use xdem_core::{Real, Vec3};
 
 impl<R: PorousResistance> PorousReactingSolver<R> {
@@ -22,21 +21,20 @@ impl<R: PorousResistance> PorousReactingSolver<R> {
         final_outer: bool,
         residuals: &mut Vec<(String, Real)>,
     ) -> CfdResult<FvMatrix<Vec3>> {
-        let mesh = Arc::clone(&self.mesh);
-        let mesh = &*mesh;
+        let mesh = &*self.mesh;
         let n = mesh.n_cells();
         let params = &self.params;
-        let content: Vec<Real> = (0..n).map(|c| self.porosity[c] * self.density[c]).collect();
-        let content_old = &self.content_old;
+        let gas_mass = &self.work.gas_mass_per_volume;
+        let gas_mass_old = &self.state.gas_mass_per_volume_old;
         let eps_mu_faces = self.momentum_diffusivity();
         let mut implicit = vec![0.0; n];
         if params.porous_resistance {
             for c in 0..n {
                 implicit[c] = self.resistance.coefficient(
-                    self.porosity[c],
-                    self.density[c],
-                    self.viscosity[c],
-                    self.velocity.values[c].norm(),
+                    self.state.porosity[c],
+                    self.state.density[c],
+                    self.state.viscosity[c],
+                    self.state.velocity.values[c].norm(),
                 );
             }
         }
@@ -45,15 +43,21 @@ impl<R: PorousResistance> PorousReactingSolver<R> {
                 implicit[c] += exchange.momentum_implicit[c];
             }
         }
-        let mut u_eqn = fvm::ddt_conservative(mesh, &content, content_old, &self.velocity, dt)
-            + fvm::div(mesh, &self.flux, &self.velocity, params.momentum_convection)
-            - fvm::laplacian(
-                mesh,
-                &eps_mu_faces,
-                &self.velocity,
-                params.non_orthogonal_correction,
-            )
-            + fvm::sp(mesh, &implicit, &self.velocity);
+        let mut u_eqn =
+            fvm::ddt_conservative(mesh, gas_mass, gas_mass_old, &self.state.velocity, dt)
+                + fvm::div(
+                    mesh,
+                    &self.state.flux,
+                    &self.state.velocity,
+                    params.momentum_convection,
+                )
+                - fvm::laplacian(
+                    mesh,
+                    &eps_mu_faces,
+                    &self.state.velocity,
+                    params.non_orthogonal_correction,
+                )
+                + fvm::sp(mesh, &implicit, &self.state.velocity);
         let transpose = self.viscous_transpose(&eps_mu_faces);
         for (s, t) in u_eqn.source.iter_mut().zip(&transpose) {
             *s += *t;
@@ -62,24 +66,24 @@ impl<R: PorousResistance> PorousReactingSolver<R> {
             u_eqn = u_eqn.equals_field(mesh, &exchange.momentum_explicit);
         }
         if !final_outer {
-            u_eqn.relax(mesh, &self.velocity, params.relaxation_u);
+            u_eqn.relax(mesh, &self.state.velocity, params.relaxation_u);
         }
         if params.momentum_predictor {
             let pressure_force: Vec<Vec3> = (0..n)
-                .map(|c| -self.pressure_gradient[c] * self.porosity[c])
+                .map(|c| -self.state.pressure_gradient[c] * self.state.porosity[c])
                 .collect();
             let predictor = u_eqn.clone().equals_field(mesh, &pressure_force);
             let performance = predictor.solve(
                 mesh,
-                &mut self.velocity,
+                &mut self.state.velocity,
                 &params.u_solver,
-                &mut self.u_workspaces,
-                Some(&self.flux),
+                &mut self.work.u_workspaces,
+                Some(&self.state.flux),
             )?;
             for p in performance {
                 residuals.push((p.field, p.initial_residual));
             }
-            self.velocity.check_finite()?;
+            self.state.velocity.check_finite()?;
         }
         Ok(u_eqn)
     }
@@ -89,17 +93,17 @@ impl<R: PorousResistance> PorousReactingSolver<R> {
         let mesh = &*self.mesh;
         let n = mesh.n_cells();
         let cells: Vec<Real> = (0..n)
-            .map(|c| self.porosity[c] * (self.viscosity[c] + self.eddy_viscosity(c)))
+            .map(|c| self.state.porosity[c] * (self.state.viscosity[c] + self.eddy_viscosity(c)))
             .collect();
         let mut faces = self.interpolate_cells(&cells);
-        if let Some(t) = &self.turbulence {
+        if let Some(t) = &self.state.turbulence {
             for (p, patch) in mesh.patches().iter().enumerate() {
                 if !self.is_wall(p) {
                     continue;
                 }
                 for f in patch.faces() {
                     let o = mesh.owner()[f];
-                    faces[f] = self.porosity[o] * (self.viscosity[o] + t.mu_t_wall[f]);
+                    faces[f] = self.state.porosity[o] * (self.state.viscosity[o] + t.mu_t_wall[f]);
                 }
             }
         }
@@ -113,7 +117,11 @@ impl<R: PorousResistance> PorousReactingSolver<R> {
     /// part replaced by the face-normal difference on the other patches.
     fn viscous_transpose(&self, gamma: &[Real]) -> Vec<Vec3> {
         let mesh = &*self.mesh;
-        let grad = fvc::grad(mesh, &self.velocity, crate::fvc::GradScheme::GaussLinear);
+        let grad = fvc::grad(
+            mesh,
+            &self.state.velocity,
+            crate::fvc::GradScheme::GaussLinear,
+        );
         let mut out = vec![Vec3::zeros(); mesh.n_cells()];
         // With g_ij = ∂u_j/∂x_i, (∇uᵀ)·S has components Σ_i S_i ∂u_i/∂x_j = (g S)_j.
         let term = |g: &xdem_core::Mat3, s: &Vec3, gamma: Real| -> Vec3 {
@@ -142,7 +150,8 @@ impl<R: PorousResistance> PorousReactingSolver<R> {
                     }
                     None => {
                         let normal = mesh.face_areas()[f] / mesh.face_area_magnitudes()[f];
-                        let sn = (self.velocity.boundary[p].values[i] - self.velocity.values[o])
+                        let sn = (self.state.velocity.boundary[p].values[i]
+                            - self.state.velocity.values[o])
                             * mesh.delta_coeffs()[f];
                         let along = grad[o].transpose() * normal;
                         grad[o] + normal * (sn - along).transpose()

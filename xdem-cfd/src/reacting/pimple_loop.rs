@@ -11,7 +11,6 @@ use super::solver::{PorousReactingSolver, invalid_at};
 use crate::error::{CfdError, CfdResult};
 use crate::fluid::{Exchange, FluidSolver, SolveReport};
 use crate::mesh::Mesh;
-use std::sync::Arc;
 use xdem_core::{CoreError, Location, Real, Vec3, validate};
 
 /// Largest growth factor of one sub-step over the previous one under Courant control.
@@ -27,7 +26,7 @@ impl<R: PorousResistance> PorousReactingSolver<R> {
         exchange: &Exchange,
     ) -> CfdResult<(Vec<Real>, Vec<Real>)> {
         let now = if exchange.gas_volume_fraction.is_empty() {
-            self.base_porosity.clone()
+            self.state.base_porosity.clone()
         } else {
             exchange.gas_volume_fraction.clone()
         };
@@ -51,7 +50,7 @@ impl<R: PorousResistance> PorousReactingSolver<R> {
             }
             old
         } else {
-            self.porosity_previous.clone()
+            self.state.porosity_previous.clone()
         };
         Ok((now, old))
     }
@@ -64,30 +63,32 @@ impl<R: PorousResistance> PorousReactingSolver<R> {
         porosity_old: Vec<Real>,
         porosity_now: Vec<Real>,
     ) -> CfdResult<SolveReport> {
-        let mesh = Arc::clone(&self.mesh);
-        let n = mesh.n_cells();
-        self.velocity.store_old_time();
-        self.pressure.store_old_time();
-        self.enthalpy.store_old_time();
-        for y in &mut self.mass_fractions {
+        let n = self.mesh.n_cells();
+        self.state.velocity.store_old_time();
+        self.state.pressure.store_old_time();
+        self.state.enthalpy.store_old_time();
+        for y in &mut self.state.mass_fractions {
             y.store_old_time();
         }
-        self.flux_old.clone_from(&self.flux);
-        if let Some(t) = &mut self.turbulence {
+        self.state.flux_old.clone_from(&self.state.flux);
+        if let Some(t) = &mut self.state.turbulence {
             t.k.store_old_time();
             t.epsilon.store_old_time();
         }
-        if let Some(bed) = &self.bed {
-            self.bed_temperature_old.clone_from(&bed.temperature);
+        if let Some(bed) = &self.state.bed {
+            self.state.bed_temperature_old.clone_from(&bed.temperature);
         }
-        self.content_old = (0..n).map(|c| porosity_old[c] * self.density[c]).collect();
+        self.state.gas_mass_per_volume_old = (0..n)
+            .map(|c| porosity_old[c] * self.state.density[c])
+            .collect();
         let mut ledger = StepBalanceTerms {
             species_outflow: vec![0.0; self.mixture.len()],
             species_sources: vec![0.0; self.mixture.len()],
             species_bounding: vec![0.0; self.mixture.len()],
             ..StepBalanceTerms::default()
         };
-        self.porosity = porosity_now;
+        self.state.porosity = porosity_now;
+        self.work.form_gas_mass_per_volume(&self.state);
         let mass_source: Vec<Real> = (0..n)
             .map(|c| exchange.species_mass_source.iter().map(|s| s[c]).sum())
             .collect();
@@ -98,8 +99,9 @@ impl<R: PorousResistance> PorousReactingSolver<R> {
             let final_outer = outer + 1 == n_outer;
             let mut residuals = Vec::new();
             self.update_mass_flow_inlets();
-            let flux = self.flux.clone();
-            self.velocity.correct_boundary(&mesh, Some(&flux));
+            self.state
+                .velocity
+                .correct_boundary(&self.mesh, Some(&self.state.flux));
             let u_eqn = self.momentum_equation(dt, exchange, final_outer, &mut residuals)?;
             for corrector in 0..self.params.n_correctors {
                 let final_solve = final_outer && corrector + 1 == self.params.n_correctors;
@@ -111,15 +113,15 @@ impl<R: PorousResistance> PorousReactingSolver<R> {
             self.solve_species(dt, exchange, final_outer, &mut ledger, &mut residuals)?;
             self.solve_enthalpy(dt, exchange, final_outer, &mut ledger, &mut residuals)?;
             self.update_thermo()?;
-            if final_outer && self.turbulence.is_some() {
+            if final_outer && self.state.turbulence.is_some() {
                 self.solve_turbulence(dt, &mut residuals)?;
             }
-            if let Some(bed) = &mut self.bed {
+            if let Some(bed) = &mut self.state.bed {
                 for c in 0..n {
                     bed.temperature[c] = bed.updated_temperature(
                         c,
-                        self.bed_temperature_old[c],
-                        self.temperature[c],
+                        self.state.bed_temperature_old[c],
+                        self.state.temperature[c],
                         dt,
                     );
                 }
@@ -139,12 +141,14 @@ impl<R: PorousResistance> PorousReactingSolver<R> {
                 break;
             }
         }
-        self.time += dt;
-        self.steps += 1;
-        self.porosity_previous.clone_from(&self.porosity);
+        self.state.time += dt;
+        self.state.steps += 1;
+        self.state
+            .porosity_previous
+            .clone_from(&self.state.porosity);
         let step_report = self.balances(dt, &ledger, exchange);
         self.report.chain(&step_report);
-        report.time = self.time;
+        report.time = self.state.time;
         report.continuity_error = self.continuity_error();
         report.max_courant = self.max_courant(dt);
         Ok(report)
@@ -155,15 +159,14 @@ impl<R: PorousResistance> PorousReactingSolver<R> {
         let mesh = &*self.mesh;
         let mut outflow = vec![0.0; mesh.n_cells()];
         for f in 0..mesh.n_faces() {
-            outflow[mesh.owner()[f]] += self.flux[f].abs();
+            outflow[mesh.owner()[f]] += self.state.flux[f].abs();
             if f < mesh.n_internal_faces() {
-                outflow[mesh.neighbour()[f]] += self.flux[f].abs();
+                outflow[mesh.neighbour()[f]] += self.state.flux[f].abs();
             }
         }
         (0..mesh.n_cells())
             .map(|c| {
-                0.5 * outflow[c] * dt
-                    / (self.porosity[c] * self.density[c] * mesh.cell_volumes()[c])
+                0.5 * outflow[c] * dt / (self.work.gas_mass_per_volume[c] * mesh.cell_volumes()[c])
             })
             .fold(0.0, Real::max)
     }
@@ -173,6 +176,7 @@ impl<R: PorousResistance> PorousReactingSolver<R> {
     fn speed_courant(&self, dt: Real) -> Real {
         let mesh = &*self.mesh;
         let boundary_speed = self
+            .state
             .velocity
             .boundary
             .iter()
@@ -180,6 +184,7 @@ impl<R: PorousResistance> PorousReactingSolver<R> {
             .map(|u| u.norm())
             .fold(0.0, Real::max);
         let speed = self
+            .state
             .velocity
             .values
             .iter()
@@ -243,18 +248,20 @@ impl<R: PorousResistance> FluidSolver for PorousReactingSolver<R> {
         let (porosity_end, porosity_start) = self.porosity_for_step(dt, exchange)?;
         // The state the particles saw: the semi-implicit exchange is linearised about it over
         // all sub-steps.
-        self.advance_heat_withheld.clear();
-        self.step_heat_withheld.clear();
+        self.work.advance_heat_withheld.clear();
+        self.work.step_heat_withheld.clear();
         if exchange.heat_implicit.is_empty() {
-            self.exchange_temperature.clear();
+            self.work.exchange_temperature.clear();
         } else {
-            self.exchange_temperature.clone_from(&self.temperature);
-            self.advance_heat_withheld = vec![0.0; self.mesh.n_cells()];
+            self.work
+                .exchange_temperature
+                .clone_from(&self.state.temperature);
+            self.work.advance_heat_withheld = vec![0.0; self.mesh.n_cells()];
         }
-        self.exchange_mass_fractions.clear();
+        self.work.exchange_mass_fractions.clear();
         if !exchange.species_implicit.is_empty() {
-            for y in &self.mass_fractions {
-                self.exchange_mass_fractions.push(y.values.clone());
+            for y in &self.state.mass_fractions {
+                self.work.exchange_mass_fractions.push(y.values.clone());
             }
         }
         let mut remaining = dt;
@@ -267,7 +274,7 @@ impl<R: PorousResistance> FluidSolver for PorousReactingSolver<R> {
                     // Courant number of the current flow, and at most 20 % growth over the
                     // last sub-step (the flow may speed up within a step, as OpenFOAM's
                     // adjustTimeStep also assumes); equal sub-steps fill the rest.
-                    let at_remaining = match self.last_step {
+                    let at_remaining = match self.state.last_step {
                         Some(_) => self.max_courant(remaining),
                         // First step: the flow may still be at rest inside; assume the fastest
                         // speed on any face or cell everywhere.
@@ -280,7 +287,7 @@ impl<R: PorousResistance> FluidSolver for PorousReactingSolver<R> {
                     } else {
                         remaining
                     };
-                    if let Some(last) = self.last_step {
+                    if let Some(last) = self.state.last_step {
                         limit = limit.min(MAX_STEP_GROWTH * last);
                     }
                     let sub_steps = (remaining / limit * (1.0 - 1e-12)).ceil().max(1.0);
@@ -306,54 +313,58 @@ impl<R: PorousResistance> FluidSolver for PorousReactingSolver<R> {
             };
             report = self.step(step, exchange, old, new)?;
             for (total, part) in self
+                .work
                 .advance_heat_withheld
                 .iter_mut()
-                .zip(&self.step_heat_withheld)
+                .zip(&self.work.step_heat_withheld)
             {
                 *total += part;
             }
-            self.last_step = Some(step);
+            self.state.last_step = Some(step);
             courant = courant.max(report.max_courant);
             remaining -= step;
         }
         report.max_courant = courant;
         report
             .exchange_heat_withheld
-            .clone_from(&self.advance_heat_withheld);
+            .clone_from(&self.work.advance_heat_withheld);
         Ok(report)
     }
 
     fn velocity(&self) -> &[Vec3] {
-        &self.velocity.values
+        &self.state.velocity.values
     }
     fn pressure(&self) -> &[Real] {
-        &self.pressure.values
+        &self.state.pressure.values
     }
     fn pressure_gradient(&self) -> &[Vec3] {
-        &self.pressure_gradient
+        &self.state.pressure_gradient
     }
     fn temperature(&self) -> &[Real] {
-        &self.temperature
+        &self.state.temperature
     }
     fn density(&self) -> &[Real] {
-        &self.density
+        &self.state.density
     }
     fn viscosity(&self) -> &[Real] {
-        &self.viscosity
+        &self.state.viscosity
     }
     fn species_names(&self) -> &[String] {
         &self.species_names
     }
     fn mass_fraction(&self, index: usize) -> Option<&[Real]> {
-        self.mass_fractions.get(index).map(|f| f.values.as_slice())
+        self.state
+            .mass_fractions
+            .get(index)
+            .map(|f| f.values.as_slice())
     }
     fn gas_volume_fraction(&self) -> Option<&[Real]> {
-        Some(&self.porosity)
+        Some(&self.state.porosity)
     }
     fn heat_capacity(&self) -> Option<&[Real]> {
-        Some(&self.heat_capacity)
+        Some(&self.state.heat_capacity)
     }
     fn thermal_conductivity(&self) -> Option<&[Real]> {
-        Some(&self.conductivity)
+        Some(&self.state.conductivity)
     }
 }

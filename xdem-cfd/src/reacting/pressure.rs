@@ -8,7 +8,6 @@ use crate::error::CfdResult;
 use crate::fvc;
 use crate::fvm;
 use crate::matrix::FvMatrix;
-use std::sync::Arc;
 use xdem_core::{CoreError, Location, Real, Vec3};
 
 impl<R: PorousResistance> PorousReactingSolver<R> {
@@ -20,43 +19,43 @@ impl<R: PorousResistance> PorousReactingSolver<R> {
         mass_source: &[Real],
         final_solve: bool,
     ) -> CfdResult<Real> {
-        let mesh = Arc::clone(&self.mesh);
-        let mesh = &*mesh;
+        let mesh = &*self.mesh;
         let n = mesh.n_cells();
         let volumes = mesh.cell_volumes();
         let r_au: Vec<Real> = u_eqn.a(mesh).iter().map(|a| 1.0 / a).collect();
-        let h = u_eqn.h(mesh, &self.velocity);
-        let mut hby_a = self.velocity.clone();
+        let h = u_eqn.h(mesh, &self.state.velocity);
+        let mut hby_a = self.state.velocity.clone();
         hby_a.name = "HbyA".into();
         for c in 0..n {
             hby_a.values[c] = h[c] * r_au[c];
         }
-        hby_a.correct_boundary(mesh, Some(&self.flux));
-        let content_faces = self.face_gas_content();
+        hby_a.correct_boundary(mesh, Some(&self.state.flux));
+        let face_gas_mass = self.face_gas_mass_per_volume();
         let mut phi_hby_a: Vec<Real> = fvc::flux(mesh, &hby_a)
             .iter()
-            .zip(&content_faces)
+            .zip(&face_gas_mass)
             .map(|(u, rho)| u * rho)
             .collect();
         if self.params.ddt_flux_correction {
             self.add_ddt_flux_correction(&mut phi_hby_a, &r_au, dt);
         }
         let gamma_cells: Vec<Real> = (0..n)
-            .map(|c| self.porosity[c] * self.density[c] * self.porosity[c] * r_au[c])
+            .map(|c| self.work.gas_mass_per_volume[c] * self.state.porosity[c] * r_au[c])
             .collect();
         let gamma = self.interpolate_cells(&gamma_cells);
         let divergence = fvc::surface_sum(mesh, &phi_hby_a);
         let mut p_eqn = fvm::laplacian(
             mesh,
             &gamma,
-            &self.pressure,
+            &self.state.pressure,
             self.params.non_orthogonal_correction,
         );
         for c in 0..n {
-            let psi = 1.0 / (self.gas_constant[c] * self.temperature[c]);
-            p_eqn.diag[c] -= self.porosity[c] * psi * volumes[c] / dt;
-            p_eqn.source[c] +=
-                divergence[c] - self.content_old[c] * volumes[c] / dt - mass_source[c] * volumes[c];
+            let psi = 1.0 / (self.state.gas_constant[c] * self.state.temperature[c]);
+            p_eqn.diag[c] -= self.state.porosity[c] * psi * volumes[c] / dt;
+            p_eqn.source[c] += divergence[c]
+                - self.state.gas_mass_per_volume_old[c] * volumes[c] / dt
+                - mass_source[c] * volumes[c];
         }
         let solver = if final_solve {
             self.params.p_final_solver
@@ -65,21 +64,22 @@ impl<R: PorousResistance> PorousReactingSolver<R> {
         };
         let performance = p_eqn.solve(
             mesh,
-            &mut self.pressure,
+            &mut self.state.pressure,
             &solver,
-            &mut self.p_workspace,
+            &mut self.work.p_workspace,
             None,
         )?;
-        self.pressure.check_finite()?;
-        let pressure_flux = p_eqn.flux(mesh, &self.pressure);
+        self.state.pressure.check_finite()?;
+        let pressure_flux = p_eqn.flux(mesh, &self.state.pressure);
         for f in 0..mesh.n_faces() {
-            self.flux[f] = phi_hby_a[f] - pressure_flux[f];
+            self.state.flux[f] = phi_hby_a[f] - pressure_flux[f];
         }
         // Continuity (Eq. 16) for the density: gas mass is conserved to round-off.
-        let net = fvc::surface_sum(mesh, &self.flux);
+        let net = fvc::surface_sum(mesh, &self.state.flux);
         for c in 0..n {
-            let content = self.content_old[c] + dt * (mass_source[c] - net[c] / volumes[c]);
-            let rho = content / self.porosity[c];
+            let gas_mass =
+                self.state.gas_mass_per_volume_old[c] + dt * (mass_source[c] - net[c] / volumes[c]);
+            let rho = gas_mass / self.state.porosity[c];
             if !(rho.is_finite() && rho > 0.0) {
                 return Err(CoreError::NonFinite {
                     quantity: "gas density from continuity (must stay > 0)".into(),
@@ -88,16 +88,22 @@ impl<R: PorousResistance> PorousReactingSolver<R> {
                 }
                 .into());
             }
-            self.density[c] = rho;
+            self.state.density[c] = rho;
         }
-        self.pressure.correct_boundary(mesh, Some(&self.flux));
-        self.pressure_gradient = fvc::grad(mesh, &self.pressure, self.params.pressure_gradient);
+        self.work.form_gas_mass_per_volume(&self.state);
+        self.state
+            .pressure
+            .correct_boundary(mesh, Some(&self.state.flux));
+        self.state.pressure_gradient =
+            fvc::grad(mesh, &self.state.pressure, self.params.pressure_gradient);
         for c in 0..n {
-            self.velocity.values[c] =
-                hby_a.values[c] - self.pressure_gradient[c] * (r_au[c] * self.porosity[c]);
+            self.state.velocity.values[c] = hby_a.values[c]
+                - self.state.pressure_gradient[c] * (r_au[c] * self.state.porosity[c]);
         }
-        self.velocity.correct_boundary(mesh, Some(&self.flux));
-        self.velocity.check_finite()?;
+        self.state
+            .velocity
+            .correct_boundary(mesh, Some(&self.state.flux));
+        self.state.velocity.check_finite()?;
         Ok(performance[0].initial_residual)
     }
 
@@ -107,14 +113,15 @@ impl<R: PorousResistance> PorousReactingSolver<R> {
     fn add_ddt_flux_correction(&self, phi: &mut [Real], r_au: &[Real], dt: Real) {
         let mesh = &*self.mesh;
         let n = mesh.n_cells();
-        let mut old_momentum = self.velocity.clone();
+        let mut old_momentum = self.state.velocity.clone();
         for c in 0..n {
-            old_momentum.values[c] = self.velocity.old[c] * self.content_old[c];
+            old_momentum.values[c] =
+                self.state.velocity.old[c] * self.state.gas_mass_per_volume_old[c];
         }
-        old_momentum.correct_boundary(mesh, Some(&self.flux_old));
+        old_momentum.correct_boundary(mesh, Some(&self.state.flux_old));
         let old_flux = fvc::flux(mesh, &old_momentum);
         let coefficient_cells: Vec<Real> = (0..n)
-            .map(|c| self.porosity[c] * self.density[c] * r_au[c])
+            .map(|c| self.work.gas_mass_per_volume[c] * r_au[c])
             .collect();
         let coefficient_faces = self.interpolate_cells(&coefficient_cells);
         let mut coupled = vec![false; mesh.n_faces()];
@@ -128,8 +135,8 @@ impl<R: PorousResistance> PorousReactingSolver<R> {
             if !coupled[f] {
                 continue;
             }
-            let difference = self.flux_old[f] - old_flux[f];
-            let c = 1.0 - (difference.abs() / (self.flux_old[f].abs() + 1e-300)).min(1.0);
+            let difference = self.state.flux_old[f] - old_flux[f];
+            let c = 1.0 - (difference.abs() / (self.state.flux_old[f].abs() + 1e-300)).min(1.0);
             phi[f] += c * coefficient_faces[f] * difference / dt;
         }
     }

@@ -77,33 +77,70 @@ pub struct PorousReactingSolver<R: PorousResistance = ErgunResistance> {
     pub params: PorousReactingParams,
     pub(super) resistance: R,
     pub(super) boundaries: Vec<Option<GasBoundary>>,
+    pub(super) species_names: Vec<String>,
+    /// The fields of the gas (what a checkpoint saves).
+    pub(super) state: GasState,
+    /// Work arrays of the solves, rebuilt or overwritten every step.
+    pub(super) work: GasWorkspace,
+    pub(super) report: ConservationReport,
+}
+
+/// The gas state: the cell and face fields of the gas and the step counters, apart from the
+/// mesh and the solver's work arrays; everything here is saved by a checkpoint.
+#[derive(Debug)]
+pub(super) struct GasState {
+    /// Interstitial velocity u (m/s).
     pub(super) velocity: VolVectorField,
+    /// Pressure p (Pa).
     pub(super) pressure: VolScalarField,
+    /// Specific enthalpy h (J/kg, formation included).
     pub(super) enthalpy: VolScalarField,
+    /// Mass fractions Y_i (–), one field per species in mixture order.
     pub(super) mass_fractions: Vec<VolScalarField>,
+    /// Face mass fluxes φ = ε ρ u·S (kg/s), and at the old time level.
     pub(super) flux: Vec<Real>,
     pub(super) flux_old: Vec<Real>,
+    /// Gas density ρ (kg/m³), from continuity.
     pub(super) density: Vec<Real>,
-    /// ε⁰ ρ⁰ per cell: the gas content at the old time level of the current step (kg/m³).
-    pub(super) content_old: Vec<Real>,
+    /// ε⁰ ρ⁰ per cell: kg of gas per m³ of bed at the old time level of the current step.
+    pub(super) gas_mass_per_volume_old: Vec<Real>,
     /// Gas volume fraction in force (from the exchange, or the own field below).
     pub(super) porosity: Vec<Real>,
     /// ε_f at the end of the previous step (for ∂ε/∂t when the exchange gives no rate).
     pub(super) porosity_previous: Vec<Real>,
     /// ε_f used when the exchange carries none (a fixed porous zone).
     pub(super) base_porosity: Vec<Real>,
+    /// Cell thermo and transport: T (K), R (J/(kg·K)), μ (Pa·s), λ (W/(m·K)),
+    /// c_p (J/(kg·K)), D_i (m²/s, one vector per species).
     pub(super) temperature: Vec<Real>,
     pub(super) gas_constant: Vec<Real>,
     pub(super) viscosity: Vec<Real>,
     pub(super) conductivity: Vec<Real>,
     pub(super) heat_capacity: Vec<Real>,
     pub(super) diffusivities: Vec<Vec<Real>>,
+    /// ∇p per cell (Pa/m).
     pub(super) pressure_gradient: Vec<Vec3>,
-    pub(super) species_names: Vec<String>,
     /// Optional static bed exchanging heat with the gas, and its solid temperature at the old
     /// time level.
     pub(super) bed: Option<StaticBedHeat>,
     pub(super) bed_temperature_old: Vec<Real>,
+    /// The k–ε fields (`None` when laminar).
+    pub(super) turbulence: Option<TurbulenceFields>,
+    /// Length of the last (sub-)step (s), which bounds the growth of the next under Courant
+    /// control; `None` before the first step.
+    pub(super) last_step: Option<Real>,
+    /// Time (s) and (sub-)steps taken.
+    pub(super) time: Real,
+    pub(super) steps: u64,
+}
+
+/// The solver's work arrays: linear-solver scratch, the per-corrector ε ρ and the state
+/// about which the particle exchange of the current advance is linearised.
+#[derive(Debug)]
+pub(super) struct GasWorkspace {
+    /// ε_f ρ per cell, kg of gas per m³ of bed: formed after every change of ε_f or ρ (step
+    /// start, each pressure correction, re-initialisation) and read by every equation.
+    pub(super) gas_mass_per_volume: Vec<Real>,
     /// Temperature and mass fractions at the start of the current advance: the state about
     /// which the semi-implicit particle exchange (`Exchange::heat_implicit`,
     /// `Exchange::species_implicit`) is linearised (empty when the exchange has none).
@@ -113,16 +150,25 @@ pub struct PorousReactingSolver<R: PorousResistance = ErgunResistance> {
     /// over the sub-steps of the advance ([`SolveReport::exchange_heat_withheld`]).
     pub(super) step_heat_withheld: Vec<Real>,
     pub(super) advance_heat_withheld: Vec<Real>,
-    pub(super) turbulence: Option<TurbulenceFields>,
-    /// Length of the last (sub-)step (s), which bounds the growth of the next under Courant
-    /// control; `None` before the first step.
-    pub(super) last_step: Option<Real>,
-    pub(super) time: Real,
-    pub(super) steps: u64,
-    pub(super) report: ConservationReport,
+    /// Krylov scratch of the velocity components, the pressure and the scalars.
     pub(super) u_workspaces: Vec<SolverWorkspace>,
     pub(super) p_workspace: Vec<SolverWorkspace>,
     pub(super) scalar_workspace: Vec<SolverWorkspace>,
+}
+
+impl GasWorkspace {
+    /// Forms ε_f ρ per cell (kg of gas per m³ of bed) of `state`, once after every change of
+    /// ε_f or ρ; every equation of the corrector reads it from here.
+    pub(super) fn form_gas_mass_per_volume(&mut self, state: &GasState) {
+        for ((m, e), rho) in self
+            .gas_mass_per_volume
+            .iter_mut()
+            .zip(&state.porosity)
+            .zip(&state.density)
+        {
+            *m = e * rho;
+        }
+    }
 }
 
 impl PorousReactingSolver<ErgunResistance> {
@@ -349,11 +395,15 @@ impl<R: PorousResistance> PorousReactingSolver<R> {
             .iter()
             .map(|s| s.name().to_string())
             .collect();
-        let mut solver = PorousReactingSolver {
+        let state = GasState {
+            velocity,
+            pressure,
+            enthalpy,
+            mass_fractions,
             flux: vec![0.0; mesh.n_faces()],
             flux_old: vec![0.0; mesh.n_faces()],
             density: vec![0.0; n],
-            content_old: vec![0.0; n],
+            gas_mass_per_volume_old: vec![0.0; n],
             porosity: vec![1.0; n],
             porosity_previous: vec![1.0; n],
             base_porosity: vec![1.0; n],
@@ -364,30 +414,33 @@ impl<R: PorousResistance> PorousReactingSolver<R> {
             heat_capacity: vec![0.0; n],
             diffusivities: vec![vec![0.0; n]; n_species],
             pressure_gradient: vec![Vec3::zeros(); n],
-            species_names,
             bed: None,
             bed_temperature_old: Vec::new(),
-            exchange_temperature: Vec::new(),
-            exchange_mass_fractions: Vec::new(),
-            step_heat_withheld: Vec::new(),
-            advance_heat_withheld: Vec::new(),
             turbulence,
             last_step: None,
             time: 0.0,
             steps: 0,
-            report: ConservationReport::default(),
+        };
+        let work = GasWorkspace {
+            gas_mass_per_volume: vec![0.0; n],
+            exchange_temperature: Vec::new(),
+            exchange_mass_fractions: Vec::new(),
+            step_heat_withheld: Vec::new(),
+            advance_heat_withheld: Vec::new(),
             u_workspaces: (0..3).map(|_| SolverWorkspace::default()).collect(),
             p_workspace: vec![SolverWorkspace::default()],
             scalar_workspace: vec![SolverWorkspace::default()],
+        };
+        let mut solver = PorousReactingSolver {
             mesh,
             mixture,
             params,
             resistance,
             boundaries: per_patch,
-            velocity,
-            pressure,
-            enthalpy,
-            mass_fractions,
+            species_names,
+            state,
+            work,
+            report: ConservationReport::default(),
         };
         solver.reinitialise()?;
         Ok(solver)
@@ -396,33 +449,36 @@ impl<R: PorousResistance> PorousReactingSolver<R> {
     /// Recomputes everything derived from the primary fields (thermo, density from the
     /// equation of state, boundary values, face fluxes, ∇p) after the state was replaced.
     fn reinitialise(&mut self) -> CfdResult<()> {
-        let mesh = Arc::clone(&self.mesh);
         self.update_thermo()?;
-        for c in 0..mesh.n_cells() {
-            self.density[c] =
-                self.pressure.values[c] / (self.gas_constant[c] * self.temperature[c]);
+        let state = &mut self.state;
+        for c in 0..self.mesh.n_cells() {
+            state.density[c] =
+                state.pressure.values[c] / (state.gas_constant[c] * state.temperature[c]);
         }
+        self.work.form_gas_mass_per_volume(&self.state);
         self.update_enthalpy_boundaries();
-        self.enthalpy.correct_boundary(&mesh, None);
+        self.state.enthalpy.correct_boundary(&self.mesh, None);
         self.update_mass_flow_inlets();
-        self.velocity.correct_boundary(&mesh, None);
-        let content = self.face_gas_content();
-        let u_flux = fvc::flux(&mesh, &self.velocity);
+        self.state.velocity.correct_boundary(&self.mesh, None);
+        let face_gas_mass = self.face_gas_mass_per_volume();
+        let mesh = &*self.mesh;
+        let state = &mut self.state;
+        let u_flux = fvc::flux(mesh, &state.velocity);
         for f in 0..mesh.n_faces() {
-            self.flux[f] = content[f] * u_flux[f];
+            state.flux[f] = face_gas_mass[f] * u_flux[f];
         }
-        self.flux_old.clone_from(&self.flux);
-        let flux = self.flux.clone();
-        self.velocity.correct_boundary(&mesh, Some(&flux));
-        self.pressure.correct_boundary(&mesh, Some(&flux));
-        for y in &mut self.mass_fractions {
-            y.correct_boundary(&mesh, Some(&flux));
+        state.flux_old.clone_from(&state.flux);
+        let flux = &state.flux;
+        state.velocity.correct_boundary(mesh, Some(flux));
+        state.pressure.correct_boundary(mesh, Some(flux));
+        for y in &mut state.mass_fractions {
+            y.correct_boundary(mesh, Some(flux));
         }
-        self.enthalpy.correct_boundary(&mesh, Some(&flux));
-        self.pressure_gradient = fvc::grad(&mesh, &self.pressure, self.params.pressure_gradient);
-        if let Some(t) = &mut self.turbulence {
-            t.k.correct_boundary(&mesh, Some(&flux));
-            t.epsilon.correct_boundary(&mesh, Some(&flux));
+        state.enthalpy.correct_boundary(mesh, Some(flux));
+        state.pressure_gradient = fvc::grad(mesh, &state.pressure, self.params.pressure_gradient);
+        if let Some(t) = &mut state.turbulence {
+            t.k.correct_boundary(mesh, Some(flux));
+            t.epsilon.correct_boundary(mesh, Some(flux));
         }
         self.update_eddy_viscosity();
         Ok(())
@@ -441,13 +497,13 @@ impl<R: PorousResistance> PorousReactingSolver<R> {
         let ns = self.mixture.len();
         for (c, &t) in temperature.iter().enumerate() {
             self.composition(c, &mut y);
-            self.enthalpy.values[c] = enthalpy_at(
+            self.state.enthalpy.values[c] = enthalpy_at(
                 &self.mixture,
                 self.params.constant_properties.as_ref(),
                 t,
                 &y[..ns],
             );
-            self.temperature[c] = t;
+            self.state.temperature[c] = t;
         }
         self.reinitialise()
     }
@@ -461,9 +517,9 @@ impl<R: PorousResistance> PorousReactingSolver<R> {
     pub fn set_porosity(&mut self, porosity: &[Real]) -> CfdResult<()> {
         self.check_len("porosity", porosity.len())?;
         check_porosity(porosity)?;
-        self.base_porosity.copy_from_slice(porosity);
-        self.porosity.copy_from_slice(porosity);
-        self.porosity_previous.copy_from_slice(porosity);
+        self.state.base_porosity.copy_from_slice(porosity);
+        self.state.porosity.copy_from_slice(porosity);
+        self.state.porosity_previous.copy_from_slice(porosity);
         self.reinitialise()
     }
 
@@ -475,15 +531,15 @@ impl<R: PorousResistance> PorousReactingSolver<R> {
     pub fn set_static_bed(&mut self, bed: Option<StaticBedHeat>) -> CfdResult<()> {
         if let Some(b) = &bed {
             b.validate(self.mesh.n_cells())?;
-            self.bed_temperature_old.clone_from(&b.temperature);
+            self.state.bed_temperature_old.clone_from(&b.temperature);
         }
-        self.bed = bed;
+        self.state.bed = bed;
         Ok(())
     }
 
     /// The static bed, if one is attached.
     pub fn static_bed(&self) -> Option<&StaticBedHeat> {
-        self.bed.as_ref()
+        self.state.bed.as_ref()
     }
 
     /// Sets the velocity field (m/s, interstitial) per cell; fluxes follow.
@@ -495,7 +551,7 @@ impl<R: PorousResistance> PorousReactingSolver<R> {
         for (c, u) in velocity.iter().enumerate() {
             validate::finite_vec_at("velocity", u, Location::Cell(c))?;
         }
-        self.velocity.values.copy_from_slice(velocity);
+        self.state.velocity.values.copy_from_slice(velocity);
         self.reinitialise()
     }
 
@@ -518,27 +574,27 @@ impl<R: PorousResistance> PorousReactingSolver<R> {
 
     /// Current time (s).
     pub fn time(&self) -> Real {
-        self.time
+        self.state.time
     }
 
     /// Time steps taken (sub-steps included).
     pub fn steps(&self) -> u64 {
-        self.steps
+        self.state.steps
     }
 
     /// Face mass fluxes ε ρ u·S (kg/s), per face.
     pub fn flux(&self) -> &[Real] {
-        &self.flux
+        &self.state.flux
     }
 
     /// Specific enthalpy (J/kg, formation included), per cell.
     pub fn enthalpy(&self) -> &[Real] {
-        &self.enthalpy.values
+        &self.state.enthalpy.values
     }
 
     /// Gas volume fraction ε_f in force, per cell.
     pub fn porosity(&self) -> &[Real] {
-        &self.porosity
+        &self.state.porosity
     }
 
     /// The balances of the last [`FluidSolver::advance`](crate::fluid::FluidSolver::advance) (all its sub-steps).
@@ -550,7 +606,7 @@ impl<R: PorousResistance> PorousReactingSolver<R> {
     pub fn total_mass(&self) -> Real {
         let v = self.mesh.cell_volumes();
         (0..self.mesh.n_cells())
-            .map(|c| self.porosity[c] * self.density[c] * v[c])
+            .map(|c| self.work.gas_mass_per_volume[c] * v[c])
             .sum()
     }
 
@@ -559,25 +615,25 @@ impl<R: PorousResistance> PorousReactingSolver<R> {
     pub fn cell_field(&self, name: &str) -> CfdResult<crate::vtk::CellData<'_>> {
         use crate::vtk::CellData;
         Ok(match name {
-            "U" => CellData::Vector(&self.velocity.values),
-            "p" => CellData::Scalar(&self.pressure.values),
-            "gradp" => CellData::Vector(&self.pressure_gradient),
-            "T" => CellData::Scalar(&self.temperature),
-            "rho" => CellData::Scalar(&self.density),
-            "mu" => CellData::Scalar(&self.viscosity),
-            "h" => CellData::Scalar(&self.enthalpy.values),
-            "porosity" => CellData::Scalar(&self.porosity),
-            "k" if self.turbulence.is_some() => {
-                CellData::Scalar(&self.turbulence.as_ref().unwrap().k.values)
+            "U" => CellData::Vector(&self.state.velocity.values),
+            "p" => CellData::Scalar(&self.state.pressure.values),
+            "gradp" => CellData::Vector(&self.state.pressure_gradient),
+            "T" => CellData::Scalar(&self.state.temperature),
+            "rho" => CellData::Scalar(&self.state.density),
+            "mu" => CellData::Scalar(&self.state.viscosity),
+            "h" => CellData::Scalar(&self.state.enthalpy.values),
+            "porosity" => CellData::Scalar(&self.state.porosity),
+            "k" if self.state.turbulence.is_some() => {
+                CellData::Scalar(&self.state.turbulence.as_ref().unwrap().k.values)
             }
-            "epsilon" if self.turbulence.is_some() => {
-                CellData::Scalar(&self.turbulence.as_ref().unwrap().epsilon.values)
+            "epsilon" if self.state.turbulence.is_some() => {
+                CellData::Scalar(&self.state.turbulence.as_ref().unwrap().epsilon.values)
             }
-            "mut" if self.turbulence.is_some() => {
-                CellData::Scalar(&self.turbulence.as_ref().unwrap().mu_t)
+            "mut" if self.state.turbulence.is_some() => {
+                CellData::Scalar(&self.state.turbulence.as_ref().unwrap().mu_t)
             }
             other => match self.species_names.iter().position(|s| s == other) {
-                Some(i) => CellData::Scalar(&self.mass_fractions[i].values),
+                Some(i) => CellData::Scalar(&self.state.mass_fractions[i].values),
                 None => return Err(CfdError::MissingField(other.to_string())),
             },
         })
@@ -594,12 +650,16 @@ impl<R: PorousResistance> PorousReactingSolver<R> {
 
     /// Turbulent kinetic energy k (m²/s²) per cell, with k–ε.
     pub fn turbulent_kinetic_energy(&self) -> Option<&[Real]> {
-        self.turbulence.as_ref().map(|t| t.k.values.as_slice())
+        self.state
+            .turbulence
+            .as_ref()
+            .map(|t| t.k.values.as_slice())
     }
 
     /// Dissipation rate ϵ (m²/s³) per cell, with k–ε.
     pub fn dissipation_rate(&self) -> Option<&[Real]> {
-        self.turbulence
+        self.state
+            .turbulence
             .as_ref()
             .map(|t| t.epsilon.values.as_slice())
     }

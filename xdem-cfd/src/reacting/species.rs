@@ -9,7 +9,6 @@ use crate::error::CfdResult;
 use crate::fluid::Exchange;
 use crate::fvc;
 use crate::fvm;
-use std::sync::Arc;
 use xdem_core::Real;
 
 impl<R: PorousResistance> PorousReactingSolver<R> {
@@ -22,8 +21,7 @@ impl<R: PorousResistance> PorousReactingSolver<R> {
         ledger: &mut StepBalanceTerms,
         residuals: &mut Vec<(String, Real)>,
     ) -> CfdResult<()> {
-        let mesh = Arc::clone(&self.mesh);
-        let mesh = &*mesh;
+        let mesh = &*self.mesh;
         let n = mesh.n_cells();
         let ns = self.mixture.len();
         let volumes = mesh.cell_volumes();
@@ -33,11 +31,11 @@ impl<R: PorousResistance> PorousReactingSolver<R> {
             });
         }
         if ns == 1 {
-            let outflow = dt * self.boundary_sum(&self.flux);
+            let outflow = dt * self.boundary_sum(&self.state.flux);
             ledger.species_outflow[0] = outflow;
             return Ok(());
         }
-        let content: Vec<Real> = (0..n).map(|c| self.porosity[c] * self.density[c]).collect();
+        let gas_mass = &self.work.gas_mass_per_volume;
         let mut diffusive_outflow_of_solved = 0.0;
         for i in 0..ns - 1 {
             let gamma = if self.params.species_diffusion {
@@ -47,27 +45,32 @@ impl<R: PorousResistance> PorousReactingSolver<R> {
                 };
                 let cells: Vec<Real> = (0..n)
                     .map(|c| {
-                        content[c] * self.diffusivities[i][c]
-                            + self.porosity[c] * self.eddy_viscosity(c) / schmidt_t
+                        gas_mass[c] * self.state.diffusivities[i][c]
+                            + self.state.porosity[c] * self.eddy_viscosity(c) / schmidt_t
                     })
                     .collect();
                 self.interpolate_cells(&cells)
             } else {
                 vec![0.0; mesh.n_faces()]
             };
-            let field = &self.mass_fractions[i];
-            let convection = fvm::div(mesh, &self.flux, field, self.params.scalar_convection);
+            let field = &self.state.mass_fractions[i];
+            let convection = fvm::div(mesh, &self.state.flux, field, self.params.scalar_convection);
             let diffusion =
                 fvm::laplacian(mesh, &gamma, field, self.params.non_orthogonal_correction);
-            let mut eqn = fvm::ddt_conservative(mesh, &content, &self.content_old, field, dt)
-                + convection.clone()
+            let mut eqn = fvm::ddt_conservative(
+                mesh,
+                gas_mass,
+                &self.state.gas_mass_per_volume_old,
+                field,
+                dt,
+            ) + convection.clone()
                 - diffusion.clone();
             if let Some(source) = exchange.species_mass_source.get(i) {
                 eqn = eqn.equals_field(mesh, source);
             }
             // Particles, semi-implicit: −G (Y_i − Y_i⁰).
             if !exchange.species_implicit.is_empty() {
-                let start = &self.exchange_mass_fractions[i];
+                let start = &self.work.exchange_mass_fractions[i];
                 let explicit: Vec<Real> = (0..n)
                     .map(|c| exchange.species_implicit[c] * start[c])
                     .collect();
@@ -79,22 +82,23 @@ impl<R: PorousResistance> PorousReactingSolver<R> {
             }
             let performance = eqn.solve(
                 mesh,
-                &mut self.mass_fractions[i],
+                &mut self.state.mass_fractions[i],
                 &self.params.scalar_solver,
-                &mut self.scalar_workspace,
-                Some(&self.flux),
+                &mut self.work.scalar_workspace,
+                Some(&self.state.flux),
             )?;
             residuals.push((
                 performance[0].field.clone(),
                 performance[0].initial_residual,
             ));
-            self.mass_fractions[i].check_finite()?;
-            let bounded = bound_at_zero(&mut self.mass_fractions[i].values, &content, volumes);
+            self.state.mass_fractions[i].check_finite()?;
+            let bounded =
+                bound_at_zero(&mut self.state.mass_fractions[i].values, gas_mass, volumes);
             if bounded != 0.0 {
-                self.mass_fractions[i].correct_boundary(mesh, Some(&self.flux));
+                self.state.mass_fractions[i].correct_boundary(mesh, Some(&self.state.flux));
             }
             ledger.species_bounding[i] = bounded;
-            let field = &self.mass_fractions[i];
+            let field = &self.state.mass_fractions[i];
             let convective = self.boundary_sum(&convection.flux(mesh, field));
             let diffusive = -self.boundary_sum(&diffusion.flux(mesh, field));
             diffusive_outflow_of_solved += diffusive;
@@ -105,34 +109,36 @@ impl<R: PorousResistance> PorousReactingSolver<R> {
         let last = ns - 1;
         let mut overshoot = false;
         for c in 0..n {
-            let others: Real = (0..last).map(|i| self.mass_fractions[i].values[c]).sum();
+            let others: Real = (0..last)
+                .map(|i| self.state.mass_fractions[i].values[c])
+                .sum();
             let unbounded = 1.0 - others;
             if unbounded < 0.0 {
                 overshoot = true;
                 // The solved species overshoot the unit sum: scaled onto it, no carrier left.
                 for i in 0..last {
-                    let y = &mut self.mass_fractions[i].values[c];
+                    let y = &mut self.state.mass_fractions[i].values[c];
                     let scaled = *y / others;
-                    ledger.species_bounding[i] += content[c] * (scaled - *y) * volumes[c];
+                    ledger.species_bounding[i] += gas_mass[c] * (scaled - *y) * volumes[c];
                     *y = scaled;
                 }
-                self.mass_fractions[last].values[c] = 0.0;
+                self.state.mass_fractions[last].values[c] = 0.0;
             } else {
-                self.mass_fractions[last].values[c] = unbounded;
+                self.state.mass_fractions[last].values[c] = unbounded;
             }
         }
         if overshoot {
             for i in 0..last {
-                self.mass_fractions[i].correct_boundary(mesh, Some(&self.flux));
+                self.state.mass_fractions[i].correct_boundary(mesh, Some(&self.state.flux));
             }
         }
         // What the others gained by their bounding, the carrier (1 − Σ) lost.
         let others_bounding: Real = ledger.species_bounding[..last].iter().sum();
         ledger.species_bounding[last] = -others_bounding;
-        self.mass_fractions[last].correct_boundary(mesh, Some(&self.flux));
-        let face_values = fvc::interpolate(mesh, &self.mass_fractions[last]);
+        self.state.mass_fractions[last].correct_boundary(mesh, Some(&self.state.flux));
+        let face_values = fvc::interpolate(mesh, &self.state.mass_fractions[last]);
         let convective: Vec<Real> = (0..mesh.n_faces())
-            .map(|f| self.flux[f] * face_values[f])
+            .map(|f| self.state.flux[f] * face_values[f])
             .collect();
         ledger.species_outflow[last] =
             dt * (self.boundary_sum(&convective) - diffusive_outflow_of_solved);
@@ -159,7 +165,8 @@ impl<R: PorousResistance> PorousReactingSolver<R> {
         match exchange.species_implicit.get(c) {
             Some(g) => {
                 source[c]
-                    - g * (self.mass_fractions[i].values[c] - self.exchange_mass_fractions[i][c])
+                    - g * (self.state.mass_fractions[i].values[c]
+                        - self.work.exchange_mass_fractions[i][c])
             }
             None => source[c],
         }
@@ -169,12 +176,12 @@ impl<R: PorousResistance> PorousReactingSolver<R> {
 /// Bounds the mass fractions `values` at zero (as OpenFOAM's `Yi.max(0)`): the linear solver's
 /// tolerance and the convection scheme's deferred correction leave values of that order below
 /// zero where a species is absent, which the particles would be handed. Returns the mass added,
-/// Σ ε ρ (0 − Y) V over the cells below zero (kg; `content` ε ρ per cell, `volumes` m³).
-pub(super) fn bound_at_zero(values: &mut [Real], content: &[Real], volumes: &[Real]) -> Real {
+/// Σ ε ρ (0 − Y) V over the cells below zero (kg; `gas_mass` ε ρ per cell, `volumes` m³).
+pub(super) fn bound_at_zero(values: &mut [Real], gas_mass: &[Real], volumes: &[Real]) -> Real {
     let mut added = 0.0;
-    for ((y, content), volume) in values.iter_mut().zip(content).zip(volumes) {
+    for ((y, gas_mass), volume) in values.iter_mut().zip(gas_mass).zip(volumes) {
         if *y < 0.0 {
-            added -= content * *y * volume;
+            added -= gas_mass * *y * volume;
             *y = 0.0;
         }
     }

@@ -49,7 +49,7 @@ pub(super) fn gas_constant_of(
 impl<R: PorousResistance> PorousReactingSolver<R> {
     /// The mass fractions of cell `c`, into the first `mixture.len()` slots of `y`.
     pub(super) fn composition(&self, c: usize, y: &mut [Real; MAX_SPECIES]) {
-        for (i, field) in self.mass_fractions.iter().enumerate() {
+        for (i, field) in self.state.mass_fractions.iter().enumerate() {
             y[i] = field.values[c];
         }
     }
@@ -61,11 +61,11 @@ impl<R: PorousResistance> PorousReactingSolver<R> {
         let ns = self.mixture.len();
         let mixture = &self.mixture;
         let (enthalpy, pressure, previous) = (
-            &self.enthalpy.values,
-            &self.pressure.values,
-            &self.temperature,
+            &self.state.enthalpy.values,
+            &self.state.pressure.values,
+            &self.state.temperature,
         );
-        let fractions = &self.mass_fractions;
+        let fractions = &self.state.mass_fractions;
         let constant = self.params.constant_properties.as_ref();
         let results: Vec<CfdResult<CellThermo>> = (0..n)
             .into_par_iter()
@@ -127,13 +127,13 @@ impl<R: PorousResistance> PorousReactingSolver<R> {
             .collect();
         for (c, result) in results.into_iter().enumerate() {
             let thermo = result?;
-            self.temperature[c] = thermo.temperature;
-            self.gas_constant[c] = thermo.gas_constant;
-            self.viscosity[c] = thermo.viscosity;
-            self.conductivity[c] = thermo.conductivity;
-            self.heat_capacity[c] = thermo.heat_capacity;
+            self.state.temperature[c] = thermo.temperature;
+            self.state.gas_constant[c] = thermo.gas_constant;
+            self.state.viscosity[c] = thermo.viscosity;
+            self.state.conductivity[c] = thermo.conductivity;
+            self.state.heat_capacity[c] = thermo.heat_capacity;
             for i in 0..ns {
-                self.diffusivities[i][c] = thermo.diffusivities[i];
+                self.state.diffusivities[i][c] = thermo.diffusivities[i];
             }
         }
         Ok(())

@@ -78,34 +78,34 @@ impl<R: PorousResistance> PorousReactingSolver<R> {
             n_faces: self.mesh.n_faces(),
             params: self.params.clone(),
             boundaries: self.boundaries.clone(),
-            velocity: self.velocity.clone(),
-            pressure: self.pressure.clone(),
-            enthalpy: self.enthalpy.clone(),
-            mass_fractions: self.mass_fractions.clone(),
-            flux: self.flux.clone(),
-            flux_old: self.flux_old.clone(),
-            density: self.density.clone(),
-            content_old: self.content_old.clone(),
-            porosity: self.porosity.clone(),
-            porosity_previous: self.porosity_previous.clone(),
-            base_porosity: self.base_porosity.clone(),
-            temperature: self.temperature.clone(),
-            gas_constant: self.gas_constant.clone(),
-            viscosity: self.viscosity.clone(),
-            conductivity: self.conductivity.clone(),
-            heat_capacity: self.heat_capacity.clone(),
-            diffusivities: self.diffusivities.clone(),
-            pressure_gradient: self.pressure_gradient.clone(),
-            bed: self.bed.clone(),
-            bed_temperature_old: self.bed_temperature_old.clone(),
-            turbulence: self.turbulence.clone(),
-            last_step: self.last_step,
-            time: self.time,
-            steps: self.steps,
+            velocity: self.state.velocity.clone(),
+            pressure: self.state.pressure.clone(),
+            enthalpy: self.state.enthalpy.clone(),
+            mass_fractions: self.state.mass_fractions.clone(),
+            flux: self.state.flux.clone(),
+            flux_old: self.state.flux_old.clone(),
+            density: self.state.density.clone(),
+            content_old: self.state.gas_mass_per_volume_old.clone(),
+            porosity: self.state.porosity.clone(),
+            porosity_previous: self.state.porosity_previous.clone(),
+            base_porosity: self.state.base_porosity.clone(),
+            temperature: self.state.temperature.clone(),
+            gas_constant: self.state.gas_constant.clone(),
+            viscosity: self.state.viscosity.clone(),
+            conductivity: self.state.conductivity.clone(),
+            heat_capacity: self.state.heat_capacity.clone(),
+            diffusivities: self.state.diffusivities.clone(),
+            pressure_gradient: self.state.pressure_gradient.clone(),
+            bed: self.state.bed.clone(),
+            bed_temperature_old: self.state.bed_temperature_old.clone(),
+            turbulence: self.state.turbulence.clone(),
+            last_step: self.state.last_step,
+            time: self.state.time,
+            steps: self.state.steps,
         };
         checkpoint.insert(GAS_SECTION, GAS_SECTION_VERSION, &saved)?;
-        checkpoint.set_metadata("gas.time", format!("{:e}", self.time));
-        checkpoint.set_metadata("gas.step", self.steps.to_string());
+        checkpoint.set_metadata("gas.time", format!("{:e}", self.state.time));
+        checkpoint.set_metadata("gas.step", self.state.steps.to_string());
         Ok(())
     }
 
@@ -173,43 +173,44 @@ impl<R: PorousResistance> PorousReactingSolver<R> {
                 )));
             }
         }
-        if saved.mass_fractions.len() != self.mass_fractions.len()
+        if saved.mass_fractions.len() != self.state.mass_fractions.len()
             || saved.mass_fractions.iter().any(|y| y.values.len() != n)
-            || saved.diffusivities.len() != self.diffusivities.len()
+            || saved.diffusivities.len() != self.state.diffusivities.len()
         {
             return Err(inconsistent("species fields do not fit the mesh".into()));
         }
-        if saved.turbulence.is_some() != self.turbulence.is_some() {
+        if saved.turbulence.is_some() != self.state.turbulence.is_some() {
             return Err(inconsistent(
                 "saved and restoring solver differ in turbulence model".into(),
             ));
         }
         self.params = saved.params;
         self.boundaries = saved.boundaries;
-        self.velocity = saved.velocity;
-        self.pressure = saved.pressure;
-        self.enthalpy = saved.enthalpy;
-        self.mass_fractions = saved.mass_fractions;
-        self.flux = saved.flux;
-        self.flux_old = saved.flux_old;
-        self.density = saved.density;
-        self.content_old = saved.content_old;
-        self.porosity = saved.porosity;
-        self.porosity_previous = saved.porosity_previous;
-        self.base_porosity = saved.base_porosity;
-        self.temperature = saved.temperature;
-        self.gas_constant = saved.gas_constant;
-        self.viscosity = saved.viscosity;
-        self.conductivity = saved.conductivity;
-        self.heat_capacity = saved.heat_capacity;
-        self.diffusivities = saved.diffusivities;
-        self.pressure_gradient = saved.pressure_gradient;
-        self.bed = saved.bed;
-        self.bed_temperature_old = saved.bed_temperature_old;
-        self.turbulence = saved.turbulence;
-        self.last_step = saved.last_step;
-        self.time = saved.time;
-        self.steps = saved.steps;
+        self.state.velocity = saved.velocity;
+        self.state.pressure = saved.pressure;
+        self.state.enthalpy = saved.enthalpy;
+        self.state.mass_fractions = saved.mass_fractions;
+        self.state.flux = saved.flux;
+        self.state.flux_old = saved.flux_old;
+        self.state.density = saved.density;
+        self.state.gas_mass_per_volume_old = saved.content_old;
+        self.state.porosity = saved.porosity;
+        self.state.porosity_previous = saved.porosity_previous;
+        self.state.base_porosity = saved.base_porosity;
+        self.state.temperature = saved.temperature;
+        self.state.gas_constant = saved.gas_constant;
+        self.state.viscosity = saved.viscosity;
+        self.state.conductivity = saved.conductivity;
+        self.state.heat_capacity = saved.heat_capacity;
+        self.state.diffusivities = saved.diffusivities;
+        self.state.pressure_gradient = saved.pressure_gradient;
+        self.state.bed = saved.bed;
+        self.state.bed_temperature_old = saved.bed_temperature_old;
+        self.state.turbulence = saved.turbulence;
+        self.state.last_step = saved.last_step;
+        self.state.time = saved.time;
+        self.state.steps = saved.steps;
+        self.work.form_gas_mass_per_volume(&self.state);
         Ok(())
     }
 }
