@@ -169,7 +169,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         // Even N: the four cells touching the line; odd N: the one column on it.
         let reach = if n % 2 == 0 { 0.51 * h } else { 0.01 * h };
         if (centre.x - 0.5 * SIDE).abs() < reach && (centre.z - 0.5 * SIDE).abs() < reach {
-            let u = solver.velocity()[c].x;
+            let u = solver.state().velocity[c].x;
             match profile
                 .iter_mut()
                 .find(|(y, _, _)| (y - centre.y).abs() < 1e-9)

@@ -383,7 +383,8 @@ fn run(options: &RunOptions, coupling_dt: Real) -> Result<(), Error> {
     println!("{} particles in front of the inlet", front.len());
     let co = world
         .fluid
-        .species_names()
+        .state()
+        .species_names
         .iter()
         .position(|s| s == "CO")
         .ok_or("the gas carries no CO")?;
@@ -503,7 +504,7 @@ fn run(options: &RunOptions, coupling_dt: Real) -> Result<(), Error> {
                 .collect();
             let loss = mass_loss_fraction(&initial_mass, &mass, &front)?;
             let max_temperature = frame.max_surface_temperature().map_or(0.0, |(t, _)| t);
-            let y_co = world.fluid.mass_fraction(co).ok_or("no CO field")?;
+            let y_co = world.fluid.state().mass_fraction(co).ok_or("no CO field")?;
             let max_co = y_co.iter().copied().fold(0.0, Real::max);
             let outlet_co =
                 outlet_cells.iter().map(|&c| y_co[c]).sum::<Real>() / outlet_cells.len() as Real;

@@ -81,7 +81,7 @@ use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::time::Instant;
 use xdem::cfd::error::CfdError;
-use xdem::cfd::fluid::{Exchange, FluidSolver, SolveReport};
+use xdem::cfd::fluid::{Exchange, FluidSolver, GasView, SolveReport};
 use xdem::cfd::mesh::Mesh;
 use xdem::cfd::mesh::cylinder::CylinderSector;
 use xdem::cfd::reacting::{
@@ -683,38 +683,8 @@ impl FluidSolver for TimedGas {
         self.seconds += started.elapsed().as_secs_f64();
         report
     }
-    fn velocity(&self) -> &[Vec3] {
-        self.solver.velocity()
-    }
-    fn pressure(&self) -> &[Real] {
-        self.solver.pressure()
-    }
-    fn pressure_gradient(&self) -> &[Vec3] {
-        self.solver.pressure_gradient()
-    }
-    fn temperature(&self) -> &[Real] {
-        self.solver.temperature()
-    }
-    fn density(&self) -> &[Real] {
-        self.solver.density()
-    }
-    fn viscosity(&self) -> &[Real] {
-        self.solver.viscosity()
-    }
-    fn species_names(&self) -> &[String] {
-        self.solver.species_names()
-    }
-    fn mass_fraction(&self, index: usize) -> Option<&[Real]> {
-        self.solver.mass_fraction(index)
-    }
-    fn gas_volume_fraction(&self) -> Option<&[Real]> {
-        self.solver.gas_volume_fraction()
-    }
-    fn heat_capacity(&self) -> Option<&[Real]> {
-        self.solver.heat_capacity()
-    }
-    fn thermal_conductivity(&self) -> Option<&[Real]> {
-        self.solver.thermal_conductivity()
+    fn state(&self) -> GasView<'_> {
+        self.solver.state()
     }
 }
 
@@ -1160,7 +1130,8 @@ fn write_output(
         .fold(0.0, Real::max);
     let max_gas_t = world
         .fluid
-        .temperature()
+        .state()
+        .temperature
         .iter()
         .copied()
         .fold(0.0, Real::max);
@@ -1187,7 +1158,7 @@ fn write_output(
                     .filter(|name| gas.cell_field(name).is_ok())
                     .map(|s| s.to_string()),
             )
-            .chain(gas.species_names().iter().cloned())
+            .chain(gas.state().species_names.iter().cloned())
             .collect();
         let mut fields = Vec::with_capacity(names.len() + 3);
         for name in &names {
@@ -1206,10 +1177,10 @@ fn write_output(
 fn outlet_mass_fraction(world: &World, species: &str) -> Result<Real, Error> {
     let gas = &world.fluid.solver;
     let mesh = gas.mesh();
-    let Some(index) = gas.species_names().iter().position(|s| s == species) else {
+    let Some(index) = gas.state().species_names.iter().position(|s| s == species) else {
         return Ok(0.0);
     };
-    let Some(values) = gas.mass_fraction(index) else {
+    let Some(values) = gas.state().mass_fraction(index) else {
         return Ok(0.0);
     };
     let Some(top) = mesh.patch_index("top") else {

@@ -1,6 +1,7 @@
 //! The seam between the gas phase and the coupling crate: [`FluidSolver`] and [`Exchange`].
 
 use crate::error::{CfdError, CfdResult};
+use crate::field::VolScalarField;
 use crate::mesh::Mesh;
 use xdem_core::{CoreError, Real, Vec3};
 
@@ -125,7 +126,77 @@ pub struct SolveReport {
     pub exchange_heat_withheld: Vec<Real>,
 }
 
-/// A gas-phase solver as the coupling crate sees it.
+/// Mass fractions (–) per species, per cell, borrowed as the solver stores them.
+#[derive(Debug, Clone, Copy)]
+pub enum MassFractions<'a> {
+    /// One vector of cell values per species, in the order of the species names.
+    Vectors(&'a [Vec<Real>]),
+    /// One cell field per species, in the order of the species names.
+    Fields(&'a [VolScalarField]),
+}
+
+impl<'a> MassFractions<'a> {
+    /// No species.
+    pub const NONE: MassFractions<'static> = MassFractions::Vectors(&[]);
+
+    /// The cell values of species `index`, if it exists.
+    pub fn get(&self, index: usize) -> Option<&'a [Real]> {
+        match *self {
+            MassFractions::Vectors(v) => v.get(index).map(Vec::as_slice),
+            MassFractions::Fields(f) => f.get(index).map(|field| field.values.as_slice()),
+        }
+    }
+
+    /// Number of species.
+    pub fn len(&self) -> usize {
+        match self {
+            MassFractions::Vectors(v) => v.len(),
+            MassFractions::Fields(f) => f.len(),
+        }
+    }
+
+    /// Whether there are no species.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+}
+
+/// The gas state a [`FluidSolver`] shows the coupling: borrowed cell values, one per cell of
+/// [`FluidSolver::mesh`], consistent with the last [`FluidSolver::advance`].
+#[derive(Debug, Clone, Copy)]
+pub struct GasView<'a> {
+    /// Gas velocity (m/s; interstitial for porous solvers).
+    pub velocity: &'a [Vec3],
+    /// Pressure (Pa).
+    pub pressure: &'a [Real],
+    /// Pressure gradient (Pa/m), consistent with the last solve.
+    pub pressure_gradient: &'a [Vec3],
+    /// Gas temperature (K).
+    pub temperature: &'a [Real],
+    /// Gas density (kg/m³).
+    pub density: &'a [Real],
+    /// Dynamic viscosity (Pa·s).
+    pub viscosity: &'a [Real],
+    /// Names of the transported species (empty if none), in the order of `mass_fractions`.
+    pub species_names: &'a [String],
+    /// Mass fractions per species ([`MassFractions::NONE`] if none).
+    pub mass_fractions: MassFractions<'a>,
+    /// Gas volume fraction ε_f in force (–), if the solver tracks one (porous solvers).
+    pub gas_volume_fraction: Option<&'a [Real]>,
+    /// Specific heat capacity c_p (J/(kg·K)), if the solver has a thermal model.
+    pub heat_capacity: Option<&'a [Real]>,
+    /// Thermal conductivity λ (W/(m·K)), if the solver has a thermal model.
+    pub thermal_conductivity: Option<&'a [Real]>,
+}
+
+impl<'a> GasView<'a> {
+    /// Mass fractions of species `index` per cell, if it exists.
+    pub fn mass_fraction(&self, index: usize) -> Option<&'a [Real]> {
+        self.mass_fractions.get(index)
+    }
+}
+
+/// A gas-phase solver as the coupling crate sees it: a mesh, a step, and a view of its state.
 ///
 /// What each implementation honours from [`Exchange`] is documented on the implementation
 /// (the incompressible [`crate::pimple::PimpleSolver`] uses the momentum terms only).
@@ -135,32 +206,6 @@ pub trait FluidSolver {
     /// Advances the gas by `dt` seconds with the given particle exchange terms (for a steady
     /// solver: runs its outer iterations; `dt` sets the pseudo time step where used).
     fn advance(&mut self, dt: Real, exchange: &Exchange) -> Result<SolveReport, CfdError>;
-    /// Gas velocity per cell (m/s).
-    fn velocity(&self) -> &[Vec3];
-    /// Pressure per cell (Pa).
-    fn pressure(&self) -> &[Real];
-    /// Pressure gradient per cell (Pa/m), consistent with the last solve.
-    fn pressure_gradient(&self) -> &[Vec3];
-    /// Gas temperature per cell (K).
-    fn temperature(&self) -> &[Real];
-    /// Gas density per cell (kg/m³).
-    fn density(&self) -> &[Real];
-    /// Dynamic viscosity per cell (Pa·s).
-    fn viscosity(&self) -> &[Real];
-    /// Names of the transported species (empty if none).
-    fn species_names(&self) -> &[String];
-    /// Mass fractions of species `index` per cell, if it exists.
-    fn mass_fraction(&self, index: usize) -> Option<&[Real]>;
-    /// Gas volume fraction ε_f in force per cell, if the solver tracks one (porous solvers).
-    fn gas_volume_fraction(&self) -> Option<&[Real]> {
-        None
-    }
-    /// Specific heat capacity c_p per cell (J/(kg·K)), if the solver has a thermal model.
-    fn heat_capacity(&self) -> Option<&[Real]> {
-        None
-    }
-    /// Thermal conductivity per cell (W/(m·K)), if the solver has a thermal model.
-    fn thermal_conductivity(&self) -> Option<&[Real]> {
-        None
-    }
+    /// The current gas state, borrowed (cheap: a struct of slices).
+    fn state(&self) -> GasView<'_>;
 }

@@ -23,7 +23,7 @@
 use crate::boundary::BoundaryCondition;
 use crate::error::{CfdError, CfdResult};
 use crate::field::{VolScalarField, VolVectorField};
-use crate::fluid::{Exchange, FluidSolver, SolveReport};
+use crate::fluid::{Exchange, FluidSolver, GasView, MassFractions, SolveReport};
 use crate::fvc::{self, GradScheme};
 use crate::fvm::{self, ConvectionScheme, DdtScheme, DivScheme};
 use crate::linear::{LinearSolverParams, Preconditioner, SolverKind, SolverWorkspace};
@@ -628,29 +628,20 @@ impl FluidSolver for PimpleSolver {
         Ok(report)
     }
 
-    fn velocity(&self) -> &[Vec3] {
-        &self.velocity.values
-    }
-    fn pressure(&self) -> &[Real] {
-        &self.pressure.values
-    }
-    fn pressure_gradient(&self) -> &[Vec3] {
-        &self.pressure_gradient
-    }
-    fn temperature(&self) -> &[Real] {
-        &self.temperature
-    }
-    fn density(&self) -> &[Real] {
-        &self.density
-    }
-    fn viscosity(&self) -> &[Real] {
-        &self.viscosity
-    }
-    fn species_names(&self) -> &[String] {
-        &[]
-    }
-    fn mass_fraction(&self, _index: usize) -> Option<&[Real]> {
-        None
+    fn state(&self) -> GasView<'_> {
+        GasView {
+            velocity: &self.velocity.values,
+            pressure: &self.pressure.values,
+            pressure_gradient: &self.pressure_gradient,
+            temperature: &self.temperature,
+            density: &self.density,
+            viscosity: &self.viscosity,
+            species_names: &[],
+            mass_fractions: MassFractions::NONE,
+            gas_volume_fraction: None,
+            heat_capacity: None,
+            thermal_conductivity: None,
+        }
     }
 }
 

@@ -66,7 +66,12 @@ fn first_order_sink_matches_analytic_profile() {
     let mut steady = false;
     for _ in 0..2000 {
         let sink: Vec<f64> = (0..n)
-            .map(|c| -RATE * POROSITY * solver.density()[c] * solver.mass_fraction(0).unwrap()[c])
+            .map(|c| {
+                -RATE
+                    * POROSITY
+                    * solver.state().density[c]
+                    * solver.state().mass_fraction(0).unwrap()[c]
+            })
             .collect();
         let exchange = Exchange {
             gas_volume_fraction: vec![POROSITY; n],
@@ -76,7 +81,7 @@ fn first_order_sink_matches_analytic_profile() {
         solver.advance(dt, &exchange).unwrap();
         let report = solver.conservation();
         assert!(report.worst_relative_imbalance() < 1e-8, "{report:?}");
-        let y = solver.mass_fraction(0).unwrap();
+        let y = solver.state().mass_fraction(0).unwrap();
         let change = y
             .iter()
             .zip(&previous)
@@ -92,12 +97,17 @@ fn first_order_sink_matches_analytic_profile() {
     assert!(steady, "no steady state");
 
     let mut diffusivity = [0.0; 2];
-    let rho = solver.density()[n / 2];
+    let rho = solver.state().density[n / 2];
     let y_mid = [
-        solver.mass_fraction(0).unwrap()[n / 2],
-        solver.mass_fraction(1).unwrap()[n / 2],
+        solver.state().mass_fraction(0).unwrap()[n / 2],
+        solver.state().mass_fraction(1).unwrap()[n / 2],
     ];
-    mixture.diffusivities(solver.temperature()[n / 2], 1.0e5, &y_mid, &mut diffusivity);
+    mixture.diffusivities(
+        solver.state().temperature[n / 2],
+        1.0e5,
+        &y_mid,
+        &mut diffusivity,
+    );
     let d = diffusivity[0];
     let inlet_face = solver.mesh().patches()[solver.mesh().patch_index("inlet").unwrap()].start;
     let mass_flux = -solver.flux()[inlet_face] / (0.01 * 0.01); // G, kg/(m² s)
@@ -112,7 +122,7 @@ fn first_order_sink_matches_analytic_profile() {
     let mut worst: f64 = 0.0;
     for c in 0..n {
         let x = solver.mesh().cell_centres()[c].x;
-        let error = (solver.mass_fraction(0).unwrap()[c] - exact(x)).abs() / Y0;
+        let error = (solver.state().mass_fraction(0).unwrap()[c] - exact(x)).abs() / Y0;
         worst = worst.max(error);
     }
     let outlet = exact(LENGTH) / Y0;

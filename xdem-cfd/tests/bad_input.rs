@@ -239,14 +239,14 @@ fn solver_is_usable_as_a_trait_object() {
     let report = solver.advance(0.01, &Exchange::default()).unwrap();
     assert_eq!(report.outer_iterations, 1);
     assert!((report.time - 0.01).abs() < 1e-15);
-    assert_eq!(solver.velocity().len(), n);
-    assert_eq!(solver.pressure().len(), n);
-    assert_eq!(solver.pressure_gradient().len(), n);
-    assert_eq!(solver.temperature().len(), n);
-    assert_eq!(solver.density().len(), n);
-    assert_eq!(solver.viscosity().len(), n);
-    assert!(solver.species_names().is_empty());
-    assert!(solver.mass_fraction(0).is_none());
+    assert_eq!(solver.state().velocity.len(), n);
+    assert_eq!(solver.state().pressure.len(), n);
+    assert_eq!(solver.state().pressure_gradient.len(), n);
+    assert_eq!(solver.state().temperature.len(), n);
+    assert_eq!(solver.state().density.len(), n);
+    assert_eq!(solver.state().viscosity.len(), n);
+    assert!(solver.state().species_names.is_empty());
+    assert!(solver.state().mass_fraction(0).is_none());
     // The lid has started to drag the fluid along.
-    assert!(solver.velocity().iter().any(|u| u.x > 0.0));
+    assert!(solver.state().velocity.iter().any(|u| u.x > 0.0));
 }

@@ -109,16 +109,16 @@ fn exchange(solver: &PorousReactingSolver, step: usize) -> Exchange {
 fn state(solver: &PorousReactingSolver) -> Vec<u64> {
     let mut bits = Vec::new();
     let mut push = |v: &[f64]| bits.extend(v.iter().map(|x| x.to_bits()));
-    for u in solver.velocity() {
+    for u in solver.state().velocity {
         push(u.as_slice());
     }
-    push(solver.pressure());
-    push(solver.temperature());
-    push(solver.density());
+    push(solver.state().pressure);
+    push(solver.state().temperature);
+    push(solver.state().density);
     push(solver.flux());
     push(solver.enthalpy());
     for i in 0..3 {
-        push(solver.mass_fraction(i).unwrap());
+        push(solver.state().mass_fraction(i).unwrap());
     }
     push(solver.turbulent_kinetic_energy().unwrap());
     push(solver.dissipation_rate().unwrap());

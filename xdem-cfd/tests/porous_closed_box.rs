@@ -40,7 +40,7 @@ fn heated_closed_box_conserves_mass_and_follows_ideal_gas_law() {
         let mut solver = box_solver(porosity);
         let n = solver.mesh().n_cells();
         let mass0 = solver.total_mass();
-        let rho0 = solver.density()[0];
+        let rho0 = solver.state().density[0];
         let exchange = Exchange {
             heat_source: vec![HEAT * porosity; n],
             ..Exchange::default()
@@ -74,9 +74,9 @@ fn heated_closed_box_conserves_mass_and_follows_ideal_gas_law() {
         let t_exact = 0.5 * (lo + hi);
         let p_exact = rho0 * mixture.gas_constant(&y) * t_exact;
         for c in 0..n {
-            let t = solver.temperature()[c];
-            let p = solver.pressure()[c];
-            let rho = solver.density()[c];
+            let t = solver.state().temperature[c];
+            let p = solver.state().pressure[c];
+            let rho = solver.state().density[c];
             let ideal = rho * mixture.gas_constant(&y) * t;
             assert!(
                 ((p - ideal) / p).abs() < 1e-6,
@@ -90,7 +90,7 @@ fn heated_closed_box_conserves_mass_and_follows_ideal_gas_law() {
                 ((p - p_exact) / (p_exact - 1e5)).abs() < 1e-3,
                 "cell {c}: p {p} vs {p_exact}"
             );
-            assert!(solver.velocity()[c].norm() < 1e-8);
+            assert!(solver.state().velocity[c].norm() < 1e-8);
         }
         assert!(
             t_exact > 310.0,

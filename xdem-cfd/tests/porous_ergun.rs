@@ -74,7 +74,7 @@ fn pressure_gradient_matches_ergun_from_re_1_to_1000() {
         let mut previous = f64::NAN;
         for _ in 0..400 {
             solver.advance(dt, &Exchange::default()).unwrap();
-            let p = solver.pressure();
+            let p = solver.state().pressure;
             let drop = p[0] - p[CELLS - 1];
             if ((drop - previous) / drop).abs() < 1e-9 {
                 converged = true;
@@ -83,7 +83,7 @@ fn pressure_gradient_matches_ergun_from_re_1_to_1000() {
             previous = drop;
         }
         assert!(converged, "Re = {reynolds}: no steady state");
-        let p = solver.pressure();
+        let p = solver.state().pressure;
         let centres = solver.mesh().cell_centres();
         // Inside the zone (cells 10..30), away from the first and last cell, whose
         // cell-centred ∇p feels the zero-gradient inlet pressure (as in OpenFOAM without
@@ -91,8 +91,8 @@ fn pressure_gradient_matches_ergun_from_re_1_to_1000() {
         let gradient = (p[10] - p[30]) / (centres[30].x - centres[10].x);
         let whole = (p[0] - p[CELLS - 1]) / (centres[CELLS - 1].x - centres[0].x);
         let n = CELLS as f64;
-        let rho_mean = solver.density().iter().sum::<f64>() / n;
-        let mu_mean = solver.viscosity().iter().sum::<f64>() / n;
+        let rho_mean = solver.state().density.iter().sum::<f64>() / n;
+        let mu_mean = solver.state().viscosity.iter().sum::<f64>() / n;
         // G = ε ρ u per area, kg/(m² s): the inlet fixes u, so G follows the inlet density.
         let area = 0.01 * 0.01;
         let mass_flux = -solver.flux()

@@ -74,15 +74,22 @@ fn hot_jet_into_packed_bed_stays_bounded_and_conservative() {
         assert!(balance.worst_relative_imbalance() < 1e-8, "{balance:?}");
         entered -= balance.mass.outflow.min(0.0);
         let (t_min, t_max) = solver
-            .temperature()
+            .state()
+            .temperature
             .iter()
             .fold((f64::MAX, f64::MIN), |(a, b), &t| (a.min(t), b.max(t)));
         // Pressure work (Eq. 18) may compress or expand the gas by at most Δp/(ρ c_p).
         let (p_min, p_max) = solver
-            .pressure()
+            .state()
+            .pressure
             .iter()
             .fold((f64::MAX, f64::MIN), |(a, b), &p| (a.min(p), b.max(p)));
-        let rho_min = solver.density().iter().copied().fold(f64::MAX, f64::min);
+        let rho_min = solver
+            .state()
+            .density
+            .iter()
+            .copied()
+            .fold(f64::MAX, f64::min);
         // The start-up pressure wave heats and cools parcels that keep their temperature.
         largest_swing = largest_swing.max(p_max - p_min);
         let margin = largest_swing / (rho_min * 1000.0) + 0.5;
@@ -94,13 +101,19 @@ fn hot_jet_into_packed_bed_stays_bounded_and_conservative() {
             "T in [{t_min}, {t_max}], margin {margin}"
         );
         let u_max = solver
-            .velocity()
+            .state()
+            .velocity
             .iter()
             .map(|u| u.norm())
             .fold(0.0, f64::max);
         assert!(u_max < 100.0, "runaway velocity {u_max} m/s");
     }
-    let hot = solver.temperature().iter().filter(|&&t| t > 700.0).count();
+    let hot = solver
+        .state()
+        .temperature
+        .iter()
+        .filter(|&&t| t > 700.0)
+        .count();
     assert!(hot > 0, "the jet must heat part of the bed");
     assert!(entered.is_finite());
 }

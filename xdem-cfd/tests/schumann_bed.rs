@@ -117,7 +117,7 @@ fn gas_and_solid_fronts_follow_schumann() {
     let t_end = probes.iter().map(|p| p.2).fold(0.0, f64::max) + DT;
     let theta = |t: f64| (t - T0) / (T_IN - T0);
     let sample = |solver: &PorousReactingSolver, i: usize, w: f64| {
-        let gas = solver.temperature();
+        let gas = solver.state().temperature;
         let solid = &solver.static_bed().unwrap().temperature;
         (
             theta(gas[i] * (1.0 - w) + gas[i + 1] * w),

@@ -66,7 +66,7 @@ fn semi_implicit_exchange_follows_implicit_euler_far_beyond_the_relaxation_time(
         let mut solver = closed_box(porosity);
         let n = solver.mesh().n_cells();
         let mass0 = solver.total_mass();
-        let content = porosity * solver.density()[0];
+        let content = porosity * solver.state().density[0];
         let heat_time = content * HEAT_CAPACITY / HEAT_CONDUCTANCE;
         let mass_time = content / MASS_CONDUCTANCE;
         let dt = 20.0 * heat_time.max(mass_time);
@@ -74,13 +74,16 @@ fn semi_implicit_exchange_follows_implicit_euler_far_beyond_the_relaxation_time(
         assert!(a_heat >= 20.0 && a_mass >= 20.0);
         let (mut t_exact, mut y_exact) = (START_TEMPERATURE, 0.23);
         for step in 0..STEPS {
-            let (t0, y0) = (solver.temperature()[0], solver.mass_fraction(0).unwrap()[0]);
+            let (t0, y0) = (
+                solver.state().temperature[0],
+                solver.state().mass_fraction(0).unwrap()[0],
+            );
             solver.advance(dt, &exchange(n, t0, y0, true)).unwrap();
             t_exact = (t_exact + a_heat * SURFACE_TEMPERATURE) / (1.0 + a_heat);
             y_exact = (y_exact + a_mass * SURFACE_O2) / (1.0 + a_mass);
             for c in 0..n {
-                let t = solver.temperature()[c];
-                let y = solver.mass_fraction(0).unwrap()[c];
+                let t = solver.state().temperature[c];
+                let y = solver.state().mass_fraction(0).unwrap()[c];
                 assert!(
                     (t - t_exact).abs() < 1e-8 * (SURFACE_TEMPERATURE - START_TEMPERATURE),
                     "ε {porosity}, step {step}, cell {c}: T {t} vs {t_exact}"
@@ -91,7 +94,7 @@ fn semi_implicit_exchange_follows_implicit_euler_far_beyond_the_relaxation_time(
                 );
                 assert!(t > t0 && t < SURFACE_TEMPERATURE, "T {t} left [{t0}, T_s]");
                 // At rest to the pressure solver's tolerance.
-                let u = solver.velocity()[c].norm();
+                let u = solver.state().velocity[c].norm();
                 assert!(u < 1e-6, "ε {porosity}, step {step}, cell {c}: u {u}");
             }
             let report = solver.conservation();
@@ -112,14 +115,14 @@ fn semi_implicit_exchange_follows_implicit_euler_far_beyond_the_relaxation_time(
 fn the_same_exchange_handed_over_explicitly_overshoots() {
     let mut solver = closed_box(1.0);
     let n = solver.mesh().n_cells();
-    let heat_time = solver.density()[0] * HEAT_CAPACITY / HEAT_CONDUCTANCE;
+    let heat_time = solver.state().density[0] * HEAT_CAPACITY / HEAT_CONDUCTANCE;
     let dt = 20.0 * heat_time;
     solver
         .advance(dt, &exchange(n, START_TEMPERATURE, 0.23, false))
         .unwrap();
     // Explicit Euler: T_1 = T_0 + a (T_s − T_0) with a = 20.
     let explicit = START_TEMPERATURE + 20.0 * (SURFACE_TEMPERATURE - START_TEMPERATURE);
-    let t = solver.temperature()[0];
+    let t = solver.state().temperature[0];
     assert!(
         (t - explicit).abs() < 1e-6 * explicit,
         "T {t} vs explicit {explicit}"

@@ -32,7 +32,7 @@ fn closed_box() -> PorousReactingSolver {
 /// Takes `fraction` of the box's oxygen in one step of `dt` (and gives the same N₂ mass back).
 fn oxygen_sink(solver: &PorousReactingSolver, fraction: f64, dt: f64) -> Exchange {
     let n = solver.mesh().n_cells();
-    let sink = fraction * POROSITY * solver.density()[0] * START_O2 / dt;
+    let sink = fraction * POROSITY * solver.state().density[0] * START_O2 / dt;
     Exchange {
         species_mass_source: vec![vec![-sink; n], vec![sink; n]],
         ..Exchange::default()
@@ -47,8 +47,8 @@ fn an_oxygen_sink_beyond_the_oxygen_present_is_bounded_and_reported() {
     let exchange = oxygen_sink(&solver, 1.5, dt);
     solver.advance(dt, &exchange).unwrap();
     for c in 0..solver.mesh().n_cells() {
-        let o2 = solver.mass_fraction(0).unwrap()[c];
-        let n2 = solver.mass_fraction(1).unwrap()[c];
+        let o2 = solver.state().mass_fraction(0).unwrap()[c];
+        let n2 = solver.state().mass_fraction(1).unwrap()[c];
         assert_eq!(o2, 0.0, "cell {c}: Y_O2 {o2}");
         assert!((n2 - 1.0).abs() < 1e-12, "cell {c}: Y_N2 {n2}");
     }
@@ -85,7 +85,7 @@ fn a_sink_the_oxygen_can_bear_needs_no_bounding() {
     let dt = 1e-3;
     let exchange = oxygen_sink(&solver, 0.5, dt);
     solver.advance(dt, &exchange).unwrap();
-    let o2 = solver.mass_fraction(0).unwrap()[0];
+    let o2 = solver.state().mass_fraction(0).unwrap()[0];
     assert!(
         (o2 - 0.5 * START_O2).abs() < 1e-9,
         "Y_O2 {o2} vs {}",

@@ -97,7 +97,7 @@ fn log_law_holds_at_re_tau_500() {
     let mut steady = false;
     for _ in 0..3000 {
         solver.advance(dt, &exchange).unwrap();
-        let u_centre = solver.velocity()[n - 1].x;
+        let u_centre = solver.state().velocity[n - 1].x;
         if ((u_centre - previous) / u_centre).abs() < 1e-9 {
             steady = true;
             break;
@@ -112,7 +112,7 @@ fn log_law_holds_at_re_tau_500() {
     for c in 0..n {
         let y = solver.mesh().cell_centres()[c].y;
         let y_plus = y * u_tau / nu;
-        let u_plus = solver.velocity()[c].x / u_tau;
+        let u_plus = solver.state().velocity[c].x / u_tau;
         let log_law = (e * y_plus).ln() / kappa;
         println!("y+ {y_plus:7.1}  u+ {u_plus:6.3}  log law {log_law:6.3}");
         if (30.0..=0.3 * RE_TAU).contains(&y_plus) {

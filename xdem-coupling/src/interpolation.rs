@@ -166,7 +166,7 @@ impl GasInterpolator {
             return;
         }
         let n = self.neighbours.len();
-        let u = fluid.velocity();
+        let u = fluid.state().velocity;
         self.velocity_gradient = (0..n)
             .map(|c| {
                 let mut b = Mat3::zeros();
@@ -206,21 +206,22 @@ impl GasInterpolator {
         species: Option<&SpeciesMap>,
         fixed_composition: &[Real; Species::COUNT],
     ) -> GasSample {
+        let gas = fluid.state();
         let c = located.cell;
         let r = &located.rotation;
         let mut mass_fractions = *fixed_composition;
         if let Some(map) = species {
             for (i, &g) in map.gas_index.iter().enumerate() {
-                mass_fractions[i] = fluid.mass_fraction(g).map_or(0.0, |y| y[c]);
+                mass_fractions[i] = gas.mass_fraction(g).map_or(0.0, |y| y[c]);
             }
         }
         let mut sample = GasSample {
-            velocity: r * fluid.velocity()[c],
-            temperature: fluid.temperature()[c],
-            pressure: fluid.pressure()[c],
-            pressure_gradient: r * fluid.pressure_gradient()[c],
-            density: fluid.density()[c],
-            viscosity: fluid.viscosity()[c],
+            velocity: r * gas.velocity[c],
+            temperature: gas.temperature[c],
+            pressure: gas.pressure[c],
+            pressure_gradient: r * gas.pressure_gradient[c],
+            density: gas.density[c],
+            viscosity: gas.viscosity[c],
             mass_fractions,
             gas_volume_fraction: gas_volume_fraction.get(c).copied().unwrap_or(1.0),
         };
@@ -229,7 +230,7 @@ impl GasInterpolator {
             return sample;
         }
         let offset = located.point - mesh.cell_centres()[c];
-        let u = fluid.velocity();
+        let u = gas.velocity;
         let (mut lo, mut hi) = (u[c], u[c]);
         for (m, _, rot) in &self.neighbours[c] {
             let v = rot * u[*m];
@@ -273,15 +274,11 @@ fn scalar_fields<'a, F: FluidSolver + ?Sized>(
     fluid: &'a F,
     species: Option<&SpeciesMap>,
 ) -> Vec<&'a [Real]> {
-    let mut fields = vec![
-        fluid.temperature(),
-        fluid.pressure(),
-        fluid.density(),
-        fluid.viscosity(),
-    ];
+    let gas = fluid.state();
+    let mut fields = vec![gas.temperature, gas.pressure, gas.density, gas.viscosity];
     if let Some(map) = species {
         for &g in &map.gas_index {
-            if let Some(y) = fluid.mass_fraction(g) {
+            if let Some(y) = gas.mass_fraction(g) {
                 fields.push(y);
             }
         }

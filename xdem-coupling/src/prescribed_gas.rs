@@ -9,7 +9,7 @@
 
 use std::sync::Arc;
 use xdem_cfd::CfdError;
-use xdem_cfd::fluid::{Exchange, FluidSolver, SolveReport};
+use xdem_cfd::fluid::{Exchange, FluidSolver, GasView, MassFractions, SolveReport};
 use xdem_cfd::mesh::Mesh;
 use xdem_core::{Real, Vec3, validate};
 
@@ -100,28 +100,19 @@ impl FluidSolver for PrescribedGas {
             ..SolveReport::default()
         })
     }
-    fn velocity(&self) -> &[Vec3] {
-        &self.velocity
-    }
-    fn pressure(&self) -> &[Real] {
-        &self.pressure
-    }
-    fn pressure_gradient(&self) -> &[Vec3] {
-        &self.pressure_gradient
-    }
-    fn temperature(&self) -> &[Real] {
-        &self.temperature
-    }
-    fn density(&self) -> &[Real] {
-        &self.density
-    }
-    fn viscosity(&self) -> &[Real] {
-        &self.viscosity
-    }
-    fn species_names(&self) -> &[String] {
-        &self.species_names
-    }
-    fn mass_fraction(&self, index: usize) -> Option<&[Real]> {
-        self.mass_fractions.get(index).map(|v| v.as_slice())
+    fn state(&self) -> GasView<'_> {
+        GasView {
+            velocity: &self.velocity,
+            pressure: &self.pressure,
+            pressure_gradient: &self.pressure_gradient,
+            temperature: &self.temperature,
+            density: &self.density,
+            viscosity: &self.viscosity,
+            species_names: &self.species_names,
+            mass_fractions: MassFractions::Vectors(&self.mass_fractions),
+            gas_volume_fraction: None,
+            heat_capacity: None,
+            thermal_conductivity: None,
+        }
     }
 }

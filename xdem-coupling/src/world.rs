@@ -294,7 +294,7 @@ where
     ) -> Result<Self, CouplingError> {
         params.validate()?;
         check_spherical(&dem.particles)?;
-        let species = SpeciesMap::new(fluid.species_names(), conversion.mixture().species())?;
+        let species = SpeciesMap::new(fluid.state().species_names, conversion.mixture().species())?;
         let conversion_index: HashMap<u64, usize> = conversion_states
             .id
             .iter()
@@ -637,7 +637,7 @@ where
                 self.fluid.mesh(),
                 &self.void_fraction,
                 &rotations,
-                self.fluid.velocity(),
+                self.fluid.state().velocity,
                 &particles,
                 self.species.as_ref(),
                 rate,

@@ -247,13 +247,22 @@ fn restart_is_exact(threads: usize, semi_implicit_exchange: bool) {
             bits(&a.conversion_states.solid_density),
             bits(&b.conversion_states.solid_density)
         );
-        assert_eq!(vbits(a.fluid.velocity()), vbits(b.fluid.velocity()));
-        assert_eq!(bits(a.fluid.pressure()), bits(b.fluid.pressure()));
-        assert_eq!(bits(a.fluid.temperature()), bits(b.fluid.temperature()));
+        assert_eq!(
+            vbits(a.fluid.state().velocity),
+            vbits(b.fluid.state().velocity)
+        );
+        assert_eq!(
+            bits(a.fluid.state().pressure),
+            bits(b.fluid.state().pressure)
+        );
+        assert_eq!(
+            bits(a.fluid.state().temperature),
+            bits(b.fluid.state().temperature)
+        );
         for s in 0..SPECIES.len() {
             assert_eq!(
-                bits(a.fluid.mass_fraction(s).unwrap()),
-                bits(b.fluid.mass_fraction(s).unwrap())
+                bits(a.fluid.state().mass_fraction(s).unwrap()),
+                bits(b.fluid.state().mass_fraction(s).unwrap())
             );
         }
         // The heat the semi-implicit exchange owes the particles came through the checkpoint.
@@ -265,7 +274,10 @@ fn restart_is_exact(threads: usize, semi_implicit_exchange: bool) {
             vbits(&start.dem.particles.position),
             vbits(&a.dem.particles.position)
         );
-        assert_ne!(bits(start.fluid.temperature()), bits(a.fluid.temperature()));
+        assert_ne!(
+            bits(start.fluid.state().temperature),
+            bits(a.fluid.state().temperature)
+        );
     });
 }
 

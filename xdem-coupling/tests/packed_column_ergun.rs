@@ -119,7 +119,7 @@ fn pressure_drop_matches_ergun() {
                 "{}",
                 report.ledger
             );
-            let p = world.fluid.pressure();
+            let p = world.fluid.state().pressure;
             let drop = p[0] - p[LAYERS - 1];
             if ((drop - previous) / drop).abs() < 1e-9 {
                 converged = true;
@@ -129,12 +129,12 @@ fn pressure_drop_matches_ergun() {
         }
         assert!(converged, "Re = {reynolds}: no steady state");
         let solver = &world.fluid;
-        let p = solver.pressure();
+        let p = solver.state().pressure;
         let centres = solver.mesh().cell_centres();
         let gradient = (p[0] - p[LAYERS - 1]) / (centres[LAYERS - 1].z - centres[0].z);
         let n = LAYERS as f64;
-        let rho = solver.density().iter().sum::<f64>() / n;
-        let mu_mean = solver.viscosity().iter().sum::<f64>() / n;
+        let rho = solver.state().density.iter().sum::<f64>() / n;
+        let mu_mean = solver.state().viscosity.iter().sum::<f64>() / n;
         let area = (SIDE as f64 * D).powi(2);
         let inlet = solver.mesh().patches()[solver.mesh().patch_index("inlet").unwrap()].start;
         let mass_flux = -solver.flux()[inlet] / area;
@@ -164,7 +164,7 @@ fn same_bits_on_one_and_two_threads() {
                 world.step().unwrap();
             }
             (
-                world.fluid.pressure().to_vec(),
+                world.fluid.state().pressure.to_vec(),
                 world.void_fraction().solid_volume.clone(),
             )
         })

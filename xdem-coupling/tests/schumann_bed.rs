@@ -219,7 +219,7 @@ fn schumann_bed(fluid_dt: f64, semi_implicit_exchange: bool) -> f64 {
             continue;
         }
         let t = world.time;
-        let gas_t = world.fluid.temperature();
+        let gas_t = world.fluid.state().temperature;
         for layer in [9usize, 24, 49, 63] {
             let z = (layer as f64 + 0.5) * D;
             let xi = xi_per_metre * z;

@@ -9,9 +9,9 @@ use super::params::TimeStepControl;
 use super::resistance::PorousResistance;
 use super::solver::{PorousReactingSolver, invalid_at};
 use crate::error::{CfdError, CfdResult};
-use crate::fluid::{Exchange, FluidSolver, SolveReport};
+use crate::fluid::{Exchange, FluidSolver, GasView, MassFractions, SolveReport};
 use crate::mesh::Mesh;
-use xdem_core::{CoreError, Location, Real, Vec3, validate};
+use xdem_core::{CoreError, Location, Real, validate};
 
 /// Largest growth factor of one sub-step over the previous one under Courant control.
 pub(super) const MAX_STEP_GROWTH: Real = 1.2;
@@ -331,40 +331,20 @@ impl<R: PorousResistance> FluidSolver for PorousReactingSolver<R> {
         Ok(report)
     }
 
-    fn velocity(&self) -> &[Vec3] {
-        &self.state.velocity.values
-    }
-    fn pressure(&self) -> &[Real] {
-        &self.state.pressure.values
-    }
-    fn pressure_gradient(&self) -> &[Vec3] {
-        &self.state.pressure_gradient
-    }
-    fn temperature(&self) -> &[Real] {
-        &self.state.temperature
-    }
-    fn density(&self) -> &[Real] {
-        &self.state.density
-    }
-    fn viscosity(&self) -> &[Real] {
-        &self.state.viscosity
-    }
-    fn species_names(&self) -> &[String] {
-        &self.species_names
-    }
-    fn mass_fraction(&self, index: usize) -> Option<&[Real]> {
-        self.state
-            .mass_fractions
-            .get(index)
-            .map(|f| f.values.as_slice())
-    }
-    fn gas_volume_fraction(&self) -> Option<&[Real]> {
-        Some(&self.state.porosity)
-    }
-    fn heat_capacity(&self) -> Option<&[Real]> {
-        Some(&self.state.heat_capacity)
-    }
-    fn thermal_conductivity(&self) -> Option<&[Real]> {
-        Some(&self.state.conductivity)
+    fn state(&self) -> GasView<'_> {
+        let state = &self.state;
+        GasView {
+            velocity: &state.velocity.values,
+            pressure: &state.pressure.values,
+            pressure_gradient: &state.pressure_gradient,
+            temperature: &state.temperature,
+            density: &state.density,
+            viscosity: &state.viscosity,
+            species_names: &self.species_names,
+            mass_fractions: MassFractions::Fields(&state.mass_fractions),
+            gas_volume_fraction: Some(&state.porosity),
+            heat_capacity: Some(&state.heat_capacity),
+            thermal_conductivity: Some(&state.conductivity),
+        }
     }
 }

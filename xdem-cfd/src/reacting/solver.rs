@@ -61,9 +61,10 @@ pub(super) const MAX_SPECIES: usize = Species::COUNT;
 /// transpose and dilatation parts explicit, as OpenFOAM's `divDevRhoReff`; the enthalpy
 /// equation carries no kinetic-energy terms (low Mach number).
 ///
-/// [`FluidSolver::velocity`](crate::fluid::FluidSolver::velocity) is the interstitial (physical) gas velocity u; the superficial
-/// velocity is ε_f u and the face fluxes are ε_f ρ u·S. The drag coefficient β of the exchange
-/// multiplies u (the gas feels −β u + S).
+/// The velocity of [`FluidSolver::state`](crate::fluid::FluidSolver::state) is the
+/// interstitial (physical) gas velocity u; the superficial velocity is ε_f u and the face
+/// fluxes are ε_f ρ u·S. The drag coefficient β of the exchange multiplies u (the gas feels
+/// −β u + S).
 ///
 /// From [`Exchange`](crate::fluid::Exchange) it honours every field: ε_f, ∂ε_f/∂t, β, the explicit momentum source, the
 /// heat source with its implicit coefficient (`q = heat_source − G (T − T⁰)`, T linearised in h
