@@ -2,6 +2,12 @@
 //! (Eqs 16–21), solved by PIMPLE on the finite-volume core.
 //!
 //! - [`solver::PorousReactingSolver`]: the solver, implementing [`crate::fluid::FluidSolver`];
+//!   its equations are laid out one per file as in rhoPimpleFoam: the time and PIMPLE loops
+//!   (`pimple_loop.rs`), momentum (`momentum.rs`, Eq. 17, `UEqn.H`), the pressure correction
+//!   (`pressure.rs`, Eq. 16, `pEqn.H`), species (`species.rs`, Eq. 19, `YEqn.H`), enthalpy
+//!   (`energy.rs`, Eq. 18, `EEqn.H`), thermo and transport (`thermo.rs`), k–ε (`k_epsilon.rs`),
+//!   face values and state-dependent boundary conditions (`gas_boundaries.rs`) and the
+//!   balances of a step (`balances.rs`);
 //! - [`params`]: controls ([`params::PorousReactingParams`]), the initial state and the
 //!   reactor's boundary conditions ([`params::GasBoundary`]);
 //! - [`resistance`]: the porous resistance seam ([`resistance::PorousResistance`]) with Ergun's
