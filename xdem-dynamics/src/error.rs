@@ -44,12 +44,12 @@ pub enum DemError {
     /// The time step exceeds the admissible fraction of a stability limit.
     #[error(
         "time step {dt} s exceeds {fraction} of the {criterion} time {limit} s; \
-         reduce dt or set `allow_unsafe_time_step`"
+         reduce dt or set `DemParams::time_step_limits.allow_unsafe`"
     )]
     UnsafeTimeStep {
         /// Requested time step, s.
         dt: Real,
-        /// Which criterion ("Rayleigh" or "Hertz").
+        /// Which criterion ("Rayleigh", "Hertz", "linear contact" or a user law's own name).
         criterion: &'static str,
         /// The critical time, s.
         limit: Real,

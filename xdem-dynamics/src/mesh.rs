@@ -16,7 +16,7 @@
 //!     .walls(0, MaterialId::new(0))?
 //!     .into_iter()
 //!     .map(|w| w.rotating(Vec3::new(0.0, 0.0, 1.0), Vec3::zeros()))
-//!     .collect();
+//!     .collect::<Result<_, _>>()?;
 //! # Ok(())
 //! # }
 //! ```

@@ -1,10 +1,11 @@
 //! Critical time-step estimates (validation-data §6e–6f) and the safety check the pipeline
 //! applies before running.
 
+use crate::contact::ContactModel;
 use crate::error::DemError;
 use crate::materials::MaterialTable;
 use crate::particles::ParticleSet;
-use xdem_core::{Real, SolidMaterial};
+use xdem_core::{Real, SolidMaterial, validate};
 
 /// Rayleigh time t_R = π R √(ρ/G) / (0.1631 ν + 0.8766), G = E/(2(1+ν)), s
 /// (validation-data §6f; LIGGGHTS `fix check/timestep/gran`).
@@ -47,13 +48,30 @@ pub struct TimeStepLimits {
     /// Admissible dt / t_R (Rayleigh time of the smallest particle); default 0.3
     /// (DEcalioc recommends 0.1–0.3).
     pub rayleigh_fraction: Real,
-    /// Admissible dt / t_c (Hertz impact time of two equal smallest particles); default 0.2.
+    /// Admissible dt / t_c, the contact duration: the Hertz impact time of two equal smallest
+    /// particles for the material-based estimate, or the contact time a law reports through
+    /// [`ContactModel::critical_times`] (e.g. π/ω_d of [`crate::LinearSpringDashpot`]);
+    /// default 0.2.
     pub hertz_fraction: Real,
     /// Impact speed for the Hertz estimate, m/s; the check uses the larger of this and twice
     /// the fastest particle's speed (as LIGGGHTS). Default 1 m/s.
     pub impact_velocity: Real,
     /// Run even if the time step exceeds a limit.
     pub allow_unsafe: bool,
+}
+
+impl TimeStepLimits {
+    /// Checks every field: both fractions finite and > 0, the impact speed finite and > 0
+    /// (`allow_unsafe` is a plain switch).
+    ///
+    /// # Errors
+    /// [`DemError::Core`] naming the field, e.g. `time_step_limits.rayleigh_fraction`.
+    pub fn validate(&self) -> Result<(), DemError> {
+        validate::positive("time_step_limits.rayleigh_fraction", self.rayleigh_fraction)?;
+        validate::positive("time_step_limits.hertz_fraction", self.hertz_fraction)?;
+        validate::positive("time_step_limits.impact_velocity", self.impact_velocity)?;
+        Ok(())
+    }
 }
 
 impl Default for TimeStepLimits {
@@ -67,7 +85,20 @@ impl Default for TimeStepLimits {
     }
 }
 
-/// The critical times found by [`check_time_step`].
+/// One stability limit of a contact law: a critical time and the admissible fraction of it
+/// (see [`ContactModel::critical_times`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CriticalTime {
+    /// Name of the criterion, used in [`DemError::UnsafeTimeStep`] ("Rayleigh", "Hertz",
+    /// "linear contact", or a user law's own).
+    pub criterion: &'static str,
+    /// The critical time, s.
+    pub time: Real,
+    /// Admissible dt / `time` (usually a field of [`TimeStepLimits`]).
+    pub fraction: Real,
+}
+
+/// The critical times found by [`check_time_step`] or [`check_model_time_step`].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct TimeStepReport {
     /// Smallest Rayleigh time over the particles, s.
@@ -78,21 +109,18 @@ pub struct TimeStepReport {
     pub rayleigh_ratio: Real,
     /// dt / hertz_time.
     pub hertz_ratio: Real,
+    /// The binding limit of the contact law checked: the critical time with the largest
+    /// dt / (fraction · time) (for the material-based check, Rayleigh or Hertz).
+    pub limiting: CriticalTime,
 }
 
-/// Computes the Rayleigh and Hertz times of every active particle (Hertz: against an equal
-/// particle of the same material at the check speed) and compares `dt` with the admissible
-/// fractions.
-///
-/// # Errors
-/// [`DemError::UnsafeTimeStep`] if a fraction is exceeded and `allow_unsafe` is false;
-/// [`DemError::UnknownMaterial`] for a bad material index.
-pub fn check_time_step(
-    dt: Real,
+/// Smallest Rayleigh and Hertz times over the active particles (infinite if there are none),
+/// s, with the Hertz estimate at the check speed of `limits`.
+fn material_times(
     particles: &ParticleSet,
     materials: &MaterialTable,
     limits: &TimeStepLimits,
-) -> Result<TimeStepReport, DemError> {
+) -> Result<(Real, Real), DemError> {
     let mut max_speed: Real = 0.0;
     for k in 0..particles.len() {
         if particles.flags[k].is_active() {
@@ -117,31 +145,143 @@ pub fn check_time_step(
             speed,
         ));
     }
+    Ok((rayleigh, hertz))
+}
+
+/// The material-based limits: the Rayleigh time of the smallest particle and the Hertz impact
+/// time of two equal smallest particles (validation-data §6e–6f), with the fractions of
+/// `limits`. The default of [`ContactModel::critical_times`].
+///
+/// # Errors
+/// [`DemError::UnknownMaterial`] for a bad material index.
+pub fn material_critical_times(
+    particles: &ParticleSet,
+    materials: &MaterialTable,
+    limits: &TimeStepLimits,
+) -> Result<Vec<CriticalTime>, DemError> {
+    let (rayleigh, hertz) = material_times(particles, materials, limits)?;
+    Ok(vec![
+        CriticalTime {
+            criterion: "Rayleigh",
+            time: rayleigh,
+            fraction: limits.rayleigh_fraction,
+        },
+        CriticalTime {
+            criterion: "Hertz",
+            time: hertz,
+            fraction: limits.hertz_fraction,
+        },
+    ])
+}
+
+/// Compares `dt` with the critical times `model` reports ([`ContactModel::critical_times`]), in
+/// their order; the report carries the material-based Rayleigh and Hertz times as well.
+///
+/// # Errors
+/// [`DemError::Core`] for a non-positive or non-finite `dt` or a bad field of `limits`;
+/// [`DemError::UnsafeTimeStep`] naming the first criterion exceeded, unless `allow_unsafe`;
+/// [`DemError::UnknownMaterial`] for a bad material index; what the model's own estimate
+/// returns.
+pub fn check_model_time_step<M: ContactModel>(
+    model: &M,
+    dt: Real,
+    particles: &ParticleSet,
+    materials: &MaterialTable,
+    limits: &TimeStepLimits,
+) -> Result<TimeStepReport, DemError> {
+    validate::positive("dt", dt)?;
+    limits.validate()?;
+    let (rayleigh, hertz) = material_times(particles, materials, limits)?;
+    let times = model.critical_times(particles, materials, limits)?;
+    report_and_check(dt, rayleigh, hertz, &times, limits)
+}
+
+fn report_and_check(
+    dt: Real,
+    rayleigh: Real,
+    hertz: Real,
+    times: &[CriticalTime],
+    limits: &TimeStepLimits,
+) -> Result<TimeStepReport, DemError> {
+    let mut limiting = CriticalTime {
+        criterion: "none",
+        time: Real::INFINITY,
+        fraction: 1.0,
+    };
+    let mut worst = Real::NEG_INFINITY;
+    for critical in times {
+        // A law's own estimate is checked like any input: a NaN must not pass as "safe".
+        if critical.time.is_nan() || critical.time <= 0.0 {
+            return Err(xdem_core::CoreError::invalid(
+                format!("critical time of criterion `{}`", critical.criterion),
+                critical.time,
+                "a value > 0 (infinite if the criterion does not apply)",
+            )
+            .into());
+        }
+        validate::positive(
+            &format!("admissible fraction of criterion `{}`", critical.criterion),
+            critical.fraction,
+        )?;
+        let load = dt / critical.time / critical.fraction;
+        if load > worst {
+            worst = load;
+            limiting = *critical;
+        }
+    }
     let report = TimeStepReport {
         rayleigh_time: rayleigh,
         hertz_time: hertz,
         rayleigh_ratio: dt / rayleigh,
         hertz_ratio: dt / hertz,
+        limiting,
     };
     if !limits.allow_unsafe {
-        if report.rayleigh_ratio > limits.rayleigh_fraction {
-            return Err(DemError::UnsafeTimeStep {
-                dt,
-                criterion: "Rayleigh",
-                limit: rayleigh,
-                fraction: limits.rayleigh_fraction,
-            });
-        }
-        if report.hertz_ratio > limits.hertz_fraction {
-            return Err(DemError::UnsafeTimeStep {
-                dt,
-                criterion: "Hertz",
-                limit: hertz,
-                fraction: limits.hertz_fraction,
-            });
+        for critical in times {
+            if dt / critical.time > critical.fraction {
+                return Err(DemError::UnsafeTimeStep {
+                    dt,
+                    criterion: critical.criterion,
+                    limit: critical.time,
+                    fraction: critical.fraction,
+                });
+            }
         }
     }
     Ok(report)
+}
+
+/// Computes the Rayleigh and Hertz times of every active particle (Hertz: against an equal
+/// particle of the same material at the check speed) and compares `dt` with the admissible
+/// fractions: the material-based check, whatever the contact law (the pipeline uses
+/// [`check_model_time_step`] with its law).
+///
+/// # Errors
+/// [`DemError::Core`] for a non-positive or non-finite `dt` or a bad field of `limits`;
+/// [`DemError::UnsafeTimeStep`] if a fraction is exceeded and `allow_unsafe` is false;
+/// [`DemError::UnknownMaterial`] for a bad material index.
+pub fn check_time_step(
+    dt: Real,
+    particles: &ParticleSet,
+    materials: &MaterialTable,
+    limits: &TimeStepLimits,
+) -> Result<TimeStepReport, DemError> {
+    validate::positive("dt", dt)?;
+    limits.validate()?;
+    let (rayleigh, hertz) = material_times(particles, materials, limits)?;
+    let times = [
+        CriticalTime {
+            criterion: "Rayleigh",
+            time: rayleigh,
+            fraction: limits.rayleigh_fraction,
+        },
+        CriticalTime {
+            criterion: "Hertz",
+            time: hertz,
+            fraction: limits.hertz_fraction,
+        },
+    ];
+    report_and_check(dt, rayleigh, hertz, &times, limits)
 }
 
 #[cfg(test)]

@@ -83,6 +83,15 @@ pub struct Wall {
     pub rotation: Option<WallRotation>,
 }
 
+/// Where a wall's own errors are located (the pipeline names the wall's index instead).
+fn here() -> xdem_core::Location {
+    xdem_core::Location::Other("wall".into())
+}
+
+fn finite_vec(name: &str, v: &Vec3) -> Result<(), CoreError> {
+    validate::finite_vec_at(name, v, here())
+}
+
 fn unit(name: &str, v: Vec3) -> Result<Vec3, CoreError> {
     let n = v.norm();
     if n.is_finite() && n > 0.0 {
@@ -99,11 +108,7 @@ impl Wall {
     /// # Errors
     /// [`DemError::Core`] for a zero or non-finite normal or point.
     pub fn plane(point: Vec3, normal: Vec3, material: MaterialId) -> Result<Self, DemError> {
-        validate::finite_vec_at(
-            "wall point",
-            &point,
-            xdem_core::Location::Other("wall".into()),
-        )?;
+        finite_vec("wall point", &point)?;
         Ok(Self {
             shape: WallShape::Plane {
                 point,
@@ -118,7 +123,8 @@ impl Wall {
     /// A fixed cylinder (see [`WallShape::Cylinder`]).
     ///
     /// # Errors
-    /// [`DemError::Core`] for a zero axis, non-positive radius or an empty extent.
+    /// [`DemError::Core`] for a non-finite point, a zero or non-finite axis, a non-positive or
+    /// non-finite radius or an empty or non-finite extent.
     pub fn cylinder(
         point: Vec3,
         axis: Vec3,
@@ -127,6 +133,7 @@ impl Wall {
         extent: Option<(Real, Real)>,
         material: MaterialId,
     ) -> Result<Self, DemError> {
+        finite_vec("cylinder point", &point)?;
         validate::positive("cylinder radius", radius)?;
         if let Some((lo, hi)) = extent
             && !(lo.is_finite() && hi.is_finite() && hi > lo)
@@ -164,7 +171,7 @@ impl Wall {
             ("triangle corner b", b),
             ("triangle corner c", c),
         ] {
-            validate::finite_vec_at(name, &corner, xdem_core::Location::Other("wall".into()))?;
+            finite_vec(name, &corner)?;
         }
         Ok(Self {
             shape: WallShape::Triangle {
@@ -184,21 +191,79 @@ impl Wall {
     }
 
     /// The same wall moving with `velocity` m/s.
-    pub fn moving(mut self, velocity: Vec3) -> Self {
+    ///
+    /// # Errors
+    /// [`DemError::Core`] naming `wall velocity` if a component is not finite.
+    pub fn moving(mut self, velocity: Vec3) -> Result<Self, DemError> {
+        finite_vec("wall velocity", &velocity)?;
         self.velocity = velocity;
-        self
+        Ok(self)
     }
 
     /// The same wall rotating with `angular_velocity` rad/s about the axis through `centre`
     /// (m). The neighbour list follows a rotating triangle by its corners; a plane or a
     /// cylinder is followed by its reference point only, so rotate those only about their own
     /// normal or axis.
-    pub fn rotating(mut self, angular_velocity: Vec3, centre: Vec3) -> Self {
+    ///
+    /// # Errors
+    /// [`DemError::Core`] naming `wall angular velocity` or `wall rotation centre` if a
+    /// component is not finite.
+    pub fn rotating(mut self, angular_velocity: Vec3, centre: Vec3) -> Result<Self, DemError> {
+        finite_vec("wall angular velocity", &angular_velocity)?;
+        finite_vec("wall rotation centre", &centre)?;
         self.rotation = Some(WallRotation {
             angular_velocity,
             centre,
         });
-        self
+        Ok(self)
+    }
+
+    /// Checks every field, as the constructors and motion setters do: finite points, corners,
+    /// velocities and rotation; a non-zero finite normal or axis; a positive finite radius; a
+    /// finite non-empty extent. The pipeline calls it for each wall before every run, since
+    /// the fields are public.
+    ///
+    /// # Errors
+    /// [`DemError::Core`] naming the field and its value.
+    pub fn validate(&self) -> Result<(), DemError> {
+        match &self.shape {
+            WallShape::Plane { point, normal } => {
+                finite_vec("wall point", point)?;
+                unit("wall normal", *normal)?;
+            }
+            WallShape::Cylinder {
+                point,
+                axis,
+                radius,
+                extent,
+                side: _,
+            } => {
+                finite_vec("cylinder point", point)?;
+                unit("cylinder axis", *axis)?;
+                validate::positive("cylinder radius", *radius)?;
+                if let Some((lo, hi)) = extent
+                    && !(lo.is_finite() && hi.is_finite() && hi > lo)
+                {
+                    return Err(
+                        CoreError::invalid("cylinder extent", hi - lo, "finite lo < hi").into(),
+                    );
+                }
+            }
+            WallShape::Triangle {
+                a, b, c, normal, ..
+            } => {
+                finite_vec("triangle corner a", a)?;
+                finite_vec("triangle corner b", b)?;
+                finite_vec("triangle corner c", c)?;
+                unit("triangle normal", *normal)?;
+            }
+        }
+        finite_vec("wall velocity", &self.velocity)?;
+        if let Some(rotation) = &self.rotation {
+            finite_vec("wall angular velocity", &rotation.angular_velocity)?;
+            finite_vec("wall rotation centre", &rotation.centre)?;
+        }
+        Ok(())
     }
 
     /// Velocity of the wall surface at `point` (m), m/s.
@@ -382,7 +447,7 @@ mod tests {
             )
             .is_err()
         );
-        let mut spinning = t.rotating(Vec3::new(0.0, 0.0, 1.0), Vec3::zeros());
+        let mut spinning = t.rotating(Vec3::new(0.0, 0.0, 1.0), Vec3::zeros()).unwrap();
         assert_relative_eq!(spinning.velocity_at(&Vec3::x()), Vec3::y());
         spinning.advance(std::f64::consts::FRAC_PI_2);
         let WallShape::Triangle { b, c, normal, .. } = spinning.shape else {
@@ -398,7 +463,8 @@ mod tests {
     fn moving_wall_advances() {
         let mut w = Wall::plane(Vec3::zeros(), Vec3::z(), MaterialId::new(0))
             .unwrap()
-            .moving(Vec3::new(0.0, 0.0, 1.0));
+            .moving(Vec3::new(0.0, 0.0, 1.0))
+            .unwrap();
         w.advance(0.5);
         assert_relative_eq!(w.origin(), Vec3::new(0.0, 0.0, 0.5));
     }

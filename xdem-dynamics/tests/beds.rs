@@ -403,7 +403,12 @@ fn dense_box(threads: usize, steps: u64, one_run: bool) -> BoxState {
         let mut w = new_world(model, material(1e7, 0.5, 0.5, 0.2), params);
         w.walls = box_walls(Vec3::new(0.2, 0.2, 0.4)).split_off(2);
         // A lid coming down fast enough to trigger rebuilds by itself.
-        let lid = w.walls.pop().unwrap().moving(Vec3::new(0.0, 0.0, -0.5));
+        let lid = w
+            .walls
+            .pop()
+            .unwrap()
+            .moving(Vec3::new(0.0, 0.0, -0.5))
+            .unwrap();
         w.walls.push(lid);
         let mut rng = Rng::seed_from_u64(99);
         w.particles

@@ -190,6 +190,7 @@ fn oblique_impact(
     let dt = 1e-7;
     let model = HertzMindlin {
         tangential_damping_factor: if restitution < 1.0 { 1.0 } else { 0.0 },
+        ..Default::default()
     };
     let mut w = world_with(model, material_with_modulus(restitution, friction, 5e9), dt);
     w.walls
@@ -320,7 +321,8 @@ fn moving_wall_launches_a_resting_sphere_at_one_plus_e_times_its_speed() {
     w.walls.push(
         Wall::plane(Vec3::zeros(), Vec3::z(), MaterialId::new(0))
             .unwrap()
-            .moving(Vec3::new(0.0, 0.0, u)),
+            .moving(Vec3::new(0.0, 0.0, u))
+            .unwrap(),
     );
     w.particles
         .add_sphere(sphere(Vec3::new(0.0, 0.0, RADIUS + 1e-4), Vec3::zeros()))

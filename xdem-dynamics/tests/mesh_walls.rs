@@ -379,10 +379,12 @@ fn the_tangential_spring_carries_over_a_shared_edge() {
         .unwrap()
         .into_iter()
         .map(|w| w.moving(velocity))
-        .collect();
+        .collect::<Result<_, _>>()
+        .unwrap();
     let plane = Wall::plane(Vec3::zeros(), Vec3::z(), MaterialId::new(0))
         .unwrap()
-        .moving(velocity);
+        .moving(velocity)
+        .unwrap();
     let steps = 8000;
     let on_mesh = forces_on_a_held_sphere(mesh, at, steps);
     let on_plane = forces_on_a_held_sphere(vec![plane], at, steps);
@@ -472,7 +474,8 @@ fn a_spinning_mesh_drags_a_resting_sphere_along() {
         .unwrap()
         .into_iter()
         .map(|w| w.rotating(Vec3::new(0.0, 0.0, spin), Vec3::zeros()))
-        .collect();
+        .collect::<Result<_, _>>()
+        .unwrap();
     let mut w = world(Vec3::new(0.0, 0.0, -9.81), 2e-5);
     w.walls = walls;
     // Off the axis, on the +x side: the surface under it moves along +y.
@@ -531,7 +534,7 @@ fn trough_bed() -> DemWorld<HertzMindlin> {
         mesh.walls(0, MaterialId::new(0))
             .unwrap()
             .into_iter()
-            .map(|t| t.rotating(Vec3::new(0.0, 0.0, 3.0), Vec3::zeros())),
+            .map(|t| t.rotating(Vec3::new(0.0, 0.0, 3.0), Vec3::zeros()).unwrap()),
     );
     let mut rng = Rng::seed_from_u64(11);
     let mut specs = Vec::new();

@@ -2,8 +2,9 @@
 //! (validation-data §6c–6d).
 
 use super::{ContactForce, ContactGeometry, ContactModel, TangentialSpring};
+use crate::error::DemError;
 use crate::materials::PairParameters;
-use xdem_core::Real;
+use xdem_core::{CoreError, Real, validate};
 
 /// √(5/6), the factor of the LIGGGHTS damping coefficients.
 const SQRT_5_6: Real = 0.912_870_929_175_276_8;
@@ -22,13 +23,35 @@ const SQRT_5_6: Real = 0.912_870_929_175_276_8;
 pub struct HertzMindlin {
     /// Multiplies γ_t; 1 is LIGGGHTS' default, 0 switches tangential damping off.
     pub tangential_damping_factor: Real,
+    /// Clip the normal force at zero (LAMMPS `pair granular` keyword `limit_damping`): near
+    /// the end of a damped contact k_n δ + γ_n v_n turns attractive; with this set the normal
+    /// force is max(k_n δ + γ_n v_n, 0), so the contact never pulls and the Coulomb limit
+    /// never sees a negative load. Default false (as LIGGGHTS and LAMMPS without the keyword).
+    #[serde(default)]
+    pub limit_damping: bool,
 }
 
 impl Default for HertzMindlin {
     fn default() -> Self {
         Self {
             tangential_damping_factor: 1.0,
+            limit_damping: false,
         }
+    }
+}
+
+impl HertzMindlin {
+    /// A law with the given tangential damping factor and `limit_damping` switch (see the
+    /// fields).
+    ///
+    /// # Errors
+    /// [`CoreError::InvalidParameter`] if the factor is negative or not finite.
+    pub fn new(tangential_damping_factor: Real, limit_damping: bool) -> Result<Self, CoreError> {
+        validate::non_negative("tangential_damping_factor", tangential_damping_factor)?;
+        Ok(Self {
+            tangential_damping_factor,
+            limit_damping,
+        })
     }
 }
 
@@ -60,7 +83,13 @@ impl ContactModel for HertzMindlin {
             * self.tangential_damping_factor
             * (2.0 * std::f64::consts::SQRT_2)
             * pair.sqrt_effective_shear_modulus;
-        let normal_force = kn * geometry.overlap + gamma_n * vn;
+        let mut normal_force = kn * geometry.overlap + gamma_n * vn;
+        let mut normal_dissipation = gamma_n * vn * vn * dt;
+        if self.limit_damping && normal_force < 0.0 {
+            // The dashpot may only cancel the spring: its force is then −k_n δ.
+            normal_dissipation = -kn * geometry.overlap * vn * dt;
+            normal_force = 0.0;
+        }
         let (ft, tangential_loss) = history.update(
             &n,
             &vt,
@@ -73,7 +102,7 @@ impl ContactModel for HertzMindlin {
             force: ft - n * normal_force,
             normal_force,
             normal_stiffness: kn,
-            dissipation: gamma_n * vn * vn * dt + tangential_loss,
+            dissipation: normal_dissipation + tangential_loss,
             ..Default::default()
         }
         .with_arm_torques(geometry)
@@ -91,6 +120,11 @@ impl ContactModel for HertzMindlin {
         let kn = (4.0 / 3.0) * pair.effective_youngs_modulus * sqrt_rd;
         let kt = 8.0 * pair.effective_shear_modulus * sqrt_rd;
         0.4 * kn * overlap * overlap + history.energy(kt)
+    }
+
+    fn validate(&self) -> Result<(), DemError> {
+        validate::non_negative("tangential_damping_factor", self.tangential_damping_factor)?;
+        Ok(())
     }
 }
 

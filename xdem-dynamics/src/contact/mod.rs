@@ -28,7 +28,10 @@ pub use rolling::{
 };
 pub use tangential::TangentialSpring;
 
-use crate::materials::PairParameters;
+use crate::error::DemError;
+use crate::materials::{MaterialTable, PairParameters};
+use crate::particles::ParticleSet;
+use crate::timestep::{CriticalTime, TimeStepLimits};
 use xdem_core::{Mat3, Real, Vec3};
 
 /// Geometry and kinematics of one contact, as seen from body `i`.
@@ -152,6 +155,38 @@ pub trait ContactModel: Send + Sync {
         geometry: &ContactGeometry,
         history: &Self::History,
     ) -> Real;
+
+    /// The stability limits of this law for `particles`: critical times with the admissible
+    /// fraction of each, checked in order by the pipeline at the first step and whenever the
+    /// particle count or `dt` changes (see [`crate::timestep::check_model_time_step`]).
+    ///
+    /// The default is the material-based estimate, which knows nothing of the law: the
+    /// Rayleigh time of the smallest particle and the Hertz impact time of two equal smallest
+    /// particles from the materials' Young's moduli
+    /// ([`crate::timestep::material_critical_times`]). A law with its own stiffness (a linear
+    /// spring) should report its own contact time instead, so that a soft law is not refused
+    /// at a step safe for it, nor a stiff one accepted at a step that is not.
+    ///
+    /// # Errors
+    /// [`DemError::UnknownMaterial`] for a bad material index (default); a law's own
+    /// estimate may return any [`DemError`].
+    fn critical_times(
+        &self,
+        particles: &ParticleSet,
+        materials: &MaterialTable,
+        limits: &TimeStepLimits,
+    ) -> Result<Vec<CriticalTime>, DemError> {
+        crate::timestep::material_critical_times(particles, materials, limits)
+    }
+
+    /// Checks the law's own parameters (finite, in range), naming the bad one; called by the
+    /// pipeline before every run. The default accepts everything (a law without parameters).
+    ///
+    /// # Errors
+    /// [`DemError::Core`] naming the parameter and its value.
+    fn validate(&self) -> Result<(), DemError> {
+        Ok(())
+    }
 }
 
 #[cfg(test)]

@@ -26,6 +26,14 @@ pub trait RollingResistance: Send + Sync {
 
     /// Elastic energy stored in the rolling spring, J.
     fn elastic_energy(&self, history: &Self::History) -> Real;
+
+    /// Checks the law's own parameters, naming the bad one (default: nothing to check).
+    ///
+    /// # Errors
+    /// [`CoreError::InvalidParameter`] naming the parameter and its value.
+    fn validate(&self) -> Result<(), CoreError> {
+        Ok(())
+    }
 }
 
 /// The rolling part of ωᵢ − ωⱼ.
@@ -137,6 +145,12 @@ impl ElasticPlasticRolling {
 
 impl RollingResistance for ElasticPlasticRolling {
     type History = RollingSpring;
+
+    fn validate(&self) -> Result<(), CoreError> {
+        validate::non_negative("damping_ratio", self.damping_ratio)?;
+        Ok(())
+    }
+
     #[inline(always)]
     fn rolling_torque(
         &self,
@@ -243,5 +257,22 @@ impl<M: ContactModel, R: RollingResistance> ContactModel for WithRolling<M, R> {
     ) -> Real {
         self.model.elastic_energy(pair, geometry, &history.0)
             + self.rolling.elastic_energy(&history.1)
+    }
+
+    fn critical_times(
+        &self,
+        particles: &crate::particles::ParticleSet,
+        materials: &crate::materials::MaterialTable,
+        limits: &crate::timestep::TimeStepLimits,
+    ) -> Result<Vec<crate::timestep::CriticalTime>, crate::error::DemError> {
+        // The rolling spring is derived from the normal stiffness (k_r ∝ k_n μ_r² R*²), so the
+        // normal law's limits govern.
+        self.model.critical_times(particles, materials, limits)
+    }
+
+    fn validate(&self) -> Result<(), crate::error::DemError> {
+        self.model.validate()?;
+        self.rolling.validate()?;
+        Ok(())
     }
 }

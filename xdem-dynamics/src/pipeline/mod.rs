@@ -37,7 +37,7 @@ use crate::energy::EnergyReport;
 use crate::error::DemError;
 use crate::materials::{MaterialId, MaterialTable};
 use crate::particles::ParticleSet;
-use crate::timestep::{TimeStepLimits, TimeStepReport, check_time_step};
+use crate::timestep::{TimeStepLimits, TimeStepReport, check_model_time_step};
 use crate::walls::Wall;
 use rayon::prelude::*;
 use std::time::Instant;
@@ -90,19 +90,43 @@ impl Default for DemParams {
 }
 
 impl DemParams {
-    /// Checks dt > 0, skin > 0, finite gravity and the boundaries.
+    /// Checks every field: dt > 0, skin > 0 (both finite), finite gravity, the boundaries and
+    /// the time-step limits (`integrate_orientation` is a plain switch).
     ///
     /// # Errors
     /// [`DemError::Core`] or [`DemError::InvalidBoundary`] naming the parameter.
     pub fn validate(&self) -> Result<(), DemError> {
-        validate::positive("dt", self.dt)?;
-        validate::positive("skin", self.skin)?;
-        validate::finite_vec_at(
-            "gravity",
-            &self.gravity,
-            Location::Other("DemParams".into()),
-        )?;
-        self.boundaries.validate()
+        let Self {
+            dt,
+            gravity,
+            skin,
+            boundaries,
+            time_step_limits,
+            integrate_orientation: _,
+        } = self;
+        validate::positive("dt", *dt)?;
+        validate::positive("skin", *skin)?;
+        validate::finite_vec_at("gravity", gravity, Location::Other("DemParams".into()))?;
+        boundaries.validate()?;
+        time_step_limits.validate()
+    }
+}
+
+/// Says which wall of the run a wall error belongs to.
+fn wall_error(index: usize, error: DemError) -> DemError {
+    match error {
+        DemError::Core(CoreError::InvalidParameter {
+            name,
+            value,
+            expected,
+        }) => CoreError::InvalidValueAt {
+            name,
+            value,
+            location: Location::Other(format!("wall {index}")),
+            expected,
+        }
+        .into(),
+        other => other,
     }
 }
 
@@ -340,9 +364,14 @@ impl DemPipeline {
             return Ok(report);
         }
         params.validate()?;
+        model.validate()?;
+        for (index, wall) in walls.iter().enumerate() {
+            wall.validate().map_err(|error| wall_error(index, error))?;
+        }
         self.images(&params.boundaries)?;
         if self.checked_for != Some((particles.len(), params.dt.to_bits())) {
-            self.time_step_report = Some(check_time_step(
+            self.time_step_report = Some(check_model_time_step(
+                model,
                 params.dt,
                 particles,
                 materials,
