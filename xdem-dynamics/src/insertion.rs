@@ -126,11 +126,13 @@ impl InsertionRegion {
                 }
             }
             Self::Cylinder {
+                center,
                 radius,
                 z_min,
                 z_max,
-                ..
             } => {
+                validate::finite("cylinder center x", center.x)?;
+                validate::finite("cylinder center y", center.y)?;
                 validate::positive("cylinder radius", radius)?;
                 validate::positive("cylinder height", z_max - z_min)?;
             }
@@ -277,6 +279,11 @@ pub fn insert_random(
     region.validate()?;
     validate::positive("radius_min", spec.radius_min)?;
     validate::positive("density", spec.density)?;
+    validate::finite_vec_at(
+        "velocity",
+        &spec.velocity,
+        xdem_core::Location::Other("InsertionSpec".into()),
+    )?;
     if !(spec.radius_max >= spec.radius_min && spec.radius_max.is_finite()) {
         return Err(CoreError::invalid(
             "radius_max",
@@ -379,6 +386,11 @@ pub fn insert_random_bodies(
 ) -> Result<usize, DemError> {
     region.validate()?;
     validate::positive("density", spec.density)?;
+    validate::finite_vec_at(
+        "velocity",
+        &spec.velocity,
+        xdem_core::Location::Other("BodyInsertionSpec".into()),
+    )?;
     if spec.templates.is_empty() {
         return Err(DemError::InvalidShape("no body templates to insert".into()));
     }

@@ -120,6 +120,9 @@ pub use pipeline::{DemParams, DemPipeline, NeighbourState, PipelineStats, RunRep
 pub use rigid_body::RotationState;
 pub use rng::Rng;
 pub use shape::{MassProperties, Shape};
-pub use timestep::{TimeStepLimits, TimeStepReport, check_time_step};
+pub use timestep::{
+    CriticalTime, TimeStepLimits, TimeStepReport, check_model_time_step, check_time_step,
+    material_critical_times,
+};
 pub use walls::{CylinderSide, Wall, WallRotation, WallShape};
 pub use world::DemWorld;

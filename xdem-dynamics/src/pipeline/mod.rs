@@ -114,7 +114,16 @@ impl DemParams {
 
 /// Says which wall of the run a wall error belongs to.
 fn wall_error(index: usize, error: DemError) -> DemError {
+    let at = || Location::Other(format!("wall {index}"));
     match error {
+        DemError::Core(CoreError::NonFinite {
+            quantity, value, ..
+        }) => CoreError::NonFinite {
+            quantity,
+            value,
+            location: at(),
+        }
+        .into(),
         DemError::Core(CoreError::InvalidParameter {
             name,
             value,
@@ -122,7 +131,7 @@ fn wall_error(index: usize, error: DemError) -> DemError {
         }) => CoreError::InvalidValueAt {
             name,
             value,
-            location: Location::Other(format!("wall {index}")),
+            location: at(),
             expected,
         }
         .into(),
