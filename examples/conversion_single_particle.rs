@@ -33,9 +33,9 @@ use xdem::conversion::{
 };
 use xdem::core::checkpoint::Checkpoint;
 use xdem::core::{GasMixture, RunFailure, RunProgress, Species};
-use xdem::run::csv::CsvSeries;
-use xdem::run::plot::{LinePlot, write_png};
-use xdem::run::{CaseSpec, Progress, RunOptions};
+use xdem_app::csv::CsvSeries;
+use xdem_app::plot::{LinePlot, write_png};
+use xdem_app::{CaseSpec, Progress, RunOptions};
 
 const PRESSURE: f64 = 101_325.0;
 const GAS_TEMPERATURE: f64 = 773.0;
@@ -250,7 +250,7 @@ fn plot(
     rows: &[[f64; 5]],
     end_time: f64,
     diameters: &[f64; 2],
-) -> Result<(), xdem::run::RunError> {
+) -> Result<(), xdem_app::RunError> {
     let curve = |column: usize, scale: f64| -> Vec<(f64, f64)> {
         rows.iter().map(|r| (r[0], r[column] / scale)).collect()
     };

@@ -31,8 +31,8 @@ use xdem::core::checkpoint::Checkpoint;
 use xdem::core::{Real, SolidMaterial, Vec3, constants::BOLTZMANN};
 use xdem::core::{RunFailure, RunProgress};
 use xdem::dynamics::{DemParams, DemWorld, HertzMindlin, MaterialTable, Rng, SphereSpec, Wall};
-use xdem::run::vtk::{ParticleFields, ParticleSeries};
-use xdem::run::{CaseSpec, ExtraOption, Progress, RunOptions};
+use xdem_app::vtk::{ParticleFields, ParticleSeries};
+use xdem_app::{CaseSpec, ExtraOption, Progress, RunOptions};
 
 /// Time step (s), as in the LAMMPS input.
 const DT: Real = 1e-5;

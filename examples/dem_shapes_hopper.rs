@@ -25,8 +25,8 @@ use xdem::dynamics::{
     InsertionTarget, MaterialTable, ParticleFlags, ParticleSet, Rng, Shape, TriangleMesh, Wall,
     insert_random, insert_random_bodies,
 };
-use xdem::run::vtk::{ParticleFields, ParticleSeries};
-use xdem::run::{CaseSpec, Progress, RunOptions};
+use xdem_app::vtk::{ParticleFields, ParticleSeries};
+use xdem_app::{CaseSpec, Progress, RunOptions};
 
 /// Time step, s.
 const DT: Real = 2e-5;

@@ -47,6 +47,7 @@
 
 use std::collections::HashMap;
 use std::sync::Arc;
+use xdem::analysis::raceway::{InletGeometry, mass_loss_fraction, particles_in_front_of_inlet};
 use xdem::cfd::fluid::FluidSolver;
 use xdem::cfd::fvm::{ConvectionScheme, DivScheme};
 use xdem::cfd::linear::{LinearSolverParams, Preconditioner, SolverKind};
@@ -67,12 +68,11 @@ use xdem::dynamics::boundary::{Boundaries, CyclicSector};
 use xdem::dynamics::insertion::{InsertionRegion, InsertionSpec, InsertionTarget, insert_random};
 use xdem::dynamics::walls::CylinderSide;
 use xdem::dynamics::{DemParams, DemWorld, HertzMindlin, MaterialTable, Rng, Wall};
-use xdem::run::checkpoint::{restore_coupled, save_coupled};
-use xdem::run::csv::CsvSeries;
-use xdem::run::plot::{LinePlot, write_png};
-use xdem::run::raceway::{InletGeometry, mass_loss_fraction, particles_in_front_of_inlet};
-use xdem::run::vtk::{GasSeries, ParticleSeries};
-use xdem::run::{
+use xdem_app::checkpoint::{restore_coupled, save_coupled};
+use xdem_app::csv::CsvSeries;
+use xdem_app::plot::{LinePlot, write_png};
+use xdem_app::vtk::{GasSeries, ParticleSeries};
+use xdem_app::{
     CaseSpec, ExtraOption, OptionError, OutputSchedule, ParticleFrame, Progress, RunOptions,
 };
 

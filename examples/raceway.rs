@@ -48,7 +48,7 @@
 //! Geometry, mesh, particle count, gas and boundary conditions are the paper's in both.
 //!
 //! ## The raceway (cavity) and its penetration
-//! By the documented rule of [`xdem::run::raceway`]: a cell is a cavity cell when its solid
+//! By the documented rule of [`xdem::analysis::raceway`]: a cell is a cavity cell when its solid
 //! volume fraction (1 − ε_f of the coupling's void fraction) is at most 0.1 or the mean speed of
 //! the particles in it is at least 0.5 m/s; the raceway is the set of cavity cells connected to
 //! the inlet; its penetration is the largest depth of a raceway cell vertex from the inlet
@@ -80,6 +80,7 @@
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::time::Instant;
+use xdem::analysis::raceway::{InletGeometry, RacewayRule, cell_particles, find_raceway};
 use xdem::cfd::error::CfdError;
 use xdem::cfd::fluid::{Exchange, FluidSolver, SolveReport};
 use xdem::cfd::mesh::Mesh;
@@ -102,11 +103,10 @@ use xdem::dynamics::{
     Boundaries, CyclicSector, CylinderSide, DemParams, DemWorld, HertzMindlin, InsertionRegion,
     InsertionSpec, InsertionTarget, MaterialTable, Rng, Wall, insert_random,
 };
-use xdem::run::csv::CsvSeries;
-use xdem::run::plot::{LinePlot, write_png};
-use xdem::run::raceway::{InletGeometry, RacewayRule, cell_particles, find_raceway};
-use xdem::run::vtk::{GasSeries, ParticleSeries};
-use xdem::run::{CaseSpec, ExtraOption, OutputSchedule, ParticleFrame, Progress, RunOptions};
+use xdem_app::csv::CsvSeries;
+use xdem_app::plot::{LinePlot, write_png};
+use xdem_app::vtk::{GasSeries, ParticleSeries};
+use xdem_app::{CaseSpec, ExtraOption, OutputSchedule, ParticleFrame, Progress, RunOptions};
 
 type Error = Box<dyn std::error::Error + Send + Sync>;
 type World = CoupledWorld<HertzMindlin, DiFelice, WakaoKaguei, CharKinetics, TimedGas>;
@@ -418,7 +418,7 @@ fn run(options: &RunOptions, settings: &Settings, last: &mut LastOutput) -> Resu
     let wall_start = Instant::now();
     let output = options.output.clone();
     if let Some(dir) = &output {
-        std::fs::create_dir_all(dir).map_err(|e| xdem::run::RunError::io(dir, e))?;
+        std::fs::create_dir_all(dir).map_err(|e| xdem_app::RunError::io(dir, e))?;
     }
     let sector = CylinderSector::paper_geometry_2();
     let mesh = Arc::new(sector.build()?);
@@ -1226,12 +1226,12 @@ fn outlet_mass_fraction(world: &World, species: &str) -> Result<Real, Error> {
 
 /// The numeric rows of a CSV written by [`CsvSeries`] (header skipped).
 fn read_rows(path: &Path) -> Result<Vec<Vec<Real>>, Error> {
-    let text = std::fs::read_to_string(path).map_err(|e| xdem::run::RunError::io(path, e))?;
+    let text = std::fs::read_to_string(path).map_err(|e| xdem_app::RunError::io(path, e))?;
     let mut rows = Vec::new();
     for (line_number, line) in text.lines().enumerate().skip(1) {
         let row: Result<Vec<Real>, _> = line.split(',').map(|v| v.trim().parse()).collect();
         rows.push(row.map_err(|e| {
-            xdem::run::RunError::output(path, format!("line {}: {e}", line_number + 1))
+            xdem_app::RunError::output(path, format!("line {}: {e}", line_number + 1))
         })?);
     }
     Ok(rows)

@@ -14,10 +14,12 @@
 //! | [`cfd`] | `xdem-cfd` | unstructured finite-volume gas phase (Eqs 16–21) |
 //! | [`coupling`] | `xdem-coupling` | void fraction, drag, heat and mass exchange, the coupled step (Eq. 22) |
 //!
-//! [`run`] holds what a case needs around the solvers: the shared command line, a progress
-//! bar, VTK/CSV/PNG output and the raceway analysis. The bundled examples
-//! (`cargo run --release --example NAME`) run the paper's cases and the benchmarks with it;
-//! `tests/` holds the cross-crate validation.
+//! [`analysis`] computes what a case reports from the solvers' state (the raceway cavity and
+//! its penetration). What a case needs around the solvers — the command line, progress, output
+//! schedule, checkpoints and VTK/CSV/PNG output — lives in the separate crate `xdem-app`, so a
+//! crate that depends on xdem for the solvers builds no command-line parser or plotting stack.
+//! The bundled examples (`cargo run --release --example NAME`) run the paper's cases and the
+//! benchmarks with it; `tests/` holds the cross-crate validation.
 #![warn(missing_docs)]
 
 pub use xdem_cfd as cfd;
@@ -26,4 +28,4 @@ pub use xdem_core as core;
 pub use xdem_coupling as coupling;
 pub use xdem_dynamics as dynamics;
 
-pub mod run;
+pub mod analysis;

@@ -1,7 +1,7 @@
-//! Reads the VTK files written by `xdem::run::vtk` back with an independent reader — a plain XML
+//! Reads the VTK files written by `xdem_app::vtk` back with an independent reader — a plain XML
 //! parse (roxmltree) and a base64 decode following the VTK XML file-format specification — and
 //! checks types, counts and every value; then the `.pvd` collections; then the command-line
-//! errors of `xdem::run::options`.
+//! errors of `xdem_app::options`.
 
 use base64::Engine as _;
 use std::collections::BTreeMap;
@@ -9,8 +9,8 @@ use std::path::{Path, PathBuf};
 use xdem::cfd::mesh::block::BoxMesh;
 use xdem::cfd::vtk::CellData;
 use xdem::core::{Real, Vec3};
-use xdem::run::vtk::{GasSeries, ParticleFields, ParticleSeries};
-use xdem::run::{CaseSpec, ExtraOption, OptionError, Parsed, RunOptions};
+use xdem_app::vtk::{GasSeries, ParticleFields, ParticleSeries};
+use xdem_app::{CaseSpec, ExtraOption, OptionError, Parsed, RunOptions};
 
 fn scratch(tag: &str) -> PathBuf {
     let dir = std::env::temp_dir().join(format!("xdem-app-{tag}-{}", std::process::id()));

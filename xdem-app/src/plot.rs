@@ -6,12 +6,12 @@
 //! characters show as `?`). Each figure is one or more panels stacked vertically, each with its
 //! own axes; the file is written under a temporary name and renamed into place.
 
-use super::RunError;
-use super::files::atomic_write_with;
-use crate::core::Real;
+use crate::RunError;
+use crate::files::atomic_write_with;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use std::path::Path;
+use xdem_core::Real;
 
 /// An sRGB colour.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

@@ -1,10 +1,10 @@
 //! The error type of the run support.
 
-use crate::cfd::CfdError;
-use crate::core::CoreError;
 use std::path::PathBuf;
+use xdem_cfd::CfdError;
+use xdem_core::CoreError;
 
-use super::options::OptionError;
+use crate::options::OptionError;
 
 /// What can go wrong around a run: options, output files, thread pool, analysis input.
 #[derive(Debug, thiserror::Error)]

@@ -3,27 +3,27 @@
 //! atomically, and the inverse that rebuilds the world from freshly constructed parts.
 //!
 //! ```no_run
-//! # use xdem::run::checkpoint::{restore_coupled, save_coupled};
-//! # fn demo<M, D, H, K>(world: &mut xdem::coupling::CoupledWorld<M, D, H, K, xdem::cfd::reacting::PorousReactingSolver>)
+//! # use xdem_app::checkpoint::{restore_coupled, save_coupled};
+//! # fn demo<M, D, H, K>(world: &mut xdem_coupling::CoupledWorld<M, D, H, K, xdem_cfd::reacting::PorousReactingSolver>)
 //! # -> Result<(), Box<dyn std::error::Error>>
-//! # where M: xdem::dynamics::ContactModel + serde::Serialize + serde::de::DeserializeOwned,
+//! # where M: xdem_dynamics::ContactModel + serde::Serialize + serde::de::DeserializeOwned,
 //! #       M::History: serde::Serialize + serde::de::DeserializeOwned,
-//! #       D: xdem::coupling::DragLaw, H: xdem::coupling::HeatTransferCorrelation,
-//! #       K: xdem::conversion::ReactionKinetics + serde::Serialize + serde::de::DeserializeOwned {
-//! let progress = xdem::core::RunProgress::default();
+//! #       D: xdem_coupling::DragLaw, H: xdem_coupling::HeatTransferCorrelation,
+//! #       K: xdem_conversion::ReactionKinetics + serde::Serialize + serde::de::DeserializeOwned {
+//! let progress = xdem_core::RunProgress::default();
 //! save_coupled(world, &progress, "output/case/checkpoint.xdem")?;
 //! # Ok(()) }
 //! ```
 
-use crate::cfd::reacting::PorousReactingSolver;
-use crate::conversion::{ConversionModel, ReactionKinetics};
-use crate::core::RunProgress;
-use crate::core::checkpoint::{Checkpoint, CheckpointError};
-use crate::coupling::{CoupledWorld, CouplingError, DragLaw, HeatTransferCorrelation};
-use crate::dynamics::{ContactModel, DemWorld};
 use serde::Serialize;
 use serde::de::DeserializeOwned;
 use std::path::Path;
+use xdem_cfd::reacting::PorousReactingSolver;
+use xdem_conversion::{ConversionModel, ReactionKinetics};
+use xdem_core::RunProgress;
+use xdem_core::checkpoint::{Checkpoint, CheckpointError};
+use xdem_coupling::{CoupledWorld, CouplingError, DragLaw, HeatTransferCorrelation};
+use xdem_dynamics::{ContactModel, DemWorld};
 
 /// A coupled world whose gas is the porous reacting solver (the bundled cases).
 pub type PorousCoupledWorld<M, D, H, K> = CoupledWorld<M, D, H, K, PorousReactingSolver>;

@@ -4,7 +4,7 @@
 //! output time still writes it, and each output time is written once. After a restart at time
 //! t, a schedule made with start t continues with the first output time after t.
 
-use crate::core::{CoreError, Real, validate};
+use xdem_core::{CoreError, Real, validate};
 
 /// Output times: a regular interval from a start, or a list.
 #[derive(Debug, Clone, PartialEq)]

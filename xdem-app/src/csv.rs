@@ -5,12 +5,12 @@
 //! [`CsvSeries::resume`], which rewrites the file atomically). Numbers are written in Rust's
 //! shortest round-trip form, so a reader gets back the exact `f64`.
 
-use super::RunError;
-use super::files::atomic_write;
-use crate::core::Real;
+use crate::RunError;
+use crate::files::atomic_write;
 use std::fs::{File, OpenOptions};
 use std::io::Write;
 use std::path::{Path, PathBuf};
+use xdem_core::Real;
 
 /// A CSV file being written row by row.
 #[derive(Debug)]
@@ -47,7 +47,7 @@ impl CsvSeries {
         let path = path.as_ref();
         check_columns(path, columns)?;
         if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
-            super::files::create_dir(dir)?;
+            crate::files::create_dir(dir)?;
         }
         let header = columns.join(",");
         atomic_write(path, |w| writeln!(w, "{header}"))?;

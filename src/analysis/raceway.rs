@@ -15,7 +15,6 @@
 //! area-weighted): it spans the whole cells, not their centres, so a cavity that ends at a
 //! cell face is measured to that face. No raceway (the cells at the inlet are packed) gives 0.
 
-use super::RunError;
 use crate::cfd::mesh::Mesh;
 use crate::core::{CoreError, Real, Vec3, validate};
 
@@ -38,7 +37,7 @@ impl InletGeometry {
     /// The geometry of patch `patch` of `mesh`.
     ///
     /// Errors: no patch of that name, or an empty patch.
-    pub fn from_patch(mesh: &Mesh, patch: &str) -> Result<Self, RunError> {
+    pub fn from_patch(mesh: &Mesh, patch: &str) -> Result<Self, CoreError> {
         let index = mesh.patch_index(patch).ok_or_else(|| {
             CoreError::invalid(
                 format!("inlet patch `{patch}`"),
@@ -52,8 +51,7 @@ impl InletGeometry {
                 format!("inlet patch `{patch}`"),
                 0.0,
                 "at least one face",
-            )
-            .into());
+            ));
         }
         let mut area_vector = Vec3::zeros();
         let mut centre = Vec3::zeros();
@@ -145,15 +143,14 @@ pub fn cell_particles(
     particle_cells: &[Option<usize>],
     radius: &[Real],
     velocity: &[Vec3],
-) -> Result<CellParticles, RunError> {
+) -> Result<CellParticles, CoreError> {
     for (name, len) in [("radius", radius.len()), ("velocity", velocity.len())] {
         if len != particle_cells.len() {
             return Err(CoreError::LengthMismatch {
                 name: name.into(),
                 expected: particle_cells.len(),
                 actual: len,
-            }
-            .into());
+            });
         }
     }
     let n = mesh.n_cells();
@@ -167,8 +164,7 @@ pub fn cell_particles(
                 format!("cell of particle {p}"),
                 c as Real,
                 format!("below the mesh's {n} cells"),
-            )
-            .into());
+            ));
         }
         count[c] += 1;
         speed_sum[c] += velocity[p].norm();
@@ -217,7 +213,7 @@ pub fn find_raceway(
     rule: &RacewayRule,
     solid_fraction: &[Real],
     mean_speed: &[Real],
-) -> Result<Raceway, RunError> {
+) -> Result<Raceway, CoreError> {
     validate::non_negative("max_solid_fraction", rule.max_solid_fraction)?;
     validate::non_negative("speed_threshold", rule.speed_threshold)?;
     let n = mesh.n_cells();
@@ -230,13 +226,14 @@ pub fn find_raceway(
                 name: name.into(),
                 expected: n,
                 actual: field.len(),
-            }
-            .into());
+            });
         }
         if let Some(c) = field.iter().position(|v| !v.is_finite()) {
-            return Err(
-                CoreError::invalid(format!("{name} of cell {c}"), field[c], "finite").into(),
-            );
+            return Err(CoreError::invalid(
+                format!("{name} of cell {c}"),
+                field[c],
+                "finite",
+            ));
         }
     }
     let is_cavity = |c: usize| {
@@ -317,7 +314,7 @@ pub fn particles_in_front_of_inlet(
     positions: &[Vec3],
     depth: Real,
     lateral_radius: Real,
-) -> Result<Vec<usize>, RunError> {
+) -> Result<Vec<usize>, CoreError> {
     validate::positive("depth", depth)?;
     validate::positive("lateral_radius", lateral_radius)?;
     Ok(positions
@@ -339,14 +336,13 @@ pub fn mass_loss_fraction(
     initial_mass: &[Real],
     mass: &[Real],
     selection: &[usize],
-) -> Result<Real, RunError> {
+) -> Result<Real, CoreError> {
     if initial_mass.len() != mass.len() {
         return Err(CoreError::LengthMismatch {
             name: "mass".into(),
             expected: initial_mass.len(),
             actual: mass.len(),
-        }
-        .into());
+        });
     }
     let (mut before, mut after) = (0.0, 0.0);
     for &i in selection {
@@ -355,8 +351,7 @@ pub fn mass_loss_fraction(
                 "selected particle",
                 i as Real,
                 format!("below {}", mass.len()),
-            )
-            .into());
+            ));
         }
         before += initial_mass[i];
         after += mass[i];

@@ -5,10 +5,10 @@
 //! clock read and, at most ten times a second, a redraw; call [`Progress::step`] from the time
 //! loop, not from inside a timed benchmark segment.
 
-use crate::core::Real;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use std::io::IsTerminal;
 use std::time::{Duration, Instant};
+use xdem_core::Real;
 
 /// Resolution of the bar: its position counts millionths of the simulated span.
 const BAR_LENGTH: u64 = 1_000_000;

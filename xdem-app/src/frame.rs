@@ -1,12 +1,12 @@
 //! Owned per-particle output data gathered from the DEM and the conversion model, in DEM order,
-//! ready for [`ParticleSeries::write`](super::vtk::ParticleSeries::write).
+//! ready for [`ParticleSeries::write`](crate::vtk::ParticleSeries::write).
 
-use super::RunError;
-use super::vtk::ParticleFields;
-use crate::conversion::{ConversionModel, ParticleStates, ReactionKinetics};
-use crate::core::{CoreError, Real, Vec3};
-use crate::dynamics::ParticleSet;
+use crate::RunError;
+use crate::vtk::ParticleFields;
 use std::collections::HashMap;
+use xdem_conversion::{ConversionModel, ParticleStates, ReactionKinetics};
+use xdem_core::{CoreError, Real, Vec3};
+use xdem_dynamics::ParticleSet;
 
 /// One output time of the particles, in DEM order. The conversion columns are empty for a
 /// DEM-only frame ([`ParticleFrame::from_dem`]).
@@ -105,7 +105,7 @@ impl ParticleFrame {
             })
     }
 
-    /// The arrays by reference for [`ParticleSeries::write`](super::vtk::ParticleSeries::write);
+    /// The arrays by reference for [`ParticleSeries::write`](crate::vtk::ParticleSeries::write);
     /// empty conversion columns are left out.
     pub fn fields(&self) -> ParticleFields<'_> {
         fn optional(v: &[Real]) -> Option<&[Real]> {
@@ -129,9 +129,9 @@ impl ParticleFrame {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::conversion::{ConversionParams, NoReactions, ParticleInit};
-    use crate::core::Species;
-    use crate::dynamics::SphereSpec;
+    use xdem_conversion::{ConversionParams, NoReactions, ParticleInit};
+    use xdem_core::Species;
+    use xdem_dynamics::SphereSpec;
 
     #[test]
     fn conversion_columns_follow_the_dem_order_by_id() {

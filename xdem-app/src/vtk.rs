@@ -1,5 +1,5 @@
 //! VTK output for ParaView: particles as point polydata (`.vtp`), the gas as unstructured grids
-//! (`.vtu`, written by [`crate::cfd::vtk::write_vtu`]), and one `.pvd` collection per series so
+//! (`.vtu`, written by [`xdem_cfd::vtk::write_vtu`]), and one `.pvd` collection per series so
 //! ParaView opens the whole time series at once.
 //!
 //! A series `NAME` in folder `DIR` consists of `DIR/NAME.pvd` and `DIR/NAME_00000.vtp`,
@@ -26,16 +26,16 @@
 //! so ParaView shows the points without a filter; use the Glyph filter with `radius`
 //! (scale factor 2) to draw spheres.
 
-use super::RunError;
-use super::files::{atomic_write_with, create_dir};
-use crate::cfd::mesh::Mesh;
-use crate::cfd::vtk::{CellData, PvdCollection, write_vtu};
-use crate::core::{Real, Vec3};
-use crate::dynamics::ParticleSet;
+use crate::RunError;
+use crate::files::{atomic_write_with, create_dir};
 use std::path::{Path, PathBuf};
 use vtkio::model::{
     Attribute, Attributes, ByteOrder, DataSet, PolyDataPiece, Version, VertexNumbers, Vtk,
 };
+use xdem_cfd::mesh::Mesh;
+use xdem_cfd::vtk::{CellData, PvdCollection, write_vtu};
+use xdem_core::{Real, Vec3};
+use xdem_dynamics::ParticleSet;
 
 /// The particle data of one output time, by reference. `position` and `radius` are required;
 /// every other array is written if given. All given arrays must have one entry per particle.

@@ -1,5 +1,10 @@
-//! Support for running cases: what every bundled example uses, and what a user building a
-//! case of their own with xdem needs around the solvers.
+//! # xdem-app
+//!
+//! Support for running cases: what every bundled example of xdem uses, and what a user building
+//! a case of their own needs around the solvers. It is a crate of its own so that a crate
+//! depending on `xdem` (or its solver crates) for the physics builds no command-line parser,
+//! progress bar or plotting stack; the analysis of results (the raceway cavity) lives in
+//! `xdem::analysis`.
 //!
 //! | module | what it does |
 //! |---|---|
@@ -7,11 +12,10 @@
 //! | [`progress`] | a progress bar with simulated time, wall time and ETA (stderr, terminals only) and an end-of-run [`RunSummary`] |
 //! | [`schedule`] | output and checkpoint times: every interval, or at listed times, robust to rounding and restarts |
 //! | [`frame`] | per-particle output gathered from the DEM and the conversion model (matched by id) |
-//! | [`vtk`] | ParaView output: particles as point polydata (`.vtp`), the gas through [`crate::cfd::vtk`] (`.vtu`), one `.pvd` collection per series |
+//! | [`vtk`] | ParaView output: particles as point polydata (`.vtp`), the gas through [`xdem_cfd::vtk`] (`.vtu`), one `.pvd` collection per series |
 //! | [`csv`] | time series as CSV, one row per output time, flushed as it goes |
 //! | [`plot`] | PNG line plots (plotters, labelled with a built-in bitmap font: no system fonts needed) |
 //! | [`checkpoint`] | checkpoints of a coupled run with the porous gas (every part's section plus the run progress), written atomically, and their restoration |
-//! | [`raceway`] | the raceway cavity and its penetration from the inlet; the particles in front of the inlet |
 //!
 //! Every file is written to a temporary name in the same folder and renamed into place, so a run
 //! that fails or is killed never leaves a half-written file behind and never loses what was
@@ -20,7 +24,7 @@
 //! A minimal case loop:
 //!
 //! ```no_run
-//! use xdem::run::{CaseSpec, Progress, RunOptions};
+//! use xdem_app::{CaseSpec, Progress, RunOptions};
 //!
 //! const CASE: CaseSpec = CaseSpec {
 //!     name: "my_case",
@@ -58,7 +62,6 @@ pub mod frame;
 pub mod options;
 pub mod plot;
 pub mod progress;
-pub mod raceway;
 pub mod schedule;
 pub mod vtk;
 

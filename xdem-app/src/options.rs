@@ -15,11 +15,11 @@
 //! as `--end-time 10` or `--end-time=10`; a value that is missing, not a number, not finite or
 //! out of range is a typed [`OptionError`] naming the option and the value.
 
-use crate::core::Real;
 use std::ffi::OsString;
 use std::fmt::Write as _;
 use std::path::PathBuf;
 use std::str::FromStr;
+use xdem_core::Real;
 
 /// A command line that cannot be used; each variant names the option and the value.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -407,11 +407,11 @@ impl RunOptions {
     /// A rayon pool of exactly [`RunOptions::threads`] threads. Run the case inside
     /// `pool.install(...)`; the solvers' parallel loops then use this pool, and their results
     /// do not depend on its size.
-    pub fn thread_pool(&self) -> Result<rayon::ThreadPool, super::RunError> {
+    pub fn thread_pool(&self) -> Result<rayon::ThreadPool, crate::RunError> {
         rayon::ThreadPoolBuilder::new()
             .num_threads(self.threads)
             .build()
-            .map_err(|e| super::RunError::ThreadPool {
+            .map_err(|e| crate::RunError::ThreadPool {
                 threads: self.threads,
                 reason: e.to_string(),
             })

@@ -1,6 +1,6 @@
 //! Writing files so that a failure never leaves a half-written file or loses an earlier one.
 
-use super::RunError;
+use crate::RunError;
 use std::fs::File;
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
