@@ -17,8 +17,17 @@ use xdem_cfd::fluid::{Exchange, FluidSolver};
 use xdem_cfd::pimple::{PimpleParams, cavity_case};
 use xdem_cfd::sample::{ghia, ghia_compare};
 
+/// Lid-driven cavity at Re = 100, 400, 1000 against Ghia, Ghia & Shin (1982).
+#[derive(clap::Parser)]
+#[command(name = "cfd_cavity")]
+struct Cli {
+    /// Finest grid (32, 64 or 128 cells a side)
+    #[arg(default_value_t = 128)]
+    max_n: usize,
+}
+
 fn main() -> Result<(), Box<dyn std::error::Error>> {
-    let max_n: usize = std::env::args().nth(1).map_or(Ok(128), |s| s.parse())?;
+    let Cli { max_n } = clap::Parser::parse();
     let grids: Vec<usize> = [32, 64, 128].into_iter().filter(|&n| n <= max_n).collect();
     let finest = *grids.last().ok_or("max_n must be at least 32")?;
     let mut worst_finest: f64 = 0.0;

@@ -48,11 +48,20 @@ fn process_cpu_seconds() -> Option<f64> {
 const STEPS: usize = 20;
 const DT: f64 = 0.01;
 
+/// Gas-phase benchmark: the 3-D lid-driven cavity against rhoPimpleFoam.
+#[derive(clap::Parser)]
+#[command(name = "cfd_cavity3d_bench")]
+struct Cli {
+    /// Cells along each side
+    #[arg(default_value_t = 40, value_parser = xdem_app::options::at_least_one)]
+    n: usize,
+    /// Centre-line profile CSV
+    #[arg(default_value = "output/cfd_cavity3d_centreline.csv")]
+    csv: String,
+}
+
 fn main() -> Result<(), Box<dyn std::error::Error>> {
-    let n: usize = std::env::args().nth(1).map_or(Ok(40), |s| s.parse())?;
-    let csv = std::env::args()
-        .nth(2)
-        .unwrap_or_else(|| "output/cfd_cavity3d_centreline.csv".into());
+    let Cli { n, csv } = clap::Parser::parse();
     let wall = || ("fixedWalls".to_string(), PatchKind::Wall);
     let mesh = Arc::new(
         BoxMesh {

@@ -23,24 +23,27 @@ use xdem::core::{GasMixture, Species};
 
 const PRESSURE: f64 = 101_325.0;
 
-fn parse_args() -> Result<(usize, usize, usize), String> {
-    let (mut threads, mut particles, mut steps) = (1, 100_000, 5);
-    let mut args = std::env::args().skip(1);
-    while let Some(flag) = args.next() {
-        let value = args.next().ok_or(format!("{flag} needs a value"))?;
-        let parsed: usize = value.parse().map_err(|e| format!("{flag} {value}: {e}"))?;
-        match flag.as_str() {
-            "--threads" => threads = parsed,
-            "--particles" => particles = parsed,
-            "--steps" => steps = parsed,
-            other => return Err(format!("unknown option {other}")),
-        }
-    }
-    Ok((threads, particles, steps))
+/// Benchmark of the resolved particle model: a batch of coke particles stepped together.
+#[derive(clap::Parser)]
+#[command(name = "conversion_batch_bench")]
+struct Cli {
+    /// Rayon threads
+    #[arg(long, value_name = "N", default_value_t = 1, value_parser = xdem_app::options::at_least_one)]
+    threads: usize,
+    /// Particles in the batch
+    #[arg(long, value_name = "N", default_value_t = 100_000)]
+    particles: usize,
+    /// Timed steps after the warm-up step
+    #[arg(long, value_name = "N", default_value_t = 5)]
+    steps: usize,
 }
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
-    let (threads, particles, steps) = parse_args()?;
+    let Cli {
+        threads,
+        particles,
+        steps,
+    } = clap::Parser::parse();
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build()?;

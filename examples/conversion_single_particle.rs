@@ -35,7 +35,7 @@ use xdem::core::checkpoint::Checkpoint;
 use xdem::core::{GasMixture, RunFailure, RunProgress, Species};
 use xdem_app::csv::CsvSeries;
 use xdem_app::plot::{LinePlot, write_png};
-use xdem_app::{CaseSpec, Progress, RunOptions};
+use xdem_app::{CaseSpec, Progress, RunArgs, RunOptions};
 
 const PRESSURE: f64 = 101_325.0;
 const GAS_TEMPERATURE: f64 = 773.0;
@@ -50,11 +50,17 @@ const CASE: CaseSpec = CaseSpec {
     quick_output_interval: 1.0,
     default_output: Some("output/conversion_single_particle"),
     default_threads: None,
-    extra: &[],
 };
 
+/// The command line: the shared options only.
+#[derive(clap::Parser)]
+struct Cli {
+    #[command(flatten)]
+    run: RunArgs,
+}
+
 fn main() -> Result<(), Box<dyn std::error::Error>> {
-    let options = RunOptions::from_env_or_exit(&CASE);
+    let options = CASE.parse_or_exit::<Cli>().run.resolve(&CASE);
     let end_time = options.end_time;
     let output = options
         .output

@@ -32,7 +32,7 @@ use xdem::core::{Real, SolidMaterial, Vec3, constants::BOLTZMANN};
 use xdem::core::{RunFailure, RunProgress};
 use xdem::dynamics::{DemParams, DemWorld, HertzMindlin, MaterialTable, Rng, SphereSpec, Wall};
 use xdem_app::vtk::{ParticleFields, ParticleSeries};
-use xdem_app::{CaseSpec, ExtraOption, Progress, RunOptions};
+use xdem_app::{CaseSpec, Progress, RunArgs};
 
 /// Time step (s), as in the LAMMPS input.
 const DT: Real = 1e-5;
@@ -47,37 +47,29 @@ const CASE: CaseSpec = CaseSpec {
     quick_output_interval: 0.01,
     default_output: None,
     default_threads: Some(1),
-    extra: &[
-        ExtraOption {
-            name: "settle-steps",
-            value: Some("N"),
-            help: "settling steps before the timed segment (overrides --end-time)",
-        },
-        ExtraOption {
-            name: "timed-steps",
-            value: Some("N"),
-            help: "steps in each timed segment (default 5000, quick 1000)",
-        },
-        ExtraOption {
-            name: "orientation",
-            value: None,
-            help: "integrate the orientation quaternions in the headline segment",
-        },
-    ],
 };
 
+/// The command line: the shared options and the benchmark's own.
+#[derive(clap::Parser)]
+struct Cli {
+    #[command(flatten)]
+    run: RunArgs,
+    /// Settling steps before the timed segment (overrides --end-time)
+    #[arg(long, value_name = "N")]
+    settle_steps: Option<u64>,
+    /// Steps in each timed segment (default 5000, quick 1000)
+    #[arg(long, value_name = "N")]
+    timed_steps: Option<u64>,
+    /// Integrate the orientation quaternions in the headline segment
+    #[arg(long)]
+    orientation: bool,
+}
+
 fn main() -> Result<(), Box<dyn std::error::Error>> {
-    let mut settle_steps: Option<u64> = None;
-    let mut timed_steps: Option<u64> = None;
-    let mut orientation = false;
-    let options = RunOptions::from_env_or_exit_with(&CASE, |name, value| {
-        match name {
-            "settle-steps" => settle_steps = Some(value.parse()?),
-            "timed-steps" => timed_steps = Some(value.parse()?),
-            _ => orientation = true,
-        }
-        Ok(())
-    });
+    let cli: Cli = CASE.parse_or_exit();
+    let (settle_steps, timed_steps, orientation) =
+        (cli.settle_steps, cli.timed_steps, cli.orientation);
+    let options = cli.run.resolve(&CASE);
     let settle_steps = settle_steps.unwrap_or((options.end_time / DT).round() as u64);
     let timed_steps = timed_steps.unwrap_or(if options.quick { 1_000 } else { 5_000 });
     let threads = options.threads;

@@ -26,7 +26,7 @@ use xdem::dynamics::{
     insert_random, insert_random_bodies,
 };
 use xdem_app::vtk::{ParticleFields, ParticleSeries};
-use xdem_app::{CaseSpec, Progress, RunOptions};
+use xdem_app::{CaseSpec, Progress, RunArgs};
 
 /// Time step, s.
 const DT: Real = 2e-5;
@@ -45,11 +45,17 @@ const CASE: CaseSpec = CaseSpec {
     quick_output_interval: 0.05,
     default_output: None,
     default_threads: None,
-    extra: &[],
 };
 
+/// The command line: the shared options only.
+#[derive(clap::Parser)]
+struct Cli {
+    #[command(flatten)]
+    run: RunArgs,
+}
+
 fn main() -> Result<(), Box<dyn std::error::Error>> {
-    let options = RunOptions::from_env_or_exit(&CASE);
+    let options = CASE.parse_or_exit::<Cli>().run.resolve(&CASE);
     let pool = options.thread_pool()?;
     let density = 1000.0;
     let mut material = SolidMaterial::coke_table1();

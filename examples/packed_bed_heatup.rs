@@ -70,11 +70,10 @@ use xdem::dynamics::walls::CylinderSide;
 use xdem::dynamics::{DemParams, DemWorld, HertzMindlin, MaterialTable, Rng, Wall};
 use xdem_app::checkpoint::{restore_coupled, save_coupled};
 use xdem_app::csv::CsvSeries;
+use xdem_app::options::positive_seconds;
 use xdem_app::plot::{LinePlot, write_png};
 use xdem_app::vtk::{GasSeries, ParticleSeries};
-use xdem_app::{
-    CaseSpec, ExtraOption, OptionError, OutputSchedule, ParticleFrame, Progress, RunOptions,
-};
+use xdem_app::{CaseSpec, OutputSchedule, ParticleFrame, Progress, RunArgs, RunOptions};
 
 type Error = Box<dyn std::error::Error + Send + Sync>;
 
@@ -97,7 +96,7 @@ const PAPER_TIMES: [Real; 4] = [0.0, 120.0, 400.0, 800.0];
 
 const CASE: CaseSpec = CaseSpec {
     name: "packed_bed_heatup",
-    about: "The paper's geometry 1: 300 coke spheres in a quarter cylinder heated by air at \\
+    about: "The paper's geometry 1: 300 coke spheres in a quarter cylinder heated by air at \
             1200 K blown in at 20 m/s (static bed, conversion and gas on, k-epsilon).",
     end_time: 800.0,
     quick_end_time: 20.0,
@@ -105,27 +104,22 @@ const CASE: CaseSpec = CaseSpec {
     quick_output_interval: 1.0,
     default_output: Some("output/packed_bed_heatup"),
     default_threads: None,
-    extra: &[ExtraOption {
-        name: "coupling-dt",
-        value: Some("SECONDS"),
-        help: "coupling (gas) time step after the first second (default 0.1 s)",
-    }],
 };
 
+/// The command line: the shared options and the case's own.
+#[derive(clap::Parser)]
+struct Cli {
+    #[command(flatten)]
+    run: RunArgs,
+    /// Coupling (gas) time step after the first second (default 0.1 s)
+    #[arg(long, value_name = "SECONDS", value_parser = positive_seconds, allow_negative_numbers = true)]
+    coupling_dt: Option<Real>,
+}
+
 fn main() -> Result<(), Box<dyn std::error::Error>> {
-    let mut coupling_dt = COUPLING_DT;
-    let options = RunOptions::from_env_or_exit_with(&CASE, |_, value| {
-        let dt: Real = value.parse()?;
-        if !(dt.is_finite() && dt > 0.0) {
-            return Err(OptionError::InvalidValue {
-                option: value.option().to_string(),
-                value: dt.to_string(),
-                reason: "expected a finite number of seconds > 0".into(),
-            });
-        }
-        coupling_dt = dt;
-        Ok(())
-    });
+    let cli: Cli = CASE.parse_or_exit();
+    let coupling_dt = cli.coupling_dt.unwrap_or(COUPLING_DT);
+    let options = cli.run.resolve(&CASE);
     let pool = options.thread_pool()?;
     pool.install(|| run(&options, coupling_dt))
         .map_err(|e| e as Box<dyn std::error::Error>)

@@ -106,7 +106,7 @@ use xdem::dynamics::{
 use xdem_app::csv::CsvSeries;
 use xdem_app::plot::{LinePlot, write_png};
 use xdem_app::vtk::{GasSeries, ParticleSeries};
-use xdem_app::{CaseSpec, ExtraOption, OutputSchedule, ParticleFrame, Progress, RunOptions};
+use xdem_app::{CaseSpec, OutputSchedule, ParticleFrame, Progress, RunArgs, RunOptions};
 
 type Error = Box<dyn std::error::Error + Send + Sync>;
 type World = CoupledWorld<HertzMindlin, DiFelice, WakaoKaguei, CharKinetics, TimedGas>;
@@ -122,35 +122,30 @@ const CASE: CaseSpec = CaseSpec {
     quick_output_interval: 0.02,
     default_output: Some("output/raceway"),
     default_threads: None,
-    extra: &[
-        ExtraOption {
-            name: "youngs-modulus",
-            value: Some("PA"),
-            help: "Young's modulus of the coke (default 22e9 = Table 1, quick 22e6)",
-        },
-        ExtraOption {
-            name: "radial-cells",
-            value: Some("N"),
-            help: "radial cells of the particle model (default 10, quick 4)",
-        },
-        ExtraOption {
-            name: "coupling-dt",
-            value: Some("SECONDS"),
-            help: "coupling (gas and conversion) step, a whole number of DEM steps (default 0.005)",
-        },
-        ExtraOption {
-            name: "blast-speed",
-            value: Some("M/S"),
-            help: "blast speed through the inlet (default 20 = the paper's); the inlet mass flow \
-                   is ρ u A at 1200 K",
-        },
-        ExtraOption {
-            name: "resettle",
-            value: None,
-            help: "pour and settle again even if a settled bed is cached",
-        },
-    ],
 };
+
+/// The command line: the shared options and the case's own (checked in `main`, naming the
+/// option, as they were before clap).
+#[derive(clap::Parser)]
+struct Cli {
+    #[command(flatten)]
+    run: RunArgs,
+    /// Young's modulus of the coke (default 22e9 = Table 1, quick 22e6)
+    #[arg(long, value_name = "PA", allow_negative_numbers = true)]
+    youngs_modulus: Option<Real>,
+    /// Radial cells of the particle model (default 10, quick 4)
+    #[arg(long, value_name = "N")]
+    radial_cells: Option<usize>,
+    /// Coupling (gas and conversion) step, a whole number of DEM steps (default 0.005)
+    #[arg(long, value_name = "SECONDS", allow_negative_numbers = true)]
+    coupling_dt: Option<Real>,
+    /// Blast speed through the inlet (default 20 = the paper's); the inlet mass flow is ρ u A at 1200 K
+    #[arg(long, value_name = "M/S", allow_negative_numbers = true)]
+    blast_speed: Option<Real>,
+    /// Pour and settle again even if a settled bed is cached
+    #[arg(long)]
+    resettle: bool,
+}
 
 /// Paper §Simulation Domain, geometry 2.
 const PARTICLES: usize = 3000;
@@ -337,21 +332,13 @@ impl LastOutput {
 }
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
-    let mut youngs_modulus: Option<Real> = None;
-    let mut radial_cells: Option<usize> = None;
-    let mut coupling_dt = COUPLING_DT;
-    let mut blast_speed = BLAST_SPEED;
-    let mut resettle = false;
-    let options = RunOptions::from_env_or_exit_with(&CASE, |name, value| {
-        match name {
-            "youngs-modulus" => youngs_modulus = Some(value.parse()?),
-            "radial-cells" => radial_cells = Some(value.parse()?),
-            "coupling-dt" => coupling_dt = value.parse()?,
-            "blast-speed" => blast_speed = value.parse()?,
-            _ => resettle = true,
-        }
-        Ok(())
-    });
+    let cli: Cli = CASE.parse_or_exit();
+    let youngs_modulus = cli.youngs_modulus;
+    let radial_cells = cli.radial_cells;
+    let coupling_dt = cli.coupling_dt.unwrap_or(COUPLING_DT);
+    let blast_speed = cli.blast_speed.unwrap_or(BLAST_SPEED);
+    let resettle = cli.resettle;
+    let options = cli.run.resolve(&CASE);
     let youngs_modulus = youngs_modulus.unwrap_or(if options.quick { 22e6 } else { 22e9 });
     if !(youngs_modulus.is_finite() && youngs_modulus > 0.0) {
         return Err(Box::new(RacewayError::Option {

@@ -10,7 +10,7 @@ use xdem::cfd::mesh::block::BoxMesh;
 use xdem::cfd::vtk::CellData;
 use xdem::core::{Real, Vec3};
 use xdem_app::vtk::{GasSeries, ParticleFields, ParticleSeries};
-use xdem_app::{CaseSpec, ExtraOption, OptionError, Parsed, RunOptions};
+use xdem_app::{CaseSpec, RunArgs};
 
 fn scratch(tag: &str) -> PathBuf {
     let dir = std::env::temp_dir().join(format!("xdem-app-{tag}-{}", std::process::id()));
@@ -334,51 +334,60 @@ const CASE: CaseSpec = CaseSpec {
     quick_output_interval: 10.0,
     default_output: Some("output/readback"),
     default_threads: Some(1),
-    extra: &[ExtraOption {
-        name: "orientation",
-        value: None,
-        help: "a flag",
-    }],
 };
 
-fn parse(args: &[&str]) -> Result<Parsed, OptionError> {
-    RunOptions::parse(&CASE, args, |_, _| Ok(()))
+/// A case's command line: the shared options and a flag of its own.
+#[derive(Debug, clap::Parser)]
+struct Cli {
+    #[command(flatten)]
+    run: RunArgs,
+    /// A flag
+    #[arg(long)]
+    orientation: bool,
+}
+
+fn parse(args: &[&str]) -> Result<Cli, clap::Error> {
+    CASE.try_parse_from(std::iter::once("readback").chain(args.iter().copied()))
 }
 
 #[test]
 fn options_parse_and_refuse_bad_values_by_name() {
-    let Parsed::Run(o) = parse(&["--quick", "--threads", "2", "--orientation"]).unwrap() else {
-        panic!("no run")
-    };
+    let cli = parse(&["--quick", "--threads", "2", "--orientation"]).unwrap();
+    assert!(cli.orientation);
+    let o = cli.run.resolve(&CASE);
     assert_eq!((o.end_time, o.output_interval, o.threads), (60.0, 10.0, 2));
     assert_eq!(o.output, Some(PathBuf::from("output/readback")));
-    assert!(matches!(parse(&["--help"]), Ok(Parsed::Help(_))));
-    let cases: [(&[&str], &str); 6] = [
+    let help = parse(&["--help"]).unwrap_err();
+    assert_eq!(help.kind(), clap::error::ErrorKind::DisplayHelp);
+    let cases: [(&[&str], &str); 7] = [
         (
             &["--end-time", "ten"],
-            "invalid value `ten` for `--end-time`",
+            "invalid value 'ten' for '--end-time <SECONDS>'",
         ),
         (
             &["--output-interval", "-5"],
-            "invalid value `-5` for `--output-interval`",
+            "invalid value '-5' for '--output-interval <SECONDS>'",
         ),
         (
             &["--checkpoint-interval", "0"],
-            "invalid value `0` for `--checkpoint-interval`",
+            "invalid value '0' for '--checkpoint-interval <SECONDS>'",
         ),
-        (&["--threads", "1.5"], "invalid value `1.5` for `--threads`"),
-        (&["--end-time"], "option `--end-time` needs a value"),
-        (&["--speed", "3"], "unknown option `--speed`"),
+        (
+            &["--threads", "1.5"],
+            "invalid value '1.5' for '--threads <N>'",
+        ),
+        (
+            &["--end-time"],
+            "a value is required for '--end-time <SECONDS>'",
+        ),
+        (&["--speed", "3"], "unexpected argument '--speed'"),
+        (
+            &["--restart", "/no/such/checkpoint.xdem"],
+            "invalid value '/no/such/checkpoint.xdem' for '--restart <FILE>': no file at that path",
+        ),
     ];
     for (args, message) in cases {
         let e = parse(args).unwrap_err();
         assert!(e.to_string().contains(message), "{args:?}: {e}");
     }
-    let e = parse(&["--restart", "/no/such/checkpoint.xdem"]).unwrap_err();
-    assert_eq!(
-        e,
-        OptionError::RestartNotFound {
-            path: "/no/such/checkpoint.xdem".into()
-        }
-    );
 }

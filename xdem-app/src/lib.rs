@@ -8,7 +8,7 @@
 //!
 //! | module | what it does |
 //! |---|---|
-//! | [`options`] | the shared command line (`--end-time`, `--output`, `--output-interval`, `--threads`, `--quick`, `--checkpoint-interval`, `--restart`, `--help`) with typed errors |
+//! | [`options`] | the shared command line on clap ([`RunArgs`]: `--end-time`, `--output`, `--output-interval`, `--threads`, `--quick`, `--checkpoint-interval`, `--restart`, `--help`), flattened into each case's own parser; the case's defaults from a [`CaseSpec`] |
 //! | [`progress`] | a progress bar with simulated time, wall time and ETA (stderr, terminals only) and an end-of-run [`RunSummary`] |
 //! | [`schedule`] | output and checkpoint times: every interval, or at listed times, robust to rounding and restarts |
 //! | [`frame`] | per-particle output gathered from the DEM and the conversion model (matched by id) |
@@ -24,7 +24,18 @@
 //! A minimal case loop:
 //!
 //! ```no_run
-//! use xdem_app::{CaseSpec, Progress, RunOptions};
+//! use clap::Parser;
+//! use xdem_app::{CaseSpec, Progress, RunArgs};
+//!
+//! /// The case's command line: the shared options and its own.
+//! #[derive(Parser)]
+//! struct Cli {
+//!     #[command(flatten)]
+//!     run: RunArgs,
+//!     /// Time step of the case (s).
+//!     #[arg(long, value_name = "SECONDS", value_parser = xdem_app::options::positive_seconds)]
+//!     dt: Option<f64>,
+//! }
 //!
 //! const CASE: CaseSpec = CaseSpec {
 //!     name: "my_case",
@@ -35,14 +46,14 @@
 //!     quick_output_interval: 0.1,
 //!     default_output: Some("output/my_case"),
 //!     default_threads: None,
-//!     extra: &[],
 //! };
 //!
 //! # fn main() -> Result<(), Box<dyn std::error::Error>> {
-//! let options = RunOptions::from_env_or_exit(&CASE);
+//! let cli: Cli = CASE.parse_or_exit();
+//! let options = cli.run.resolve(&CASE);
 //! let pool = options.thread_pool()?;
 //! let mut progress = Progress::new(CASE.name, 0.0, options.end_time);
-//! let (mut time, dt) = (0.0, 0.01);
+//! let (mut time, dt) = (0.0, cli.dt.unwrap_or(0.01));
 //! pool.install(|| {
 //!     while time < options.end_time {
 //!         time += dt; // advance the solvers here
@@ -68,6 +79,6 @@ pub mod vtk;
 pub use error::RunError;
 pub use files::atomic_write;
 pub use frame::ParticleFrame;
-pub use options::{CaseSpec, ExtraOption, OptionError, Parsed, RunOptions};
+pub use options::{CaseSpec, OptionError, RunArgs, RunOptions};
 pub use progress::{Progress, RunSummary};
 pub use schedule::OutputSchedule;

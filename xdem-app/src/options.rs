@@ -1,4 +1,4 @@
-//! The command line every case shares.
+//! The command line every case shares, on clap with derived options.
 //!
 //! | option | meaning |
 //! |---|---|
@@ -11,85 +11,139 @@
 //! | `--restart FILE` | continue from a checkpoint file |
 //! | `--help` | the usage text |
 //!
-//! A case adds its own options through [`CaseSpec::extra`] and a callback. Values may be given
-//! as `--end-time 10` or `--end-time=10`; a value that is missing, not a number, not finite or
-//! out of range is a typed [`OptionError`] naming the option and the value.
+//! A case `#[command(flatten)]`s [`RunArgs`] into its own `#[derive(Parser)]` struct with its
+//! extra options, and parses it through [`CaseSpec::parse_or_exit`], which writes the case's
+//! defaults into the help. Values may be given as `--end-time 10` or `--end-time=10`; a value
+//! that is not a number, not finite or out of range is refused by clap with the option and the
+//! value named, and the reason an [`OptionError`].
+//!
+//! ```
+//! use clap::Parser;
+//! use xdem_app::{CaseSpec, RunArgs};
+//!
+//! #[derive(Parser)]
+//! struct Cli {
+//!     #[command(flatten)]
+//!     run: RunArgs,
+//!     /// Steps to settle first.
+//!     #[arg(long, value_name = "N")]
+//!     settle_steps: Option<u64>,
+//! }
+//!
+//! const CASE: CaseSpec = CaseSpec {
+//!     name: "my_case",
+//!     about: "A bed of my own.",
+//!     end_time: 10.0,
+//!     quick_end_time: 1.0,
+//!     output_interval: 1.0,
+//!     quick_output_interval: 0.1,
+//!     default_output: None,
+//!     default_threads: Some(1),
+//! };
+//!
+//! let cli: Cli = CASE.try_parse_from(["my_case", "--quick", "--settle-steps", "7"]).unwrap();
+//! let options = cli.run.resolve(&CASE);
+//! assert_eq!((options.end_time, options.output_interval), (1.0, 0.1));
+//! assert_eq!(cli.settle_steps, Some(7));
+//! let error = CASE.try_parse_from::<Cli, _, _>(["my_case", "--end-time", "-1"]).unwrap_err();
+//! assert!(error.to_string().contains("'-1' for '--end-time <SECONDS>'"));
+//! ```
 
+use clap::{Args, CommandFactory, Parser};
 use std::ffi::OsString;
-use std::fmt::Write as _;
 use std::path::PathBuf;
-use std::str::FromStr;
 use xdem_core::Real;
 
-/// A command line that cannot be used; each variant names the option and the value.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+/// Why a value given on the command line was refused; clap names the option and the value
+/// in front of it (`invalid value '0' for '--end-time <SECONDS>': …`).
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
 pub enum OptionError {
-    /// An option the case does not know.
-    #[error("unknown option `{option}` (see --help)")]
-    Unknown {
-        /// The option as given.
-        option: String,
-    },
-    /// An option that needs a value came last.
-    #[error("option `{option}` needs a value")]
-    MissingValue {
-        /// The option.
-        option: String,
-    },
-    /// A value that does not parse or is out of range.
-    #[error("invalid value `{value}` for `{option}`: {reason}")]
-    InvalidValue {
-        /// The option.
-        option: String,
-        /// The value as given.
-        value: String,
-        /// What was expected.
-        reason: String,
-    },
-    /// A flag given a value (`--quick=yes`).
-    #[error("option `{option}` takes no value, got `{value}`")]
-    UnexpectedValue {
-        /// The option.
-        option: String,
-        /// The value given.
-        value: String,
-    },
-    /// A positional argument (the cases take none).
-    #[error("unexpected argument `{argument}` (options start with --; see --help)")]
-    UnexpectedArgument {
-        /// The argument as given.
-        argument: String,
-    },
+    /// Not a number of seconds.
+    #[error("expected a number of seconds, e.g. 0.5 or 1e-3")]
+    NotSeconds,
+    /// A number of seconds that is not finite or not > 0.
+    #[error("expected a finite number of seconds > 0")]
+    NotPositiveSeconds,
+    /// Not a whole number.
+    #[error("expected a whole number ≥ 1")]
+    NotWholeNumber,
+    /// A count of 0 where at least 1 is needed.
+    #[error("expected at least 1")]
+    Zero,
+    /// An empty folder name.
+    #[error("expected a folder")]
+    EmptyFolder,
     /// The `--restart` file does not exist.
-    #[error("option `--restart`: no file at `{path}`")]
-    RestartNotFound {
-        /// The path given.
-        path: String,
-    },
+    #[error("no file at that path")]
+    NoSuchFile,
 }
 
-impl OptionError {
-    fn invalid(option: &str, value: &str, reason: impl Into<String>) -> Self {
-        OptionError::InvalidValue {
-            option: option.to_string(),
-            value: value.to_string(),
-            reason: reason.into(),
-        }
+/// Parses a duration in seconds that must be finite and > 0 (a clap value parser; cases use it
+/// for their own time options too).
+pub fn positive_seconds(text: &str) -> Result<Real, OptionError> {
+    let value: Real = text.trim().parse().map_err(|_| OptionError::NotSeconds)?;
+    if !value.is_finite() || value <= 0.0 {
+        return Err(OptionError::NotPositiveSeconds);
     }
+    Ok(value)
 }
 
-/// A case-specific option, shown by `--help` and handed to the case's callback.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct ExtraOption {
-    /// Long name without the dashes (`settle-steps` for `--settle-steps`).
-    pub name: &'static str,
-    /// Name of its value in the help (`N`), or `None` for a flag.
-    pub value: Option<&'static str>,
-    /// One line of help.
-    pub help: &'static str,
+/// Parses a whole number ≥ 1 (a clap value parser: thread counts, cell counts, …).
+pub fn at_least_one(text: &str) -> Result<usize, OptionError> {
+    let n: usize = text
+        .trim()
+        .parse()
+        .map_err(|_| OptionError::NotWholeNumber)?;
+    if n == 0 {
+        return Err(OptionError::Zero);
+    }
+    Ok(n)
 }
 
-/// What a case is and its defaults, from which the options are parsed and `--help` is written.
+fn folder(text: &str) -> Result<PathBuf, OptionError> {
+    if text.is_empty() {
+        return Err(OptionError::EmptyFolder);
+    }
+    Ok(PathBuf::from(text))
+}
+
+fn existing_file(text: &str) -> Result<PathBuf, OptionError> {
+    if !std::path::Path::new(text).is_file() {
+        return Err(OptionError::NoSuchFile);
+    }
+    Ok(PathBuf::from(text))
+}
+
+/// The options every case shares, as given on the command line (`None` = not given: the
+/// case's default applies, see [`RunArgs::resolve`]). Flatten it into a case's own parser with
+/// `#[command(flatten)]`.
+#[derive(Debug, Clone, Default, PartialEq, Args)]
+pub struct RunArgs {
+    /// Simulated time to stop at (s).
+    #[arg(long, value_name = "SECONDS", value_parser = positive_seconds, allow_negative_numbers = true)]
+    pub end_time: Option<Real>,
+    /// Output folder.
+    #[arg(long, value_name = "DIR", value_parser = folder)]
+    pub output: Option<PathBuf>,
+    /// Simulated time between outputs (s).
+    #[arg(long, value_name = "SECONDS", value_parser = positive_seconds, allow_negative_numbers = true)]
+    pub output_interval: Option<Real>,
+    /// Rayon threads (results do not depend on it).
+    #[arg(long, value_name = "N", value_parser = at_least_one, allow_negative_numbers = true)]
+    pub threads: Option<usize>,
+    /// The reduced variant that finishes in about a minute.
+    #[arg(long)]
+    pub quick: bool,
+    /// Simulated time between checkpoints (default: none).
+    #[arg(long, value_name = "SECONDS", value_parser = positive_seconds, allow_negative_numbers = true)]
+    pub checkpoint_interval: Option<Real>,
+    /// Continue from this checkpoint.
+    #[arg(long, value_name = "FILE", value_parser = existing_file)]
+    pub restart: Option<PathBuf>,
+}
+
+/// What a case is and its defaults, from which the options are resolved and `--help` is
+/// written.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct CaseSpec {
     /// Name (the example's name).
@@ -108,8 +162,6 @@ pub struct CaseSpec {
     pub default_output: Option<&'static str>,
     /// Threads when `--threads` is not given; `None` = the machine's available parallelism.
     pub default_threads: Option<usize>,
-    /// The case's own options.
-    pub extra: &'static [ExtraOption],
 }
 
 /// The resolved options of a run.
@@ -131,279 +183,87 @@ pub struct RunOptions {
     pub restart: Option<PathBuf>,
 }
 
-/// The outcome of parsing: options to run with, or the help text that was asked for.
-#[derive(Debug, Clone, PartialEq)]
-pub enum Parsed {
-    /// Run with these options.
-    Run(RunOptions),
-    /// `--help` was given: print this and stop.
-    Help(String),
-}
-
-/// The value of a case-specific option, handed to the case's callback.
-pub struct ExtraValue<'a> {
-    parser: &'a mut lexopt::Parser,
-    option: String,
-}
-
-impl ExtraValue<'_> {
-    /// The option's name with dashes (`--settle-steps`).
-    pub fn option(&self) -> &str {
-        &self.option
-    }
-
-    /// The option's value as text.
-    pub fn text(&mut self) -> Result<String, OptionError> {
-        let raw = self.parser.value().map_err(|_| OptionError::MissingValue {
-            option: self.option.clone(),
-        })?;
-        os_to_string(&self.option, raw)
-    }
-
-    /// The option's value parsed as `T`; a failure names the option and the value.
-    pub fn parse<T>(&mut self) -> Result<T, OptionError>
-    where
-        T: FromStr,
-        T::Err: std::fmt::Display,
-    {
-        let text = self.text()?;
-        text.parse()
-            .map_err(|e: T::Err| OptionError::invalid(&self.option, &text, e.to_string()))
-    }
-}
-
-fn os_to_string(option: &str, raw: OsString) -> Result<String, OptionError> {
-    raw.into_string()
-        .map_err(|raw| OptionError::invalid(option, &raw.to_string_lossy(), "not valid UTF-8 text"))
-}
-
-/// Parses a duration in seconds that must be finite and > 0.
-fn positive_seconds(option: &str, text: &str) -> Result<Real, OptionError> {
-    let value: Real = text.trim().parse().map_err(|_| {
-        OptionError::invalid(
-            option,
-            text,
-            "expected a number of seconds, e.g. 0.5 or 1e-3",
-        )
-    })?;
-    if !value.is_finite() || value <= 0.0 {
-        return Err(OptionError::invalid(
-            option,
-            text,
-            "expected a finite number of seconds > 0",
-        ));
-    }
-    Ok(value)
-}
-
 impl CaseSpec {
-    /// The `--help` text.
-    pub fn help(&self) -> String {
-        let mut s = String::new();
-        let _ = writeln!(s, "{}\n\n{}\n", self.name, self.about);
-        let _ = writeln!(
-            s,
-            "usage: cargo run --release --example {} -- [OPTIONS]\n\noptions:",
-            self.name
-        );
+    /// The clap command of parser `P` (which flattens [`RunArgs`]) named after the case, with
+    /// its description and the case's defaults in the help of the shared options.
+    pub fn command<P: CommandFactory>(&self) -> clap::Command {
         let output = match self.default_output {
-            Some(dir) => format!("output folder (default {dir})"),
-            None => "output folder (default: no output)".to_string(),
+            Some(dir) => format!("Output folder (default {dir})"),
+            None => "Output folder (default: no output)".to_string(),
         };
         let threads = match self.default_threads {
-            Some(n) => format!("rayon threads (default {n}; results do not depend on it)"),
-            None => "rayon threads (default: all cores; results do not depend on it)".into(),
+            Some(n) => format!("Rayon threads (default {n}; results do not depend on it)"),
+            None => "Rayon threads (default: all cores; results do not depend on it)".into(),
         };
-        let mut lines = vec![
-            (
-                "--end-time SECONDS".to_string(),
-                format!(
-                    "simulated time to stop at (default {} s, quick {} s)",
-                    self.end_time, self.quick_end_time
-                ),
-            ),
-            ("--output DIR".into(), output),
-            (
-                "--output-interval SECONDS".into(),
-                format!(
-                    "simulated time between outputs (default {} s, quick {} s)",
-                    self.output_interval, self.quick_output_interval
-                ),
-            ),
-            ("--threads N".into(), threads),
-            (
-                "--quick".into(),
-                "the reduced variant that finishes in about a minute".into(),
-            ),
-            (
-                "--checkpoint-interval SECONDS".into(),
-                "simulated time between checkpoints (default: none)".into(),
-            ),
-            (
-                "--restart FILE".into(),
-                "continue from this checkpoint".into(),
-            ),
-        ];
-        for extra in self.extra {
-            let flag = match extra.value {
-                Some(v) => format!("--{} {v}", extra.name),
-                None => format!("--{}", extra.name),
-            };
-            lines.push((flag, extra.help.to_string()));
-        }
-        lines.push(("--help".into(), "print this text".into()));
-        let width = lines.iter().map(|(f, _)| f.len()).max().unwrap_or(0);
-        for (flag, help) in lines {
-            let _ = writeln!(s, "  {flag:width$}  {help}");
-        }
-        s
+        let end_time = format!(
+            "Simulated time to stop at (default {} s, quick {} s)",
+            self.end_time, self.quick_end_time
+        );
+        let interval = format!(
+            "Simulated time between outputs (default {} s, quick {} s)",
+            self.output_interval, self.quick_output_interval
+        );
+        P::command()
+            .name(self.name)
+            .bin_name(self.name)
+            .about(self.about)
+            .mut_arg("end_time", |a| a.help(end_time))
+            .mut_arg("output", |a| a.help(output))
+            .mut_arg("output_interval", |a| a.help(interval))
+            .mut_arg("threads", |a| a.help(threads))
+    }
+
+    /// Parses `args` (the first is the program name) into `P`; `--help` and a bad command line
+    /// are errors in clap's usual shape (`error.exit()` prints them with the usual status).
+    pub fn try_parse_from<P, I, T>(&self, args: I) -> Result<P, clap::Error>
+    where
+        P: Parser,
+        I: IntoIterator<Item = T>,
+        T: Into<OsString> + Clone,
+    {
+        let mut command = self.command::<P>();
+        let matches = command.try_get_matches_from_mut(args)?;
+        P::from_arg_matches(&matches).map_err(|e| e.format(&mut command))
+    }
+
+    /// Parses the process's command line into `P`; on `--help` prints the help and exits with
+    /// status 0, on a bad command line prints the error to stderr and exits with status 2.
+    pub fn parse_or_exit<P: Parser>(&self) -> P {
+        self.try_parse_from(std::env::args_os())
+            .unwrap_or_else(|e| e.exit())
     }
 }
 
-impl RunOptions {
-    /// Parses `args` (without the program name) for `case`. Case-specific options listed in
-    /// [`CaseSpec::extra`] go to `extra(name, value)`, with the name without dashes; the
-    /// callback reads the value (if the option has one) through [`ExtraValue`].
-    ///
-    /// Explicit `--end-time`/`--output-interval` win over the `--quick` defaults, in any order.
-    pub fn parse<I>(
-        case: &CaseSpec,
-        args: I,
-        mut extra: impl FnMut(&str, &mut ExtraValue<'_>) -> Result<(), OptionError>,
-    ) -> Result<Parsed, OptionError>
-    where
-        I: IntoIterator,
-        I::Item: Into<OsString>,
-    {
-        use lexopt::Arg;
-        let mut parser = lexopt::Parser::from_args(args);
-        let mut end_time = None;
-        let mut output = None;
-        let mut output_interval = None;
-        let mut threads = None;
-        let mut quick = false;
-        let mut checkpoint_interval = None;
-        let mut restart = None;
-        loop {
-            let arg = match parser.next() {
-                Ok(Some(arg)) => arg,
-                Ok(None) => break,
-                Err(e) => return Err(lexopt_error(e)),
-            };
-            let name = match arg {
-                Arg::Long(name) => name.to_string(),
-                Arg::Short(c) => {
-                    if c == 'h' {
-                        return Ok(Parsed::Help(case.help()));
-                    }
-                    return Err(OptionError::Unknown {
-                        option: format!("-{c}"),
-                    });
-                }
-                Arg::Value(v) => {
-                    return Err(OptionError::UnexpectedArgument {
-                        argument: v.to_string_lossy().into_owned(),
-                    });
-                }
-            };
-            let option = format!("--{name}");
-            let mut value = || -> Result<String, OptionError> {
-                let raw = parser.value().map_err(|_| OptionError::MissingValue {
-                    option: option.clone(),
-                })?;
-                os_to_string(&option, raw)
-            };
-            match name.as_str() {
-                "help" => return Ok(Parsed::Help(case.help())),
-                "end-time" => end_time = Some(positive_seconds(&option, &value()?)?),
-                "output-interval" => output_interval = Some(positive_seconds(&option, &value()?)?),
-                "checkpoint-interval" => {
-                    checkpoint_interval = Some(positive_seconds(&option, &value()?)?)
-                }
-                "output" => {
-                    let text = value()?;
-                    if text.is_empty() {
-                        return Err(OptionError::invalid(&option, &text, "expected a folder"));
-                    }
-                    output = Some(PathBuf::from(text));
-                }
-                "restart" => {
-                    let text = value()?;
-                    if !std::path::Path::new(&text).is_file() {
-                        return Err(OptionError::RestartNotFound { path: text });
-                    }
-                    restart = Some(PathBuf::from(text));
-                }
-                "threads" => {
-                    let text = value()?;
-                    let n: usize = text.trim().parse().map_err(|_| {
-                        OptionError::invalid(&option, &text, "expected a whole number ≥ 1")
-                    })?;
-                    if n == 0 {
-                        return Err(OptionError::invalid(&option, &text, "expected at least 1"));
-                    }
-                    threads = Some(n);
-                }
-                "quick" => quick = true,
-                other => {
-                    if !case.extra.iter().any(|e| e.name == other) {
-                        return Err(OptionError::Unknown { option });
-                    }
-                    let mut handle = ExtraValue {
-                        parser: &mut parser,
-                        option,
-                    };
-                    extra(other, &mut handle)?;
-                }
-            }
-        }
-        let threads = threads.or(case.default_threads).unwrap_or_else(|| {
+impl RunArgs {
+    /// The options of a run of `case`: what was given, else the case's defaults (the quick
+    /// ones with `--quick`). Explicit `--end-time`/`--output-interval` win over `--quick`.
+    pub fn resolve(&self, case: &CaseSpec) -> RunOptions {
+        let threads = self.threads.or(case.default_threads).unwrap_or_else(|| {
             std::thread::available_parallelism()
                 .map(|n| n.get())
                 .unwrap_or(1)
         });
-        let (default_end, default_interval) = if quick {
+        let (default_end, default_interval) = if self.quick {
             (case.quick_end_time, case.quick_output_interval)
         } else {
             (case.end_time, case.output_interval)
         };
-        Ok(Parsed::Run(RunOptions {
-            end_time: end_time.unwrap_or(default_end),
-            output: output.or_else(|| case.default_output.map(PathBuf::from)),
-            output_interval: output_interval.unwrap_or(default_interval),
+        RunOptions {
+            end_time: self.end_time.unwrap_or(default_end),
+            output: self
+                .output
+                .clone()
+                .or_else(|| case.default_output.map(PathBuf::from)),
+            output_interval: self.output_interval.unwrap_or(default_interval),
             threads,
-            quick,
-            checkpoint_interval,
-            restart,
-        }))
-    }
-
-    /// Parses the process's command line for a case without options of its own; on `--help`
-    /// prints the help and exits with status 0, on a bad command line prints the error to
-    /// stderr and exits with status 2 (the usual convention of command-line tools).
-    pub fn from_env_or_exit(case: &CaseSpec) -> Self {
-        Self::from_env_or_exit_with(case, |_, _| Ok(()))
-    }
-
-    /// As [`RunOptions::from_env_or_exit`], with a callback for the case's own options (see
-    /// [`RunOptions::parse`]).
-    pub fn from_env_or_exit_with(
-        case: &CaseSpec,
-        extra: impl FnMut(&str, &mut ExtraValue<'_>) -> Result<(), OptionError>,
-    ) -> Self {
-        match Self::parse(case, std::env::args_os().skip(1), extra) {
-            Ok(Parsed::Run(options)) => options,
-            Ok(Parsed::Help(text)) => {
-                print!("{text}");
-                std::process::exit(0)
-            }
-            Err(e) => {
-                eprintln!("{}: {e}", case.name);
-                std::process::exit(2)
-            }
+            quick: self.quick,
+            checkpoint_interval: self.checkpoint_interval,
+            restart: self.restart.clone(),
         }
     }
+}
 
+impl RunOptions {
     /// A rayon pool of exactly [`RunOptions::threads`] threads. Run the case inside
     /// `pool.install(...)`; the solvers' parallel loops then use this pool, and their results
     /// do not depend on its size.
@@ -423,28 +283,10 @@ impl RunOptions {
     }
 }
 
-fn lexopt_error(e: lexopt::Error) -> OptionError {
-    match e {
-        lexopt::Error::MissingValue { option } => OptionError::MissingValue {
-            option: option.unwrap_or_default(),
-        },
-        lexopt::Error::UnexpectedValue { option, value } => OptionError::UnexpectedValue {
-            option,
-            value: value.to_string_lossy().into_owned(),
-        },
-        lexopt::Error::UnexpectedOption(option) => OptionError::Unknown { option },
-        lexopt::Error::UnexpectedArgument(argument) => OptionError::UnexpectedArgument {
-            argument: argument.to_string_lossy().into_owned(),
-        },
-        other => OptionError::UnexpectedArgument {
-            argument: other.to_string(),
-        },
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
+    use clap::error::{ContextKind, ContextValue, ErrorKind};
 
     const CASE: CaseSpec = CaseSpec {
         name: "test_case",
@@ -455,18 +297,36 @@ mod tests {
         quick_output_interval: 10.0,
         default_output: None,
         default_threads: Some(1),
-        extra: &[ExtraOption {
-            name: "settle-steps",
-            value: Some("N"),
-            help: "steps to settle",
-        }],
     };
 
-    fn run(args: &[&str]) -> Result<RunOptions, OptionError> {
-        match RunOptions::parse(&CASE, args, |_, v| v.parse::<u64>().map(|_| ()))? {
-            Parsed::Run(o) => Ok(o),
-            Parsed::Help(_) => panic!("help"),
-        }
+    #[derive(Debug, Parser)]
+    struct Cli {
+        #[command(flatten)]
+        run: RunArgs,
+        /// Steps to settle.
+        #[arg(long, value_name = "N")]
+        settle_steps: Option<u64>,
+    }
+
+    fn parse(args: &[&str]) -> Result<Cli, clap::Error> {
+        CASE.try_parse_from(std::iter::once("test_case").chain(args.iter().copied()))
+    }
+
+    fn run(args: &[&str]) -> Result<RunOptions, clap::Error> {
+        parse(args).map(|cli| cli.run.resolve(&CASE))
+    }
+
+    /// The option and the value clap names in a refused command line.
+    fn named(e: &clap::Error) -> (String, String) {
+        let text = |kind| match e.get(kind) {
+            Some(ContextValue::String(s)) => s.clone(),
+            Some(other) => other.to_string(),
+            None => String::new(),
+        };
+        (
+            text(ContextKind::InvalidArg),
+            text(ContextKind::InvalidValue),
+        )
     }
 
     #[test]
@@ -484,70 +344,75 @@ mod tests {
         let o = run(&["--checkpoint-interval", "60", "--output", "out"]).unwrap();
         assert_eq!(o.checkpoint_interval, Some(60.0));
         assert_eq!(o.output_path("a.csv"), Some(PathBuf::from("out/a.csv")));
+        assert_eq!(
+            parse(&["--settle-steps", "7"]).unwrap().settle_steps,
+            Some(7)
+        );
     }
 
     #[test]
-    fn help_lists_every_option() {
-        let Parsed::Help(text) = RunOptions::parse(&CASE, ["--help"], |_, _| Ok(())).unwrap()
-        else {
-            panic!("no help")
-        };
+    fn help_lists_every_option_with_the_case_defaults() {
+        let e = parse(&["--help"]).unwrap_err();
+        assert_eq!(e.kind(), ErrorKind::DisplayHelp);
+        let text = e.to_string();
         for flag in [
-            "--end-time",
-            "--output ",
-            "--output-interval",
-            "--threads",
+            "--end-time <SECONDS>",
+            "--output <DIR>",
+            "--output-interval <SECONDS>",
+            "--threads <N>",
             "--quick",
-            "--checkpoint-interval",
-            "--restart",
-            "--settle-steps N",
+            "--checkpoint-interval <SECONDS>",
+            "--restart <FILE>",
+            "--settle-steps <N>",
             "--help",
+            "default 800 s, quick 40 s",
+            "default 100 s, quick 10 s",
+            "Usage: test_case [OPTIONS]",
+            "A test.",
         ] {
             assert!(text.contains(flag), "{flag} missing from\n{text}");
         }
+        assert!(!text.contains('\\'), "stray backslash in\n{text}");
     }
 
     #[test]
     fn bad_values_name_option_and_value() {
         let e = run(&["--end-time", "abc"]).unwrap_err();
-        assert!(
-            matches!(&e, OptionError::InvalidValue { option, value, .. } if option == "--end-time" && value == "abc")
+        assert_eq!(e.kind(), ErrorKind::ValueValidation);
+        assert_eq!(
+            named(&e),
+            ("--end-time <SECONDS>".to_string(), "abc".to_string())
         );
         assert!(e.to_string().contains("--end-time") && e.to_string().contains("abc"));
         for bad in ["0", "-1", "inf", "NaN"] {
-            assert!(matches!(
-                run(&["--output-interval", bad]),
-                Err(OptionError::InvalidValue { .. })
-            ));
+            let e = run(&["--output-interval", bad]).unwrap_err();
+            assert_eq!(e.kind(), ErrorKind::ValueValidation, "{bad}");
+            assert_eq!(named(&e).1, bad);
+            assert!(e.to_string().contains("--output-interval"));
         }
-        assert!(matches!(
-            run(&["--threads", "0"]),
-            Err(OptionError::InvalidValue { .. })
-        ));
-        assert!(matches!(
-            run(&["--threads"]),
-            Err(OptionError::MissingValue { option }) if option == "--threads"
-        ));
-        assert!(matches!(
-            run(&["--frobnicate"]),
-            Err(OptionError::Unknown { option }) if option == "--frobnicate"
-        ));
-        assert!(matches!(
-            run(&["--quick=yes"]),
-            Err(OptionError::UnexpectedValue { .. })
-        ));
-        assert!(matches!(
-            run(&["stray"]),
-            Err(OptionError::UnexpectedArgument { .. })
-        ));
-        assert!(matches!(
-            run(&["--restart", "/nonexistent/xdem.ckpt"]),
-            Err(OptionError::RestartNotFound { .. })
-        ));
-        assert!(matches!(
-            run(&["--settle-steps", "many"]),
-            Err(OptionError::InvalidValue { option, .. }) if option == "--settle-steps"
-        ));
-        assert!(run(&["--settle-steps", "7"]).is_ok());
+        let e = run(&["--threads", "0"]).unwrap_err();
+        assert_eq!(e.kind(), ErrorKind::ValueValidation);
+        assert!(e.to_string().contains("'0' for '--threads <N>'"), "{e}");
+        let e = run(&["--threads"]).unwrap_err();
+        assert_eq!(e.kind(), ErrorKind::InvalidValue);
+        assert!(e.to_string().contains("--threads"), "{e}");
+        let e = run(&["--frobnicate"]).unwrap_err();
+        assert_eq!(e.kind(), ErrorKind::UnknownArgument);
+        assert!(e.to_string().contains("--frobnicate"), "{e}");
+        let e = run(&["--quick=yes"]).unwrap_err();
+        assert!(e.to_string().contains("--quick"), "{e}");
+        let e = run(&["stray"]).unwrap_err();
+        assert_eq!(e.kind(), ErrorKind::UnknownArgument);
+        assert!(e.to_string().contains("stray"), "{e}");
+        let e = run(&["--restart", "/nonexistent/xdem.ckpt"]).unwrap_err();
+        assert_eq!(e.kind(), ErrorKind::ValueValidation);
+        assert_eq!(named(&e).1, "/nonexistent/xdem.ckpt");
+        assert!(e.to_string().contains("--restart"), "{e}");
+        let e = parse(&["--settle-steps", "many"]).unwrap_err();
+        assert_eq!(e.kind(), ErrorKind::ValueValidation);
+        assert_eq!(
+            named(&e),
+            ("--settle-steps <N>".to_string(), "many".to_string())
+        );
     }
 }
