@@ -21,7 +21,7 @@
 //! use clap::Parser;
 //! use xdem_app::{CaseSpec, RunArgs};
 //!
-//! #[derive(Parser)]
+//! #[derive(Debug, Parser)]
 //! struct Cli {
 //!     #[command(flatten)]
 //!     run: RunArgs,
