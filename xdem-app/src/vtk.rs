@@ -28,12 +28,12 @@
 
 use crate::RunError;
 use crate::files::{atomic_write_with, create_dir};
+use std::borrow::Cow;
 use std::path::{Path, PathBuf};
-use vtkio::model::{
-    Attribute, Attributes, ByteOrder, DataSet, PolyDataPiece, Version, VertexNumbers, Vtk,
-};
 use xdem_cfd::mesh::Mesh;
-use xdem_cfd::vtk::{CellData, PvdCollection, write_vtu};
+use xdem_cfd::vtk::{
+    ArrayValues, CellData, DataArray, PvdCollection, Section, active_arrays, vtk_xml, write_vtu,
+};
 use xdem_core::{Real, Vec3};
 use xdem_dynamics::ParticleSet;
 
@@ -102,8 +102,8 @@ impl<'a> ParticleFields<'a> {
         self.position.is_empty()
     }
 
-    /// The arrays as vtkio attributes, checking every length.
-    fn attributes(&self, path: &Path) -> Result<Vec<Attribute>, RunError> {
+    /// The point arrays, checking every length.
+    fn arrays(&self, path: &Path) -> Result<Vec<DataArray<'a>>, RunError> {
         let n = self.len();
         let check = |name: &str, len: usize| {
             if len == n {
@@ -115,22 +115,30 @@ impl<'a> ParticleFields<'a> {
                 ))
             }
         };
-        let scalar = |name: &str, values: &[Real]| -> Result<Attribute, RunError> {
+        let scalar = |name: &'a str, values: &'a [Real]| -> Result<DataArray<'a>, RunError> {
             check(name, values.len())?;
-            Ok(Attribute::scalars(name, 1).with_data(values.to_vec()))
+            Ok(DataArray::scalars(name, values))
         };
-        let vector = |name: &str, values: &[Vec3]| -> Result<Attribute, RunError> {
+        let vector = |name: &'a str, values: &'a [Vec3]| -> Result<DataArray<'a>, RunError> {
             check(name, values.len())?;
-            Ok(Attribute::vectors(name).with_data(flatten(values)))
+            Ok(DataArray::vectors(Some(name), values))
         };
         let mut out = vec![scalar("radius", self.radius)?];
         if let Some(id) = self.id {
             check("id", id.len())?;
-            out.push(Attribute::scalars("id", 1).with_data(id.to_vec()));
+            out.push(DataArray {
+                name: Some("id"),
+                components: 1,
+                values: ArrayValues::UInt64(Cow::Borrowed(id)),
+            });
         }
         if let Some(material) = self.material {
             check("material", material.len())?;
-            out.push(Attribute::scalars("material", 1).with_data(material.to_vec()));
+            out.push(DataArray {
+                name: Some("material"),
+                components: 1,
+                values: ArrayValues::UInt32(Cow::Borrowed(material)),
+            });
         }
         for (name, values) in [
             ("velocity", self.velocity),
@@ -149,21 +157,18 @@ impl<'a> ParticleFields<'a> {
                 out.push(scalar(name, values)?);
             }
         }
-        for (name, values) in self.extra_scalars {
+        for &(name, values) in self.extra_scalars {
             out.push(scalar(name, values)?);
         }
-        for (name, values) in self.extra_vectors {
+        for &(name, values) in self.extra_vectors {
             out.push(vector(name, values)?);
         }
         Ok(out)
     }
 }
 
-fn flatten(values: &[Vec3]) -> Vec<Real> {
-    values.iter().flat_map(|v| [v.x, v.y, v.z]).collect()
-}
-
-/// Writes the particles to an XML polydata file `path` (`.vtp`), atomically.
+/// Writes the particles to an XML polydata file `path` (`.vtp`), atomically: each particle a
+/// point and a `Verts` cell, its arrays as point data (binary, see [`xdem_cfd::vtk`]).
 ///
 /// Errors: an array whose length is not the number of particles, a path not ending in `.vtp`,
 /// or an I/O failure — each naming the file.
@@ -172,29 +177,52 @@ pub fn write_vtp(path: impl AsRef<Path>, particles: &ParticleFields<'_>) -> Resu
     if path.extension().and_then(|e| e.to_str()) != Some("vtp") {
         return Err(RunError::output(path, "a particle file must end in .vtp"));
     }
-    let point_data = particles.attributes(path)?;
-    let n = particles.len() as u64;
-    let piece = PolyDataPiece {
-        points: flatten(particles.position).into(),
-        verts: Some(VertexNumbers::XML {
-            connectivity: (0..n).collect(),
-            offsets: (1..=n).collect(),
-        }),
-        data: Attributes {
-            point: point_data,
-            cell: Vec::new(),
+    let point_data = particles.arrays(path)?;
+    let n = particles.len();
+    let active = active_arrays(&point_data);
+    let index = |name: &'static str, values: Vec<u64>| DataArray {
+        name: Some(name),
+        components: 1,
+        values: ArrayValues::UInt64(Cow::Owned(values)),
+    };
+    let sections = [
+        Section {
+            element: "PointData",
+            attributes: active,
+            arrays: point_data,
         },
-        ..Default::default()
-    };
-    let vtk = Vtk {
-        version: Version::new((1, 0)),
-        title: "xdem particles".into(),
-        byte_order: ByteOrder::LittleEndian,
-        data: DataSet::inline(piece),
-        file_path: None,
-    };
+        Section {
+            element: "CellData",
+            attributes: Vec::new(),
+            arrays: Vec::new(),
+        },
+        Section {
+            element: "Points",
+            attributes: Vec::new(),
+            arrays: vec![DataArray::vectors(None, particles.position)],
+        },
+        Section {
+            element: "Verts",
+            attributes: Vec::new(),
+            arrays: vec![
+                index("connectivity", (0..n as u64).collect()),
+                index("offsets", (1..=n as u64).collect()),
+            ],
+        },
+    ];
+    let text = vtk_xml(
+        "PolyData",
+        &[
+            ("NumberOfPoints", n),
+            ("NumberOfLines", 0),
+            ("NumberOfStrips", 0),
+            ("NumberOfPolys", 0),
+            ("NumberOfVerts", n),
+        ],
+        &sections,
+    );
     atomic_write_with(path, |temporary| {
-        vtk.export(temporary).map_err(|e| format!("{e:?}"))
+        std::fs::write(temporary, &text).map_err(|e| e.to_string())
     })
 }
 

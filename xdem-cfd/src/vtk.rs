@@ -1,20 +1,213 @@
 //! VTK output for ParaView: XML unstructured grids (`.vtu`) of the mesh with cell data, and
 //! `.pvd` collections for time series.
 //!
+//! The files are VTK XML (format version 1.0, little-endian, `UInt64` block headers) with every
+//! `DataArray` inline in binary form: base64 of the array's byte length followed by its values,
+//! uncompressed. They are written with quick-xml's writer by [`write_vtk_xml`], which the
+//! particle output of `xdem-app` (`.vtp` point polydata) uses as well.
+//!
 //! Hexahedral cells (every mesh the built-in generators and `blockMesh` produce) are written
-//! as `VTK_HEXAHEDRON`. General polyhedra would need `VTK_POLYHEDRON` face streams, which the
-//! `vtkio` 0.6 writer does not support; such meshes give [`CfdError::Output`] naming the cell.
+//! as `VTK_HEXAHEDRON`. General polyhedra would need `VTK_POLYHEDRON` face streams, which this
+//! writer does not support; such meshes give [`CfdError::Output`] naming the cell.
 
 use crate::error::{CfdError, CfdResult};
 use crate::mesh::Mesh;
+use base64::Engine as _;
+use quick_xml::Writer;
+use quick_xml::events::{BytesEnd, BytesStart, BytesText, Event};
+use std::borrow::Cow;
 use std::collections::HashSet;
 use std::fmt::Write as _;
 use std::path::Path;
-use vtkio::model::{
-    Attribute, Attributes, ByteOrder, CellType, Cells, DataSet, UnstructuredGridPiece, Version,
-    VertexNumbers, Vtk,
-};
 use xdem_core::{Real, Vec3};
+
+/// The VTK cell type of a hexahedron (`VTK_HEXAHEDRON`).
+const VTK_HEXAHEDRON: u8 = 12;
+
+/// The values of one VTK `DataArray`, by type; written little-endian.
+#[derive(Debug, Clone, PartialEq)]
+pub enum ArrayValues<'a> {
+    /// `Float64` values.
+    Float64(Cow<'a, [f64]>),
+    /// `UInt64` values (ids, connectivity, offsets).
+    UInt64(Cow<'a, [u64]>),
+    /// `UInt32` values (material indices).
+    UInt32(Cow<'a, [u32]>),
+    /// `UInt8` values (cell types).
+    UInt8(Cow<'a, [u8]>),
+}
+
+impl ArrayValues<'_> {
+    fn type_name(&self) -> &'static str {
+        match self {
+            ArrayValues::Float64(_) => "Float64",
+            ArrayValues::UInt64(_) => "UInt64",
+            ArrayValues::UInt32(_) => "UInt32",
+            ArrayValues::UInt8(_) => "UInt8",
+        }
+    }
+
+    /// The binary form: the byte length as a little-endian `u64`, then the values.
+    fn block(&self) -> Vec<u8> {
+        fn with_header<const N: usize, T: Copy>(
+            values: &[T],
+            bytes: impl Fn(T) -> [u8; N],
+        ) -> Vec<u8> {
+            let length = (values.len() * N) as u64;
+            let mut out = Vec::with_capacity(8 + values.len() * N);
+            out.extend_from_slice(&length.to_le_bytes());
+            for &v in values {
+                out.extend_from_slice(&bytes(v));
+            }
+            out
+        }
+        match self {
+            ArrayValues::Float64(v) => with_header(v, f64::to_le_bytes),
+            ArrayValues::UInt64(v) => with_header(v, u64::to_le_bytes),
+            ArrayValues::UInt32(v) => with_header(v, u32::to_le_bytes),
+            ArrayValues::UInt8(v) => with_header(v, |b: u8| [b]),
+        }
+    }
+}
+
+/// One `DataArray` of a VTK XML file.
+#[derive(Debug, Clone, PartialEq)]
+pub struct DataArray<'a> {
+    /// The array's `Name` (`None` for the unnamed `Points` array).
+    pub name: Option<&'a str>,
+    /// Components per tuple (1 for scalars, 3 for vectors and points).
+    pub components: usize,
+    /// The values, `components` per tuple.
+    pub values: ArrayValues<'a>,
+}
+
+impl<'a> DataArray<'a> {
+    /// A named array of one `Float64` per tuple.
+    pub fn scalars(name: &'a str, values: &'a [f64]) -> Self {
+        DataArray {
+            name: Some(name),
+            components: 1,
+            values: ArrayValues::Float64(Cow::Borrowed(values)),
+        }
+    }
+
+    /// A named (or, with `None`, unnamed) array of 3-vectors, as `Float64` triples.
+    pub fn vectors(name: Option<&'a str>, values: &[Vec3]) -> Self {
+        DataArray {
+            name,
+            components: 3,
+            values: ArrayValues::Float64(Cow::Owned(
+                values.iter().flat_map(|v| [v.x, v.y, v.z]).collect(),
+            )),
+        }
+    }
+}
+
+/// One child element of a `Piece` (`PointData`, `CellData`, `Points`, `Verts`, `Cells`) with
+/// its arrays; an element without arrays is written empty (`<CellData/>`).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Section<'a> {
+    /// The element's name.
+    pub element: &'a str,
+    /// Its attributes, e.g. the active arrays (`Scalars`, `Vectors`) of point or cell data.
+    pub attributes: Vec<(&'a str, &'a str)>,
+    /// Its arrays in order.
+    pub arrays: Vec<DataArray<'a>>,
+}
+
+/// The VTK XML text of one dataset of type `kind` (`PolyData`, `UnstructuredGrid`) with one
+/// `Piece` of attributes `piece` (`NumberOfPoints`, …) and child elements `sections`. No
+/// declaration, no indentation: the layout the files have always had.
+pub fn vtk_xml(kind: &str, piece: &[(&str, usize)], sections: &[Section<'_>]) -> Vec<u8> {
+    // Writing into a Vec<u8> cannot fail: the io::Write of Vec never errors.
+    fn put(writer: &mut Writer<Vec<u8>>, event: Event<'_>) {
+        let _ = writer.write_event(event);
+    }
+    let mut writer = Writer::new(Vec::new());
+    put(
+        &mut writer,
+        Event::Start(BytesStart::new("VTKFile").with_attributes([
+            ("type", kind),
+            ("version", "1.0"),
+            ("byte_order", "LittleEndian"),
+            ("header_type", "UInt64"),
+        ])),
+    );
+    put(&mut writer, Event::Start(BytesStart::new(kind)));
+    let counts: Vec<(&str, String)> = piece.iter().map(|&(k, n)| (k, n.to_string())).collect();
+    put(
+        &mut writer,
+        Event::Start(
+            BytesStart::new("Piece").with_attributes(counts.iter().map(|(k, v)| (*k, v.as_str()))),
+        ),
+    );
+    let engine = base64::engine::general_purpose::STANDARD;
+    for section in sections {
+        let start =
+            BytesStart::new(section.element).with_attributes(section.attributes.iter().copied());
+        if section.arrays.is_empty() {
+            put(&mut writer, Event::Empty(start));
+            continue;
+        }
+        put(&mut writer, Event::Start(start));
+        for array in &section.arrays {
+            let components = array.components.to_string();
+            let mut attributes = vec![("type", array.values.type_name())];
+            if let Some(name) = array.name {
+                attributes.push(("Name", name));
+            }
+            attributes.push(("format", "binary"));
+            attributes.push(("NumberOfComponents", &components));
+            put(
+                &mut writer,
+                Event::Start(BytesStart::new("DataArray").with_attributes(attributes)),
+            );
+            let text = engine.encode(array.values.block());
+            put(&mut writer, Event::Text(BytesText::new(&text)));
+            put(&mut writer, Event::End(BytesEnd::new("DataArray")));
+        }
+        put(&mut writer, Event::End(BytesEnd::new(section.element)));
+    }
+    put(&mut writer, Event::End(BytesEnd::new("Piece")));
+    put(&mut writer, Event::End(BytesEnd::new(kind)));
+    put(&mut writer, Event::End(BytesEnd::new("VTKFile")));
+    writer.into_inner()
+}
+
+/// The active-array attributes of point or cell data: `Scalars` names the first array of one
+/// component, `Vectors` the first of three (as ParaView expects; none if there is none).
+pub fn active_arrays<'a>(arrays: &[DataArray<'a>]) -> Vec<(&'static str, &'a str)> {
+    let first = |components: usize| {
+        arrays
+            .iter()
+            .find(|a| a.components == components)
+            .and_then(|a| a.name)
+    };
+    let mut out = Vec::new();
+    if let Some(name) = first(1) {
+        out.push(("Scalars", name));
+    }
+    if let Some(name) = first(3) {
+        out.push(("Vectors", name));
+    }
+    out
+}
+
+/// Writes `kind`/`piece`/`sections` (see [`vtk_xml`]) to `path`.
+///
+/// Errors: an I/O failure, as [`CfdError::Output`] naming the file.
+pub fn write_vtk_xml(
+    path: impl AsRef<Path>,
+    kind: &str,
+    piece: &[(&str, usize)],
+    sections: &[Section<'_>],
+) -> CfdResult<()> {
+    let path = path.as_ref();
+    std::fs::write(path, vtk_xml(kind, piece, sections)).map_err(|e| CfdError::Output {
+        path: path.display().to_string(),
+        reason: e.to_string(),
+    })
+}
 
 /// A cell field to be written, by reference.
 #[derive(Debug, Clone, Copy)]
@@ -116,42 +309,67 @@ pub fn write_vtu(
         connectivity.extend(points.iter().map(|&p| p as u64));
         offsets.push(connectivity.len() as u64);
     }
-    let points: Vec<f64> = mesh.points().iter().flat_map(|p| [p.x, p.y, p.z]).collect();
-    let mut cell_attributes = Vec::with_capacity(fields.len());
+    let mut cell_arrays = Vec::with_capacity(fields.len() + 1);
     for (name, data) in fields {
-        cell_attributes.push(match data {
-            CellData::Scalar(v) => Attribute::scalars(*name, 1).with_data(v.to_vec()),
-            CellData::Vector(v) => Attribute::vectors(*name)
-                .with_data(v.iter().flat_map(|u| [u.x, u.y, u.z]).collect::<Vec<f64>>()),
+        cell_arrays.push(match data {
+            CellData::Scalar(v) => DataArray::scalars(name, v),
+            CellData::Vector(v) => DataArray::vectors(Some(name), v),
         });
     }
-    let volumes = Attribute::scalars("cellVolume", 1).with_data(mesh.cell_volumes().to_vec());
-    cell_attributes.push(volumes);
-    let piece = UnstructuredGridPiece {
-        points: points.into(),
-        cells: Cells {
-            cell_verts: VertexNumbers::XML {
-                connectivity,
-                offsets,
-            },
-            types: vec![CellType::Hexahedron; mesh.n_cells()],
+    cell_arrays.push(DataArray::scalars("cellVolume", mesh.cell_volumes()));
+    let n_cells = mesh.n_cells();
+    let active = active_arrays(&cell_arrays);
+    let sections = [
+        Section {
+            element: "PointData",
+            attributes: Vec::new(),
+            arrays: Vec::new(),
         },
-        data: Attributes {
-            point: Vec::new(),
-            cell: cell_attributes,
+        Section {
+            element: "CellData",
+            attributes: active,
+            arrays: cell_arrays,
         },
-    };
-    let vtk = Vtk {
-        version: Version::new((1, 0)),
-        title: "xdem-cfd".into(),
-        byte_order: ByteOrder::LittleEndian,
-        data: DataSet::inline(piece),
-        file_path: None,
-    };
-    vtk.export(path).map_err(|e| CfdError::Output {
-        path: shown,
-        reason: format!("{e:?}"),
-    })
+        Section {
+            element: "Points",
+            attributes: Vec::new(),
+            arrays: vec![DataArray::vectors(None, mesh.points())],
+        },
+        Section {
+            element: "Cells",
+            attributes: Vec::new(),
+            arrays: vec![
+                DataArray {
+                    name: Some("connectivity"),
+                    components: 1,
+                    values: ArrayValues::UInt64(Cow::Owned(connectivity)),
+                },
+                DataArray {
+                    name: Some("offsets"),
+                    components: 1,
+                    values: ArrayValues::UInt64(Cow::Owned(offsets)),
+                },
+                DataArray {
+                    name: Some("types"),
+                    components: 1,
+                    values: ArrayValues::UInt8(Cow::Owned(vec![VTK_HEXAHEDRON; n_cells])),
+                },
+            ],
+        },
+    ];
+    write_vtk_xml(
+        path,
+        "UnstructuredGrid",
+        &[
+            ("NumberOfPoints", mesh.points().len()),
+            ("NumberOfCells", n_cells),
+            ("NumberOfLines", 0),
+            ("NumberOfStrips", 0),
+            ("NumberOfPolys", 0),
+            ("NumberOfVerts", 0),
+        ],
+        &sections,
+    )
 }
 
 /// A ParaView `.pvd` collection: a list of (time, file) entries written as one XML file.
@@ -207,6 +425,44 @@ mod tests {
             let normal = (x(1) - x(0)).cross(&(x(3) - x(0)));
             assert!(normal.dot(&(x(4) - x(0))) > 0.0);
         }
+    }
+
+    #[test]
+    fn binary_arrays_carry_their_byte_length_and_values_little_endian() {
+        let values = [1.5f64, -2.0];
+        let array = DataArray::scalars("x", &values);
+        let block = array.values.block();
+        assert_eq!(block[..8], 16u64.to_le_bytes());
+        assert_eq!(block[8..16], 1.5f64.to_le_bytes());
+        assert_eq!(block[16..], (-2.0f64).to_le_bytes());
+        let text = String::from_utf8(vtk_xml(
+            "PolyData",
+            &[("NumberOfPoints", 2)],
+            &[
+                Section {
+                    element: "PointData",
+                    attributes: active_arrays(std::slice::from_ref(&array)),
+                    arrays: vec![array.clone()],
+                },
+                Section {
+                    element: "CellData",
+                    attributes: Vec::new(),
+                    arrays: Vec::new(),
+                },
+            ],
+        ))
+        .unwrap();
+        let encoded = base64::engine::general_purpose::STANDARD.encode(&block);
+        assert_eq!(
+            text,
+            format!(
+                "<VTKFile type=\"PolyData\" version=\"1.0\" byte_order=\"LittleEndian\" \
+                 header_type=\"UInt64\"><PolyData><Piece NumberOfPoints=\"2\"><PointData \
+                 Scalars=\"x\"><DataArray type=\"Float64\" Name=\"x\" format=\"binary\" \
+                 NumberOfComponents=\"1\">{encoded}</DataArray></PointData><CellData/></Piece>\
+                 </PolyData></VTKFile>"
+            )
+        );
     }
 
     #[test]
