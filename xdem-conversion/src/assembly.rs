@@ -5,7 +5,7 @@ use crate::geometry::Geometry;
 use crate::kinetics::ReactionKinetics;
 use crate::model::ConversionModel;
 use crate::scratch::Scratch;
-use crate::solver::{Ambient, ParticleView};
+use crate::solver::{FilmBoundary, ParticleView};
 use xdem_core::Species;
 
 /// The radial grid of one particle during a step: `cells` equal cells on [0, `radius`].
@@ -56,7 +56,7 @@ impl<K: ReactionKinetics> ConversionModel<K> {
         &self,
         grid: &Grid,
         view: &ParticleView<'_>,
-        ambient: &Ambient,
+        boundary: &FilmBoundary,
         surface: &SurfaceLinearisation,
         h: Real,
         sc: &mut Scratch,
@@ -179,7 +179,7 @@ impl<K: ReactionKinetics> ConversionModel<K> {
                         }
                     }
                 } else {
-                    let y_inf = ambient.density[i] / ambient.total_density;
+                    let y_inf = boundary.density[i] / boundary.total_density;
                     let (f_s, k_s) = (sc.face_flux[n], sc.face_conductance[n]);
                     let y_up = if f_s > 0.0 { y } else { y_inf };
                     r += f_s * y_up + film[i] * (y - y_inf) + sc.correction[n * ns + i];

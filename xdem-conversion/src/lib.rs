@@ -113,7 +113,7 @@ pub use kinetics::{LocalState, NoReactions, Reaction, ReactionKinetics};
 pub use model::ConversionModel;
 pub use params::ConversionParams;
 pub use phases::SolidPhase;
-pub use state::{ParticleInit, ParticleStates};
+pub use state::{ParticleInit, ParticleStates, permute_values};
 pub use surroundings::{MassTransfer, ParticleOutputs, Surroundings};
 
 /// The floating-point type (re-export of [`xdem_core::Real`]).

@@ -68,8 +68,9 @@ pub(crate) struct ParticleView<'a> {
     pub solid: &'a mut [Real],
 }
 
-/// Surroundings turned into the quantities the boundary conditions use.
-pub(crate) struct Ambient {
+/// The gas film at the outer surface: the surroundings turned into the quantities the
+/// boundary conditions use.
+pub(crate) struct FilmBoundary {
     /// Partial densities ρ_i,∞, kg/m³.
     pub density: [Real; Species::COUNT],
     /// Total density ρ_∞, kg/m³.
@@ -110,7 +111,7 @@ impl<K: ReactionKinetics> ConversionModel<K> {
         scratch: &mut Scratch,
         out: &mut ParticleOutputs,
     ) -> Result<(), ConversionError> {
-        let ambient = self.ambient(surroundings, *view.radius);
+        let boundary = self.film_boundary(surroundings, *view.radius);
         scratch.backup_temperature.copy_from_slice(view.temperature);
         scratch.backup_porosity.copy_from_slice(view.porosity);
         scratch.backup_gas.copy_from_slice(view.gas);
@@ -124,7 +125,7 @@ impl<K: ReactionKinetics> ConversionModel<K> {
             let h = dt / substeps as Real;
             let mut failure = None;
             for _ in 0..substeps {
-                match self.advance(view, surroundings, &ambient, h, scratch, &mut ledger) {
+                match self.advance(view, surroundings, &boundary, h, scratch, &mut ledger) {
                     Ok(()) => {}
                     Err(f) => {
                         failure = Some(f);
@@ -211,7 +212,7 @@ impl<K: ReactionKinetics> ConversionModel<K> {
         }
     }
 
-    fn ambient(&self, s: &Surroundings, radius: Real) -> Ambient {
+    fn film_boundary(&self, s: &Surroundings, radius: Real) -> FilmBoundary {
         let ns = self.mixture.len();
         let y = &s.mass_fractions[..ns];
         let total_density = self.mixture.density(s.pressure, s.gas_temperature, y);
@@ -235,7 +236,7 @@ impl<K: ReactionKinetics> ConversionModel<K> {
                 (b, stefan_correction)
             }
         };
-        Ambient {
+        FilmBoundary {
             density,
             total_density,
             beta,
@@ -268,7 +269,7 @@ impl<K: ReactionKinetics> ConversionModel<K> {
         &self,
         view: &mut ParticleView<'_>,
         sur: &Surroundings,
-        ambient: &Ambient,
+        boundary: &FilmBoundary,
         h: Real,
         sc: &mut Scratch,
         ledger: &mut Ledger,
@@ -344,16 +345,16 @@ impl<K: ReactionKinetics> ConversionModel<K> {
             // Species diffusion in mass-fraction form (see the module docs): conductance
             // A_f ρ_f D_eff,f/Δr per face, film conductance in series with the half cell.
             let total_at =
-                |c: usize, sc: &Scratch| sc.gas_total[c].max(1e-12 * ambient.total_density);
+                |c: usize, sc: &Scratch| sc.gas_total[c].max(1e-12 * boundary.total_density);
             let mut film = [0.0; Species::COUNT];
             for (i, g) in film.iter_mut().enumerate().take(ns) {
-                let mut beta = ambient.beta[i];
-                if ambient.stefan && beta > 0.0 {
+                let mut beta = boundary.beta[i];
+                if boundary.stefan && beta > 0.0 {
                     beta *=
-                        blowing_factor(*view.surface_mass_flux / (ambient.total_density * beta));
+                        blowing_factor(*view.surface_mass_flux / (boundary.total_density * beta));
                 }
                 let g_diff = 2.0 * sc.diffusivity[(n - 1) * ns + i] * total_at(n - 1, sc) / dr;
-                let g_film = beta * ambient.total_density;
+                let g_film = beta * boundary.total_density;
                 *g = if g_film > 0.0 && g_diff > 0.0 {
                     surface_area * g_film * g_diff / (g_film + g_diff)
                 } else {
@@ -382,7 +383,7 @@ impl<K: ReactionKinetics> ConversionModel<K> {
                             sc.face_diffusion[f * ns + i],
                         )
                     } else {
-                        (ambient.density[i] / ambient.total_density, film[i])
+                        (boundary.density[i] / boundary.total_density, film[i])
                     };
                     net += -g * (y_out - y_in);
                     y_face[i] = 0.5 * (y_in + y_out);
@@ -398,7 +399,7 @@ impl<K: ReactionKinetics> ConversionModel<K> {
                 heat_offset: q0,
                 film,
             };
-            self.assemble(&grid, view, ambient, &surface, h, sc);
+            self.assemble(&grid, view, boundary, &surface, h, sc);
             if let Err(cell) = solve_block_tridiagonal(
                 n,
                 m,
@@ -433,7 +434,7 @@ impl<K: ReactionKinetics> ConversionModel<K> {
                 if t_new.is_nan() || t_new <= 0.0 {
                     note(Real::INFINITY, c, 0, &mut worst);
                 }
-                let gas_scale = sc.gas_total[c].abs().max(1e-12 * ambient.total_density);
+                let gas_scale = sc.gas_total[c].abs().max(1e-12 * boundary.total_density);
                 for i in 0..ns {
                     note((dx[1 + i] / gas_scale).abs(), c, 1 + i, &mut worst);
                 }
@@ -488,7 +489,7 @@ impl<K: ReactionKinetics> ConversionModel<K> {
             let total_surface: Real = surface_gas
                 .iter()
                 .sum::<Real>()
-                .max(1e-12 * ambient.total_density);
+                .max(1e-12 * boundary.total_density);
             let p_surface: Real = view.temperature[n - 1]
                 * surface_gas
                     .iter()
@@ -501,20 +502,20 @@ impl<K: ReactionKinetics> ConversionModel<K> {
             let mut net = 0.0;
             for i in 0..ns {
                 let y = surface_gas[i] / total_surface;
-                let y_inf = ambient.density[i] / ambient.total_density;
+                let y_inf = boundary.density[i] / boundary.total_density;
                 let y_up = if sc.face_flux[n] > 0.0 { y } else { y_inf };
                 species_out[i] =
                     f_surface * y_up + film[i] * (y - y_inf) + sc.correction[n * ns + i];
                 net += species_out[i];
             }
             let net_flux = net / surface_area;
-            if ambient.stefan {
-                let beta_max = ambient.beta[..ns]
+            if boundary.stefan {
+                let beta_max = boundary.beta[..ns]
                     .iter()
                     .fold(0.0 as Real, |a, &b| a.max(b));
                 if beta_max > 0.0 {
                     let change =
-                        (net_flux - *view.surface_mass_flux) / (ambient.total_density * beta_max);
+                        (net_flux - *view.surface_mass_flux) / (boundary.total_density * beta_max);
                     note(change.abs(), n - 1, 0, &mut worst);
                 }
             }

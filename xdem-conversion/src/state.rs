@@ -294,9 +294,79 @@ impl ParticleStates {
         Some(id)
     }
 
+    /// Reorders the particles so that new index `k` holds the particle that was at `order[k]`
+    /// (`after[k] = before[order[k]]`, the convention of the DEM's published re-sort,
+    /// `xdem_dynamics::DemWorld::last_reorder`): the states then follow the DEM's order.
+    /// Values are moved, not recomputed.
+    ///
+    /// # Errors
+    /// [`CoreError::LengthMismatch`] if `order` is not as long as the set, or
+    /// [`CoreError::InvalidParameter`] naming the first entry that is out of range or repeated
+    /// (`order` must be a permutation of `0..len()`); the set is then unchanged.
+    pub fn permute(&mut self, order: &[usize]) -> Result<(), CoreError> {
+        check_permutation(order, self.len())?;
+        fn apply<T: Copy>(column: &mut Vec<T>, width: usize, order: &[usize]) {
+            let mut reordered = Vec::with_capacity(column.len());
+            for &k in order {
+                reordered.extend_from_slice(&column[k * width..(k + 1) * width]);
+            }
+            *column = reordered;
+        }
+        apply(&mut self.id, 1, order);
+        for v in [
+            &mut self.radius,
+            &mut self.initial_mass,
+            &mut self.initial_solid_density,
+            &mut self.surface_per_mass,
+            &mut self.surface_temperature,
+            &mut self.surface_mass_flux,
+        ] {
+            apply(v, 1, order);
+        }
+        apply(&mut self.temperature, self.cells, order);
+        apply(&mut self.porosity, self.cells, order);
+        apply(&mut self.gas_density, self.cells * self.species, order);
+        apply(&mut self.solid_density, self.cells * self.phases, order);
+        Ok(())
+    }
+
     /// Centre radius of cell `c` of particle `p` (midpoint of its faces), m.
     pub fn cell_centre(&self, p: usize, c: usize) -> Real {
         0.5 * (face_radius(self.radius[p], self.cells, c)
             + face_radius(self.radius[p], self.cells, c + 1))
     }
+}
+
+/// Reorders per-particle values (e.g. the [`crate::ParticleOutputs`] of a set) as
+/// [`ParticleStates::permute`] does: `after[k] = before[order[k]]`.
+///
+/// # Errors
+/// As [`ParticleStates::permute`]; `values` is then unchanged.
+pub fn permute_values<T: Clone>(values: &mut Vec<T>, order: &[usize]) -> Result<(), CoreError> {
+    check_permutation(order, values.len())?;
+    let reordered: Vec<T> = order.iter().map(|&k| values[k].clone()).collect();
+    *values = reordered;
+    Ok(())
+}
+
+/// `order` is a permutation of `0..len`.
+fn check_permutation(order: &[usize], len: usize) -> Result<(), CoreError> {
+    if order.len() != len {
+        return Err(CoreError::LengthMismatch {
+            name: "permutation".into(),
+            expected: len,
+            actual: order.len(),
+        });
+    }
+    let mut seen = vec![false; len];
+    for (k, &o) in order.iter().enumerate() {
+        if o >= len || std::mem::replace(&mut seen[o], true) {
+            return Err(CoreError::invalid(
+                format!("permutation[{k}]"),
+                o as crate::Real,
+                format!("an index below {len} that appears once"),
+            ));
+        }
+    }
+    Ok(())
 }

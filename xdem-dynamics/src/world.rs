@@ -84,6 +84,13 @@ impl<M: ContactModel> DemWorld<M> {
         result
     }
 
+    /// How the last [`DemWorld::step`] or [`DemWorld::run`] re-sorted the particles:
+    /// `Some(order)` with `after[k] = before[order[k]]`, `None` if it kept their order (see
+    /// [`DemPipeline::last_reorder`]).
+    pub fn last_reorder(&self) -> Option<&[usize]> {
+        self.pipeline.last_reorder()
+    }
+
     /// The energies now (see [`EnergyReport`]).
     pub fn energy(&self) -> EnergyReport {
         self.pipeline.energy(

@@ -201,6 +201,9 @@ pub struct DemPipeline {
     chunk_displacement: Vec<Real>,
     /// Trust the force columns at the first step (restart).
     resume: bool,
+    /// How the last `run` re-sorted the particles (`after[k] = before[order[k]]`); `None`: it
+    /// kept their order.
+    last_reorder: Option<Vec<usize>>,
     /// Work counters.
     pub stats: PipelineStats,
 }
@@ -265,6 +268,16 @@ impl DemPipeline {
             pipeline.forces_valid = true;
         }
         Ok(pipeline)
+    }
+
+    /// How the last [`DemPipeline::run`] (or [`DemPipeline::step`]) re-sorted the particles at
+    /// its neighbour-list rebuilds, all of them composed: `Some(order)` with the convention
+    /// `after[k] = before[order[k]]` (particle `k` after the call is the one that was at
+    /// `order[k]` before it; apply the same to any per-particle data kept outside the set, e.g.
+    /// conversion states), or `None` if the call kept the order (no rebuild, or every rebuild
+    /// left the order as it was).
+    pub fn last_reorder(&self) -> Option<&[usize]> {
+        self.last_reorder.as_deref()
     }
 
     /// The time-step report of the last check, if one ran.
@@ -332,6 +345,7 @@ impl DemPipeline {
         steps: u64,
     ) -> Result<RunReport, DemError> {
         let mut report = RunReport::default();
+        self.last_reorder = None;
         if steps == 0 {
             return Ok(report);
         }

@@ -159,6 +159,11 @@ impl DemPipeline {
             if order.iter().enumerate().any(|(k, &o)| o as usize != k) {
                 particles.permute(&order);
                 wrap_rotation = order.iter().map(|&k| wrap_rotation[k as usize]).collect();
+                // Published (composed over the run) for data kept outside the set.
+                self.last_reorder = Some(match self.last_reorder.take() {
+                    Some(before) => order.iter().map(|&k| before[k as usize]).collect(),
+                    None => order.iter().map(|&k| k as usize).collect(),
+                });
             }
         }
         // 4. Grid entries: real particles and their ghost images.
