@@ -339,15 +339,18 @@ fn run(options: &RunOptions, coupling_dt: Real) -> Result<(), Error> {
             (world, run)
         }
         None => (
-            CoupledWorld::new(
+            CoupledWorld::builder(
                 dem,
-                model,
-                states,
                 gas,
-                DiFelice::default(),
-                WakaoKaguei::default(),
+                xdem::coupling::CouplingModels {
+                    conversion: model,
+                    drag: DiFelice::default(),
+                    heat_transfer: WakaoKaguei::default(),
+                },
                 coupling,
-            )?,
+            )
+            .with_conversion_states(states)
+            .and_then(|b| b.build())?,
             RunProgress::default(),
         ),
     };

@@ -1044,15 +1044,18 @@ fn build_world(
         )?;
     }
     let gas = gas_solver(mesh, inlet, settings.blast_speed)?;
-    Ok(CoupledWorld::new(
+    Ok(CoupledWorld::builder(
         dem,
-        conversion,
-        states,
         gas,
-        DiFelice::default(),
-        WakaoKaguei::default(),
+        xdem::coupling::CouplingModels {
+            conversion,
+            drag: DiFelice::default(),
+            heat_transfer: WakaoKaguei::default(),
+        },
         coupling_params(settings),
-    )?)
+    )
+    .with_conversion_states(states)
+    .and_then(|b| b.build())?)
 }
 
 /// Writes all four sections (DEM, conversion, gas, coupling) atomically to `path`.
@@ -1095,11 +1098,13 @@ fn restore(
     let world = CoupledWorld::from_checkpoint(
         &checkpoint,
         dem,
-        conversion,
-        states,
         gas,
-        DiFelice::default(),
-        WakaoKaguei::default(),
+        xdem::coupling::CouplingModels {
+            conversion,
+            drag: DiFelice::default(),
+            heat_transfer: WakaoKaguei::default(),
+        },
+        states,
     )?;
     settings.check_restart_record(&checkpoint, path)?;
     if world.params.fluid_dt != settings.coupling_dt {

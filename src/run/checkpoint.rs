@@ -123,11 +123,13 @@ where
     let world = CoupledWorld::from_checkpoint(
         checkpoint,
         dem,
-        conversion,
-        states,
         fluid,
-        drag,
-        heat_transfer,
+        crate::coupling::CouplingModels {
+            conversion,
+            drag,
+            heat_transfer,
+        },
+        states,
     )?;
     Ok(RestoredRun { world, progress })
 }

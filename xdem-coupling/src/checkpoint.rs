@@ -30,9 +30,9 @@ use crate::drag::DragLaw;
 use crate::heat_transfer::HeatTransferCorrelation;
 use crate::location::Located;
 use crate::void_fraction::VoidFractionField;
-use crate::world::{CoupledWorld, CouplingParams, FixedPair};
+use crate::world::{CoupledWorld, CouplingModels, CouplingParams, FixedPair};
 use xdem_cfd::fluid::FluidSolver;
-use xdem_conversion::{ConversionModel, ParticleStates, ReactionKinetics};
+use xdem_conversion::{ParticleStates, ReactionKinetics};
 use xdem_core::Real;
 use xdem_core::checkpoint::{Checkpoint, CheckpointError};
 use xdem_dynamics::{ContactModel, DemWorld};
@@ -87,20 +87,19 @@ where
 
     /// Rebuilds the coupled world from its restored parts and the coupling section of
     /// `checkpoint`, so it continues exactly where [`CoupledWorld::save_checkpoint`] left it.
+    /// `conversion_states` are matched to the DEM by id (a checkpoint of this version holds
+    /// them in the DEM's order already).
     ///
     /// # Errors
     /// [`CouplingError::Checkpoint`] if the section is missing, of another version or does not
     /// decode; [`CouplingError::ParticleMismatch`] if the DEM particles are not the saved ones;
-    /// the errors of [`CoupledWorld::new`].
-    #[allow(clippy::too_many_arguments)]
+    /// the errors of [`crate::CoupledWorldBuilder::build`].
     pub fn from_checkpoint(
         checkpoint: &Checkpoint,
         dem: DemWorld<M>,
-        conversion: ConversionModel<K>,
-        conversion_states: ParticleStates,
         fluid: F,
-        drag: D,
-        heat_transfer: H,
+        models: CouplingModels<D, H, K>,
+        conversion_states: ParticleStates,
     ) -> Result<Self, CouplingError> {
         let saved: SavedCoupling = checkpoint
             .get(COUPLING_SECTION, COUPLING_SECTION_VERSION)
@@ -113,18 +112,14 @@ where
                 reason: "the DEM particles or the mesh differ from the checkpoint's".into(),
             });
         }
-        let mut world = Self::new(
-            dem,
-            conversion,
-            conversion_states,
-            fluid,
-            drag,
-            heat_transfer,
-            saved.params,
-        )?;
+        let mut world = Self::assemble(dem, fluid, models, conversion_states, saved.params)?;
         world.time = saved.time;
-        world.fixed_pairs = saved.fixed_pairs;
-        world.restore_coupling_state(saved.located, saved.void_fraction, saved.deferred_heat);
+        world.restore_coupling_state(
+            saved.fixed_pairs,
+            saved.located,
+            saved.void_fraction,
+            saved.deferred_heat,
+        );
         Ok(world)
     }
 }

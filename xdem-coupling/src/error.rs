@@ -78,6 +78,21 @@ pub enum CouplingError {
         /// What differs.
         reason: String,
     },
+    /// A DEM particle and its conversion state describe different particles.
+    #[error(
+        "particle {particle}: the DEM's {quantity} is {dem:e} but its conversion state's is \
+         {conversion:e} (SI units)"
+    )]
+    ParticleDisagreement {
+        /// Persistent particle id.
+        particle: u64,
+        /// What differs ("radius", m, or "mass", kg).
+        quantity: &'static str,
+        /// The DEM's value.
+        dem: Real,
+        /// The conversion state's value.
+        conversion: Real,
+    },
     /// The DEM failed.
     #[error("DEM: {0}")]
     Dynamics(#[from] xdem_dynamics::DemError),

@@ -33,7 +33,7 @@
 //! balance above exactly.
 
 use crate::drag::{DragInput, DragLaw};
-use crate::{CouplingError, root};
+use crate::{CouplingError, bracketing};
 use std::f64::consts::PI;
 use xdem_core::{CoreError, Real, validate};
 
@@ -216,18 +216,19 @@ pub fn umf_from_drag_law<L: DragLaw + ?Sized>(
     let volume = PI * case.diameter.powi(3) / 6.0;
     let supported = porosity * (case.particle_density - case.gas_density) * volume * case.gravity;
     let first_guess = umf_ergun(case)?.velocity;
-    let velocity = root::positive_root("minimum fluidisation velocity", first_guess, 1e-13, |u| {
-        let slip = u / porosity;
-        let input = DragInput {
-            diameter: case.diameter,
-            gas_volume_fraction: porosity,
-            slip_speed: slip,
-            gas_density: case.gas_density,
-            gas_viscosity: case.gas_viscosity,
-            sphericity: case.sphericity,
-        };
-        Ok(law.coefficient(&input)? * slip - supported)
-    })?;
+    let velocity =
+        bracketing::positive_root("minimum fluidisation velocity", first_guess, 1e-13, |u| {
+            let slip = u / porosity;
+            let input = DragInput {
+                diameter: case.diameter,
+                gas_volume_fraction: porosity,
+                slip_speed: slip,
+                gas_density: case.gas_density,
+                gas_viscosity: case.gas_viscosity,
+                sphericity: case.sphericity,
+            };
+            Ok(law.coefficient(&input)? * slip - supported)
+        })?;
     Ok(MinimumFluidisation {
         archimedes: case.archimedes_number(),
         reynolds: case.gas_density * case.diameter * velocity / case.gas_viscosity,

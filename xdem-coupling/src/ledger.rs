@@ -1,6 +1,6 @@
 //! The conservation ledger of one coupling step: what the particles and the gas exchanged,
-//! measured on both sides, so a test (or a user) can see that it closes. Print it with `{}`
-//! (or set [`crate::CouplingParams::print_ledger`]).
+//! measured on both sides, so a test (or a user) can see that it closes. It comes back in
+//! [`crate::CouplingReport::ledger`]; print it with `{}`.
 //!
 //! The particles' drag impulse is Σ over the DEM sub-steps of the force written to
 //! `external_force` times the sub-step; the DEM's velocity-Verlet integrator applies each such

@@ -76,6 +76,7 @@
 //! ```
 #![warn(missing_docs)]
 
+mod bracketing;
 pub mod checkpoint;
 pub mod contact_heat;
 pub mod drag;
@@ -87,8 +88,8 @@ pub mod interpolation;
 pub mod ledger;
 pub mod location;
 pub mod prescribed_gas;
-mod root;
 pub mod settling;
+pub mod stages;
 pub mod void_fraction;
 pub mod world;
 
@@ -96,4 +97,7 @@ pub use drag::{DragInput, DragLaw};
 pub use error::CouplingError;
 pub use heat_transfer::{HeatTransferCorrelation, MassTransferCorrelation, SherwoodAnalogy};
 pub use ledger::StepLedger;
-pub use world::{Ambient, CoupledWorld, CouplingParams, CouplingReport};
+pub use world::{
+    Ambient, CoupledWorld, CoupledWorldBuilder, CouplingModels, CouplingParams, CouplingReport,
+    InitialConversion,
+};

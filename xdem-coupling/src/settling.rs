@@ -14,7 +14,7 @@
 //! form by [`dallavalle_terminal_velocity`].
 
 use crate::drag::{DragInput, DragLaw, pressure_gradient_force};
-use crate::{CouplingError, root};
+use crate::{CouplingError, bracketing};
 use std::f64::consts::PI;
 use xdem_core::{Location, Real, Vec3, validate};
 
@@ -120,7 +120,7 @@ pub fn terminal_velocity<L: DragLaw + ?Sized>(
 ) -> Result<Real, CouplingError> {
     sphere.validate()?;
     let weight = sphere.buoyant_weight();
-    root::positive_root(
+    bracketing::positive_root(
         "terminal velocity",
         sphere.stokes_velocity(),
         1e-13,

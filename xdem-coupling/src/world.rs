@@ -36,32 +36,31 @@
 //!    [`CouplingParams::ambient`] without convection (vacuum); heat they radiate leaves to it.
 //! 6. **Ledger** ([`crate::ledger::StepLedger`]).
 //!
-//! Particles are matched between the DEM and the conversion sets by their persistent id, so
-//! the DEM may re-sort its particles at will.
+//! The conversion states are kept in the DEM's order: when the DEM re-sorts its particles (at
+//! its neighbour-list rebuilds) it publishes the permutation ([`DemWorld::last_reorder`]) and
+//! the states, their outputs and the deferred heat take the same one, so DEM index k and
+//! conversion index k are the same particle at all times. The stages of the step are in
+//! [`crate::stages`].
 
-use crate::contact_heat::{PairHeatParams, SurfaceState, pair_heat};
-use crate::drag::{DragInput, DragLaw, drag_force, pressure_gradient_force};
-use crate::exchange::{ParticleExchange, assemble_exchange};
-use crate::heat_transfer::{
-    HeatTransferCorrelation, HeatTransferInput, TransferGroups, heat_transfer_coefficient,
-};
+use crate::CouplingError;
+use crate::contact_heat::PairHeatParams;
+use crate::drag::DragLaw;
+use crate::heat_transfer::HeatTransferCorrelation;
 use crate::interpolation::{GasInterpolator, GasSample, InterpolationMethod, SpeciesMap};
-use crate::ledger::{LEDGER_ELEMENTS, StepLedger};
+use crate::ledger::StepLedger;
 use crate::location::{CellLocator, Located, LocatorParams};
-use crate::void_fraction::{
-    VoidFractionField, VoidFractionParams, compute_void_fraction, gas_volume_fraction_rate,
-    sphere_volume,
-};
-use crate::{CouplingError, drag::particle_reynolds};
-use rayon::prelude::*;
+use crate::stages::conversion::ConversionStage;
+use crate::stages::{CouplingWorkspace, ParticleGasSource, exchange, motion, sample};
+use crate::void_fraction::{VoidFractionField, VoidFractionParams, compute_void_fraction};
 use std::collections::HashMap;
 use xdem_cfd::fluid::{FluidSolver, SolveReport};
 use xdem_conversion::{
-    ConversionModel, MassTransfer, ParticleOutputs, ParticleStates, ReactionKinetics, Surroundings,
+    ConversionModel, ParticleInit, ParticleOutputs, ParticleStates, ReactionKinetics,
+    permute_values,
 };
-use xdem_core::{Real, Species, Vec3, validate};
+use xdem_core::{Real, Species, validate};
 use xdem_dynamics::boundary::ImageTable;
-use xdem_dynamics::{ContactModel, DemWorld};
+use xdem_dynamics::{ContactModel, DemWorld, ParticleSet, SphereSpec};
 
 /// The fixed gas the particles see when the gas is off, or the composition used when the gas
 /// solver carries no species.
@@ -87,19 +86,6 @@ impl Default for Ambient {
             mass_fractions,
         }
     }
-}
-
-/// What one particle hands to the gas after its conversion step.
-#[derive(Debug, Clone, Copy, Default)]
-struct ToGas {
-    /// Heat, convection plus radiation, W.
-    heat: Real,
-    /// (α + 4 e σ T³) A, W/K (0: explicit exchange).
-    heat_conductance: Real,
-    /// β ρ_f A, kg/s (0: explicit exchange).
-    mass_conductance: Real,
-    /// Species mass flows (conversion order), kg/s.
-    species: [Real; Species::COUNT],
 }
 
 /// Parameters of the coupled step. All SI.
@@ -132,8 +118,6 @@ pub struct CouplingParams {
     pub interpolation: InterpolationMethod,
     /// What the particles see when the gas is off.
     pub ambient: Ambient,
-    /// Print every step's conservation ledger to standard output. Default off.
-    pub print_ledger: bool,
     /// Hand the particles' heat and film mass transfer to the gas semi-implicitly (conductances
     /// G = (α + 4 e σ T³) A and M = β ρ A implicit in the gas temperature and mass fractions,
     /// [`crate::exchange`]): stable with coupling steps longer than a small gas cell's
@@ -170,7 +154,6 @@ impl Default for CouplingParams {
             locator: LocatorParams::default(),
             interpolation: InterpolationMethod::CellValue,
             ambient: Ambient::default(),
-            print_ledger: false,
             semi_implicit_exchange: false,
             drag_coefficient_once_per_step: false,
         }
@@ -221,7 +204,18 @@ pub struct FixedPair {
     pub image: u16,
 }
 
-/// DEM, conversion and gas coupled (see the module docs).
+/// The models of a coupled world besides the DEM and the gas: the particles' conversion, the
+/// drag law and the heat-transfer correlation (mass transfer by its Sherwood analogy).
+pub struct CouplingModels<D, H, K: ReactionKinetics> {
+    /// The conversion model.
+    pub conversion: ConversionModel<K>,
+    /// Drag law.
+    pub drag: D,
+    /// Heat-transfer correlation (and, by analogy, mass transfer).
+    pub heat_transfer: H,
+}
+
+/// DEM, conversion and gas coupled (see the module docs). Built with [`CoupledWorld::builder`].
 pub struct CoupledWorld<M, D, H, K, F>
 where
     M: ContactModel,
@@ -234,7 +228,8 @@ where
     pub dem: DemWorld<M>,
     /// The conversion model.
     pub conversion: ConversionModel<K>,
-    /// The conversion state of the particles (matched to the DEM by id).
+    /// The conversion state of the particles, in the DEM's order (index k is DEM particle k;
+    /// the step re-sorts them with the DEM, [`DemWorld::last_reorder`]).
     pub conversion_states: ParticleStates,
     /// The gas.
     pub fluid: F,
@@ -246,7 +241,7 @@ where
     pub params: CouplingParams,
     /// Fixed contact list of the static bed (built at construction when dynamics is off).
     pub fixed_pairs: Vec<FixedPair>,
-    /// Last conversion outputs, in conversion order.
+    /// Last conversion outputs, in the order of `conversion_states`.
     pub conversion_outputs: Vec<ParticleOutputs>,
     /// Simulated time, s.
     pub time: Real,
@@ -257,11 +252,290 @@ where
     located: Vec<Located>,
     void_fraction: VoidFractionField,
     images: ImageTable,
-    /// id → conversion index.
-    conversion_index: HashMap<u64, usize>,
+    /// `fixed_pairs` as DEM indices, and the (count, layout version) of the particle set and
+    /// the length of `fixed_pairs` they were resolved for.
+    fixed_pair_index: Vec<(usize, usize, u16)>,
+    fixed_pairs_for: Option<(usize, u64, usize)>,
     /// Semi-implicit exchange: heat the gas did not take of what each particle gave last step
-    /// (J, by id; negative: took more), handed back to the particle in the next step.
-    deferred_heat: HashMap<u64, Real>,
+    /// (J, in the order of `deferred_ids`; negative: took more; empty: none), handed back to
+    /// the particle in the next step.
+    deferred_heat: Vec<Real>,
+    /// The particle ids `deferred_heat` is ordered by (the DEM's order when it was written).
+    deferred_ids: Vec<u64>,
+    /// The stages' buffers, kept between steps.
+    workspace: CouplingWorkspace,
+}
+
+/// Builds a [`CoupledWorld`] so that every DEM particle and its conversion state are the same
+/// particle: same id, same radius, same mass (see [`CoupledWorld::builder`]).
+pub struct CoupledWorldBuilder<M, D, H, K, F>
+where
+    M: ContactModel,
+    D: DragLaw,
+    H: HeatTransferCorrelation,
+    K: ReactionKinetics,
+    F: FluidSolver + Sync,
+{
+    dem: DemWorld<M>,
+    fluid: F,
+    models: CouplingModels<D, H, K>,
+    states: ParticleStates,
+    params: CouplingParams,
+}
+
+/// The initial conversion state of one particle without its id and radius, which come from
+/// the DEM sphere (see [`CoupledWorldBuilder::add_particle`]). All SI.
+#[derive(Debug, Clone, PartialEq)]
+pub struct InitialConversion {
+    /// Temperature, K.
+    pub temperature: Real,
+    /// Pore-gas pressure, Pa.
+    pub pressure: Real,
+    /// Porosity ε, in (0, 1).
+    pub porosity: Real,
+    /// Partial density of every solid phase, kg per m³ of particle, in phase order (their sum
+    /// is the particle's apparent density, which the DEM sphere must have).
+    pub solid_density: Vec<Real>,
+    /// Mass fractions of the pore gas, in species order.
+    pub gas_mass_fractions: Vec<Real>,
+    /// Specific inner surface S₀, m² per m³ of particle (Eq. 9).
+    pub inner_surface: Real,
+}
+
+impl InitialConversion {
+    /// The conversion model's [`ParticleInit`] for particle `id` of radius `radius` (m).
+    pub fn for_particle(&self, id: u64, radius: Real) -> ParticleInit {
+        ParticleInit {
+            id,
+            radius,
+            temperature: self.temperature,
+            pressure: self.pressure,
+            porosity: self.porosity,
+            solid_density: self.solid_density.clone(),
+            gas_mass_fractions: self.gas_mass_fractions.clone(),
+            inner_surface: self.inner_surface,
+        }
+    }
+}
+
+/// Relative tolerance of the radius and mass agreement between a DEM particle and its
+/// conversion state (round-off of the two ways of forming ρ V).
+const AGREEMENT_TOLERANCE: Real = 1e-9;
+
+impl<M, D, H, K, F> CoupledWorldBuilder<M, D, H, K, F>
+where
+    M: ContactModel,
+    D: DragLaw,
+    H: HeatTransferCorrelation,
+    K: ReactionKinetics,
+    F: FluidSolver + Sync,
+{
+    /// Adds one sphere to the DEM and its conversion state in one call: the state takes the
+    /// sphere's id and radius, and the sphere's density must be the state's apparent solid
+    /// density Σ ρ_j (so the two masses are one). Returns the particle's id.
+    ///
+    /// # Errors
+    /// - [`CouplingError::ParticleDisagreement`] naming the particle if the masses differ
+    ///   beyond round-off;
+    /// - [`CouplingError::ParticleMismatch`] if the DEM holds particles without a conversion
+    ///   state (call [`CoupledWorldBuilder::conversion_from_dem`] first);
+    /// - the DEM's errors (bad sphere, overlap) and the conversion's (bad initial state).
+    ///   Nothing is added then.
+    pub fn add_particle(
+        &mut self,
+        sphere: SphereSpec,
+        conversion: &InitialConversion,
+    ) -> Result<u64, CouplingError> {
+        let particles = &mut self.dem.particles;
+        if self.states.len() != particles.len() {
+            return Err(CouplingError::ParticleMismatch {
+                reason: format!(
+                    "{} DEM particles but {} conversion states: make the states of the DEM's \
+                     particles first",
+                    particles.len(),
+                    self.states.len()
+                ),
+            });
+        }
+        let id = particles.next_id();
+        let init = conversion.for_particle(id, sphere.radius);
+        let model = &self.models.conversion;
+        let index = model.add_particle(&mut self.states, &init)?;
+        let dem_mass = sphere.density * 4.0 / 3.0 * std::f64::consts::PI * sphere.radius.powi(3);
+        let checked = check_agreement(
+            id,
+            "mass",
+            dem_mass,
+            model.snapshot(&self.states, index).mass,
+        )
+        .map_err(CouplingError::from)
+        .and_then(|()| {
+            self.dem
+                .particles
+                .add_sphere(sphere)
+                .map_err(CouplingError::from)
+        });
+        match checked {
+            Ok(added) => Ok(added),
+            Err(e) => {
+                self.states.swap_remove(index);
+                Err(e)
+            }
+        }
+    }
+
+    /// Makes the conversion state of every DEM particle that has none yet (a DEM world already
+    /// filled, e.g. a settled bed) from its id and radius, with the rest of the initial state
+    /// from `initial(k, particles)` for DEM particle k.
+    ///
+    /// # Errors
+    /// [`CouplingError::ParticleDisagreement`] naming the first particle whose DEM mass differs
+    /// from its conversion state's beyond round-off; the conversion's errors for a bad initial
+    /// state. The states made before the failing particle are kept.
+    pub fn conversion_from_dem(
+        mut self,
+        mut initial: impl FnMut(usize, &ParticleSet) -> InitialConversion,
+    ) -> Result<Self, CouplingError> {
+        let particles = &self.dem.particles;
+        let model = &self.models.conversion;
+        for k in self.states.len()..particles.len() {
+            let (id, radius) = (particles.id[k], particles.radius[k]);
+            let index = model.add_particle(
+                &mut self.states,
+                &initial(k, particles).for_particle(id, radius),
+            )?;
+            check_agreement(
+                id,
+                "mass",
+                particles.mass[k],
+                model.snapshot(&self.states, index).mass,
+            )?;
+        }
+        Ok(self)
+    }
+
+    /// Takes conversion states made elsewhere (one per DEM particle, matched by id and put in
+    /// the DEM's order). With the conversion off ([`CouplingParams::conversion`]) they are not
+    /// used and not checked.
+    ///
+    /// # Errors
+    /// [`CouplingError::ParticleMismatch`] if the ids are not the DEM's;
+    /// [`CouplingError::ParticleDisagreement`] naming the first particle whose radius or mass
+    /// differs from the DEM's beyond round-off.
+    pub fn with_conversion_states(mut self, states: ParticleStates) -> Result<Self, CouplingError> {
+        let mut states = states;
+        if !self.params.conversion {
+            self.states = states;
+            return Ok(self);
+        }
+        let particles = &self.dem.particles;
+        align_states(&particles.id, &mut states, None)?;
+        let model = &self.models.conversion;
+        for k in 0..particles.len() {
+            let id = particles.id[k];
+            check_agreement(id, "radius", particles.radius[k], states.radius[k])?;
+            check_agreement(
+                id,
+                "mass",
+                particles.mass[k],
+                model.snapshot(&states, k).mass,
+            )?;
+        }
+        self.states = states;
+        Ok(self)
+    }
+
+    /// The DEM world as filled so far.
+    pub fn dem(&self) -> &DemWorld<M> {
+        &self.dem
+    }
+
+    /// The conversion states made so far (in the DEM's order).
+    pub fn conversion_states(&self) -> &ParticleStates {
+        &self.states
+    }
+
+    /// Bundles the parts, locates every particle and computes the initial void fraction.
+    ///
+    /// # Errors
+    /// - [`CouplingError::ParticleMismatch`] if conversion is on and a DEM particle has no
+    ///   conversion state;
+    /// - [`CouplingError::ParticleOutsideMesh`] naming a particle outside the gas mesh;
+    /// - [`CouplingError::SpeciesMismatch`] if the gas and the conversion carry different
+    ///   species;
+    /// - [`CouplingError::CellTooSmall`] from the void fraction; bad parameters;
+    /// - [`CouplingError::NonSphericalParticle`] naming a non-spherical DEM body.
+    pub fn build(self) -> Result<CoupledWorld<M, D, H, K, F>, CouplingError> {
+        CoupledWorld::assemble(self.dem, self.fluid, self.models, self.states, self.params)
+    }
+}
+
+/// `dem` and `conversion` agree within [`AGREEMENT_TOLERANCE`] (relative).
+fn check_agreement(
+    particle: u64,
+    quantity: &'static str,
+    dem: Real,
+    conversion: Real,
+) -> Result<(), CouplingError> {
+    if (dem - conversion).abs() <= AGREEMENT_TOLERANCE * dem.abs().max(conversion.abs()) {
+        Ok(())
+    } else {
+        Err(CouplingError::ParticleDisagreement {
+            particle,
+            quantity,
+            dem,
+            conversion,
+        })
+    }
+}
+
+/// Puts `states` (and `outputs`, if as long) in the order of `dem_ids` by id: a no-op when they
+/// already are (the steady case, a slice comparison); otherwise one id map (the sets were
+/// edited by hand, or read from an older checkpoint).
+///
+/// # Errors
+/// [`CouplingError::ParticleMismatch`] if the counts differ or a DEM particle has no state.
+fn align_states(
+    dem_ids: &[u64],
+    states: &mut ParticleStates,
+    outputs: Option<&mut Vec<ParticleOutputs>>,
+) -> Result<(), CouplingError> {
+    if states.id == dem_ids {
+        return Ok(());
+    }
+    if states.len() != dem_ids.len() {
+        return Err(CouplingError::ParticleMismatch {
+            reason: format!(
+                "{} DEM particles but {} conversion states",
+                dem_ids.len(),
+                states.len()
+            ),
+        });
+    }
+    let index: HashMap<u64, usize> = states
+        .id
+        .iter()
+        .enumerate()
+        .map(|(k, &id)| (id, k))
+        .collect();
+    let order = dem_ids
+        .iter()
+        .map(|id| {
+            index
+                .get(id)
+                .copied()
+                .ok_or_else(|| CouplingError::ParticleMismatch {
+                    reason: format!("DEM particle {id} has no conversion state"),
+                })
+        })
+        .collect::<Result<Vec<usize>, _>>()?;
+    states.permute(&order)?;
+    if let Some(outputs) = outputs
+        && outputs.len() == order.len()
+    {
+        permute_values(outputs, &order)?;
+    }
+    Ok(())
 }
 
 impl<M, D, H, K, F> CoupledWorld<M, D, H, K, F>
@@ -272,41 +546,46 @@ where
     K: ReactionKinetics,
     F: FluidSolver + Sync,
 {
-    /// Bundles the parts, locates every particle and computes the initial void fraction.
-    ///
-    /// # Errors
-    /// - [`CouplingError::ParticleOutsideMesh`] naming a particle outside the gas mesh;
-    /// - [`CouplingError::SpeciesMismatch`] if the gas and the conversion carry different
-    ///   species;
-    /// - [`CouplingError::ParticleMismatch`] if conversion is on and a DEM particle has no
-    ///   conversion state (or the other way round);
-    /// - [`CouplingError::CellTooSmall`] from the void fraction; bad parameters;
-    /// - [`CouplingError::NonSphericalParticle`] naming a non-spherical DEM body.
-    #[allow(clippy::too_many_arguments)]
-    pub fn new(
+    /// Starts a coupled world from the DEM world (empty or already filled), the gas and the
+    /// models; add particles with [`CoupledWorldBuilder::add_particle`] or make the states of
+    /// the DEM's particles with [`CoupledWorldBuilder::conversion_from_dem`], then
+    /// [`CoupledWorldBuilder::build`].
+    pub fn builder(
         dem: DemWorld<M>,
-        conversion: ConversionModel<K>,
-        conversion_states: ParticleStates,
         fluid: F,
-        drag: D,
-        heat_transfer: H,
+        models: CouplingModels<D, H, K>,
+        params: CouplingParams,
+    ) -> CoupledWorldBuilder<M, D, H, K, F> {
+        let states = models.conversion.new_states();
+        CoupledWorldBuilder {
+            dem,
+            fluid,
+            models,
+            states,
+            params,
+        }
+    }
+
+    /// Bundles the parts (see [`CoupledWorldBuilder::build`]); `conversion_states` are matched
+    /// to the DEM by id and put in its order.
+    pub(crate) fn assemble(
+        dem: DemWorld<M>,
+        fluid: F,
+        models: CouplingModels<D, H, K>,
+        conversion_states: ParticleStates,
         params: CouplingParams,
     ) -> Result<Self, CouplingError> {
+        let CouplingModels {
+            conversion,
+            drag,
+            heat_transfer,
+        } = models;
         params.validate()?;
         check_spherical(&dem.particles)?;
         let species = SpeciesMap::new(fluid.species_names(), conversion.mixture().species())?;
-        let conversion_index: HashMap<u64, usize> = conversion_states
-            .id
-            .iter()
-            .enumerate()
-            .map(|(k, &id)| (id, k))
-            .collect();
+        let mut conversion_states = conversion_states;
         if params.conversion {
-            check_particle_sets(
-                &dem.particles.id,
-                &conversion_index,
-                conversion_states.len(),
-            )?;
+            align_states(&dem.particles.id, &mut conversion_states, None)?;
         }
         let mesh = fluid.mesh();
         let locator = CellLocator::new(mesh, params.locator)?;
@@ -332,8 +611,11 @@ where
             located: Vec::new(),
             void_fraction: VoidFractionField::default(),
             images,
-            conversion_index,
-            deferred_heat: HashMap::new(),
+            fixed_pair_index: Vec::new(),
+            fixed_pairs_for: None,
+            deferred_heat: Vec::new(),
+            deferred_ids: Vec::new(),
+            workspace: CouplingWorkspace::default(),
         };
         world.relocate(false)?;
         world.void_fraction = world.compute_void_fraction()?;
@@ -359,20 +641,27 @@ where
     /// Puts back saved locations and void fraction (checkpoint restart).
     pub(crate) fn restore_coupling_state(
         &mut self,
+        fixed_pairs: Vec<FixedPair>,
         located: Vec<Located>,
         void_fraction: VoidFractionField,
         deferred_heat: Vec<(u64, Real)>,
     ) {
+        self.fixed_pairs = fixed_pairs;
+        self.fixed_pairs_for = None;
         self.located = located;
         self.void_fraction = void_fraction;
-        self.deferred_heat = deferred_heat.into_iter().collect();
+        (self.deferred_ids, self.deferred_heat) = deferred_heat.into_iter().unzip();
     }
 
     /// The heat handed back to the particles in the next step (J per particle id, sorted by id;
     /// semi-implicit exchange only, see [`CouplingParams::semi_implicit_exchange`]).
     pub fn deferred_heat(&self) -> Vec<(u64, Real)> {
-        let mut deferred: Vec<(u64, Real)> =
-            self.deferred_heat.iter().map(|(&id, &q)| (id, q)).collect();
+        let mut deferred: Vec<(u64, Real)> = self
+            .deferred_ids
+            .iter()
+            .copied()
+            .zip(self.deferred_heat.iter().copied())
+            .collect();
         deferred.sort_unstable_by_key(|&(id, _)| id);
         deferred
     }
@@ -405,203 +694,93 @@ where
 
     /// The gas state at every DEM particle (DEM order).
     pub fn gas_at_particles(&self) -> Vec<GasSample> {
-        let mesh = self.fluid.mesh();
-        let fixed = self.params.ambient.mass_fractions;
-        self.located
-            .par_iter()
-            .map(|l| {
-                self.interpolator.sample(
-                    &self.fluid,
-                    mesh,
-                    l,
-                    &self.void_fraction.gas_volume_fraction,
-                    self.species.as_ref(),
-                    &fixed,
-                )
-            })
-            .collect()
+        let mut samples = Vec::new();
+        sample::sample_gas(
+            &self.fluid,
+            &self.interpolator,
+            &self.located,
+            &self.void_fraction.gas_volume_fraction,
+            self.species.as_ref(),
+            &self.params.ambient.mass_fractions,
+            &mut samples,
+        );
+        samples
     }
 
-    /// One coupling step (see the module docs for the order).
+    /// One coupling step: the stages of [`crate::stages`] in order (see the module docs).
     ///
     /// # Errors
-    /// Any error of the parts (wrapped), a particle leaving the mesh, or a non-finite value.
+    /// Any error of the parts (wrapped), a particle leaving the mesh, a DEM particle without
+    /// its conversion state, or a non-finite value.
     pub fn step(&mut self) -> Result<CouplingReport, CouplingError> {
         let dt = self.params.fluid_dt;
         let mut report = CouplingReport::default();
         let mut ledger = StepLedger::default();
-        let n = self.dem.particles.len();
-        // The parts are public: particles may have been added or removed since the last step.
-        check_spherical(&self.dem.particles)?;
-        if self.dem.particles.len() != self.located.len() {
-            self.relocate(false)?;
-            self.void_fraction = self.compute_void_fraction()?;
-        }
-        if self.params.conversion {
-            self.conversion_index = self
-                .conversion_states
-                .id
-                .iter()
-                .enumerate()
-                .map(|(k, &id)| (id, k))
-                .collect();
-            check_particle_sets(
-                &self.dem.particles.id,
-                &self.conversion_index,
-                self.conversion_states.len(),
-            )?;
-            if self.conversion_outputs.len() != self.conversion_states.len() {
-                self.conversion_outputs = (0..self.conversion_states.len())
-                    .map(|p| self.conversion.snapshot(&self.conversion_states, p))
-                    .collect();
-            }
-        }
-
-        // 1. Gas at the particles, keyed by id (the DEM may re-sort during the sub-steps).
-        let samples = self.gas_at_particles();
-        let sample_of: HashMap<u64, GasSample> = self
-            .dem
-            .particles
-            .id
-            .iter()
-            .copied()
-            .zip(samples.iter().copied())
-            .collect();
-
-        // 2. DEM sub-steps with the drag re-evaluated each sub-step and averaged. Sums are kept
-        // by slot (the DEM order at the start of the step); `slot[k]` follows the DEM's
-        // re-sorts, which happen only at neighbour-list rebuilds.
-        let start_ids = self.dem.particles.id.clone();
-        let mut slot: Vec<usize> = (0..n).collect();
-        let mut beta_by_slot = vec![0.0; n];
-        let mut force_by_slot = vec![Vec3::zeros(); n];
+        self.prepare_particles()?;
         let substeps = if self.params.dynamics {
             self.dem_substeps()?
         } else {
             1
         };
-        let at_start = if self.params.drag_coefficient_once_per_step && substeps > 1 {
-            Some(self.particle_forces(&samples, &slot)?)
-        } else {
-            None
-        };
-        for _ in 0..substeps {
-            let forces = match &at_start {
-                Some(start) => self.forces_with_coefficients(start, &samples, &slot),
-                None => self.particle_forces(&samples, &slot)?,
-            };
-            let p = &mut self.dem.particles;
-            for (k, (beta, drag, buoyancy)) in forces.into_iter().enumerate() {
-                beta_by_slot[slot[k]] += beta;
-                force_by_slot[slot[k]] += drag;
-                if self.params.dynamics {
-                    p.external_force[k] = drag + buoyancy;
-                }
-            }
-            if self.params.dynamics && self.dem.step()?.rebuilt {
-                let slot_of: HashMap<u64, usize> = start_ids
-                    .iter()
-                    .enumerate()
-                    .map(|(k, &id)| (id, k))
-                    .collect();
-                slot = self.dem.particles.id.iter().map(|id| slot_of[id]).collect();
-            }
-        }
+
+        // 1. Gas at the particles (start-of-step order, held for the whole step).
+        sample::sample_gas(
+            &self.fluid,
+            &self.interpolator,
+            &self.located,
+            &self.void_fraction.gas_volume_fraction,
+            self.species.as_ref(),
+            &self.params.ambient.mass_fractions,
+            &mut self.workspace.samples,
+        );
+
+        // 2. DEM sub-steps; the conversion states follow the DEM's re-sorts.
+        motion::dem_substeps(
+            &mut self.dem,
+            &self.drag,
+            &self.params,
+            substeps,
+            &mut self.workspace,
+        )?;
+        self.follow_reorder()?;
         report.dem_substeps = if self.params.dynamics { substeps } else { 0 };
-        let inv = 1.0 / substeps as Real;
-        let sub_dt = dt * inv;
-        // Fixed order for the ledger sum: DEM order. The locations are still those of the start
-        // of the step (slot order).
-        ledger.impulse_on_particles = slot
-            .iter()
-            .map(|&s| self.located[s].rotation.transpose() * force_by_slot[s] * sub_dt)
-            .fold(Vec3::zeros(), |a, b| a + b);
+        let sub_dt = dt * (1.0 / substeps as Real);
+        ledger.impulse_on_particles =
+            motion::impulse_on_particles(&self.workspace, &self.located, sub_dt);
 
         // 3. Relocate (ε_f is recomputed after the conversion step, so it also sees shrinking).
-        let old_fraction = self.void_fraction.gas_volume_fraction.clone();
+        let ws = &mut self.workspace;
+        ws.old_fraction.clear();
+        ws.old_fraction
+            .extend_from_slice(&self.void_fraction.gas_volume_fraction);
         if self.params.dynamics {
             self.relocate(true)?;
         }
-        let mut shrunk = false;
 
         // 4. Conversion.
-        let mut to_gas_by_id: HashMap<u64, ToGas> = HashMap::new();
+        let n = self.dem.particles.len();
+        self.workspace.gas_sources.clear();
+        self.workspace
+            .gas_sources
+            .resize(n, ParticleGasSource::default());
+        let mut shrunk = false;
         if self.params.conversion && !self.conversion_states.is_empty() {
-            let contact = if self.params.contact_heat {
-                // Surface temperatures at the start of the step, in the DEM's order after its
-                // sub-steps (it may have re-sorted).
-                let surface = self.surface_temperatures_by_dem_order();
-                self.contact_heat(&surface, &sample_of)?
-            } else {
-                vec![0.0; n]
-            };
-            // What the gas did not take last step goes back into the particle (semi-implicit).
+            self.contact_pairs();
             let deferred = std::mem::take(&mut self.deferred_heat);
-            let returned: Vec<Real> = self
-                .dem
-                .particles
-                .id
-                .iter()
-                .map(|id| deferred.get(id).map_or(0.0, |q| q / dt))
-                .collect();
-            let surface_input: Vec<Real> =
-                contact.iter().zip(&returned).map(|(c, r)| c + r).collect();
-            let (surroundings, film_coefficients) =
-                self.surroundings(&sample_of, &surface_input)?;
-            self.conversion.step(
+            let stage = ConversionStage {
+                model: &self.conversion,
+                heat_transfer: &self.heat_transfer,
+                params: &self.params,
+                images: &self.images,
+            };
+            let freed = stage.convert_particles(
+                &mut self.dem.particles,
                 &mut self.conversion_states,
-                &surroundings,
-                dt,
                 &mut self.conversion_outputs,
+                &deferred,
+                &mut self.workspace,
+                &mut ledger,
             )?;
-            let ns = self.conversion.mixture().len();
-            for (k, &id) in self.dem.particles.id.iter().enumerate() {
-                let c = self.conversion_index[&id];
-                let out = &self.conversion_outputs[c];
-                let q = out.heat_to_gas + out.radiation_to_surroundings;
-                let (heat_conductance, mass_conductance) = if self.params.semi_implicit_exchange {
-                    // Convection and the radiation to the gas (Eq. 22), linearised:
-                    // d/dT of e σ A (T_R⁴ − T⁴) is −4 e σ A T³.
-                    let area = 4.0 * std::f64::consts::PI * out.radius * out.radius;
-                    let gas = &surroundings[c];
-                    let radiation = 4.0
-                        * self.conversion.params().emissivity
-                        * xdem_core::constants::STEFAN_BOLTZMANN
-                        * gas.radiation_temperature.powi(3);
-                    (
-                        (gas.heat_transfer_coefficient + radiation) * area,
-                        film_coefficients[c] * area,
-                    )
-                } else {
-                    (0.0, 0.0)
-                };
-                ledger.contact_heat_sum += contact[k] * dt;
-                ledger.contact_heat_scale += contact[k].abs() * dt;
-                ledger.heat_returned += returned[k] * dt;
-                ledger.heat_into_particles += out.heat_through_surface;
-                if self.params.gas {
-                    to_gas_by_id.insert(
-                        id,
-                        ToGas {
-                            heat: q,
-                            heat_conductance,
-                            mass_conductance,
-                            species: out.species_mass_flow,
-                        },
-                    );
-                    ledger.heat_from_particles += q * dt;
-                    for (e, element) in LEDGER_ELEMENTS.iter().enumerate() {
-                        for i in 0..ns {
-                            ledger.elements_from_particles[e] += out.species_mass_flow[i]
-                                * self.conversion.species_element_fraction(i, *element)
-                                * dt;
-                        }
-                    }
-                } else {
-                    ledger.heat_to_ambient += q * dt;
-                }
-            }
-            let freed = self.follow_shrinking();
             shrunk = freed != 0.0;
             report.solid_volume_freed = freed;
         }
@@ -611,159 +790,120 @@ where
 
         // 5. Particles → gas.
         if self.params.gas {
-            let rate = gas_volume_fraction_rate(
-                &old_fraction,
-                &self.void_fraction.gas_volume_fraction,
-                dt,
-            )?;
-            let ids = &self.dem.particles.id;
-            let particles: Vec<ParticleExchange> = ids
-                .iter()
-                .zip(&slot)
-                .map(|(id, &s)| {
-                    let to_gas = to_gas_by_id.get(id).copied().unwrap_or_default();
-                    ParticleExchange {
-                        drag_coefficient: beta_by_slot[s] * inv,
-                        drag_force: force_by_slot[s] * inv,
-                        heat_to_gas: to_gas.heat,
-                        heat_conductance: to_gas.heat_conductance,
-                        mass_conductance: to_gas.mass_conductance,
-                        species_to_gas: to_gas.species,
-                    }
-                })
-                .collect();
-            let rotations: Vec<_> = self.located.iter().map(|l| l.rotation).collect();
-            let (exchange, totals) = assemble_exchange(
-                self.fluid.mesh(),
+            let fluid_report = exchange::exchange_with_gas(
+                &mut self.fluid,
+                &self.conversion,
                 &self.void_fraction,
-                &rotations,
-                self.fluid.velocity(),
-                &particles,
+                &self.located,
                 self.species.as_ref(),
-                rate,
+                dt,
+                substeps,
+                &mut self.workspace,
+                &mut ledger,
+                &mut self.deferred_heat,
             )?;
-            ledger.impulse_on_gas = totals.force_on_gas * dt;
-            ledger.heat_to_gas = totals.heat_to_gas * dt;
-            let ns = self.species.as_ref().map_or(0, |m| m.gas_index.len());
-            for (e, element) in LEDGER_ELEMENTS.iter().enumerate() {
-                for i in 0..ns {
-                    ledger.elements_to_gas[e] += totals.species_to_gas[i]
-                        * self.conversion.species_element_fraction(i, *element)
-                        * dt;
-                }
-            }
-            if self.species.is_none() {
-                // The gas carries no species: what the particles released has nowhere to go;
-                // the ledger shows it as not received.
-                ledger.elements_to_gas = [0.0; 4];
-            }
-            let fluid_report = self.fluid.advance(dt, &exchange)?;
-            let deferred = self.heat_withheld_by_particle(
-                &particles,
-                &exchange.heat_implicit,
-                &fluid_report.exchange_heat_withheld,
-            );
-            let volumes = self.fluid.mesh().cell_volumes();
-            ledger.heat_to_gas -= fluid_report
-                .exchange_heat_withheld
-                .iter()
-                .zip(volumes)
-                .map(|(q, v)| q * v)
-                .sum::<Real>();
-            ledger.heat_deferred = deferred.iter().map(|(_, q)| q).sum();
-            self.deferred_heat = deferred.into_iter().collect();
+            self.deferred_ids.clone_from(&self.dem.particles.id);
             report.fluid = Some(fluid_report);
             self.interpolator.update(&self.fluid, self.species.as_ref());
         }
+
+        // 6. Close the ledger.
         self.time += dt;
         ledger.time = self.time;
         report.clamped_cells = self.void_fraction.clamped.clone();
-        if self.params.print_ledger {
-            println!("{ledger}");
-        }
         report.ledger = ledger;
         Ok(report)
     }
 
-    /// Shares the heat the gas held back per cell (J/m³, [`SolveReport::exchange_heat_withheld`])
-    /// among the particles in proportion to their part w_pc G_p of the cell's conductance
-    /// G_c V_c: particle p takes Σ_c w_pc G_p q_c / G_c (J). Returns (id, J) in DEM order (empty
-    /// without the semi-implicit exchange).
-    fn heat_withheld_by_particle(
-        &self,
-        particles: &[ParticleExchange],
-        cell_conductance: &[Real],
-        withheld: &[Real],
-    ) -> Vec<(u64, Real)> {
-        if withheld.is_empty() || cell_conductance.is_empty() {
-            return Vec::new();
+    /// Before a step: the parts are public, so particles may have been added, removed or
+    /// re-sorted since the last one. Relocates when the count changed, puts the conversion
+    /// states and the deferred heat in the DEM's order (a slice comparison when nothing
+    /// changed) and refreshes the conversion outputs if their count changed.
+    fn prepare_particles(&mut self) -> Result<(), CouplingError> {
+        check_spherical(&self.dem.particles)?;
+        if self.dem.particles.len() != self.located.len() {
+            self.relocate(false)?;
+            self.void_fraction = self.compute_void_fraction()?;
+        }
+        if self.params.conversion {
+            align_states(
+                &self.dem.particles.id,
+                &mut self.conversion_states,
+                Some(&mut self.conversion_outputs),
+            )?;
+            if self.conversion_outputs.len() != self.conversion_states.len() {
+                self.conversion_outputs = (0..self.conversion_states.len())
+                    .map(|p| self.conversion.snapshot(&self.conversion_states, p))
+                    .collect();
+            }
         }
         let ids = &self.dem.particles.id;
-        particles
-            .iter()
-            .enumerate()
-            .filter(|(_, x)| x.heat_conductance != 0.0)
-            .map(|(p, x)| {
-                let share: Real = self
-                    .void_fraction
-                    .weights_of(p)
-                    .map(|(c, w)| w * x.heat_conductance * withheld[c] / cell_conductance[c])
-                    .sum();
-                (ids[p], share)
-            })
-            .collect()
-    }
-
-    /// Drag coefficient, drag force and pressure-gradient force of every DEM particle (DEM
-    /// order) in the gas sampled at the start of the step (`samples[slot[k]]` for particle k).
-    fn particle_forces(
-        &self,
-        samples: &[GasSample],
-        slot: &[usize],
-    ) -> Result<Vec<(Real, Vec3, Vec3)>, CouplingError> {
-        let p = &self.dem.particles;
-        if !self.params.gas {
-            return Ok(vec![(0.0, Vec3::zeros(), Vec3::zeros()); p.len()]);
+        if !self.deferred_heat.is_empty() && self.deferred_ids != *ids {
+            // By id, once: a particle without deferred heat gets none.
+            let by_id: HashMap<u64, Real> = self
+                .deferred_ids
+                .iter()
+                .copied()
+                .zip(self.deferred_heat.iter().copied())
+                .collect();
+            self.deferred_heat = ids
+                .iter()
+                .map(|id| by_id.get(id).copied().unwrap_or(0.0))
+                .collect();
+            self.deferred_ids.clone_from(ids);
         }
-        (0..p.len())
-            .into_par_iter()
-            .map(|k| {
-                let gas = &samples[slot[k]];
-                let input = DragInput {
-                    diameter: 2.0 * p.radius[k],
-                    gas_volume_fraction: gas.gas_volume_fraction,
-                    slip_speed: 0.0,
-                    gas_density: gas.density,
-                    gas_viscosity: gas.viscosity,
-                    sphericity: 1.0,
-                };
-                let drag = drag_force(&self.drag, &input, &gas.velocity, &p.velocity[k])?;
-                let buoyancy = if self.params.pressure_gradient_force {
-                    pressure_gradient_force(sphere_volume(p.radius[k]), &gas.pressure_gradient)
-                } else {
-                    Vec3::zeros()
-                };
-                Ok((drag.coefficient, drag.force, buoyancy))
-            })
-            .collect()
+        Ok(())
     }
 
-    /// As [`Self::particle_forces`] with the drag coefficients and pressure-gradient forces of
-    /// `start` (slot order, from the start of the step) and the particles' current velocities.
-    fn forces_with_coefficients(
-        &self,
-        start: &[(Real, Vec3, Vec3)],
-        samples: &[GasSample],
-        slot: &[usize],
-    ) -> Vec<(Real, Vec3, Vec3)> {
+    /// After the DEM sub-steps: the conversion states, their outputs and the deferred heat take
+    /// the DEM's re-sort of the step (`workspace.slot`), so index k is DEM particle k again.
+    fn follow_reorder(&mut self) -> Result<(), CouplingError> {
+        if !self.workspace.reordered {
+            return Ok(());
+        }
+        let order = &self.workspace.slot;
+        if self.params.conversion {
+            self.conversion_states.permute(order)?;
+            permute_values(&mut self.conversion_outputs, order)?;
+        }
+        if !self.deferred_heat.is_empty() {
+            permute_values(&mut self.deferred_heat, order)?;
+            permute_values(&mut self.deferred_ids, order)?;
+        }
+        Ok(())
+    }
+
+    /// The neighbour pairs (i, j, image) of the contact heat, DEM order, into the workspace:
+    /// the DEM's neighbour list, or the fixed list of the static bed (resolved to indices once
+    /// per particle-set layout).
+    fn contact_pairs(&mut self) {
+        let pairs = &mut self.workspace.pairs;
+        pairs.clear();
+        if self.params.dynamics {
+            pairs.extend(
+                self.dem
+                    .contacts
+                    .pairs()
+                    .iter()
+                    .map(|e| (e.i as usize, e.j as usize, e.image)),
+            );
+            return;
+        }
         let p = &self.dem.particles;
-        (0..p.len())
-            .map(|k| {
-                let (beta, _, buoyancy) = start[slot[k]];
-                let slip = samples[slot[k]].velocity - p.velocity[k];
-                (beta, beta * slip, buoyancy)
-            })
-            .collect()
+        let layout = (p.len(), p.layout_version(), self.fixed_pairs.len());
+        if self.fixed_pairs_for != Some(layout) {
+            let index_of: HashMap<u64, usize> =
+                p.id.iter().enumerate().map(|(k, &id)| (id, k)).collect();
+            self.fixed_pair_index = self
+                .fixed_pairs
+                .iter()
+                .filter_map(|f| {
+                    Some((*index_of.get(&f.first)?, *index_of.get(&f.second)?, f.image))
+                })
+                .collect();
+            self.fixed_pairs_for = Some(layout);
+        }
+        pairs.extend_from_slice(&self.fixed_pair_index);
     }
 
     fn relocate(&mut self, incremental: bool) -> Result<(), CouplingError> {
@@ -800,208 +940,6 @@ where
             &self.dem.particles.id,
             &self.located,
         )
-    }
-
-    fn surface_temperatures_by_dem_order(&self) -> Vec<Real> {
-        self.dem
-            .particles
-            .id
-            .iter()
-            .map(|id| {
-                self.conversion_index
-                    .get(id)
-                    .map_or(self.params.ambient.temperature, |&c| {
-                        self.conversion_states.surface_temperature[c]
-                    })
-            })
-            .collect()
-    }
-
-    fn particle_conductivity(&self) -> Real {
-        self.params.particle_conductivity.unwrap_or_else(|| {
-            self.conversion
-                .params()
-                .solid_phases
-                .first()
-                .map_or(1.0, |p| p.thermal_conductivity)
-        })
-    }
-
-    /// Net heat into every DEM particle (DEM order) from its neighbours, W, from the surface
-    /// temperatures `surface` (DEM order): each pair adds +Q to one and −Q to the other.
-    fn contact_heat(
-        &self,
-        surface: &[Real],
-        sample_of: &HashMap<u64, GasSample>,
-    ) -> Result<Vec<Real>, CouplingError> {
-        let p = &self.dem.particles;
-        let n = p.len();
-        let pair_params = PairHeatParams {
-            fluid_lens: if self.params.gas {
-                self.params.pair_heat.fluid_lens
-            } else {
-                None
-            },
-            radiation: self.params.pair_heat.radiation && self.conversion.params().emissivity > 0.0,
-            ..self.params.pair_heat
-        };
-        let conductivity = self.particle_conductivity();
-        let emissivity = self.conversion.params().emissivity;
-        let index_of: HashMap<u64, usize> =
-            p.id.iter().enumerate().map(|(k, &id)| (id, k)).collect();
-        // (i, j, image) in DEM order.
-        let pairs: Vec<(usize, usize, u16)> = if self.params.dynamics {
-            self.dem
-                .contacts
-                .pairs()
-                .iter()
-                .map(|e| (e.i as usize, e.j as usize, e.image))
-                .collect()
-        } else {
-            self.fixed_pairs
-                .iter()
-                .filter_map(|f| {
-                    Some((*index_of.get(&f.first)?, *index_of.get(&f.second)?, f.image))
-                })
-                .collect()
-        };
-        let flows: Vec<Real> = pairs
-            .par_iter()
-            .map(|&(i, j, image)| {
-                let xj = self.images.apply_point(image, &p.position[j]);
-                let distance = (xj - p.position[i]).norm();
-                let state = |k: usize| SurfaceState {
-                    radius: p.radius[k],
-                    conductivity,
-                    emissivity: emissivity.max(Real::MIN_POSITIVE),
-                    temperature: surface[k],
-                };
-                let gas_conductivity = if pair_params.fluid_lens.is_some() {
-                    let g = &sample_of[&p.id[i]];
-                    let ns = self.conversion.mixture().len();
-                    self.conversion
-                        .mixture()
-                        .thermal_conductivity(g.temperature, &g.mass_fractions[..ns])
-                } else {
-                    0.0
-                };
-                pair_heat(
-                    &pair_params,
-                    &state(i),
-                    &state(j),
-                    distance,
-                    gas_conductivity,
-                )
-                .map(|h| h.total())
-            })
-            .collect::<Result<_, _>>()?;
-        let mut net = vec![0.0; n];
-        // Fixed pair order: same bits on any thread count.
-        for (&(i, j, _), q) in pairs.iter().zip(flows) {
-            net[i] += q;
-            net[j] -= q;
-        }
-        Ok(net)
-    }
-
-    /// Surroundings of every conversion particle (conversion order), and its film mass-transfer
-    /// coefficient β ρ_f = Sh D ρ_f / d, kg/(m² s) (0 without gas).
-    fn surroundings(
-        &self,
-        sample_of: &HashMap<u64, GasSample>,
-        contact: &[Real],
-    ) -> Result<(Vec<Surroundings>, Vec<Real>), CouplingError> {
-        let p = &self.dem.particles;
-        let mut contact_of = vec![0.0; self.conversion_states.len()];
-        let mut dem_of = vec![usize::MAX; self.conversion_states.len()];
-        for (k, id) in p.id.iter().enumerate() {
-            let c = self.conversion_index[id];
-            contact_of[c] = contact[k];
-            dem_of[c] = k;
-        }
-        let ns = self.conversion.mixture().len();
-        let ambient = self.params.ambient;
-        (0..self.conversion_states.len())
-            .into_par_iter()
-            .map(|c| {
-                let k = dem_of[c];
-                if !self.params.gas || k == usize::MAX {
-                    let mut s = Surroundings::quiescent(
-                        ambient.temperature,
-                        ambient.pressure,
-                        &ambient.mass_fractions[..ns],
-                    );
-                    s.contact_heat = contact_of[c];
-                    return Ok((s, 0.0));
-                }
-                let gas = &sample_of[&p.id[k]];
-                let y = &gas.mass_fractions[..ns];
-                let mixture = self.conversion.mixture();
-                let slip = (gas.velocity - p.velocity[k]).norm();
-                let diameter = 2.0 * p.radius[k];
-                let heat = heat_transfer_coefficient(
-                    &self.heat_transfer,
-                    &HeatTransferInput {
-                        diameter,
-                        gas_volume_fraction: gas.gas_volume_fraction,
-                        slip_speed: slip,
-                        gas_density: gas.density,
-                        gas_viscosity: gas.viscosity,
-                        gas_conductivity: mixture.thermal_conductivity(gas.temperature, y),
-                        gas_heat_capacity: mixture.cp_mass(gas.temperature, y),
-                    },
-                )?;
-                let mut diffusivities = [0.0; Species::COUNT];
-                mixture.diffusivities(gas.temperature, gas.pressure, y, &mut diffusivities[..ns]);
-                let mean_diffusivity: Real = y
-                    .iter()
-                    .zip(&diffusivities[..ns])
-                    .map(|(w, d)| w * d)
-                    .sum::<Real>()
-                    .max(Real::MIN_POSITIVE);
-                // Sherwood analogy: Sh = Nu(Re, Sc).
-                let sherwood = self.heat_transfer.nusselt(&TransferGroups {
-                    reynolds: particle_reynolds(
-                        gas.gas_volume_fraction,
-                        gas.density,
-                        diameter,
-                        slip,
-                        gas.viscosity,
-                    ),
-                    prandtl: gas.viscosity / (gas.density * mean_diffusivity),
-                    gas_volume_fraction: gas.gas_volume_fraction,
-                })?;
-                let mut s = Surroundings::quiescent(gas.temperature, gas.pressure, y);
-                s.heat_transfer_coefficient = heat.coefficient;
-                s.mass_transfer = MassTransfer::Sherwood {
-                    sherwood,
-                    stefan_correction: true,
-                };
-                s.contact_heat = contact_of[c];
-                let film = sherwood * mean_diffusivity * gas.density / diameter;
-                Ok((s, film))
-            })
-            .collect::<Result<Vec<_>, CouplingError>>()
-            .map(|both| both.into_iter().unzip())
-    }
-
-    /// The DEM particle takes the conversion's equivalent radius and solid mass; returns the
-    /// particle volume freed, Σ (V_old − V_new), m³.
-    fn follow_shrinking(&mut self) -> Real {
-        let p = &mut self.dem.particles;
-        let mut freed = 0.0;
-        for k in 0..p.len() {
-            let c = self.conversion_index[&p.id[k]];
-            let out = &self.conversion_outputs[c];
-            if out.equivalent_radius > 0.0 && out.mass > 0.0 && out.equivalent_radius != p.radius[k]
-            {
-                freed += sphere_volume(p.radius[k]) - sphere_volume(out.equivalent_radius);
-                p.radius[k] = out.equivalent_radius;
-                p.mass[k] = out.mass;
-                p.inertia[k] = 0.4 * out.mass * out.equivalent_radius * out.equivalent_radius;
-            }
-        }
-        freed
     }
 
     /// Pairs with a surface gap below `static_neighbour_gap` (ids; periodic images included).
@@ -1047,7 +985,6 @@ where
     }
 }
 
-/// Every DEM particle has a conversion state and the counts agree.
 /// The coupling is for spheres: a non-spherical body is an error naming it.
 fn check_spherical(particles: &xdem_dynamics::ParticleSet) -> Result<(), CouplingError> {
     match (0..particles.len()).find(|&k| particles.flags[k].is_shaped()) {
@@ -1056,25 +993,4 @@ fn check_spherical(particles: &xdem_dynamics::ParticleSet) -> Result<(), Couplin
         }),
         None => Ok(()),
     }
-}
-
-fn check_particle_sets(
-    dem_ids: &[u64],
-    conversion_index: &HashMap<u64, usize>,
-    conversion_count: usize,
-) -> Result<(), CouplingError> {
-    if conversion_count != dem_ids.len() {
-        return Err(CouplingError::ParticleMismatch {
-            reason: format!(
-                "{} DEM particles but {conversion_count} conversion states",
-                dem_ids.len()
-            ),
-        });
-    }
-    if let Some(id) = dem_ids.iter().find(|id| !conversion_index.contains_key(id)) {
-        return Err(CouplingError::ParticleMismatch {
-            reason: format!("DEM particle {id} has no conversion state"),
-        });
-    }
-    Ok(())
 }

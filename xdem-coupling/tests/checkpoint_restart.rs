@@ -85,15 +85,18 @@ fn falling_world() -> World {
         fluid_dt: 2e-4,
         ..CouplingParams::default()
     };
-    CoupledWorld::new(
+    CoupledWorld::builder(
         dem,
-        model,
-        states,
         gas,
-        DiFelice::default(),
-        RanzMarshall::default(),
+        xdem_coupling::CouplingModels {
+            conversion: model,
+            drag: DiFelice::default(),
+            heat_transfer: RanzMarshall::default(),
+        },
         params,
     )
+    .with_conversion_states(states)
+    .and_then(|b| b.build())
     .unwrap()
 }
 
@@ -113,11 +116,13 @@ fn restart(world: &World) -> World {
     CoupledWorld::from_checkpoint(
         &read,
         dem,
-        model,
-        states,
         world.fluid.clone(),
-        DiFelice::default(),
-        RanzMarshall::default(),
+        xdem_coupling::CouplingModels {
+            conversion: model,
+            drag: DiFelice::default(),
+            heat_transfer: RanzMarshall::default(),
+        },
+        states,
     )
     .unwrap()
 }
@@ -200,11 +205,13 @@ fn static_bed_continues_bit_for_bit() {
     let mut resumed = CoupledWorld::from_checkpoint(
         &read,
         DemWorld::<HertzMindlin>::from_checkpoint(&read).unwrap(),
-        model,
-        states,
         interrupted.fluid.clone(),
-        DiFelice::default(),
-        RanzMarshall::default(),
+        xdem_coupling::CouplingModels {
+            conversion: model,
+            drag: DiFelice::default(),
+            heat_transfer: RanzMarshall::default(),
+        },
+        states,
     )
     .unwrap();
     assert_eq!(resumed.fixed_pairs, interrupted.fixed_pairs);

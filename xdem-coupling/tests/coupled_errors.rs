@@ -52,15 +52,18 @@ fn couple(
     ),
     params: CouplingParams,
 ) -> Result<World, CouplingError> {
-    CoupledWorld::new(
+    CoupledWorld::builder(
         dem,
-        model,
-        states,
         gas,
-        DiFelice::default(),
-        RanzMarshall::default(),
+        xdem_coupling::CouplingModels {
+            conversion: model,
+            drag: DiFelice::default(),
+            heat_transfer: RanzMarshall::default(),
+        },
         params,
     )
+    .with_conversion_states(states)
+    .and_then(|b| b.build())
 }
 
 fn off() -> CouplingParams {
@@ -130,7 +133,7 @@ fn removing_a_conversion_state_mid_run_is_an_error_not_a_panic() {
                 temperature: 300.0,
                 pressure: 101_325.0,
                 porosity: 0.2,
-                solid_density: vec![800.0],
+                solid_density: vec![1050.0],
                 gas_mass_fractions: vec![0.233, 0.767, 0.0, 0.0],
                 inner_surface: 0.0,
             },

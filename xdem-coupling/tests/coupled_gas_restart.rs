@@ -155,19 +155,22 @@ fn world(semi_implicit_exchange: bool) -> World {
             )
             .unwrap();
     }
-    CoupledWorld::new(
+    CoupledWorld::builder(
         dem,
-        conversion,
-        states,
         gas(),
-        DiFelice::default(),
-        RanzMarshall::default(),
+        xdem_coupling::CouplingModels {
+            conversion,
+            drag: DiFelice::default(),
+            heat_transfer: RanzMarshall::default(),
+        },
         CouplingParams {
             fluid_dt: 1e-3,
             semi_implicit_exchange,
             ..CouplingParams::default()
         },
     )
+    .with_conversion_states(states)
+    .and_then(|b| b.build())
     .unwrap()
 }
 
@@ -189,11 +192,13 @@ fn restart(world: &World) -> World {
     CoupledWorld::from_checkpoint(
         &read,
         dem,
-        conversion,
-        states,
         fluid,
-        DiFelice::default(),
-        RanzMarshall::default(),
+        xdem_coupling::CouplingModels {
+            conversion,
+            drag: DiFelice::default(),
+            heat_transfer: RanzMarshall::default(),
+        },
+        states,
     )
     .unwrap()
 }

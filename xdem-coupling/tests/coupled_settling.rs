@@ -85,15 +85,18 @@ fn settle<L: DragLaw>(
         drag_coefficient_once_per_step: once_per_step,
         ..CouplingParams::default()
     };
-    let mut world = CoupledWorld::new(
+    let mut world = CoupledWorld::builder(
         dem,
-        conversion,
-        states,
         gas,
-        law,
-        RanzMarshall::default(),
+        xdem_coupling::CouplingModels {
+            conversion,
+            drag: law,
+            heat_transfer: RanzMarshall::default(),
+        },
         params,
     )
+    .with_conversion_states(states)
+    .and_then(|b| b.build())
     .unwrap();
     let steps = (run_time / fluid_dt).ceil() as usize;
     let mut worst = 0.0f64;

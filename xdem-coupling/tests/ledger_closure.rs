@@ -92,15 +92,18 @@ fn ledgers_close_for_a_reacting_bed() {
         static_neighbour_gap: 1e-4,
         ..CouplingParams::default()
     };
-    let mut world = CoupledWorld::new(
+    let mut world = CoupledWorld::builder(
         dem,
-        model,
-        states,
         gas,
-        DiFelice::default(),
-        WakaoKaguei::default(),
+        xdem_coupling::CouplingModels {
+            conversion: model,
+            drag: DiFelice::default(),
+            heat_transfer: WakaoKaguei::default(),
+        },
         coupling,
     )
+    .with_conversion_states(states)
+    .and_then(|b| b.build())
     .unwrap();
     let carbon_inventory = |w: &CoupledWorld<_, _, _, _, PrescribedGas>| -> f64 {
         (0..w.conversion_states.len())

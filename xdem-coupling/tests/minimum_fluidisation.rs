@@ -157,13 +157,14 @@ fn coupled(bed: &DemWorld<HertzMindlin>, superficial: f64, rho: f64) -> World {
     )
     .unwrap();
     let states = conversion.new_states();
-    CoupledWorld::new(
+    CoupledWorld::builder(
         bed.clone(),
-        conversion,
-        states,
         gas(rho * superficial * WIDTH * WIDTH),
-        Ergun,
-        RanzMarshall::default(),
+        xdem_coupling::CouplingModels {
+            conversion,
+            drag: Ergun,
+            heat_transfer: RanzMarshall::default(),
+        },
         CouplingParams {
             fluid_dt: 10.0 * bed.params.dt,
             conversion: false,
@@ -171,6 +172,8 @@ fn coupled(bed: &DemWorld<HertzMindlin>, superficial: f64, rho: f64) -> World {
             ..CouplingParams::default()
         },
     )
+    .with_conversion_states(states)
+    .and_then(|b| b.build())
     .unwrap()
 }
 

@@ -79,15 +79,18 @@ fn column(
         contact_heat: false,
         ..CouplingParams::default()
     };
-    CoupledWorld::new(
+    CoupledWorld::builder(
         dem,
-        conversion,
-        states,
         gas,
-        Ergun,
-        RanzMarshall::default(),
+        xdem_coupling::CouplingModels {
+            conversion,
+            drag: Ergun,
+            heat_transfer: RanzMarshall::default(),
+        },
         params,
     )
+    .with_conversion_states(states)
+    .and_then(|b| b.build())
     .unwrap()
 }
 

@@ -191,15 +191,18 @@ fn schumann_bed(fluid_dt: f64, semi_implicit_exchange: bool) -> f64 {
         semi_implicit_exchange,
         ..CouplingParams::default()
     };
-    let mut world = CoupledWorld::new(
+    let mut world = CoupledWorld::builder(
         dem,
-        model,
-        states,
         gas,
-        Ergun,
-        RanzMarshall::default(),
+        xdem_coupling::CouplingModels {
+            conversion: model,
+            drag: Ergun,
+            heat_transfer: RanzMarshall::default(),
+        },
         coupling,
     )
+    .with_conversion_states(states)
+    .and_then(|b| b.build())
     .unwrap();
     let mut worst: f64 = 0.0;
     let steps = (5.0 / tau_per_second / fluid_dt).ceil() as usize;

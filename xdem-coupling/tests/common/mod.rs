@@ -120,15 +120,18 @@ pub fn static_vacuum_bed(
         static_neighbour_gap: 0.01 * radius,
         ..CouplingParams::default()
     };
-    CoupledWorld::new(
+    CoupledWorld::builder(
         dem,
-        model,
-        states,
         gas,
-        DiFelice::default(),
-        RanzMarshall::default(),
+        xdem_coupling::CouplingModels {
+            conversion: model,
+            drag: DiFelice::default(),
+            heat_transfer: RanzMarshall::default(),
+        },
         params,
     )
+    .with_conversion_states(states)
+    .and_then(|b| b.build())
     .unwrap()
 }
 
