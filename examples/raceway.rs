@@ -986,15 +986,11 @@ fn conversion_model(settings: &Settings) -> Result<ConversionModel<CharKinetics>
 }
 
 fn coupling_params(settings: &Settings) -> CouplingParams {
-    let mut ambient = Ambient {
-        temperature: INITIAL_TEMPERATURE,
-        pressure: PRESSURE,
-        ..Ambient::default()
-    };
-    // Conversion order O₂, N₂, CO, CO₂.
-    ambient.mass_fractions = [0.0; Species::COUNT];
-    ambient.mass_fractions[0] = 0.21;
-    ambient.mass_fractions[1] = 0.79;
+    let ambient = Ambient::new(
+        INITIAL_TEMPERATURE,
+        PRESSURE,
+        &[(Species::O2, 0.21), (Species::N2, 0.79)],
+    );
     CouplingParams {
         fluid_dt: settings.coupling_dt,
         // Stable at coupling steps beyond the small cells' relaxation times.

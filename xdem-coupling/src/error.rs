@@ -78,6 +78,14 @@ pub enum CouplingError {
         /// What differs.
         reason: String,
     },
+    /// The ambient gas holds a species the conversion model's mixture does not carry.
+    #[error("the ambient gas holds {species}, which the mixture {mixture:?} does not carry")]
+    UnknownAmbientSpecies {
+        /// The species' name.
+        species: String,
+        /// The mixture's species names, in its order.
+        mixture: Vec<String>,
+    },
     /// A DEM particle and its conversion state describe different particles.
     #[error(
         "particle {particle}: the DEM's {quantity} is {dem:e} but its conversion state's is \

@@ -30,12 +30,77 @@
 //!   the species map between gas and conversion;
 //! - [`exchange`]: the particles' drag, heat and species assembled into
 //!   [`xdem_cfd::fluid::Exchange`] (implicit β and explicit part, equal and opposite);
-//! - [`world`]: [`CoupledWorld`], one gas step with N DEM sub-steps and the conversion step,
-//!   decoupled modes in [`CouplingParams`]; [`ledger`]: the per-step conservation ledger;
+//! - [`world`]: [`CoupledWorld`] and its builder, one gas step with N DEM sub-steps and the
+//!   conversion step, decoupled modes in [`CouplingParams`]; `stages`: the stages of that
+//!   step, one function each; [`ledger`]: the per-step conservation ledger;
 //! - [`prescribed_gas`]: a gas with given fields (one-way coupling, tests);
 //! - [`checkpoint`]: the coupled world's own checkpoint section.
 //!
 //! All quantities are SI.
+//!
+//! ## A coupled simulation in a few lines
+//!
+//! A DEM world, a gas (here [`prescribed_gas::PrescribedGas`], still air in a 0.1 m box; the
+//! porous reacting solver of `xdem-cfd` plugs in the same way), the models, and the builder:
+//! each particle goes to the DEM and to the conversion in one call, so its id, radius and
+//! mass are the same in both.
+//!
+//! ```
+//! use std::sync::Arc;
+//! use xdem_cfd::mesh::block::BoxMesh;
+//! use xdem_conversion::{ConversionModel, ConversionParams, NoReactions};
+//! use xdem_core::{SolidMaterial, Vec3};
+//! use xdem_coupling::drag::DiFelice;
+//! use xdem_coupling::heat_transfer::RanzMarshall;
+//! use xdem_coupling::prescribed_gas::PrescribedGas;
+//! use xdem_coupling::{CoupledWorld, CouplingModels, CouplingParams, InitialConversion};
+//! use xdem_dynamics::{DemParams, DemWorld, HertzMindlin, MaterialTable, SphereSpec};
+//!
+//! let mesh = BoxMesh {
+//!     lengths: Vec3::new(0.1, 0.1, 0.1),
+//!     cells: [4, 4, 4],
+//!     ..BoxMesh::default()
+//! };
+//! let gas = PrescribedGas::uniform(Arc::new(mesh.build()?), 1.2, 1.8e-5, 600.0, 101_325.0);
+//! let dem = DemWorld::new(
+//!     HertzMindlin::default(),
+//!     MaterialTable::single(SolidMaterial::coke_table1())?,
+//!     DemParams { gravity: Vec3::new(0.0, 0.0, -9.81), ..DemParams::default() },
+//! )?;
+//! let models = CouplingModels {
+//!     conversion: ConversionModel::new(ConversionParams::default(), NoReactions)?,
+//!     drag: DiFelice::default(),
+//!     heat_transfer: RanzMarshall::default(),
+//! };
+//! let params = CouplingParams { fluid_dt: 1e-4, ..CouplingParams::default() };
+//! let mut builder = CoupledWorld::builder(dem, gas, models, params);
+//! // Cold coke spheres, 10 mm across; the conversion state takes the sphere's id and radius.
+//! let cold_coke = InitialConversion {
+//!     temperature: 300.0,
+//!     pressure: 101_325.0,
+//!     porosity: 0.2,
+//!     solid_density: vec![1050.0], // = the sphere's density: one mass
+//!     gas_mass_fractions: vec![0.233, 0.767, 0.0, 0.0],
+//!     inner_surface: 0.0,
+//! };
+//! for k in 0..4 {
+//!     let position = Vec3::new(0.02 + 0.02 * k as f64, 0.05, 0.05);
+//!     let sphere = SphereSpec { position, radius: 0.005, density: 1050.0, ..SphereSpec::default() };
+//!     builder.add_particle(sphere, &cold_coke)?;
+//! }
+//! let mut world = builder.build()?;
+//! for _ in 0..2 {
+//!     let report = world.step()?;
+//!     assert_eq!(report.dem_substeps, 10);
+//!     // What the particles and the gas exchanged, measured on both sides.
+//!     assert!(report.ledger.heat_into_particles > 0.0);
+//! }
+//! // The hot gas warms the particles.
+//! assert!(world.conversion_outputs.iter().all(|o| o.surface_temperature > 300.0));
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
+//!
+//! ## The closures alone
 //!
 //! ```
 //! use xdem_core::Vec3;
@@ -89,7 +154,7 @@ pub mod ledger;
 pub mod location;
 pub mod prescribed_gas;
 pub mod settling;
-pub mod stages;
+mod stages;
 pub mod void_fraction;
 pub mod world;
 

@@ -40,7 +40,7 @@
 //! its neighbour-list rebuilds) it publishes the permutation ([`DemWorld::last_reorder`]) and
 //! the states, their outputs and the deferred heat take the same one, so DEM index k and
 //! conversion index k are the same particle at all times. The stages of the step are in
-//! [`crate::stages`].
+//! the crate's `stages` module (one function per stage).
 
 use crate::CouplingError;
 use crate::contact_heat::PairHeatParams;
@@ -63,29 +63,103 @@ use xdem_dynamics::boundary::ImageTable;
 use xdem_dynamics::{ContactModel, DemWorld, ParticleSet, SphereSpec};
 
 /// The fixed gas the particles see when the gas is off, or the composition used when the gas
-/// solver carries no species.
+/// solver carries no species. The composition is held by species, not by a mixture's index,
+/// and resolved against the conversion model's mixture ([`Ambient::resolve`]).
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Ambient {
     /// Temperature, K. Default 293.15 K.
     pub temperature: Real,
     /// Pressure, Pa. Default 101 325 Pa.
     pub pressure: Real,
-    /// Mass fractions in the conversion model's species order. Default air (O₂ 0.233, N₂ 0.767)
-    /// for the default species O₂, N₂, CO, CO₂.
-    pub mass_fractions: [Real; Species::COUNT],
+    /// Mass fraction of every species xdem knows, in the order of [`Species::ALL`] (read
+    /// through [`Ambient::mass_fraction`]). Checkpoints before this layout stored the fractions
+    /// in the conversion order; for the default species (O₂, N₂, CO, CO₂, the first four of
+    /// [`Species::ALL`]) the two agree.
+    #[serde(rename = "composition", alias = "mass_fractions")]
+    composition: [Real; Species::COUNT],
 }
 
 impl Default for Ambient {
+    /// Air (O₂ 0.233, N₂ 0.767 by mass) at 293.15 K and 101 325 Pa.
     fn default() -> Self {
-        let mut mass_fractions = [0.0; Species::COUNT];
-        mass_fractions[0] = 0.233;
-        mass_fractions[1] = 0.767;
-        Self {
-            temperature: 293.15,
-            pressure: 101_325.0,
-            mass_fractions,
-        }
+        Self::new(
+            293.15,
+            101_325.0,
+            &[(Species::O2, 0.233), (Species::N2, 0.767)],
+        )
     }
+}
+
+impl Ambient {
+    /// Gas at `temperature` (K) and `pressure` (Pa) of the mass fractions `composition` by
+    /// species (species not listed: 0; a species listed twice: the last value).
+    pub fn new(temperature: Real, pressure: Real, composition: &[(Species, Real)]) -> Self {
+        let mut ambient = Self {
+            temperature,
+            pressure,
+            composition: [0.0; Species::COUNT],
+        };
+        for &(species, y) in composition {
+            ambient.composition[species_slot(species)] = y;
+        }
+        ambient
+    }
+
+    /// The mass fraction of `species`.
+    pub fn mass_fraction(&self, species: Species) -> Real {
+        self.composition[species_slot(species)]
+    }
+
+    /// The mass fractions in the order of `mixture` (the rest of the array 0).
+    ///
+    /// # Errors
+    /// [`CouplingError::UnknownAmbientSpecies`] naming a species with a non-zero mass fraction
+    /// that `mixture` does not carry.
+    pub fn resolve(&self, mixture: &[Species]) -> Result<[Real; Species::COUNT], CouplingError> {
+        if let Some(&missing) = Species::ALL
+            .iter()
+            .find(|&&s| self.mass_fraction(s) != 0.0 && !mixture.contains(&s))
+        {
+            return Err(CouplingError::UnknownAmbientSpecies {
+                species: missing.name().into(),
+                mixture: mixture.iter().map(|s| s.name().to_string()).collect(),
+            });
+        }
+        let mut resolved = [0.0; Species::COUNT];
+        for (y, &s) in resolved.iter_mut().zip(mixture) {
+            *y = self.mass_fraction(s);
+        }
+        Ok(resolved)
+    }
+
+    /// Checks temperature, pressure and composition.
+    ///
+    /// # Errors
+    /// [`CouplingError::Core`] naming the bad field.
+    fn validate(&self) -> Result<(), CouplingError> {
+        validate::positive("ambient.temperature", self.temperature)?;
+        validate::positive("ambient.pressure", self.pressure)?;
+        for s in Species::ALL {
+            let y = self.mass_fraction(s);
+            if !(0.0..=1.0).contains(&y) {
+                return Err(xdem_core::CoreError::invalid(
+                    format!("ambient mass fraction of {}", s.name()),
+                    y,
+                    "a value in [0, 1]",
+                )
+                .into());
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Position of `species` in [`Species::ALL`].
+fn species_slot(species: Species) -> usize {
+    Species::ALL
+        .iter()
+        .position(|&s| s == species)
+        .expect("Species::ALL lists every species")
 }
 
 /// Parameters of the coupled step. All SI.
@@ -168,8 +242,7 @@ impl CouplingParams {
     pub fn validate(&self) -> Result<(), CouplingError> {
         validate::positive("fluid_dt", self.fluid_dt)?;
         validate::non_negative("static_neighbour_gap", self.static_neighbour_gap)?;
-        validate::positive("ambient.temperature", self.ambient.temperature)?;
-        validate::positive("ambient.pressure", self.ambient.pressure)?;
+        self.ambient.validate()?;
         if let Some(k) = self.particle_conductivity {
             validate::positive("particle_conductivity", k)?;
         }
@@ -262,6 +335,8 @@ where
     deferred_heat: Vec<Real>,
     /// The particle ids `deferred_heat` is ordered by (the DEM's order when it was written).
     deferred_ids: Vec<u64>,
+    /// The ambient composition in the conversion mixture's order.
+    ambient_mass_fractions: [Real; Species::COUNT],
     /// The stages' buffers, kept between steps.
     workspace: CouplingWorkspace,
 }
@@ -583,6 +658,7 @@ where
         params.validate()?;
         check_spherical(&dem.particles)?;
         let species = SpeciesMap::new(fluid.species_names(), conversion.mixture().species())?;
+        let ambient_mass_fractions = params.ambient.resolve(conversion.mixture().species())?;
         let mut conversion_states = conversion_states;
         if params.conversion {
             align_states(&dem.particles.id, &mut conversion_states, None)?;
@@ -615,6 +691,7 @@ where
             fixed_pairs_for: None,
             deferred_heat: Vec::new(),
             deferred_ids: Vec::new(),
+            ambient_mass_fractions,
             workspace: CouplingWorkspace::default(),
         };
         world.relocate(false)?;
@@ -701,13 +778,13 @@ where
             &self.located,
             &self.void_fraction.gas_volume_fraction,
             self.species.as_ref(),
-            &self.params.ambient.mass_fractions,
+            &self.ambient_mass_fractions,
             &mut samples,
         );
         samples
     }
 
-    /// One coupling step: the stages of [`crate::stages`] in order (see the module docs).
+    /// One coupling step: the stages in order (see the module docs).
     ///
     /// # Errors
     /// Any error of the parts (wrapped), a particle leaving the mesh, a DEM particle without
@@ -730,7 +807,7 @@ where
             &self.located,
             &self.void_fraction.gas_volume_fraction,
             self.species.as_ref(),
-            &self.params.ambient.mass_fractions,
+            &self.ambient_mass_fractions,
             &mut self.workspace.samples,
         );
 
@@ -771,6 +848,7 @@ where
                 model: &self.conversion,
                 heat_transfer: &self.heat_transfer,
                 params: &self.params,
+                ambient_mass_fractions: &self.ambient_mass_fractions,
                 images: &self.images,
             };
             let freed = stage.convert_particles(
@@ -821,6 +899,11 @@ where
     /// changed) and refreshes the conversion outputs if their count changed.
     fn prepare_particles(&mut self) -> Result<(), CouplingError> {
         check_spherical(&self.dem.particles)?;
+        // The parameters are public too.
+        self.ambient_mass_fractions = self
+            .params
+            .ambient
+            .resolve(self.conversion.mixture().species())?;
         if self.dem.particles.len() != self.located.len() {
             self.relocate(false)?;
             self.void_fraction = self.compute_void_fraction()?;

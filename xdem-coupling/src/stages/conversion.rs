@@ -28,6 +28,8 @@ pub(crate) struct ConversionStage<'a, K: ReactionKinetics, H: HeatTransferCorrel
     pub heat_transfer: &'a H,
     /// Coupling parameters.
     pub params: &'a CouplingParams,
+    /// The ambient composition in the mixture's order (what the particles see without gas).
+    pub ambient_mass_fractions: &'a [Real; Species::COUNT],
     /// Periodic images of the DEM's boundaries.
     pub images: &'a ImageTable,
 }
@@ -216,7 +218,7 @@ impl<K: ReactionKinetics, H: HeatTransferCorrelation> ConversionStage<'_, K, H> 
                     let mut s = Surroundings::quiescent(
                         ambient.temperature,
                         ambient.pressure,
-                        &ambient.mass_fractions[..ns],
+                        &self.ambient_mass_fractions[..ns],
                     );
                     s.contact_heat = surface_input[k];
                     return Ok((s, 0.0));
