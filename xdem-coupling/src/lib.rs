@@ -65,14 +65,14 @@
 //! let dem = DemWorld::new(
 //!     HertzMindlin::default(),
 //!     MaterialTable::single(SolidMaterial::coke_table1())?,
-//!     DemParams { gravity: Vec3::new(0.0, 0.0, -9.81), ..DemParams::default() },
+//!     DemParams { dt: 1e-6, gravity: Vec3::new(0.0, 0.0, -9.81), ..DemParams::default() },
 //! )?;
 //! let models = CouplingModels {
 //!     conversion: ConversionModel::new(ConversionParams::default(), NoReactions)?,
 //!     drag: DiFelice::default(),
 //!     heat_transfer: RanzMarshall::default(),
 //! };
-//! let params = CouplingParams { fluid_dt: 1e-4, ..CouplingParams::default() };
+//! let params = CouplingParams { fluid_dt: 1e-5, ..CouplingParams::default() };
 //! let mut builder = CoupledWorld::builder(dem, gas, models, params);
 //! // Cold coke spheres, 10 mm across; the conversion state takes the sphere's id and radius.
 //! let cold_coke = InitialConversion {

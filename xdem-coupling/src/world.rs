@@ -3,7 +3,16 @@
 //! [`CoupledWorld`] is generic over the pieces downstream code brings: the DEM contact law `M`,
 //! the drag law `D`, the heat-transfer correlation `H` (mass transfer by its Sherwood analogy),
 //! the reaction kinetics `K` and the gas solver `F`. All parts are public fields; the world
-//! keeps only the coupling's own state (locations, void fraction, maps, fixed contact list).
+//! keeps only the coupling's own state (locations, void fraction, fixed contact list, the heat
+//! deferred to the next step) and the stages' reusable buffers.
+//!
+//! ## Building one
+//!
+//! [`CoupledWorld::builder`] takes the DEM world, the gas and the [`CouplingModels`];
+//! [`CoupledWorldBuilder::add_particle`] adds a sphere to the DEM and its conversion state in
+//! one call (the state takes the sphere's id and radius, the masses must agree), and
+//! [`CoupledWorldBuilder::conversion_from_dem`] makes the states of a DEM world already filled
+//! (a settled bed) from the particles' radii. The crate docs show a whole run in a few lines.
 //!
 //! ## One coupling step (Δt = [`CouplingParams::fluid_dt`])
 //!
@@ -466,7 +475,7 @@ where
     /// # Errors
     /// [`CouplingError::ParticleDisagreement`] naming the first particle whose DEM mass differs
     /// from its conversion state's beyond round-off; the conversion's errors for a bad initial
-    /// state. The states made before the failing particle are kept.
+    /// state (the builder is consumed then).
     pub fn conversion_from_dem(
         mut self,
         mut initial: impl FnMut(usize, &ParticleSet) -> InitialConversion,
@@ -490,13 +499,16 @@ where
     }
 
     /// Takes conversion states made elsewhere (one per DEM particle, matched by id and put in
-    /// the DEM's order). With the conversion off ([`CouplingParams::conversion`]) they are not
+    /// the DEM's order). Their radii must be the DEM's; their masses are not checked here (a
+    /// DEM density may stand for another apparent density than the solids'; the one-call paths
+    /// [`CoupledWorldBuilder::add_particle`] and [`CoupledWorldBuilder::conversion_from_dem`]
+    /// check it). With the conversion off ([`CouplingParams::conversion`]) the states are not
     /// used and not checked.
     ///
     /// # Errors
     /// [`CouplingError::ParticleMismatch`] if the ids are not the DEM's;
-    /// [`CouplingError::ParticleDisagreement`] naming the first particle whose radius or mass
-    /// differs from the DEM's beyond round-off.
+    /// [`CouplingError::ParticleDisagreement`] naming the first particle whose radius differs
+    /// from the DEM's beyond round-off.
     pub fn with_conversion_states(mut self, states: ParticleStates) -> Result<Self, CouplingError> {
         let mut states = states;
         if !self.params.conversion {
@@ -505,15 +517,12 @@ where
         }
         let particles = &self.dem.particles;
         align_states(&particles.id, &mut states, None)?;
-        let model = &self.models.conversion;
         for k in 0..particles.len() {
-            let id = particles.id[k];
-            check_agreement(id, "radius", particles.radius[k], states.radius[k])?;
             check_agreement(
-                id,
-                "mass",
-                particles.mass[k],
-                model.snapshot(&states, k).mass,
+                particles.id[k],
+                "radius",
+                particles.radius[k],
+                states.radius[k],
             )?;
         }
         self.states = states;

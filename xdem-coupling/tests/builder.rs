@@ -23,6 +23,7 @@ fn dem() -> DemWorld<HertzMindlin> {
         HertzMindlin::default(),
         materials,
         DemParams {
+            dt: 2e-6,
             gravity: Vec3::new(0.0, 0.0, -9.81),
             ..DemParams::default()
         },
@@ -163,7 +164,7 @@ fn conversion_states_follow_the_dems_re_sort() {
     let mut b = builder(
         dem(),
         CouplingParams {
-            fluid_dt: 1e-4,
+            fluid_dt: 2e-5,
             ..CouplingParams::default()
         },
     );

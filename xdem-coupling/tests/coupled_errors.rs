@@ -133,7 +133,7 @@ fn removing_a_conversion_state_mid_run_is_an_error_not_a_panic() {
                 temperature: 300.0,
                 pressure: 101_325.0,
                 porosity: 0.2,
-                solid_density: vec![1050.0],
+                solid_density: vec![800.0],
                 gas_mass_fractions: vec![0.233, 0.767, 0.0, 0.0],
                 inner_surface: 0.0,
             },
