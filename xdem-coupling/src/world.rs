@@ -452,7 +452,6 @@ where
             dem_mass,
             model.snapshot(&self.states, index).mass,
         )
-        .map_err(CouplingError::from)
         .and_then(|()| {
             self.dem
                 .particles

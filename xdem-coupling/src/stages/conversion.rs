@@ -77,8 +77,7 @@ impl<K: ReactionKinetics, H: HeatTransferCorrelation> ConversionStage<'_, K, H> 
         self.surroundings(particles, ws)?;
         self.model.step(states, &ws.surroundings, dt, outputs)?;
         let ns = self.model.mixture().len();
-        for k in 0..n {
-            let out = &outputs[k];
+        for (k, out) in outputs.iter().enumerate().take(n) {
             let q = out.heat_to_gas + out.radiation_to_surroundings;
             let (heat_conductance, mass_conductance) = if self.params.semi_implicit_exchange {
                 // Convection and the radiation to the gas (Eq. 22), linearised:
