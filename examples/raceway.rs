@@ -958,15 +958,11 @@ fn conversion_model(settings: &Settings) -> Result<ConversionModel<CharKinetics>
 }
 
 fn coupling_params(settings: &Settings) -> CouplingParams {
-    let mut ambient = Ambient {
-        temperature: INITIAL_TEMPERATURE,
-        pressure: PRESSURE,
-        ..Ambient::default()
-    };
-    // Conversion order O₂, N₂, CO, CO₂.
-    ambient.mass_fractions = [0.0; Species::COUNT];
-    ambient.mass_fractions[0] = 0.21;
-    ambient.mass_fractions[1] = 0.79;
+    let ambient = Ambient::new(
+        INITIAL_TEMPERATURE,
+        PRESSURE,
+        &[(Species::O2, 0.21), (Species::N2, 0.79)],
+    );
     CouplingParams {
         fluid_dt: settings.coupling_dt,
         // Stable at coupling steps beyond the small cells' relaxation times.
@@ -1016,15 +1012,18 @@ fn build_world(
         )?;
     }
     let gas = gas_solver(mesh, inlet, settings.blast_speed)?;
-    Ok(CoupledWorld::new(
+    Ok(CoupledWorld::builder(
         dem,
-        conversion,
-        states,
         gas,
-        DiFelice::default(),
-        WakaoKaguei::default(),
+        xdem::coupling::CouplingModels {
+            conversion,
+            drag: DiFelice::default(),
+            heat_transfer: WakaoKaguei::default(),
+        },
         coupling_params(settings),
-    )?)
+    )
+    .with_conversion_states(states)
+    .and_then(|b| b.build())?)
 }
 
 /// Writes all four sections (DEM, conversion, gas, coupling) atomically to `path`.
@@ -1067,11 +1066,13 @@ fn restore(
     let world = CoupledWorld::from_checkpoint(
         &checkpoint,
         dem,
-        conversion,
-        states,
         gas,
-        DiFelice::default(),
-        WakaoKaguei::default(),
+        xdem::coupling::CouplingModels {
+            conversion,
+            drag: DiFelice::default(),
+            heat_transfer: WakaoKaguei::default(),
+        },
+        states,
     )?;
     settings.check_restart_record(&checkpoint, path)?;
     if world.params.fluid_dt != settings.coupling_dt {

@@ -52,15 +52,18 @@ fn couple(
     ),
     params: CouplingParams,
 ) -> Result<World, CouplingError> {
-    CoupledWorld::new(
+    CoupledWorld::builder(
         dem,
-        model,
-        states,
         gas,
-        DiFelice::default(),
-        RanzMarshall::default(),
+        xdem_coupling::CouplingModels {
+            conversion: model,
+            drag: DiFelice::default(),
+            heat_transfer: RanzMarshall::default(),
+        },
         params,
     )
+    .with_conversion_states(states)
+    .and_then(|b| b.build())
 }
 
 fn off() -> CouplingParams {
