@@ -515,7 +515,7 @@ where
             return Ok(self);
         }
         let particles = &self.dem.particles;
-        align_states(&particles.ids(), &mut states, None)?;
+        align_states(particles.ids(), &mut states, None)?;
         for k in 0..particles.len() {
             check_agreement(
                 particles.ids()[k],
@@ -669,7 +669,7 @@ where
         let ambient_mass_fractions = params.ambient.resolve(conversion.mixture().species())?;
         let mut conversion_states = conversion_states;
         if params.conversion {
-            align_states(&dem.particles.ids(), &mut conversion_states, None)?;
+            align_states(dem.particles.ids(), &mut conversion_states, None)?;
         }
         let mesh = fluid.mesh();
         let locator = CellLocator::new(mesh, params.locator)?;
@@ -920,7 +920,7 @@ where
         }
         if self.params.conversion {
             align_states(
-                &self.dem.particles.ids(),
+                self.dem.particles.ids(),
                 &mut self.conversion_states,
                 Some(&mut self.conversion_outputs),
             )?;
@@ -930,7 +930,7 @@ where
                     .collect();
             }
         }
-        let ids = &self.dem.particles.ids();
+        let ids = self.dem.particles.ids();
         if !self.deferred_heat.is_empty() && self.deferred_ids != *ids {
             // By id, once: a particle without deferred heat gets none.
             let by_id: HashMap<u64, Real> = self
@@ -1016,8 +1016,8 @@ where
         let mut located = Vec::new();
         self.locator.locate_all(
             self.fluid.mesh(),
-            &self.dem.particles.positions(),
-            &self.dem.particles.ids(),
+            self.dem.particles.positions(),
+            self.dem.particles.ids(),
             &previous,
             &mut located,
         )?;
@@ -1030,8 +1030,8 @@ where
             self.fluid.mesh(),
             &self.locator,
             &self.params.void_fraction,
-            &self.dem.particles.radii(),
-            &self.dem.particles.ids(),
+            self.dem.particles.radii(),
+            self.dem.particles.ids(),
             &self.located,
         )
     }
