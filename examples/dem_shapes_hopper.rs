@@ -22,9 +22,10 @@ use xdem::core::checkpoint::Checkpoint;
 use xdem::core::{Real, SolidMaterial, Vec3};
 use xdem::dynamics::{
     BodyInsertionSpec, DemParams, DemWorld, HertzMindlin, InsertionRegion, InsertionSpec,
-    InsertionTarget, MaterialTable, ParticleFlags, ParticleSet, Rng, Shape, TriangleMesh, Wall,
-    insert_random, insert_random_bodies,
+    InsertionTarget, MaterialTable, ParticleSet, Rng, Shape, TriangleMesh, Wall, insert_random,
+    insert_random_bodies,
 };
+use xdem::dynamics::{MaterialId, ShapeId};
 use xdem_app::vtk::{ParticleFields, ParticleSeries};
 use xdem_app::{CaseSpec, Progress, RunArgs};
 
@@ -77,11 +78,13 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     )?;
     let stl = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("data/hopper.stl");
     let hopper = TriangleMesh::read_stl(&stl, 1e-3)?;
-    world.walls.extend(hopper.walls(0, 0)?);
+    world.walls.extend(hopper.walls(0, MaterialId::new(0))?);
     // The gate: a plane across the outlet, removed when the discharge starts (the last wall).
-    world
-        .walls
-        .push(Wall::plane(Vec3::new(0.0, 0.0, 0.1), Vec3::z(), 0)?);
+    world.walls.push(Wall::plane(
+        Vec3::new(0.0, 0.0, 0.1),
+        Vec3::z(),
+        MaterialId::new(0),
+    )?);
 
     let half = 0.005;
     let mut cube = Vec::new();
@@ -129,18 +132,18 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         &BodyInsertionSpec {
             templates: shapes.iter().map(|&s| (s, 1.0)).collect(),
             density,
-            material: 0,
+            material: MaterialId::new(0),
             velocity: Vec3::zeros(),
             max_attempts: 1_000_000,
         },
         &mut rng,
     )?;
     let mut kinds = [0usize; 4];
-    for &shape in &world.particles.shape {
-        kinds[if shape == ParticleSet::SPHERE {
+    for &shape in world.particles.shape_ids() {
+        kinds[if shape == ShapeId::SPHERE {
             3
         } else {
-            shape as usize
+            shape.index()
         }] += 1;
     }
     if let Some(path) = &options.restart {
@@ -152,7 +155,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         );
     }
     // Bodies that left are inactive: what was discharged before a restart is their mass.
-    let total_mass: Real = world.particles.mass.iter().sum();
+    let total_mass: Real = world.particles.masses().iter().sum();
     let mut discharged = total_mass - world.particles.total_mass();
     println!(
         "bodies={} (cubes {}, clumps {}, ellipsoids {}, spheres {}), mass {total_mass:.4} kg, \
@@ -216,9 +219,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             let particles = &mut world.particles;
             let mut removed = 0;
             for k in 0..particles.len() {
-                if particles.flags[k].is_active() && particles.position[k].z < DISCHARGE_HEIGHT {
-                    particles.flags[k].0 &= !ParticleFlags::ACTIVE;
-                    discharged += particles.mass[k];
+                if particles.flags()[k].is_active() && particles.positions()[k].z < DISCHARGE_HEIGHT
+                {
+                    particles.deactivate(k)?;
+                    discharged += particles.masses()[k];
                     removed += 1;
                 }
             }
@@ -283,19 +287,19 @@ fn write_frame(
     time: Real,
 ) -> Result<(), Box<dyn std::error::Error + Send + Sync>> {
     let shape: Vec<Real> = (0..particles.len())
-        .map(|k| match particles.shape[k] {
-            ParticleSet::SPHERE => -1.0,
-            index => index as Real,
+        .map(|k| match particles.shape_ids()[k] {
+            ShapeId::SPHERE => -1.0,
+            index => index.get() as Real,
         })
         .collect();
     let active: Vec<Real> = particles
-        .flags
+        .flags()
         .iter()
         .map(|f| if f.is_active() { 1.0 } else { 0.0 })
         .collect();
     let axis = |a: usize| -> Vec<Vec3> {
         particles
-            .orientation
+            .orientations()
             .iter()
             .map(|q| q * Vec3::ith(a, 1.0))
             .collect()

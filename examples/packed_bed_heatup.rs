@@ -64,6 +64,7 @@ use xdem::core::{GasMixture, Real, RunFailure, RunProgress, SolidMaterial, Speci
 use xdem::coupling::drag::DiFelice;
 use xdem::coupling::heat_transfer::WakaoKaguei;
 use xdem::coupling::{CoupledWorld, CouplingParams};
+use xdem::dynamics::MaterialId;
 use xdem::dynamics::boundary::{Boundaries, CyclicSector};
 use xdem::dynamics::insertion::{InsertionRegion, InsertionSpec, InsertionTarget, insert_random};
 use xdem::dynamics::walls::CylinderSide;
@@ -147,14 +148,15 @@ fn packed_bed(geometry: &CylinderSector) -> Result<DemWorld<HertzMindlin>, Error
         MaterialTable::single(material)?,
         params,
     )?;
-    dem.walls.push(Wall::plane(Vec3::zeros(), Vec3::z(), 0)?);
+    dem.walls
+        .push(Wall::plane(Vec3::zeros(), Vec3::z(), MaterialId::new(0))?);
     dem.walls.push(Wall::cylinder(
         Vec3::zeros(),
         Vec3::z(),
         geometry.radius,
         CylinderSide::Inside,
         None,
-        0,
+        MaterialId::new(0),
     )?);
     let mut rng = Rng::seed_from_u64(20_260_214);
     insert_random(
@@ -176,10 +178,10 @@ fn packed_bed(geometry: &CylinderSector) -> Result<DemWorld<HertzMindlin>, Error
     )?;
     // Settle until the kinetic energy per particle is below 1e-9 J (mm/s speeds).
     dem.settle(1e-9 * PARTICLES as Real, 20_000, 200_000, 1_000)?;
-    for v in dem.particles.velocity.iter_mut() {
+    for v in dem.particles.velocities_mut().iter_mut() {
         *v = Vec3::zeros();
     }
-    for w in dem.particles.angular_velocity.iter_mut() {
+    for w in dem.particles.angular_velocities_mut().iter_mut() {
         *w = Vec3::zeros();
     }
     Ok(dem)
@@ -209,7 +211,7 @@ fn run(options: &RunOptions, coupling_dt: Real) -> Result<(), Error> {
     };
     let top = dem
         .particles
-        .position
+        .positions()
         .iter()
         .map(|p| p.z)
         .fold(0.0, Real::max);
@@ -283,7 +285,7 @@ fn run(options: &RunOptions, coupling_dt: Real) -> Result<(), Error> {
     )?;
     let model = ConversionModel::new(params, kinetics)?;
     let mut states = model.new_states();
-    for &id in &dem.particles.id {
+    for &id in dem.particles.ids() {
         model.add_particle(
             &mut states,
             &ParticleInit {
@@ -333,15 +335,18 @@ fn run(options: &RunOptions, coupling_dt: Real) -> Result<(), Error> {
             (world, run)
         }
         None => (
-            CoupledWorld::new(
+            CoupledWorld::builder(
                 dem,
-                model,
-                states,
                 gas,
-                DiFelice::default(),
-                WakaoKaguei::default(),
+                xdem::coupling::CouplingModels {
+                    conversion: model,
+                    drag: DiFelice::default(),
+                    heat_transfer: WakaoKaguei::default(),
+                },
                 coupling,
-            )?,
+            )
+            .with_conversion_states(states)
+            .and_then(|b| b.build())?,
             RunProgress::default(),
         ),
     };
@@ -349,7 +354,7 @@ fn run(options: &RunOptions, coupling_dt: Real) -> Result<(), Error> {
     // The particles in front of the inlet (fixed: the bed does not move).
     let front = particles_in_front_of_inlet(
         &inlet,
-        &world.dem.particles.position,
+        world.dem.particles.positions(),
         3.0 * DIAMETER,
         inlet.half_width + 0.5 * DIAMETER,
     )?;
@@ -363,21 +368,22 @@ fn run(options: &RunOptions, coupling_dt: Real) -> Result<(), Error> {
     let dem_to_conversion: Vec<usize> = world
         .dem
         .particles
-        .id
+        .ids()
         .iter()
         .map(|id| conversion_index[id])
         .collect();
     let initial_mass: Vec<Real> = world
         .dem
         .particles
-        .id
+        .ids()
         .iter()
         .map(|id| initial_mass_by_id[id])
         .collect();
     println!("{} particles in front of the inlet", front.len());
     let co = world
         .fluid
-        .species_names()
+        .state()
+        .species_names
         .iter()
         .position(|s| s == "CO")
         .ok_or("the gas carries no CO")?;
@@ -497,7 +503,7 @@ fn run(options: &RunOptions, coupling_dt: Real) -> Result<(), Error> {
                 .collect();
             let loss = mass_loss_fraction(&initial_mass, &mass, &front)?;
             let max_temperature = frame.max_surface_temperature().map_or(0.0, |(t, _)| t);
-            let y_co = world.fluid.mass_fraction(co).ok_or("no CO field")?;
+            let y_co = world.fluid.state().mass_fraction(co).ok_or("no CO field")?;
             let max_co = y_co.iter().copied().fold(0.0, Real::max);
             let outlet_co =
                 outlet_cells.iter().map(|&c| y_co[c]).sum::<Real>() / outlet_cells.len() as Real;

@@ -82,7 +82,7 @@ use std::sync::Arc;
 use std::time::Instant;
 use xdem::analysis::raceway::{InletGeometry, RacewayRule, cell_particles, find_raceway};
 use xdem::cfd::error::CfdError;
-use xdem::cfd::fluid::{Exchange, FluidSolver, SolveReport};
+use xdem::cfd::fluid::{Exchange, FluidSolver, GasView, SolveReport};
 use xdem::cfd::mesh::Mesh;
 use xdem::cfd::mesh::cylinder::CylinderSector;
 use xdem::cfd::reacting::{
@@ -99,6 +99,7 @@ use xdem::coupling::drag::DiFelice;
 use xdem::coupling::heat_transfer::WakaoKaguei;
 use xdem::coupling::void_fraction::VoidFractionParams;
 use xdem::coupling::{Ambient, CoupledWorld, CouplingParams};
+use xdem::dynamics::MaterialId;
 use xdem::dynamics::{
     Boundaries, CyclicSector, CylinderSide, DemParams, DemWorld, HertzMindlin, InsertionRegion,
     InsertionSpec, InsertionTarget, MaterialTable, Rng, Wall, insert_random,
@@ -670,38 +671,8 @@ impl FluidSolver for TimedGas {
         self.seconds += started.elapsed().as_secs_f64();
         report
     }
-    fn velocity(&self) -> &[Vec3] {
-        self.solver.velocity()
-    }
-    fn pressure(&self) -> &[Real] {
-        self.solver.pressure()
-    }
-    fn pressure_gradient(&self) -> &[Vec3] {
-        self.solver.pressure_gradient()
-    }
-    fn temperature(&self) -> &[Real] {
-        self.solver.temperature()
-    }
-    fn density(&self) -> &[Real] {
-        self.solver.density()
-    }
-    fn viscosity(&self) -> &[Real] {
-        self.solver.viscosity()
-    }
-    fn species_names(&self) -> &[String] {
-        self.solver.species_names()
-    }
-    fn mass_fraction(&self, index: usize) -> Option<&[Real]> {
-        self.solver.mass_fraction(index)
-    }
-    fn gas_volume_fraction(&self) -> Option<&[Real]> {
-        self.solver.gas_volume_fraction()
-    }
-    fn heat_capacity(&self) -> Option<&[Real]> {
-        self.solver.heat_capacity()
-    }
-    fn thermal_conductivity(&self) -> Option<&[Real]> {
-        self.solver.thermal_conductivity()
+    fn state(&self) -> GasView<'_> {
+        self.solver.state()
     }
 }
 
@@ -744,11 +715,12 @@ fn empty_dem(
         MaterialTable::single(settings.material())?,
         params,
     )?;
-    dem.walls.push(Wall::plane(Vec3::zeros(), Vec3::z(), 0)?);
+    dem.walls
+        .push(Wall::plane(Vec3::zeros(), Vec3::z(), MaterialId::new(0))?);
     dem.walls.push(Wall::plane(
         Vec3::new(0.0, 0.0, sector.height),
         -Vec3::z(),
-        0,
+        MaterialId::new(0),
     )?);
     dem.walls.push(Wall::cylinder(
         Vec3::zeros(),
@@ -756,7 +728,7 @@ fn empty_dem(
         sector.radius,
         CylinderSide::Inside,
         None,
-        0,
+        MaterialId::new(0),
     )?);
     dem.walls.push(Wall::cylinder(
         Vec3::zeros(),
@@ -764,13 +736,13 @@ fn empty_dem(
         AXIS_ROD_RADIUS,
         CylinderSide::Outside,
         None,
-        0,
+        MaterialId::new(0),
     )?);
     Ok(dem)
 }
 
 fn mean_speed(dem: &DemWorld<HertzMindlin>) -> Real {
-    let v = &dem.particles.velocity;
+    let v = dem.particles.velocities();
     v.iter().map(|v| v.norm()).sum::<Real>() / v.len().max(1) as Real
 }
 
@@ -852,10 +824,10 @@ fn settled_bed(options: &RunOptions, settings: &Settings) -> Result<DemWorld<Her
     let settle_time = dem.clock.time();
     drop(progress);
     // "At rest": the residual jiggle is removed before the blast starts.
-    for v in dem.particles.velocity.iter_mut() {
+    for v in dem.particles.velocities_mut().iter_mut() {
         *v = Vec3::zeros();
     }
-    for w in dem.particles.angular_velocity.iter_mut() {
+    for w in dem.particles.angular_velocities_mut().iter_mut() {
         *w = Vec3::zeros();
     }
     dem.clock = xdem::core::TimeStep::new(0.0, settings.dem_dt())?;
@@ -877,7 +849,7 @@ fn settled_bed(options: &RunOptions, settings: &Settings) -> Result<DemWorld<Her
 
 /// Height below which 95 % of the particle centres lie, m.
 fn bed_top(dem: &DemWorld<HertzMindlin>) -> Real {
-    let mut z: Vec<Real> = dem.particles.position.iter().map(|p| p.z).collect();
+    let mut z: Vec<Real> = dem.particles.positions().iter().map(|p| p.z).collect();
     z.sort_by(Real::total_cmp);
     z.get((0.95 * z.len() as Real) as usize)
         .copied()
@@ -973,15 +945,11 @@ fn conversion_model(settings: &Settings) -> Result<ConversionModel<CharKinetics>
 }
 
 fn coupling_params(settings: &Settings) -> CouplingParams {
-    let mut ambient = Ambient {
-        temperature: INITIAL_TEMPERATURE,
-        pressure: PRESSURE,
-        ..Ambient::default()
-    };
-    // Conversion order O₂, N₂, CO, CO₂.
-    ambient.mass_fractions = [0.0; Species::COUNT];
-    ambient.mass_fractions[0] = 0.21;
-    ambient.mass_fractions[1] = 0.79;
+    let ambient = Ambient::new(
+        INITIAL_TEMPERATURE,
+        PRESSURE,
+        &[(Species::O2, 0.21), (Species::N2, 0.79)],
+    );
     CouplingParams {
         fluid_dt: settings.coupling_dt,
         // Stable at coupling steps beyond the small cells' relaxation times.
@@ -1015,7 +983,7 @@ fn build_world(
         })
         .collect::<Vec<_>>();
     let mut states = conversion.new_states();
-    for (&id, &radius) in dem.particles.id.iter().zip(&dem.particles.radius) {
+    for (&id, &radius) in dem.particles.ids().iter().zip(dem.particles.radii()) {
         conversion.add_particle(
             &mut states,
             &ParticleInit {
@@ -1031,15 +999,18 @@ fn build_world(
         )?;
     }
     let gas = gas_solver(mesh, inlet, settings.blast_speed)?;
-    Ok(CoupledWorld::new(
+    Ok(CoupledWorld::builder(
         dem,
-        conversion,
-        states,
         gas,
-        DiFelice::default(),
-        WakaoKaguei::default(),
+        xdem::coupling::CouplingModels {
+            conversion,
+            drag: DiFelice::default(),
+            heat_transfer: WakaoKaguei::default(),
+        },
         coupling_params(settings),
-    )?)
+    )
+    .with_conversion_states(states)
+    .and_then(|b| b.build())?)
 }
 
 /// Writes all four sections (DEM, conversion, gas, coupling) atomically to `path`.
@@ -1082,11 +1053,13 @@ fn restore(
     let world = CoupledWorld::from_checkpoint(
         &checkpoint,
         dem,
-        conversion,
-        states,
         gas,
-        DiFelice::default(),
-        WakaoKaguei::default(),
+        xdem::coupling::CouplingModels {
+            conversion,
+            drag: DiFelice::default(),
+            heat_transfer: WakaoKaguei::default(),
+        },
+        states,
     )?;
     settings.check_restart_record(&checkpoint, path)?;
     if world.params.fluid_dt != settings.coupling_dt {
@@ -1119,7 +1092,7 @@ fn write_output(
 ) -> Result<Vec<Real>, Error> {
     let particles = &world.dem.particles;
     let cells: Vec<Option<usize>> = world.locations().iter().map(|l| Some(l.cell)).collect();
-    let stats = cell_particles(mesh, &cells, &particles.radius, &particles.velocity)?;
+    let stats = cell_particles(mesh, &cells, particles.radii(), particles.velocities())?;
     let solid: Vec<Real> = world
         .void_fraction()
         .gas_volume_fraction
@@ -1141,13 +1114,14 @@ fn write_output(
         .copied()
         .fold(Real::INFINITY, Real::min);
     let max_speed = particles
-        .velocity
+        .velocities()
         .iter()
         .map(|v| v.norm())
         .fold(0.0, Real::max);
     let max_gas_t = world
         .fluid
-        .temperature()
+        .state()
+        .temperature
         .iter()
         .copied()
         .fold(0.0, Real::max);
@@ -1174,7 +1148,7 @@ fn write_output(
                     .filter(|name| gas.cell_field(name).is_ok())
                     .map(|s| s.to_string()),
             )
-            .chain(gas.species_names().iter().cloned())
+            .chain(gas.state().species_names.iter().cloned())
             .collect();
         let mut fields = Vec::with_capacity(names.len() + 3);
         for name in &names {
@@ -1193,10 +1167,10 @@ fn write_output(
 fn outlet_mass_fraction(world: &World, species: &str) -> Result<Real, Error> {
     let gas = &world.fluid.solver;
     let mesh = gas.mesh();
-    let Some(index) = gas.species_names().iter().position(|s| s == species) else {
+    let Some(index) = gas.state().species_names.iter().position(|s| s == species) else {
         return Ok(0.0);
     };
-    let Some(values) = gas.mass_fraction(index) else {
+    let Some(values) = gas.state().mass_fraction(index) else {
         return Ok(0.0);
     };
     let Some(top) = mesh.patch_index("top") else {

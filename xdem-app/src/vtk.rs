@@ -35,7 +35,7 @@ use xdem_cfd::vtk::{
     ArrayValues, CellData, DataArray, PvdCollection, Section, active_arrays, vtk_xml, write_vtu,
 };
 use xdem_core::{Real, Vec3};
-use xdem_dynamics::ParticleSet;
+use xdem_dynamics::{MaterialId, ParticleSet};
 
 /// The particle data of one output time, by reference. `position` and `radius` are required;
 /// every other array is written if given. All given arrays must have one entry per particle.
@@ -47,8 +47,8 @@ pub struct ParticleFields<'a> {
     pub radius: &'a [Real],
     /// Persistent particle ids.
     pub id: Option<&'a [u64]>,
-    /// Material indices.
-    pub material: Option<&'a [u32]>,
+    /// Materials (written as their indices in the material table).
+    pub material: Option<&'a [MaterialId]>,
     /// Velocities (m/s).
     pub velocity: Option<&'a [Vec3]>,
     /// Angular velocities (rad/s).
@@ -69,12 +69,12 @@ impl<'a> ParticleFields<'a> {
     /// Position, radius, id, material, velocity and angular velocity of a DEM particle set.
     pub fn from_particles(particles: &'a ParticleSet) -> Self {
         ParticleFields {
-            position: &particles.position,
-            radius: &particles.radius,
-            id: Some(&particles.id),
-            material: Some(&particles.material),
-            velocity: Some(&particles.velocity),
-            angular_velocity: Some(&particles.angular_velocity),
+            position: particles.positions(),
+            radius: particles.radii(),
+            id: Some(particles.ids()),
+            material: Some(particles.material_ids()),
+            velocity: Some(particles.velocities()),
+            angular_velocity: Some(particles.angular_velocities()),
             ..Default::default()
         }
     }
@@ -137,7 +137,7 @@ impl<'a> ParticleFields<'a> {
             out.push(DataArray {
                 name: Some("material"),
                 components: 1,
-                values: ArrayValues::UInt32(Cow::Borrowed(material)),
+                values: ArrayValues::UInt32(Cow::Owned(material.iter().map(|m| m.get()).collect())),
             });
         }
         for (name, values) in [

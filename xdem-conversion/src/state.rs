@@ -214,6 +214,40 @@ impl ParticleStates {
         if solid_total <= 0.0 {
             return Err(bad("total solid density", solid_total, "a value > 0"));
         }
+        // The solids must fit beside the pores (Eq. 5: Σ_j η_j = 1 − ε with η_j = ρ_j/ρ_int,j);
+        // more solid than that volume would be rescaled by the model's η while its heat capacity
+        // Σ ρ_j c_p,j kept the raw densities. (Less is allowed: the model spreads 1 − ε over the
+        // phases by their volumes.)
+        let solid_volume: Real = init
+            .solid_density
+            .iter()
+            .zip(&params.solid_phases)
+            .map(|(rho, phase)| rho / phase.intrinsic_density)
+            .sum();
+        let room = 1.0 - init.porosity;
+        if solid_volume > room * (1.0 + 1e-9) {
+            let densities: Vec<String> = init
+                .solid_density
+                .iter()
+                .zip(&params.solid_phases)
+                .map(|(rho, phase)| {
+                    format!(
+                        "{} {rho} of intrinsic {}",
+                        phase.name, phase.intrinsic_density
+                    )
+                })
+                .collect();
+            return Err(bad(
+                "solid volume fraction Σ solid_density[j]/intrinsic_density[j]",
+                solid_volume,
+                &format!(
+                    "at most 1 − porosity = {room} (solid densities {} kg/m³ with porosity {}): \
+                     lower the solid densities or the porosity",
+                    densities.join(", "),
+                    init.porosity
+                ),
+            ));
+        }
         if init.gas_mass_fractions.len() != self.species {
             return Err(bad(
                 "gas_mass_fractions length",
@@ -294,9 +328,79 @@ impl ParticleStates {
         Some(id)
     }
 
+    /// Reorders the particles so that new index `k` holds the particle that was at `order[k]`
+    /// (`after[k] = before[order[k]]`, the convention of the DEM's published re-sort,
+    /// `xdem_dynamics::DemWorld::last_reorder`): the states then follow the DEM's order.
+    /// Values are moved, not recomputed.
+    ///
+    /// # Errors
+    /// [`CoreError::LengthMismatch`] if `order` is not as long as the set, or
+    /// [`CoreError::InvalidParameter`] naming the first entry that is out of range or repeated
+    /// (`order` must be a permutation of `0..len()`); the set is then unchanged.
+    pub fn permute(&mut self, order: &[usize]) -> Result<(), CoreError> {
+        check_permutation(order, self.len())?;
+        fn apply<T: Copy>(column: &mut Vec<T>, width: usize, order: &[usize]) {
+            let mut reordered = Vec::with_capacity(column.len());
+            for &k in order {
+                reordered.extend_from_slice(&column[k * width..(k + 1) * width]);
+            }
+            *column = reordered;
+        }
+        apply(&mut self.id, 1, order);
+        for v in [
+            &mut self.radius,
+            &mut self.initial_mass,
+            &mut self.initial_solid_density,
+            &mut self.surface_per_mass,
+            &mut self.surface_temperature,
+            &mut self.surface_mass_flux,
+        ] {
+            apply(v, 1, order);
+        }
+        apply(&mut self.temperature, self.cells, order);
+        apply(&mut self.porosity, self.cells, order);
+        apply(&mut self.gas_density, self.cells * self.species, order);
+        apply(&mut self.solid_density, self.cells * self.phases, order);
+        Ok(())
+    }
+
     /// Centre radius of cell `c` of particle `p` (midpoint of its faces), m.
     pub fn cell_centre(&self, p: usize, c: usize) -> Real {
         0.5 * (face_radius(self.radius[p], self.cells, c)
             + face_radius(self.radius[p], self.cells, c + 1))
     }
+}
+
+/// Reorders per-particle values (e.g. the [`crate::ParticleOutputs`] of a set) as
+/// [`ParticleStates::permute`] does: `after[k] = before[order[k]]`.
+///
+/// # Errors
+/// As [`ParticleStates::permute`]; `values` is then unchanged.
+pub fn permute_values<T: Clone>(values: &mut Vec<T>, order: &[usize]) -> Result<(), CoreError> {
+    check_permutation(order, values.len())?;
+    let reordered: Vec<T> = order.iter().map(|&k| values[k].clone()).collect();
+    *values = reordered;
+    Ok(())
+}
+
+/// `order` is a permutation of `0..len`.
+fn check_permutation(order: &[usize], len: usize) -> Result<(), CoreError> {
+    if order.len() != len {
+        return Err(CoreError::LengthMismatch {
+            name: "permutation".into(),
+            expected: len,
+            actual: order.len(),
+        });
+    }
+    let mut seen = vec![false; len];
+    for (k, &o) in order.iter().enumerate() {
+        if o >= len || std::mem::replace(&mut seen[o], true) {
+            return Err(CoreError::invalid(
+                format!("permutation[{k}]"),
+                o as crate::Real,
+                format!("an index below {len} that appears once"),
+            ));
+        }
+    }
+    Ok(())
 }

@@ -14,6 +14,7 @@ use xdem_coupling::drag::DiFelice;
 use xdem_coupling::heat_transfer::RanzMarshall;
 use xdem_coupling::prescribed_gas::PrescribedGas;
 use xdem_coupling::{CoupledWorld, CouplingParams};
+use xdem_dynamics::MaterialId;
 use xdem_dynamics::{DemParams, DemWorld, HertzMindlin, MaterialTable, SphereSpec, Wall};
 
 type World = CoupledWorld<HertzMindlin, DiFelice, RanzMarshall, NoReactions, PrescribedGas>;
@@ -50,7 +51,7 @@ fn falling_world() -> World {
     )
     .unwrap();
     dem.walls
-        .push(Wall::plane(Vec3::zeros(), Vec3::z(), 0).unwrap());
+        .push(Wall::plane(Vec3::zeros(), Vec3::z(), MaterialId::new(0)).unwrap());
     for k in 0..8 {
         let a = k as f64 * 0.8;
         dem.particles
@@ -64,7 +65,7 @@ fn falling_world() -> World {
     }
     let model = ConversionModel::new(ConversionParams::default(), NoReactions).unwrap();
     let mut states = model.new_states();
-    for (k, &id) in dem.particles.id.iter().enumerate() {
+    for (k, &id) in dem.particles.ids().iter().enumerate() {
         model
             .add_particle(
                 &mut states,
@@ -85,15 +86,18 @@ fn falling_world() -> World {
         fluid_dt: 2e-4,
         ..CouplingParams::default()
     };
-    CoupledWorld::new(
+    CoupledWorld::builder(
         dem,
-        model,
-        states,
         gas,
-        DiFelice::default(),
-        RanzMarshall::default(),
+        xdem_coupling::CouplingModels {
+            conversion: model,
+            drag: DiFelice::default(),
+            heat_transfer: RanzMarshall::default(),
+        },
         params,
     )
+    .with_conversion_states(states)
+    .and_then(|b| b.build())
     .unwrap()
 }
 
@@ -113,11 +117,13 @@ fn restart(world: &World) -> World {
     CoupledWorld::from_checkpoint(
         &read,
         dem,
-        model,
-        states,
         world.fluid.clone(),
-        DiFelice::default(),
-        RanzMarshall::default(),
+        xdem_coupling::CouplingModels {
+            conversion: model,
+            drag: DiFelice::default(),
+            heat_transfer: RanzMarshall::default(),
+        },
+        states,
     )
     .unwrap()
 }
@@ -130,14 +136,14 @@ fn same_bits(a: &World, b: &World) {
             .collect::<Vec<_>>()
     };
     assert_eq!(a.time.to_bits(), b.time.to_bits());
-    assert_eq!(a.dem.particles.id, b.dem.particles.id);
+    assert_eq!(a.dem.particles.ids(), b.dem.particles.ids());
     assert_eq!(
-        vbits(&a.dem.particles.position),
-        vbits(&b.dem.particles.position)
+        vbits(a.dem.particles.positions()),
+        vbits(b.dem.particles.positions())
     );
     assert_eq!(
-        vbits(&a.dem.particles.velocity),
-        vbits(&b.dem.particles.velocity)
+        vbits(a.dem.particles.velocities()),
+        vbits(b.dem.particles.velocities())
     );
     assert_eq!(
         bits(&a.conversion_states.temperature),
@@ -172,7 +178,14 @@ fn falling_particles_continue_bit_for_bit() {
         resumed.step().unwrap();
     }
     // The particles did move and touch the wall or each other during the run.
-    assert!(straight.dem.particles.position.iter().any(|x| x.z < 0.0055));
+    assert!(
+        straight
+            .dem
+            .particles
+            .positions()
+            .iter()
+            .any(|x| x.z < 0.0055)
+    );
     same_bits(&straight, &resumed);
 }
 
@@ -200,11 +213,13 @@ fn static_bed_continues_bit_for_bit() {
     let mut resumed = CoupledWorld::from_checkpoint(
         &read,
         DemWorld::<HertzMindlin>::from_checkpoint(&read).unwrap(),
-        model,
-        states,
         interrupted.fluid.clone(),
-        DiFelice::default(),
-        RanzMarshall::default(),
+        xdem_coupling::CouplingModels {
+            conversion: model,
+            drag: DiFelice::default(),
+            heat_transfer: RanzMarshall::default(),
+        },
+        states,
     )
     .unwrap();
     assert_eq!(resumed.fixed_pairs, interrupted.fixed_pairs);

@@ -16,6 +16,7 @@ use xdem_core::{GasMixture, SolidMaterial, Species, Vec3};
 use xdem_coupling::drag::DiFelice;
 use xdem_coupling::heat_transfer::RanzMarshall;
 use xdem_coupling::{CoupledWorld, CouplingParams};
+use xdem_dynamics::MaterialId;
 use xdem_dynamics::{DemParams, DemWorld, HertzMindlin, MaterialTable, SphereSpec, Wall};
 
 type World = CoupledWorld<HertzMindlin, DiFelice, RanzMarshall, CharKinetics, PorousReactingSolver>;
@@ -94,7 +95,8 @@ fn parts() -> (DemWorld<HertzMindlin>, ConversionModel<CharKinetics>) {
         (Vec3::new(0.0, 0.06, 0.0), -Vec3::y()),
         (Vec3::zeros(), Vec3::z()),
     ] {
-        dem.walls.push(Wall::plane(point, normal, 0).unwrap());
+        dem.walls
+            .push(Wall::plane(point, normal, MaterialId::new(0)).unwrap());
     }
     let mut specs = Vec::new();
     for k in 0..4 {
@@ -138,7 +140,7 @@ fn world(semi_implicit_exchange: bool) -> World {
     let (dem, conversion) = parts();
     let mut states = conversion.new_states();
     let carbon = &conversion.params().solid_phases[0];
-    for (k, &id) in dem.particles.id.iter().enumerate() {
+    for (k, &id) in dem.particles.ids().iter().enumerate() {
         conversion
             .add_particle(
                 &mut states,
@@ -155,19 +157,22 @@ fn world(semi_implicit_exchange: bool) -> World {
             )
             .unwrap();
     }
-    CoupledWorld::new(
+    CoupledWorld::builder(
         dem,
-        conversion,
-        states,
         gas(),
-        DiFelice::default(),
-        RanzMarshall::default(),
+        xdem_coupling::CouplingModels {
+            conversion,
+            drag: DiFelice::default(),
+            heat_transfer: RanzMarshall::default(),
+        },
         CouplingParams {
             fluid_dt: 1e-3,
             semi_implicit_exchange,
             ..CouplingParams::default()
         },
     )
+    .with_conversion_states(states)
+    .and_then(|b| b.build())
     .unwrap()
 }
 
@@ -189,11 +194,13 @@ fn restart(world: &World) -> World {
     CoupledWorld::from_checkpoint(
         &read,
         dem,
-        conversion,
-        states,
         fluid,
-        DiFelice::default(),
-        RanzMarshall::default(),
+        xdem_coupling::CouplingModels {
+            conversion,
+            drag: DiFelice::default(),
+            heat_transfer: RanzMarshall::default(),
+        },
+        states,
     )
     .unwrap()
 }
@@ -230,14 +237,14 @@ fn restart_is_exact(threads: usize, semi_implicit_exchange: bool) {
         }
         let (a, b) = (&straight, &resumed);
         assert_eq!(a.time.to_bits(), b.time.to_bits());
-        assert_eq!(a.dem.particles.id, b.dem.particles.id);
+        assert_eq!(a.dem.particles.ids(), b.dem.particles.ids());
         assert_eq!(
-            vbits(&a.dem.particles.position),
-            vbits(&b.dem.particles.position)
+            vbits(a.dem.particles.positions()),
+            vbits(b.dem.particles.positions())
         );
         assert_eq!(
-            vbits(&a.dem.particles.velocity),
-            vbits(&b.dem.particles.velocity)
+            vbits(a.dem.particles.velocities()),
+            vbits(b.dem.particles.velocities())
         );
         assert_eq!(
             bits(&a.conversion_states.temperature),
@@ -247,13 +254,22 @@ fn restart_is_exact(threads: usize, semi_implicit_exchange: bool) {
             bits(&a.conversion_states.solid_density),
             bits(&b.conversion_states.solid_density)
         );
-        assert_eq!(vbits(a.fluid.velocity()), vbits(b.fluid.velocity()));
-        assert_eq!(bits(a.fluid.pressure()), bits(b.fluid.pressure()));
-        assert_eq!(bits(a.fluid.temperature()), bits(b.fluid.temperature()));
+        assert_eq!(
+            vbits(a.fluid.state().velocity),
+            vbits(b.fluid.state().velocity)
+        );
+        assert_eq!(
+            bits(a.fluid.state().pressure),
+            bits(b.fluid.state().pressure)
+        );
+        assert_eq!(
+            bits(a.fluid.state().temperature),
+            bits(b.fluid.state().temperature)
+        );
         for s in 0..SPECIES.len() {
             assert_eq!(
-                bits(a.fluid.mass_fraction(s).unwrap()),
-                bits(b.fluid.mass_fraction(s).unwrap())
+                bits(a.fluid.state().mass_fraction(s).unwrap()),
+                bits(b.fluid.state().mass_fraction(s).unwrap())
             );
         }
         // The heat the semi-implicit exchange owes the particles came through the checkpoint.
@@ -262,10 +278,13 @@ fn restart_is_exact(threads: usize, semi_implicit_exchange: bool) {
         // Something happened: the particles moved and exchanged heat with the gas.
         let start = world(semi_implicit_exchange);
         assert_ne!(
-            vbits(&start.dem.particles.position),
-            vbits(&a.dem.particles.position)
+            vbits(start.dem.particles.positions()),
+            vbits(a.dem.particles.positions())
         );
-        assert_ne!(bits(start.fluid.temperature()), bits(a.fluid.temperature()));
+        assert_ne!(
+            bits(start.fluid.state().temperature),
+            bits(a.fluid.state().temperature)
+        );
     });
 }
 

@@ -85,15 +85,18 @@ fn settle<L: DragLaw>(
         drag_coefficient_once_per_step: once_per_step,
         ..CouplingParams::default()
     };
-    let mut world = CoupledWorld::new(
+    let mut world = CoupledWorld::builder(
         dem,
-        conversion,
-        states,
         gas,
-        law,
-        RanzMarshall::default(),
+        xdem_coupling::CouplingModels {
+            conversion,
+            drag: law,
+            heat_transfer: RanzMarshall::default(),
+        },
         params,
     )
+    .with_conversion_states(states)
+    .and_then(|b| b.build())
     .unwrap();
     let steps = (run_time / fluid_dt).ceil() as usize;
     let mut worst = 0.0f64;
@@ -102,7 +105,7 @@ fn settle<L: DragLaw>(
         assert_eq!(report.dem_substeps, substeps);
         worst = worst.max(report.ledger.momentum_imbalance());
     }
-    (-world.dem.particles.velocity[0].z, worst)
+    (-world.dem.particles.velocities()[0].z, worst)
 }
 
 fn sphere(d: f64) -> SettlingSphere {

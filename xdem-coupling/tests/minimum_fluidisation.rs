@@ -19,6 +19,7 @@ use xdem_coupling::drag::Ergun;
 use xdem_coupling::fluidisation::{FluidisationCase, UmfCorrelation, umf_correlation};
 use xdem_coupling::heat_transfer::RanzMarshall;
 use xdem_coupling::{CoupledWorld, CouplingParams};
+use xdem_dynamics::MaterialId;
 use xdem_dynamics::{
     Boundaries, DemParams, DemWorld, HertzMindlin, InsertionRegion, InsertionSpec, InsertionTarget,
     MaterialTable, Rng, Wall, insert_random,
@@ -60,7 +61,7 @@ fn poured_bed() -> DemWorld<HertzMindlin> {
     )
     .unwrap();
     dem.walls
-        .push(Wall::plane(Vec3::zeros(), Vec3::z(), 0).unwrap());
+        .push(Wall::plane(Vec3::zeros(), Vec3::z(), MaterialId::new(0)).unwrap());
     let mut rng = Rng::seed_from_u64(7);
     insert_random(
         &mut dem.particles,
@@ -83,7 +84,7 @@ fn poured_bed() -> DemWorld<HertzMindlin> {
 }
 
 fn mean_height(dem: &DemWorld<HertzMindlin>) -> f64 {
-    dem.particles.position.iter().map(|x| x.z).sum::<f64>() / dem.particles.len() as f64
+    dem.particles.positions().iter().map(|x| x.z).sum::<f64>() / dem.particles.len() as f64
 }
 
 fn gas(mass_flow: f64) -> PorousReactingSolver {
@@ -157,13 +158,14 @@ fn coupled(bed: &DemWorld<HertzMindlin>, superficial: f64, rho: f64) -> World {
     )
     .unwrap();
     let states = conversion.new_states();
-    CoupledWorld::new(
+    CoupledWorld::builder(
         bed.clone(),
-        conversion,
-        states,
         gas(rho * superficial * WIDTH * WIDTH),
-        Ergun,
-        RanzMarshall::default(),
+        xdem_coupling::CouplingModels {
+            conversion,
+            drag: Ergun,
+            heat_transfer: RanzMarshall::default(),
+        },
         CouplingParams {
             fluid_dt: 10.0 * bed.params.dt,
             conversion: false,
@@ -171,6 +173,8 @@ fn coupled(bed: &DemWorld<HertzMindlin>, superficial: f64, rho: f64) -> World {
             ..CouplingParams::default()
         },
     )
+    .with_conversion_states(states)
+    .and_then(|b| b.build())
     .unwrap()
 }
 
@@ -212,7 +216,7 @@ fn bed_lifts_near_the_wen_yu_minimum_fluidisation_velocity() {
     let probe = coupled(&bed, 0.1, rho);
     let top = bed
         .particles
-        .position
+        .positions()
         .iter()
         .map(|x| x.z)
         .fold(0.0, f64::max);

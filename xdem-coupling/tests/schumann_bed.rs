@@ -146,7 +146,7 @@ fn schumann_bed(fluid_dt: f64, semi_implicit_exchange: bool) -> f64 {
     params.solid_phases[0].thermal_conductivity = 50.0;
     let model = ConversionModel::new(params, NoReactions).unwrap();
     let mut states = model.new_states();
-    for &id in &dem.particles.id {
+    for &id in dem.particles.ids() {
         model
             .add_particle(
                 &mut states,
@@ -191,15 +191,18 @@ fn schumann_bed(fluid_dt: f64, semi_implicit_exchange: bool) -> f64 {
         semi_implicit_exchange,
         ..CouplingParams::default()
     };
-    let mut world = CoupledWorld::new(
+    let mut world = CoupledWorld::builder(
         dem,
-        model,
-        states,
         gas,
-        Ergun,
-        RanzMarshall::default(),
+        xdem_coupling::CouplingModels {
+            conversion: model,
+            drag: Ergun,
+            heat_transfer: RanzMarshall::default(),
+        },
         coupling,
     )
+    .with_conversion_states(states)
+    .and_then(|b| b.build())
     .unwrap();
     let mut worst: f64 = 0.0;
     let steps = (5.0 / tau_per_second / fluid_dt).ceil() as usize;
@@ -219,7 +222,7 @@ fn schumann_bed(fluid_dt: f64, semi_implicit_exchange: bool) -> f64 {
             continue;
         }
         let t = world.time;
-        let gas_t = world.fluid.temperature();
+        let gas_t = world.fluid.state().temperature;
         for layer in [9usize, 24, 49, 63] {
             let z = (layer as f64 + 0.5) * D;
             let xi = xi_per_metre * z;

@@ -62,7 +62,7 @@ impl DemPipeline {
         let clock = Instant::now();
         let images = self.images.as_ref().expect("image table built in step");
         for w in walls {
-            materials.check_index(w.material as usize)?;
+            materials.check_id(w.material)?;
         }
         check_mesh_runs(walls)?;
         let n = particles.len();
@@ -95,7 +95,7 @@ impl DemPipeline {
             if !particles.flags[k].is_active() {
                 continue;
             }
-            materials.check_index(particles.material[k] as usize)?;
+            materials.check_id(particles.material[k])?;
             for _ in 0..3 {
                 let code = images.wrap_code(&particles.position[k]);
                 if code == IDENTITY_IMAGE {
@@ -159,6 +159,11 @@ impl DemPipeline {
             if order.iter().enumerate().any(|(k, &o)| o as usize != k) {
                 particles.permute(&order);
                 wrap_rotation = order.iter().map(|&k| wrap_rotation[k as usize]).collect();
+                // Published (composed over the run) for data kept outside the set.
+                self.last_reorder = Some(match self.last_reorder.take() {
+                    Some(before) => order.iter().map(|&k| before[k as usize]).collect(),
+                    None => order.iter().map(|&k| k as usize).collect(),
+                });
             }
         }
         // 4. Grid entries: real particles and their ghost images.
@@ -240,8 +245,8 @@ impl DemPipeline {
                                 let reach = rk + p.radius[q] + skin;
                                 if (sorted_pos[e] - x).norm_squared() < reach * reach {
                                     out.push(PairEntry {
-                                        i: k as u32,
-                                        j: q as u32,
+                                        first: k as u32,
+                                        second: q as u32,
                                         image: sorted_image[e],
                                     });
                                 }
@@ -262,10 +267,10 @@ impl DemPipeline {
         contacts.shaped_pairs.clear();
         if shaped {
             let flags = &p.flags;
-            let (narrow, plain): (Vec<PairEntry>, Vec<PairEntry>) = contacts
-                .pairs
-                .iter()
-                .partition(|e| flags[e.i as usize].is_shaped() || flags[e.j as usize].is_shaped());
+            let (narrow, plain): (Vec<PairEntry>, Vec<PairEntry>) =
+                contacts.pairs.iter().partition(|e| {
+                    flags[e.first as usize].is_shaped() || flags[e.second as usize].is_shaped()
+                });
             contacts.pairs = plain;
             contacts.shaped_pairs = narrow;
         }
@@ -289,8 +294,8 @@ impl DemPipeline {
             .map(|e| {
                 lookup(
                     &old_pairs,
-                    (p.id[e.i as usize], p.id[e.j as usize]),
-                    wrap_rotation[e.i as usize],
+                    (p.id[e.first as usize], p.id[e.second as usize]),
+                    wrap_rotation[e.first as usize],
                 )
             })
             .collect();
