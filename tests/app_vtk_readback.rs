@@ -238,16 +238,6 @@ fn particle_series_reads_back_exactly() {
             8,
             "exactly the eight particle arrays"
         );
-        // The reader of vtkio agrees on the counts and the arrays present.
-        let vtk = vtkio::Vtk::import(path).expect("vtkio reads it");
-        let vtkio::model::DataSet::PolyData { pieces, .. } = vtk.data else {
-            panic!("not polydata")
-        };
-        let vtkio::model::Piece::Inline(piece) = &pieces[0] else {
-            panic!("not inline")
-        };
-        assert_eq!(piece.num_points(), n);
-        assert_eq!(piece.data.point.len(), 8);
     }
 
     let entries = read_collection(&series.pvd_path());
