@@ -29,3 +29,8 @@ pub use xdem_coupling as coupling;
 pub use xdem_dynamics as dynamics;
 
 pub mod analysis;
+
+/// The README's code blocks, compiled and run as doctests (the builder example must keep working).
+#[cfg(doctest)]
+#[doc = include_str!("../README.md")]
+pub struct ReadmeDoctests;
