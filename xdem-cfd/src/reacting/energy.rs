@@ -5,7 +5,6 @@
 use super::balances::StepBalanceTerms;
 use super::resistance::PorousResistance;
 use super::solver::PorousReactingSolver;
-use super::turbulence::TurbulenceModel;
 use crate::error::CfdResult;
 use crate::fluid::Exchange;
 use crate::fvm;
@@ -31,15 +30,13 @@ impl<R: PorousResistance> PorousReactingSolver<R> {
             .correct_boundary(mesh, Some(&self.state.flux));
         let gas_mass = &self.work.gas_mass_per_volume;
         let gamma = if self.params.heat_conduction {
-            let prandtl_t = match self.params.turbulence {
-                TurbulenceModel::KEpsilon(tp) => tp.prandtl_turbulent,
-                TurbulenceModel::Laminar => 1.0,
-            };
+            let prandtl_t = self.turbulence.prandtl_turbulent();
+            let mu_t = self.turbulence.eddy_viscosity();
             let cells: Vec<Real> = (0..n)
                 .map(|c| {
                     self.state.porosity[c]
                         * (self.state.conductivity[c] / self.state.heat_capacity[c]
-                            + self.eddy_viscosity(c) / prandtl_t)
+                            + mu_t.map_or(0.0, |m| m[c]) / prandtl_t)
                 })
                 .collect();
             self.interpolate_cells(&cells)

@@ -6,7 +6,6 @@ use super::params::GasBoundary;
 use super::resistance::PorousResistance;
 use super::solver::{MAX_SPECIES, PorousReactingSolver, check_positive_at, invalid_at};
 use super::thermo::{enthalpy_at, gas_constant_of};
-use super::turbulence::TurbulenceModel;
 use crate::boundary::BoundaryCondition;
 use crate::error::CfdResult;
 use crate::mesh::PatchKind;
@@ -16,25 +15,7 @@ impl<R: PorousResistance> PorousReactingSolver<R> {
     /// Linear interpolation of a cell quantity to faces; boundary faces take the owner value,
     /// cyclic faces interpolate with the far cell.
     pub(super) fn interpolate_cells(&self, values: &[Real]) -> Vec<Real> {
-        let mesh = &*self.mesh;
-        let mut out = Vec::with_capacity(mesh.n_faces());
-        let w = mesh.weights();
-        for f in 0..mesh.n_internal_faces() {
-            out.push(w[f] * values[mesh.owner()[f]] + (1.0 - w[f]) * values[mesh.neighbour()[f]]);
-        }
-        for (p, patch) in mesh.patches().iter().enumerate() {
-            let coupling = mesh.cyclic(p);
-            for i in 0..patch.size {
-                let own = values[mesh.owner()[patch.start + i]];
-                out.push(match coupling {
-                    Some(c) => {
-                        c.weights[i] * own + (1.0 - c.weights[i]) * values[c.neighbour_cells[i]]
-                    }
-                    None => own,
-                });
-            }
-        }
-        out
+        super::turbulence::interpolate_cells(&self.mesh, values)
     }
 
     /// ε_f ρ per face (kg of gas per m³ of bed): interpolated inside, and on non-coupled
@@ -95,14 +76,7 @@ impl<R: PorousResistance> PorousReactingSolver<R> {
                     inward * (mass_flux_per_area / face_gas_mass[f])
                 })
                 .collect();
-            if let (Some(t), TurbulenceModel::KEpsilon(tp)) =
-                (&mut self.state.turbulence, self.params.turbulence)
-            {
-                let k: Vec<Real> = values.iter().map(|u| tp.inlet_k(u.norm())).collect();
-                let e: Vec<Real> = k.iter().map(|&k| tp.inlet_epsilon(k)).collect();
-                t.k.boundary[p].condition = BoundaryCondition::FixedValues(k);
-                t.epsilon.boundary[p].condition = BoundaryCondition::FixedValues(e);
-            }
+            self.turbulence.set_inlet_velocity(p, &values);
             self.state.velocity.boundary[p].condition = BoundaryCondition::FixedValues(values);
         }
     }

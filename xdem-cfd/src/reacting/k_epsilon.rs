@@ -1,18 +1,22 @@
 //! The standard k–ε transport equations with wall functions, solved after the pressure and the
 //! scalars of the last outer corrector, and the eddy viscosity μ_t they give (it enters the
-//! diffusivities of Eqs 17–19); rhoPimpleFoam's `turbulence->correct()`.
+//! diffusivities of Eqs 17–19); rhoPimpleFoam's `turbulence->correct()`. The model is
+//! [`StandardKEpsilon`], one [`TurbulenceClosure`].
 
 use super::params::GasBoundary;
-use super::resistance::PorousResistance;
-use super::solver::PorousReactingSolver;
-use super::turbulence::TurbulenceModel;
+use super::turbulence::{
+    KEpsilonParams, TransportControls, TurbulenceClosure, TurbulenceState, TurbulentFlow,
+};
+use crate::boundary::BoundaryCondition;
 use crate::error::CfdResult;
 use crate::field::VolScalarField;
 use crate::fvc;
 use crate::fvm;
-use xdem_core::Real;
+use crate::mesh::Mesh;
+use xdem_core::{Real, Vec3};
 
-/// The k–ε state: fields, eddy viscosity per cell and on wall faces.
+/// The k–ε state: fields, eddy viscosity per cell and on wall faces. Its field names are the
+/// checkpoint's (`k`, `epsilon`, `mu_t`, `mu_t_wall`).
 #[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub(super) struct TurbulenceFields {
     pub(super) k: VolScalarField,
@@ -23,35 +27,136 @@ pub(super) struct TurbulenceFields {
     pub(super) mu_t_wall: Vec<Real>,
 }
 
-impl<R: PorousResistance> PorousReactingSolver<R> {
-    /// Eddy viscosity μ_t (Pa·s) of cell `c` (0 when laminar).
-    pub(super) fn eddy_viscosity(&self, c: usize) -> Real {
-        self.state.turbulence.as_ref().map_or(0.0, |t| t.mu_t[c])
+/// The standard k–ε model (Launder & Spalding 1974) with OpenFOAM's wall functions, in the
+/// porous form (see [`super::turbulence`] for the equations).
+#[derive(Debug, Clone)]
+pub struct StandardKEpsilon {
+    params: KEpsilonParams,
+    fields: TurbulenceFields,
+}
+
+impl StandardKEpsilon {
+    /// The model on `mesh` with the solver's gas conditions `boundaries` (one per patch, in
+    /// patch order; `None` for cyclic, empty and symmetry patches): k and ϵ start at
+    /// `initial_k`, `initial_epsilon`; velocity inlets fix them from the inlet speed and the
+    /// inlet intensity and mixing length, mass-flow inlets from the initial values (then from the
+    /// velocity on each outer corrector), the other patches have zero gradient.
+    ///
+    /// # Errors
+    /// Constants that are not positive (naming the constant); `boundaries` that do not fit the
+    /// mesh's patches.
+    pub fn new(
+        params: KEpsilonParams,
+        mesh: &Mesh,
+        boundaries: &[Option<GasBoundary>],
+    ) -> CfdResult<Self> {
+        let tp = params;
+        tp.validate()?;
+        if boundaries.len() != mesh.patches().len() {
+            return Err(xdem_core::CoreError::LengthMismatch {
+                name: "boundaries".into(),
+                expected: mesh.patches().len(),
+                actual: boundaries.len(),
+            }
+            .into());
+        }
+        let mut k_conditions = Vec::new();
+        let mut epsilon_conditions = Vec::new();
+        for (patch, condition) in mesh.patches().iter().zip(boundaries) {
+            let Some(condition) = condition else { continue };
+            let (k, e) = match condition {
+                GasBoundary::VelocityInlet { velocity, .. } => {
+                    let k = tp.inlet_k(velocity.norm());
+                    (
+                        BoundaryCondition::FixedValue(k),
+                        BoundaryCondition::FixedValue(tp.inlet_epsilon(k)),
+                    )
+                }
+                GasBoundary::MassFlowInlet { .. } => (
+                    BoundaryCondition::FixedValues(vec![tp.initial_k; patch.size]),
+                    BoundaryCondition::FixedValues(vec![tp.initial_epsilon; patch.size]),
+                ),
+                _ => (
+                    BoundaryCondition::ZeroGradient,
+                    BoundaryCondition::ZeroGradient,
+                ),
+            };
+            k_conditions.push((patch.name.as_str(), k));
+            epsilon_conditions.push((patch.name.as_str(), e));
+        }
+        let fields = TurbulenceFields {
+            k: VolScalarField::new("k", mesh, tp.initial_k, k_conditions)?,
+            epsilon: VolScalarField::new("epsilon", mesh, tp.initial_epsilon, epsilon_conditions)?,
+            mu_t: vec![0.0; mesh.n_cells()],
+            mu_t_wall: vec![0.0; mesh.n_faces()],
+        };
+        Ok(StandardKEpsilon { params, fields })
     }
 
-    /// Whether patch `p` is a no-slip wall (wall functions apply).
-    pub(super) fn is_wall(&self, p: usize) -> bool {
-        matches!(
-            self.boundaries[p],
-            Some(GasBoundary::Wall { .. } | GasBoundary::MovingWall { .. })
-        )
+    /// The model's constants.
+    pub fn params(&self) -> &KEpsilonParams {
+        &self.params
+    }
+
+    /// Turbulent kinetic energy k per cell (m²/s²).
+    pub fn k(&self) -> &[Real] {
+        &self.fields.k.values
+    }
+
+    /// Dissipation rate ϵ per cell (m²/s³).
+    pub fn epsilon(&self) -> &[Real] {
+        &self.fields.epsilon.values
+    }
+}
+
+impl TurbulenceClosure for StandardKEpsilon {
+    fn eddy_viscosity(&self) -> Option<&[Real]> {
+        Some(&self.fields.mu_t)
+    }
+
+    fn wall_viscosity(&self) -> Option<&[Real]> {
+        Some(&self.fields.mu_t_wall)
+    }
+
+    fn prandtl_turbulent(&self) -> Real {
+        self.params.prandtl_turbulent
+    }
+
+    fn schmidt_turbulent(&self) -> Real {
+        self.params.schmidt_turbulent
+    }
+
+    fn store_old_time(&mut self) {
+        self.fields.k.store_old_time();
+        self.fields.epsilon.store_old_time();
+    }
+
+    /// k = 1.5 (I |u|)², ϵ = C_μ^¾ k^{3/2}/l on each face of the inlet.
+    fn set_inlet_velocity(&mut self, patch: usize, velocity: &[Vec3]) {
+        let tp = self.params;
+        let t = &mut self.fields;
+        let k: Vec<Real> = velocity.iter().map(|u| tp.inlet_k(u.norm())).collect();
+        let e: Vec<Real> = k.iter().map(|&k| tp.inlet_epsilon(k)).collect();
+        t.k.boundary[patch].condition = BoundaryCondition::FixedValues(k);
+        t.epsilon.boundary[patch].condition = BoundaryCondition::FixedValues(e);
+    }
+
+    fn correct_boundaries(&mut self, mesh: &Mesh, flux: &[Real]) {
+        self.fields.k.correct_boundary(mesh, Some(flux));
+        self.fields.epsilon.correct_boundary(mesh, Some(flux));
     }
 
     /// μ_t = ρ C_μ k²/ϵ per cell and the wall-function μ_t,w per wall face.
-    pub(super) fn update_eddy_viscosity(&mut self) {
-        let TurbulenceModel::KEpsilon(tp) = self.params.turbulence else {
-            return;
-        };
-        let mesh = &*self.mesh;
+    fn update_viscosity(&mut self, flow: &TurbulentFlow<'_>) {
+        let tp = self.params;
+        let mesh = flow.mesh;
         let y_plus_lam = tp.y_plus_laminar();
-        let walls: Vec<bool> = (0..mesh.patches().len()).map(|p| self.is_wall(p)).collect();
-        let Some(t) = &mut self.state.turbulence else {
-            return;
-        };
+        let walls = flow.walls;
+        let t = &mut self.fields;
         for c in 0..mesh.n_cells() {
             let k = t.k.values[c];
             let e = t.epsilon.values[c];
-            t.mu_t[c] = self.state.density[c] * tp.c_mu * k * k / e;
+            t.mu_t[c] = flow.density[c] * tp.c_mu * k * k / e;
         }
         for (p, patch) in mesh.patches().iter().enumerate() {
             if !walls[p] {
@@ -63,39 +168,37 @@ impl<R: PorousResistance> PorousReactingSolver<R> {
                 t.mu_t_wall[f] = tp.wall_viscosity(
                     t.k.values[o],
                     y,
-                    self.state.viscosity[o],
-                    self.state.density[o],
+                    flow.viscosity[o],
+                    flow.density[o],
                     y_plus_lam,
                 );
             }
         }
     }
 
-    /// One pass of the k and ϵ equations, then μ_t.
-    pub(super) fn solve_turbulence(
+    /// One pass of the ϵ then the k equation, then μ_t.
+    fn correct(
         &mut self,
+        flow: &TurbulentFlow<'_>,
         dt: Real,
+        controls: TransportControls<'_>,
         residuals: &mut Vec<(String, Real)>,
     ) -> CfdResult<()> {
-        let TurbulenceModel::KEpsilon(tp) = self.params.turbulence else {
-            return Ok(());
-        };
-        let mesh = &*self.mesh;
+        let tp = self.params;
+        let mesh = flow.mesh;
         let n = mesh.n_cells();
         const K_MIN: Real = 1e-15;
         const EPSILON_MIN: Real = 1e-15;
-        let grad_u = fvc::grad(
-            mesh,
-            &self.state.velocity,
-            crate::fvc::GradScheme::GaussLinear,
-        );
-        let Some(turbulence) = self.state.turbulence.as_ref() else {
-            return Ok(());
-        };
-        let k_now = turbulence.k.values.clone();
-        let epsilon_now = turbulence.epsilon.values.clone();
-        let mu_t = turbulence.mu_t.clone();
-        let mu_t_wall = turbulence.mu_t_wall.clone();
+        let grad_u = fvc::grad(mesh, flow.velocity, crate::fvc::GradScheme::GaussLinear);
+        let TurbulenceFields {
+            k: k_field,
+            epsilon: epsilon_field,
+            mu_t,
+            mu_t_wall,
+        } = &mut self.fields;
+        // k and ϵ at the start of the pass, read in place: each is read only before its own
+        // solve overwrites it.
+        let k_now: &[Real] = &k_field.values;
         let mut production = vec![0.0; n];
         let mut divergence = vec![0.0; n];
         for c in 0..n {
@@ -108,7 +211,7 @@ impl<R: PorousResistance> PorousReactingSolver<R> {
         // Wall cells: G and ϵ from the log law, averaged over the cell's wall faces.
         let mut wall_faces_of_cell = vec![0usize; n];
         for (p, patch) in mesh.patches().iter().enumerate() {
-            if self.is_wall(p) {
+            if flow.walls[p] {
                 for f in patch.faces() {
                     wall_faces_of_cell[mesh.owner()[f]] += 1;
                 }
@@ -118,7 +221,7 @@ impl<R: PorousResistance> PorousReactingSolver<R> {
         let mut wall_epsilon = vec![0.0; n];
         let c_mu_quarter = tp.c_mu.powf(0.25);
         for (p, patch) in mesh.patches().iter().enumerate() {
-            if !self.is_wall(p) {
+            if !flow.walls[p] {
                 continue;
             }
             for (i, f) in patch.faces().enumerate() {
@@ -126,13 +229,12 @@ impl<R: PorousResistance> PorousReactingSolver<R> {
                 let weight = 1.0 / wall_faces_of_cell[o] as Real;
                 let y = 1.0 / mesh.delta_coeffs()[f];
                 let normal = mesh.face_areas()[f] / mesh.face_area_magnitudes()[f];
-                let relative =
-                    self.state.velocity.values[o] - self.state.velocity.boundary[p].values[i];
+                let relative = flow.velocity.values[o] - flow.velocity.boundary[p].values[i];
                 let tangential = relative - normal * relative.dot(&normal);
                 let shear_rate = tangential.norm() / y;
                 let k = k_now[o].max(K_MIN);
                 wall_production[o] += weight
-                    * (self.state.viscosity[o] + mu_t_wall[f])
+                    * (flow.viscosity[o] + mu_t_wall[f])
                     * shear_rate
                     * c_mu_quarter
                     * k.sqrt()
@@ -145,23 +247,24 @@ impl<R: PorousResistance> PorousReactingSolver<R> {
                 production[c] = wall_production[c];
             }
         }
-        let gas_mass = &self.work.gas_mass_per_volume;
+        let gas_mass = flow.gas_mass_per_volume;
         let diffusivity = |sigma: Real| -> Vec<Real> {
             let cells: Vec<Real> = (0..n)
-                .map(|c| self.state.porosity[c] * (self.state.viscosity[c] + mu_t[c] / sigma))
+                .map(|c| flow.porosity[c] * (flow.viscosity[c] + mu_t[c] / sigma))
                 .collect();
-            self.interpolate_cells(&cells)
+            flow.interpolate_cells(&cells)
         };
         let gamma_epsilon = diffusivity(tp.sigma_epsilon);
         let gamma_k = diffusivity(tp.sigma_k);
 
         // ϵ equation.
+        let epsilon_now: &[Real] = &epsilon_field.values;
         let mut implicit = vec![0.0; n];
         let mut explicit = vec![0.0; n];
         for c in 0..n {
             let ratio = epsilon_now[c] / k_now[c].max(K_MIN);
-            explicit[c] = self.state.porosity[c] * tp.c1 * production[c] * ratio;
-            implicit[c] = self.state.porosity[c] * tp.c2 * self.state.density[c] * ratio;
+            explicit[c] = flow.porosity[c] * tp.c1 * production[c] * ratio;
+            implicit[c] = flow.porosity[c] * tp.c2 * flow.density[c] * ratio;
             let compression = 2.0 / 3.0 * tp.c1 * gas_mass[c] * divergence[c];
             if compression > 0.0 {
                 implicit[c] += compression;
@@ -169,18 +272,17 @@ impl<R: PorousResistance> PorousReactingSolver<R> {
                 explicit[c] -= compression * epsilon_now[c];
             }
         }
-        let turbulence = self.state.turbulence.as_mut().expect("checked above");
-        let scheme = self.params.scalar_convection;
-        let corrected = self.params.non_orthogonal_correction;
+        let scheme = controls.convection;
+        let corrected = controls.non_orthogonal_correction;
         let mut eqn = (fvm::ddt_conservative(
             mesh,
             gas_mass,
-            &self.state.gas_mass_per_volume_old,
-            &turbulence.epsilon,
+            flow.gas_mass_per_volume_old,
+            epsilon_field,
             dt,
-        ) + fvm::div(mesh, &self.state.flux, &turbulence.epsilon, scheme)
-            - fvm::laplacian(mesh, &gamma_epsilon, &turbulence.epsilon, corrected)
-            + fvm::sp(mesh, &implicit, &turbulence.epsilon))
+        ) + fvm::div(mesh, flow.flux, epsilon_field, scheme)
+            - fvm::laplacian(mesh, &gamma_epsilon, epsilon_field, corrected)
+            + fvm::sp(mesh, &implicit, epsilon_field))
         .equals_field(mesh, &explicit);
         // Wall cells: ϵ fixed to its log-law value by a dominant implicit source.
         for c in 0..n {
@@ -192,21 +294,21 @@ impl<R: PorousResistance> PorousReactingSolver<R> {
         }
         let performance = eqn.solve(
             mesh,
-            &mut turbulence.epsilon,
-            &self.params.scalar_solver,
-            &mut self.work.scalar_workspace,
-            Some(&self.state.flux),
+            epsilon_field,
+            controls.solver,
+            controls.workspaces,
+            Some(flow.flux),
         )?;
         residuals.push(("epsilon".into(), performance[0].initial_residual));
-        for v in &mut turbulence.epsilon.values {
+        for v in &mut epsilon_field.values {
             *v = v.max(EPSILON_MIN);
         }
-        turbulence.epsilon.check_finite()?;
+        epsilon_field.check_finite()?;
 
         // k equation (ϵ/k from the new ϵ, implicit in k).
         for c in 0..n {
-            explicit[c] = self.state.porosity[c] * production[c];
-            implicit[c] = gas_mass[c] * turbulence.epsilon.values[c] / k_now[c].max(K_MIN);
+            explicit[c] = flow.porosity[c] * production[c];
+            implicit[c] = gas_mass[c] * epsilon_field.values[c] / k_now[c].max(K_MIN);
             let compression = 2.0 / 3.0 * gas_mass[c] * divergence[c];
             if compression > 0.0 {
                 implicit[c] += compression;
@@ -214,33 +316,112 @@ impl<R: PorousResistance> PorousReactingSolver<R> {
                 explicit[c] -= compression * k_now[c];
             }
         }
-        let eqn = (fvm::ddt_conservative(
-            mesh,
-            gas_mass,
-            &self.state.gas_mass_per_volume_old,
-            &turbulence.k,
-            dt,
-        ) + fvm::div(mesh, &self.state.flux, &turbulence.k, scheme)
-            - fvm::laplacian(mesh, &gamma_k, &turbulence.k, corrected)
-            + fvm::sp(mesh, &implicit, &turbulence.k))
-        .equals_field(mesh, &explicit);
+        let eqn =
+            (fvm::ddt_conservative(mesh, gas_mass, flow.gas_mass_per_volume_old, k_field, dt)
+                + fvm::div(mesh, flow.flux, k_field, scheme)
+                - fvm::laplacian(mesh, &gamma_k, k_field, corrected)
+                + fvm::sp(mesh, &implicit, k_field))
+            .equals_field(mesh, &explicit);
         let performance = eqn.solve(
             mesh,
-            &mut turbulence.k,
-            &self.params.scalar_solver,
-            &mut self.work.scalar_workspace,
-            Some(&self.state.flux),
+            k_field,
+            controls.solver,
+            controls.workspaces,
+            Some(flow.flux),
         )?;
         residuals.push(("k".into(), performance[0].initial_residual));
-        for v in &mut turbulence.k.values {
+        for v in &mut k_field.values {
             *v = v.max(K_MIN);
         }
-        turbulence.k.check_finite()?;
-        turbulence.k.correct_boundary(mesh, Some(&self.state.flux));
-        turbulence
-            .epsilon
-            .correct_boundary(mesh, Some(&self.state.flux));
-        self.update_eddy_viscosity();
+        k_field.check_finite()?;
+        k_field.correct_boundary(mesh, Some(flow.flux));
+        epsilon_field.correct_boundary(mesh, Some(flow.flux));
+        self.update_viscosity(flow);
         Ok(())
+    }
+
+    fn field(&self, name: &str) -> Option<&[Real]> {
+        match name {
+            "k" => Some(&self.fields.k.values),
+            "epsilon" => Some(&self.fields.epsilon.values),
+            "mut" => Some(&self.fields.mu_t),
+            _ => None,
+        }
+    }
+
+    /// The [`TurbulenceFields`] (`k`, `epsilon` with their boundary conditions and old time
+    /// levels, `mu_t`, `mu_t_wall`).
+    fn save_state(&self) -> Result<Option<TurbulenceState>, String> {
+        TurbulenceState::encode(&self.fields).map(Some)
+    }
+
+    fn restore_state(&mut self, mesh: &Mesh, saved: Option<TurbulenceState>) -> Result<(), String> {
+        let Some(saved) = saved else {
+            return Err("saved and restoring solver differ in turbulence model".into());
+        };
+        let fields: TurbulenceFields = saved.decode()?;
+        let (n, n_faces) = (mesh.n_cells(), mesh.n_faces());
+        if fields.k.values.len() != n || fields.epsilon.values.len() != n || fields.mu_t.len() != n
+        {
+            return Err(format!("k–ε cell fields do not have {n} values"));
+        }
+        if fields.mu_t_wall.len() != n_faces {
+            return Err(format!(
+                "mu_t_wall has {} values, {n_faces} faces",
+                fields.mu_t_wall.len()
+            ));
+        }
+        self.fields = fields;
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::mesh::block::BoxMesh;
+
+    #[test]
+    fn checkpoint_state_has_the_bytes_of_the_fields() {
+        // The gas section kept `Option<TurbulenceFields>` before the seam: the state through
+        // `TurbulenceState` must encode to the same CBOR bytes, and decode back.
+        let mesh = BoxMesh {
+            cells: [3, 2, 2],
+            ..BoxMesh::default()
+        }
+        .build()
+        .unwrap();
+        let boundaries: Vec<Option<GasBoundary>> = (0..mesh.patches().len())
+            .map(|p| {
+                Some(if p == 0 {
+                    GasBoundary::MassFlowInlet {
+                        mass_flow: 1e-3,
+                        temperature: 300.0,
+                        mass_fractions: vec![1.0],
+                    }
+                } else {
+                    GasBoundary::Wall { temperature: None }
+                })
+            })
+            .collect();
+        let mut model =
+            StandardKEpsilon::new(KEpsilonParams::default(), &mesh, &boundaries).unwrap();
+        model.store_old_time();
+        for (c, m) in model.fields.mu_t.iter_mut().enumerate() {
+            *m = 1e-5 * (c as Real + 0.1).sqrt();
+        }
+        model.fields.mu_t_wall[mesh.n_faces() - 1] = 2.5e-6;
+        let mut direct = Vec::new();
+        ciborium::into_writer(&Some(&model.fields), &mut direct).unwrap();
+        let state = model.save_state().unwrap();
+        let mut through_state = Vec::new();
+        ciborium::into_writer(&state, &mut through_state).unwrap();
+        assert_eq!(direct, through_state);
+        let mut restored =
+            StandardKEpsilon::new(KEpsilonParams::default(), &mesh, &boundaries).unwrap();
+        restored.restore_state(&mesh, state).unwrap();
+        assert_eq!(restored.fields.mu_t, model.fields.mu_t);
+        assert_eq!(restored.fields.mu_t_wall, model.fields.mu_t_wall);
+        assert!(restored.restore_state(&mesh, None).is_err());
     }
 }

@@ -14,7 +14,9 @@
 //!   law of Eqs 20–21;
 //! - [`bed`]: a static bed's solid temperature as a cell field, exchanging heat with the gas
 //!   through a volumetric coefficient (the Schumann model), implicit with the gas enthalpy;
-//! - [`turbulence`]: standard k–ε with wall functions, or laminar;
+//! - [`turbulence`]: the turbulence seam ([`turbulence::TurbulenceClosure`]) with the laminar
+//!   closure and the standard k–ε with wall functions; `params.turbulence` chooses one, and
+//!   [`PorousReactingSolver::with_turbulence_model`] plugs in a user's model;
 //! - [`ledger`]: the per-step conservation report (gas mass, elements C, H, O, N, Ar, energy).
 
 mod balances;
@@ -39,4 +41,7 @@ pub use params::{ConstantGas, GasBoundary, InitialGas, PorousReactingParams, Tim
 pub use resistance::{ErgunResistance, PorousResistance};
 pub use solver::PorousReactingSolver;
 pub use solver::checkpoint::{GAS_SECTION, GAS_SECTION_VERSION};
-pub use turbulence::{KEpsilonParams, TurbulenceModel};
+pub use turbulence::{
+    KEpsilonParams, LaminarClosure, StandardKEpsilon, TransportControls, TurbulenceClosure,
+    TurbulenceModel, TurbulenceState, TurbulentFlow,
+};

@@ -92,18 +92,21 @@ impl<R: PorousResistance> PorousReactingSolver<R> {
     fn momentum_diffusivity(&self) -> Vec<Real> {
         let mesh = &*self.mesh;
         let n = mesh.n_cells();
+        let mu_t = self.turbulence.eddy_viscosity();
         let cells: Vec<Real> = (0..n)
-            .map(|c| self.state.porosity[c] * (self.state.viscosity[c] + self.eddy_viscosity(c)))
+            .map(|c| {
+                self.state.porosity[c] * (self.state.viscosity[c] + mu_t.map_or(0.0, |m| m[c]))
+            })
             .collect();
         let mut faces = self.interpolate_cells(&cells);
-        if let Some(t) = &self.state.turbulence {
+        if let Some(mu_t_wall) = self.turbulence.wall_viscosity() {
             for (p, patch) in mesh.patches().iter().enumerate() {
                 if !self.is_wall(p) {
                     continue;
                 }
                 for f in patch.faces() {
                     let o = mesh.owner()[f];
-                    faces[f] = self.state.porosity[o] * (self.state.viscosity[o] + t.mu_t_wall[f]);
+                    faces[f] = self.state.porosity[o] * (self.state.viscosity[o] + mu_t_wall[f]);
                 }
             }
         }

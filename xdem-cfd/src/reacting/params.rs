@@ -70,7 +70,8 @@ pub struct PorousReactingParams {
     pub species_diffusion: bool,
     /// The pressure-work terms `ε ∂p/∂t + ε u·∇p` of Eq. 18.
     pub pressure_work: bool,
-    /// Turbulence model (laminar by default).
+    /// Built-in turbulence model (laminar by default), read when the solver is built and when
+    /// it is restored; changing it on a running solver has no effect.
     pub turbulence: super::turbulence::TurbulenceModel,
     /// Constant gas properties instead of the mixture's temperature-dependent ones (`None`:
     /// the mixture's, the default).

@@ -71,10 +71,7 @@ impl<R: PorousResistance> PorousReactingSolver<R> {
             y.store_old_time();
         }
         self.state.flux_old.clone_from(&self.state.flux);
-        if let Some(t) = &mut self.state.turbulence {
-            t.k.store_old_time();
-            t.epsilon.store_old_time();
-        }
+        self.turbulence.store_old_time();
         if let Some(bed) = &self.state.bed {
             self.state.bed_temperature_old.clone_from(&bed.temperature);
         }
@@ -113,7 +110,7 @@ impl<R: PorousResistance> PorousReactingSolver<R> {
             self.solve_species(dt, exchange, final_outer, &mut ledger, &mut residuals)?;
             self.solve_enthalpy(dt, exchange, final_outer, &mut ledger, &mut residuals)?;
             self.update_thermo()?;
-            if final_outer && self.state.turbulence.is_some() {
+            if final_outer {
                 self.solve_turbulence(dt, &mut residuals)?;
             }
             if let Some(bed) = &mut self.state.bed {

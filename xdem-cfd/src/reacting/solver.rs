@@ -10,12 +10,14 @@ pub mod checkpoint;
 
 use super::bed::StaticBedHeat;
 use super::gas_boundaries::check_boundary;
-use super::k_epsilon::TurbulenceFields;
+use super::k_epsilon::StandardKEpsilon;
 use super::ledger::ConservationReport;
 use super::params::{GasBoundary, InitialGas, PorousReactingParams, TimeStepControl};
 use super::resistance::{ErgunResistance, PorousResistance};
 use super::thermo::enthalpy_at;
-use super::turbulence::TurbulenceModel;
+use super::turbulence::{
+    LaminarClosure, TransportControls, TurbulenceClosure, TurbulenceModel, TurbulentFlow,
+};
 use crate::boundary::BoundaryCondition;
 use crate::error::{CfdError, CfdResult};
 use crate::field::{VolScalarField, VolVectorField};
@@ -79,6 +81,11 @@ pub struct PorousReactingSolver<R: PorousResistance = ErgunResistance> {
     pub(super) resistance: R,
     pub(super) boundaries: Vec<Option<GasBoundary>>,
     pub(super) species_names: Vec<String>,
+    /// The turbulence closure (μ_t and its equations), called a few times per corrector.
+    pub(super) turbulence: Box<dyn TurbulenceClosure>,
+    /// Whether `turbulence` is a user's model (else the one `params.turbulence` chose at
+    /// construction, rebuilt from the saved parameters on restore).
+    pub(super) custom_turbulence: bool,
     /// The fields of the gas (what a checkpoint saves).
     pub(super) state: GasState,
     /// Work arrays of the solves, rebuilt or overwritten every step.
@@ -125,8 +132,6 @@ pub(super) struct GasState {
     /// time level.
     pub(super) bed: Option<StaticBedHeat>,
     pub(super) bed_temperature_old: Vec<Real>,
-    /// The k–ε fields (`None` when laminar).
-    pub(super) turbulence: Option<TurbulenceFields>,
     /// Length of the last (sub-)step (s), which bounds the growth of the next under Courant
     /// control; `None` before the first step.
     pub(super) last_step: Option<Real>,
@@ -349,47 +354,7 @@ impl<R: PorousResistance> PorousReactingSolver<R> {
                 conditions,
             )?);
         }
-        let turbulence = match params.turbulence {
-            TurbulenceModel::Laminar => None,
-            TurbulenceModel::KEpsilon(tp) => {
-                tp.validate()?;
-                let mut k_conditions = Vec::new();
-                let mut epsilon_conditions = Vec::new();
-                for (patch, condition) in mesh.patches().iter().zip(&per_patch) {
-                    let Some(condition) = condition else { continue };
-                    let (k, e) = match condition {
-                        GasBoundary::VelocityInlet { velocity, .. } => {
-                            let k = tp.inlet_k(velocity.norm());
-                            (
-                                BoundaryCondition::FixedValue(k),
-                                BoundaryCondition::FixedValue(tp.inlet_epsilon(k)),
-                            )
-                        }
-                        GasBoundary::MassFlowInlet { .. } => (
-                            BoundaryCondition::FixedValues(vec![tp.initial_k; patch.size]),
-                            BoundaryCondition::FixedValues(vec![tp.initial_epsilon; patch.size]),
-                        ),
-                        _ => (
-                            BoundaryCondition::ZeroGradient,
-                            BoundaryCondition::ZeroGradient,
-                        ),
-                    };
-                    k_conditions.push((patch.name.as_str(), k));
-                    epsilon_conditions.push((patch.name.as_str(), e));
-                }
-                Some(TurbulenceFields {
-                    k: VolScalarField::new("k", &mesh, tp.initial_k, k_conditions)?,
-                    epsilon: VolScalarField::new(
-                        "epsilon",
-                        &mesh,
-                        tp.initial_epsilon,
-                        epsilon_conditions,
-                    )?,
-                    mu_t: vec![0.0; mesh.n_cells()],
-                    mu_t_wall: vec![0.0; mesh.n_faces()],
-                })
-            }
-        };
+        let turbulence = builtin_turbulence(params.turbulence, &mesh, &per_patch)?;
         let n = mesh.n_cells();
         let species_names = mixture
             .species()
@@ -417,7 +382,6 @@ impl<R: PorousResistance> PorousReactingSolver<R> {
             pressure_gradient: vec![Vec3::zeros(); n],
             bed: None,
             bed_temperature_old: Vec::new(),
-            turbulence,
             last_step: None,
             time: 0.0,
             steps: 0,
@@ -439,6 +403,8 @@ impl<R: PorousResistance> PorousReactingSolver<R> {
             resistance,
             boundaries: per_patch,
             species_names,
+            turbulence,
+            custom_turbulence: false,
             state,
             work,
             report: ConservationReport::default(),
@@ -477,10 +443,7 @@ impl<R: PorousResistance> PorousReactingSolver<R> {
         }
         state.enthalpy.correct_boundary(mesh, Some(flux));
         state.pressure_gradient = fvc::grad(mesh, &state.pressure, self.params.pressure_gradient);
-        if let Some(t) = &mut state.turbulence {
-            t.k.correct_boundary(mesh, Some(flux));
-            t.epsilon.correct_boundary(mesh, Some(flux));
-        }
+        self.turbulence.correct_boundaries(mesh, flux);
         self.update_eddy_viscosity();
         Ok(())
     }
@@ -611,6 +574,107 @@ impl<R: PorousResistance> PorousReactingSolver<R> {
             .sum()
     }
 
+    /// The turbulence closure in use.
+    pub fn turbulence(&self) -> &dyn TurbulenceClosure {
+        &*self.turbulence
+    }
+
+    /// This solver with a user's turbulence model in place of the one `params.turbulence`
+    /// chose (set that to [`TurbulenceModel::Laminar`] so no k–ε is built for nothing). The
+    /// model's boundary values and μ_t are brought up to the current state; its μ_t then enters
+    /// the diffusivities and it is corrected after every step's last outer corrector (see
+    /// [`TurbulenceClosure`]). A checkpoint saves and restores its
+    /// [`TurbulenceClosure::save_state`].
+    ///
+    /// # Errors
+    /// [`CoreError::LengthMismatch`] if the model's μ_t does not have one value per cell or its
+    /// μ_t,w one per face (`eddy_viscosity`, `wall_viscosity`).
+    pub fn with_turbulence_model(
+        mut self,
+        model: impl TurbulenceClosure + 'static,
+    ) -> CfdResult<Self> {
+        self.turbulence = Box::new(model);
+        self.custom_turbulence = true;
+        self.turbulence
+            .correct_boundaries(&self.mesh, &self.state.flux);
+        self.update_eddy_viscosity();
+        let lengths = [
+            (
+                "eddy_viscosity",
+                self.turbulence.eddy_viscosity(),
+                self.mesh.n_cells(),
+            ),
+            (
+                "wall_viscosity",
+                self.turbulence.wall_viscosity(),
+                self.mesh.n_faces(),
+            ),
+        ];
+        for (name, values, expected) in lengths {
+            if let Some(values) = values {
+                if values.len() != expected {
+                    return Err(CoreError::LengthMismatch {
+                        name: name.into(),
+                        expected,
+                        actual: values.len(),
+                    }
+                    .into());
+                }
+            }
+        }
+        Ok(self)
+    }
+
+    /// Whether patch `p` is a no-slip wall (wall functions apply).
+    pub(super) fn is_wall(&self, p: usize) -> bool {
+        matches!(
+            self.boundaries[p],
+            Some(GasBoundary::Wall { .. } | GasBoundary::MovingWall { .. })
+        )
+    }
+
+    /// Per patch: whether it is a no-slip wall.
+    pub(super) fn wall_patches(&self) -> Vec<bool> {
+        (0..self.mesh.patches().len())
+            .map(|p| self.is_wall(p))
+            .collect()
+    }
+
+    /// μ_t (and μ_t,w) from the turbulence model's fields and the current gas state.
+    pub(super) fn update_eddy_viscosity(&mut self) {
+        let walls = self.wall_patches();
+        let flow = turbulent_flow(
+            &self.mesh,
+            &walls,
+            &self.state,
+            &self.work.gas_mass_per_volume,
+        );
+        self.turbulence.update_viscosity(&flow);
+    }
+
+    /// The turbulence model's correction after the last outer corrector
+    /// (`turbulence->correct()`): for k–ε one pass of the k and ϵ equations, then μ_t.
+    pub(super) fn solve_turbulence(
+        &mut self,
+        dt: Real,
+        residuals: &mut Vec<(String, Real)>,
+    ) -> CfdResult<()> {
+        let walls = self.wall_patches();
+        let flow = turbulent_flow(
+            &self.mesh,
+            &walls,
+            &self.state,
+            &self.work.gas_mass_per_volume,
+        );
+        let controls = TransportControls {
+            convection: self.params.scalar_convection,
+            non_orthogonal_correction: self.params.non_orthogonal_correction,
+            solver: &self.params.scalar_solver,
+            workspaces: &mut self.work.scalar_workspace,
+        };
+        self.turbulence.correct(&flow, dt, controls, residuals)
+    }
+
     /// A cell field by name for output: `U`, `p`, `gradp`, `T`, `rho`, `mu`, `h`, `porosity`,
     /// with k–ε also `k`, `epsilon`, `mut` (μ_t), or a species name (its mass fraction). Unknown names give [`CfdError::MissingField`].
     pub fn cell_field(&self, name: &str) -> CfdResult<crate::vtk::CellData<'_>> {
@@ -624,18 +688,12 @@ impl<R: PorousResistance> PorousReactingSolver<R> {
             "mu" => CellData::Scalar(&self.state.viscosity),
             "h" => CellData::Scalar(&self.state.enthalpy.values),
             "porosity" => CellData::Scalar(&self.state.porosity),
-            "k" if self.state.turbulence.is_some() => {
-                CellData::Scalar(&self.state.turbulence.as_ref().unwrap().k.values)
-            }
-            "epsilon" if self.state.turbulence.is_some() => {
-                CellData::Scalar(&self.state.turbulence.as_ref().unwrap().epsilon.values)
-            }
-            "mut" if self.state.turbulence.is_some() => {
-                CellData::Scalar(&self.state.turbulence.as_ref().unwrap().mu_t)
-            }
-            other => match self.species_names.iter().position(|s| s == other) {
-                Some(i) => CellData::Scalar(&self.state.mass_fractions[i].values),
-                None => return Err(CfdError::MissingField(other.to_string())),
+            other => match self.turbulence.field(other) {
+                Some(values) => CellData::Scalar(values),
+                None => match self.species_names.iter().position(|s| s == other) {
+                    Some(i) => CellData::Scalar(&self.state.mass_fractions[i].values),
+                    None => return Err(CfdError::MissingField(other.to_string())),
+                },
             },
         })
     }
@@ -651,18 +709,46 @@ impl<R: PorousResistance> PorousReactingSolver<R> {
 
     /// Turbulent kinetic energy k (m²/s²) per cell, with k–ε.
     pub fn turbulent_kinetic_energy(&self) -> Option<&[Real]> {
-        self.state
-            .turbulence
-            .as_ref()
-            .map(|t| t.k.values.as_slice())
+        self.turbulence.field("k")
     }
 
     /// Dissipation rate ϵ (m²/s³) per cell, with k–ε.
     pub fn dissipation_rate(&self) -> Option<&[Real]> {
-        self.state
-            .turbulence
-            .as_ref()
-            .map(|t| t.epsilon.values.as_slice())
+        self.turbulence.field("epsilon")
+    }
+}
+
+/// The built-in closure `model` names, on `mesh` with the gas conditions `boundaries` (one per
+/// patch).
+pub(super) fn builtin_turbulence(
+    model: TurbulenceModel,
+    mesh: &Mesh,
+    boundaries: &[Option<GasBoundary>],
+) -> CfdResult<Box<dyn TurbulenceClosure>> {
+    Ok(match model {
+        TurbulenceModel::Laminar => Box::new(LaminarClosure),
+        TurbulenceModel::KEpsilon(tp) => Box::new(StandardKEpsilon::new(tp, mesh, boundaries)?),
+    })
+}
+
+/// The gas flow a turbulence model reads, borrowed field by field so that the model itself
+/// can be borrowed mutably next to it.
+pub(super) fn turbulent_flow<'a>(
+    mesh: &'a Mesh,
+    walls: &'a [bool],
+    state: &'a GasState,
+    gas_mass_per_volume: &'a [Real],
+) -> TurbulentFlow<'a> {
+    TurbulentFlow {
+        mesh,
+        walls,
+        velocity: &state.velocity,
+        density: &state.density,
+        viscosity: &state.viscosity,
+        porosity: &state.porosity,
+        flux: &state.flux,
+        gas_mass_per_volume,
+        gas_mass_per_volume_old: &state.gas_mass_per_volume_old,
     }
 }
 

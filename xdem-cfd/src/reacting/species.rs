@@ -4,7 +4,6 @@
 use super::balances::StepBalanceTerms;
 use super::resistance::PorousResistance;
 use super::solver::PorousReactingSolver;
-use super::turbulence::TurbulenceModel;
 use crate::error::CfdResult;
 use crate::fluid::Exchange;
 use crate::fvc;
@@ -39,14 +38,12 @@ impl<R: PorousResistance> PorousReactingSolver<R> {
         let mut diffusive_outflow_of_solved = 0.0;
         for i in 0..ns - 1 {
             let gamma = if self.params.species_diffusion {
-                let schmidt_t = match self.params.turbulence {
-                    TurbulenceModel::KEpsilon(tp) => tp.schmidt_turbulent,
-                    TurbulenceModel::Laminar => 1.0,
-                };
+                let schmidt_t = self.turbulence.schmidt_turbulent();
+                let mu_t = self.turbulence.eddy_viscosity();
                 let cells: Vec<Real> = (0..n)
                     .map(|c| {
                         gas_mass[c] * self.state.diffusivities[i][c]
-                            + self.state.porosity[c] * self.eddy_viscosity(c) / schmidt_t
+                            + self.state.porosity[c] * mu_t.map_or(0.0, |m| m[c]) / schmidt_t
                     })
                     .collect();
                 self.interpolate_cells(&cells)

@@ -1,4 +1,9 @@
-//! Standard k–ε turbulence (Launder & Spalding 1974) with wall functions, for the porous gas.
+//! Turbulence of the porous gas: the seam [`TurbulenceClosure`] (what the solver needs from a
+//! model: μ_t per cell and on wall faces, Pr_t and Sc_t for the derived diffusivities, the
+//! correction after the pressure and scalars, fields for output, checkpoint state), the
+//! [`LaminarClosure`], and the standard k–ε (Launder & Spalding 1974) with wall functions,
+//! [`StandardKEpsilon`] (its equations in `k_epsilon.rs`), whose constants are
+//! [`KEpsilonParams`].
 //!
 //! In the porous form every term carries ε_f (here `porosity`), as in Eqs 16–19:
 //!
@@ -12,7 +17,13 @@
 //! viscosity is `μ_t,w = μ (κ y⁺/ln(E y⁺) − 1)` for `y⁺ = C_μ^¼ √k y/ν` above the laminar
 //! sublayer edge `y⁺_lam` (`y⁺_lam = ln(E y⁺_lam)/κ`, 11.53), zero below.
 
-use xdem_core::Real;
+pub use super::k_epsilon::StandardKEpsilon;
+use crate::error::CfdResult;
+use crate::field::VolVectorField;
+use crate::fvm::DivScheme;
+use crate::linear::{LinearSolverParams, SolverWorkspace};
+use crate::mesh::Mesh;
+use xdem_core::{Real, Vec3};
 
 /// Constants and inlet values of the standard k–ε model.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -121,7 +132,10 @@ impl KEpsilonParams {
     }
 }
 
-/// Which turbulence model the gas uses.
+/// Which built-in turbulence model the gas uses (read when the solver is built and when it is
+/// restored from a checkpoint; a user's model is given to
+/// [`PorousReactingSolver::with_turbulence_model`](super::PorousReactingSolver::with_turbulence_model)
+/// instead).
 #[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize, serde::Deserialize)]
 pub enum TurbulenceModel {
     /// No model: μ_eff = μ.
@@ -129,6 +143,249 @@ pub enum TurbulenceModel {
     Laminar,
     /// Standard k–ε with wall functions.
     KEpsilon(KEpsilonParams),
+}
+
+/// The gas flow a turbulence model reads: the mesh, which patches are walls, and the gas
+/// fields of the current outer corrector. Borrowed from the solver for one call.
+#[derive(Debug, Clone, Copy)]
+pub struct TurbulentFlow<'a> {
+    /// The mesh.
+    pub mesh: &'a Mesh,
+    /// Per patch: whether it is a no-slip wall (wall functions apply).
+    pub walls: &'a [bool],
+    /// Interstitial gas velocity u (m/s) with its boundary values.
+    pub velocity: &'a VolVectorField,
+    /// Gas density ρ per cell (kg/m³).
+    pub density: &'a [Real],
+    /// Laminar dynamic viscosity μ per cell (Pa·s).
+    pub viscosity: &'a [Real],
+    /// Gas volume fraction ε_f per cell (–).
+    pub porosity: &'a [Real],
+    /// Face mass fluxes φ = ε ρ u·S (kg/s).
+    pub flux: &'a [Real],
+    /// ε_f ρ per cell now (kg of gas per m³ of bed).
+    pub gas_mass_per_volume: &'a [Real],
+    /// ε_f⁰ ρ⁰ per cell at the old time level of the current step (kg/m³).
+    pub gas_mass_per_volume_old: &'a [Real],
+}
+
+impl TurbulentFlow<'_> {
+    /// Linear interpolation of a cell quantity to the faces, as the solver interpolates its
+    /// diffusivities: boundary faces take the owner value, cyclic faces interpolate with the far
+    /// cell. One value per face, in the quantity's units.
+    pub fn interpolate_cells(&self, values: &[Real]) -> Vec<Real> {
+        interpolate_cells(self.mesh, values)
+    }
+}
+
+/// Linear interpolation of a cell quantity to faces (see [`TurbulentFlow::interpolate_cells`]).
+pub(crate) fn interpolate_cells(mesh: &Mesh, values: &[Real]) -> Vec<Real> {
+    let mut out = Vec::with_capacity(mesh.n_faces());
+    let w = mesh.weights();
+    for f in 0..mesh.n_internal_faces() {
+        out.push(w[f] * values[mesh.owner()[f]] + (1.0 - w[f]) * values[mesh.neighbour()[f]]);
+    }
+    for (p, patch) in mesh.patches().iter().enumerate() {
+        let coupling = mesh.cyclic(p);
+        for i in 0..patch.size {
+            let own = values[mesh.owner()[patch.start + i]];
+            out.push(match coupling {
+                Some(c) => c.weights[i] * own + (1.0 - c.weights[i]) * values[c.neighbour_cells[i]],
+                None => own,
+            });
+        }
+    }
+    out
+}
+
+/// The solver's controls and scratch for the transport equations a model solves (its k and
+/// ϵ), the same as for the species and enthalpy.
+#[derive(Debug)]
+pub struct TransportControls<'a> {
+    /// Convection scheme of the scalars.
+    pub convection: DivScheme,
+    /// Whether the Laplacians carry the non-orthogonal correction.
+    pub non_orthogonal_correction: bool,
+    /// Linear-solver controls of the scalars.
+    pub solver: &'a LinearSolverParams,
+    /// Linear-solver scratch (one workspace per component solved).
+    pub workspaces: &'a mut [SolverWorkspace],
+}
+
+/// A turbulence model's checkpoint state: whatever the model serialises, kept as a CBOR value
+/// inside the gas section (a model's own struct round-trips to the same bytes as writing the
+/// struct directly).
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(transparent)]
+pub struct TurbulenceState(ciborium::Value);
+
+impl TurbulenceState {
+    /// Encodes a model's state.
+    ///
+    /// # Errors
+    /// The value's `Serialize` failed (the message says why).
+    pub fn encode<T: serde::Serialize>(value: &T) -> Result<Self, String> {
+        ciborium::Value::serialized(value)
+            .map(TurbulenceState)
+            .map_err(|e| e.to_string())
+    }
+
+    /// Decodes a model's state saved by [`TurbulenceState::encode`].
+    ///
+    /// # Errors
+    /// The state does not decode as a `T` (the message says why).
+    pub fn decode<T: serde::de::DeserializeOwned>(&self) -> Result<T, String> {
+        self.0.deserialized().map_err(|e| e.to_string())
+    }
+}
+
+/// A turbulence closure of the porous gas: the eddy viscosity μ_t that enters the diffusivities
+/// of Eqs 17–19, and the equations (if any) that carry it; rhoPimpleFoam's
+/// `compressible::momentumTransportModel`.
+///
+/// The solver uses it as follows, with dynamic dispatch per call (never per cell):
+///
+/// - momentum (Eq. 17): face diffusivity `ε (μ + μ_t)` interpolated from the cells, and on wall
+///   faces `ε_P (μ_P + μ_t,w)` when [`TurbulenceClosure::wall_viscosity`] gives one;
+/// - enthalpy (Eq. 18): `ε (λ/c_p + μ_t/Pr_t)`; species (Eq. 19): `ε ρ D_i + ε μ_t/Sc_t`;
+/// - at the start of each step [`store_old_time`](TurbulenceClosure::store_old_time), on each
+///   outer corrector [`set_inlet_velocity`](TurbulenceClosure::set_inlet_velocity) for the
+///   mass-flow inlets, and after the pressure, species, enthalpy and thermo of the last outer
+///   corrector [`correct`](TurbulenceClosure::correct) (`turbulence->correct()`);
+/// - after the state is replaced (construction, new temperature, porosity…)
+///   [`correct_boundaries`](TurbulenceClosure::correct_boundaries) then
+///   [`update_viscosity`](TurbulenceClosure::update_viscosity).
+///
+/// The two built in are [`LaminarClosure`] (μ_t = 0) and
+/// [`StandardKEpsilon`]; `params.turbulence`
+/// ([`TurbulenceModel`]) chooses between them, and
+/// [`PorousReactingSolver::with_turbulence_model`](super::PorousReactingSolver::with_turbulence_model)
+/// plugs in a user's model.
+pub trait TurbulenceClosure: std::fmt::Debug + Send + Sync {
+    /// Eddy viscosity μ_t per cell (Pa·s), `n_cells` values; `None` for a laminar gas (the
+    /// solver then adds nothing).
+    fn eddy_viscosity(&self) -> Option<&[Real]>;
+
+    /// Wall-function viscosity μ_t,w per face (Pa·s), `n_faces` values (only wall faces are
+    /// read); `None` when the model has no wall treatment (wall faces then take the owner
+    /// cell's `ε (μ + μ_t)`).
+    fn wall_viscosity(&self) -> Option<&[Real]>;
+
+    /// Turbulent Prandtl number Pr_t of the enthalpy flux (–).
+    fn prandtl_turbulent(&self) -> Real;
+
+    /// Turbulent Schmidt number Sc_t of the species fluxes (–).
+    fn schmidt_turbulent(&self) -> Real;
+
+    /// Keeps the transported fields as the old time level of the step that starts.
+    fn store_old_time(&mut self);
+
+    /// The gas enters through patch `patch` with these face velocities (m/s, one per face of
+    /// the patch): a mass-flow inlet whose velocity follows the state. Sets the inlet values of
+    /// the transported fields.
+    fn set_inlet_velocity(&mut self, patch: usize, velocity: &[Vec3]);
+
+    /// Re-evaluates the boundary values of the transported fields with face fluxes `flux`
+    /// (kg/s).
+    fn correct_boundaries(&mut self, mesh: &Mesh, flux: &[Real]);
+
+    /// Recomputes μ_t (and μ_t,w) from the model's fields and the gas `flow`.
+    fn update_viscosity(&mut self, flow: &TurbulentFlow<'_>);
+
+    /// One pass of the model's equations over a step of `dt` (s) after the pressure and
+    /// scalars of the last outer corrector, then μ_t; pushes each equation's initial residual
+    /// to `residuals` under the field's name.
+    ///
+    /// # Errors
+    /// A linear solve that fails, or a field that becomes non-finite.
+    fn correct(
+        &mut self,
+        flow: &TurbulentFlow<'_>,
+        dt: Real,
+        controls: TransportControls<'_>,
+        residuals: &mut Vec<(String, Real)>,
+    ) -> CfdResult<()>;
+
+    /// A cell field of the model by name for output and sampling (for k–ε `k` (m²/s²),
+    /// `epsilon` (m²/s³), `mut` (μ_t, Pa·s)); `None` if the model has no such field.
+    fn field(&self, name: &str) -> Option<&[Real]>;
+
+    /// The state a checkpoint must keep for the next step to take the same bits; `None` when
+    /// the model has none.
+    ///
+    /// # Errors
+    /// The state does not encode (the message says why).
+    fn save_state(&self) -> Result<Option<TurbulenceState>, String>;
+
+    /// Takes back a state written by [`TurbulenceClosure::save_state`] of the same model on the
+    /// same mesh. Must check everything before changing anything: on error the model is left as
+    /// it was.
+    ///
+    /// # Errors
+    /// The state is missing, present for a model that keeps none, does not decode, or does not
+    /// fit the mesh (the message says which).
+    fn restore_state(&mut self, mesh: &Mesh, saved: Option<TurbulenceState>) -> Result<(), String>;
+}
+
+/// No turbulence model: μ_t = 0, nothing transported, nothing to correct.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct LaminarClosure;
+
+impl TurbulenceClosure for LaminarClosure {
+    fn eddy_viscosity(&self) -> Option<&[Real]> {
+        None
+    }
+
+    fn wall_viscosity(&self) -> Option<&[Real]> {
+        None
+    }
+
+    /// 1 (unused: μ_t = 0).
+    fn prandtl_turbulent(&self) -> Real {
+        1.0
+    }
+
+    /// 1 (unused: μ_t = 0).
+    fn schmidt_turbulent(&self) -> Real {
+        1.0
+    }
+
+    fn store_old_time(&mut self) {}
+
+    fn set_inlet_velocity(&mut self, _patch: usize, _velocity: &[Vec3]) {}
+
+    fn correct_boundaries(&mut self, _mesh: &Mesh, _flux: &[Real]) {}
+
+    fn update_viscosity(&mut self, _flow: &TurbulentFlow<'_>) {}
+
+    fn correct(
+        &mut self,
+        _flow: &TurbulentFlow<'_>,
+        _dt: Real,
+        _controls: TransportControls<'_>,
+        _residuals: &mut Vec<(String, Real)>,
+    ) -> CfdResult<()> {
+        Ok(())
+    }
+
+    fn field(&self, _name: &str) -> Option<&[Real]> {
+        None
+    }
+
+    fn save_state(&self) -> Result<Option<TurbulenceState>, String> {
+        Ok(None)
+    }
+
+    fn restore_state(
+        &mut self,
+        _mesh: &Mesh,
+        saved: Option<TurbulenceState>,
+    ) -> Result<(), String> {
+        match saved {
+            None => Ok(()),
+            Some(_) => Err("saved and restoring solver differ in turbulence model".into()),
+        }
+    }
 }
 
 #[cfg(test)]

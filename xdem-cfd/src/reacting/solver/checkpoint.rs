@@ -13,9 +13,10 @@
 use super::PorousReactingSolver;
 use crate::field::{VolScalarField, VolVectorField};
 use crate::reacting::bed::StaticBedHeat;
-use crate::reacting::k_epsilon::TurbulenceFields;
 use crate::reacting::params::{GasBoundary, PorousReactingParams};
 use crate::reacting::resistance::PorousResistance;
+use crate::reacting::solver::builtin_turbulence;
+use crate::reacting::turbulence::TurbulenceState;
 use serde::{Deserialize, Serialize};
 use xdem_core::checkpoint::{Checkpoint, CheckpointError};
 use xdem_core::{Real, Species, Vec3};
@@ -52,7 +53,7 @@ struct SavedGas {
     pressure_gradient: Vec<Vec3>,
     bed: Option<StaticBedHeat>,
     bed_temperature_old: Vec<Real>,
-    turbulence: Option<TurbulenceFields>,
+    turbulence: Option<TurbulenceState>,
     last_step: Option<Real>,
     time: Real,
     steps: u64,
@@ -72,6 +73,13 @@ impl<R: PorousResistance> PorousReactingSolver<R> {
     /// # Errors
     /// [`CheckpointError::Encode`] if a value cannot be encoded.
     pub fn save_checkpoint(&self, checkpoint: &mut Checkpoint) -> Result<(), CheckpointError> {
+        let turbulence =
+            self.turbulence
+                .save_state()
+                .map_err(|message| CheckpointError::Encode {
+                    what: format!("{GAS_SECTION}.turbulence"),
+                    message,
+                })?;
         let saved = SavedGas {
             species: self.mixture.species().to_vec(),
             n_cells: self.mesh.n_cells(),
@@ -98,7 +106,7 @@ impl<R: PorousResistance> PorousReactingSolver<R> {
             pressure_gradient: self.state.pressure_gradient.clone(),
             bed: self.state.bed.clone(),
             bed_temperature_old: self.state.bed_temperature_old.clone(),
-            turbulence: self.state.turbulence.clone(),
+            turbulence,
             last_step: self.state.last_step,
             time: self.state.time,
             steps: self.state.steps,
@@ -179,11 +187,22 @@ impl<R: PorousResistance> PorousReactingSolver<R> {
         {
             return Err(inconsistent("species fields do not fit the mesh".into()));
         }
-        if saved.turbulence.is_some() != self.state.turbulence.is_some() {
-            return Err(inconsistent(
-                "saved and restoring solver differ in turbulence model".into(),
-            ));
-        }
+        // A built-in model is rebuilt from the saved parameters (its constants are theirs); a
+        // user's model takes the saved state itself. Either checks before it changes anything.
+        let turbulence = if self.custom_turbulence {
+            self.turbulence
+                .restore_state(&self.mesh, saved.turbulence)
+                .map_err(inconsistent)?;
+            None
+        } else {
+            let mut model =
+                builtin_turbulence(saved.params.turbulence, &self.mesh, &saved.boundaries)
+                    .map_err(|e| inconsistent(e.to_string()))?;
+            model
+                .restore_state(&self.mesh, saved.turbulence)
+                .map_err(inconsistent)?;
+            Some(model)
+        };
         self.params = saved.params;
         self.boundaries = saved.boundaries;
         self.state.velocity = saved.velocity;
@@ -206,7 +225,9 @@ impl<R: PorousResistance> PorousReactingSolver<R> {
         self.state.pressure_gradient = saved.pressure_gradient;
         self.state.bed = saved.bed;
         self.state.bed_temperature_old = saved.bed_temperature_old;
-        self.state.turbulence = saved.turbulence;
+        if let Some(model) = turbulence {
+            self.turbulence = model;
+        }
         self.state.last_step = saved.last_step;
         self.state.time = saved.time;
         self.state.steps = saved.steps;
