@@ -349,8 +349,8 @@ impl TurbulenceClosure for StandardKEpsilon {
         }
     }
 
-    /// The [`TurbulenceFields`] (`k`, `epsilon` with their boundary conditions and old time
-    /// levels, `mu_t`, `mu_t_wall`).
+    /// The k–ε fields under the checkpoint's names: `k`, `epsilon` (with their boundary
+    /// conditions and old time levels), `mu_t`, `mu_t_wall`.
     fn save_state(&self) -> Result<Option<TurbulenceState>, String> {
         TurbulenceState::encode(&self.fields).map(Some)
     }
