@@ -48,7 +48,7 @@
 //! Geometry, mesh, particle count, gas and boundary conditions are the paper's in both.
 //!
 //! ## The raceway (cavity) and its penetration
-//! By the documented rule of [`xdem::run::raceway`]: a cell is a cavity cell when its solid
+//! By the documented rule of [`xdem::analysis::raceway`]: a cell is a cavity cell when its solid
 //! volume fraction (1 − ε_f of the coupling's void fraction) is at most 0.1 or the mean speed of
 //! the particles in it is at least 0.5 m/s; the raceway is the set of cavity cells connected to
 //! the inlet; its penetration is the largest depth of a raceway cell vertex from the inlet
@@ -80,6 +80,7 @@
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::time::Instant;
+use xdem::analysis::raceway::{InletGeometry, RacewayRule, cell_particles, find_raceway};
 use xdem::cfd::error::CfdError;
 use xdem::cfd::fluid::{Exchange, FluidSolver, GasView, SolveReport};
 use xdem::cfd::mesh::Mesh;
@@ -103,11 +104,10 @@ use xdem::dynamics::{
     Boundaries, CyclicSector, CylinderSide, DemParams, DemWorld, HertzMindlin, InsertionRegion,
     InsertionSpec, InsertionTarget, MaterialTable, Rng, Wall, insert_random,
 };
-use xdem::run::csv::CsvSeries;
-use xdem::run::plot::{LinePlot, write_png};
-use xdem::run::raceway::{InletGeometry, RacewayRule, cell_particles, find_raceway};
-use xdem::run::vtk::{GasSeries, ParticleSeries};
-use xdem::run::{CaseSpec, ExtraOption, OutputSchedule, ParticleFrame, Progress, RunOptions};
+use xdem_app::csv::CsvSeries;
+use xdem_app::plot::{LinePlot, write_png};
+use xdem_app::vtk::{GasSeries, ParticleSeries};
+use xdem_app::{CaseSpec, OutputSchedule, ParticleFrame, Progress, RunArgs, RunOptions};
 
 type Error = Box<dyn std::error::Error + Send + Sync>;
 type World = CoupledWorld<HertzMindlin, DiFelice, WakaoKaguei, CharKinetics, TimedGas>;
@@ -123,35 +123,30 @@ const CASE: CaseSpec = CaseSpec {
     quick_output_interval: 0.02,
     default_output: Some("output/raceway"),
     default_threads: None,
-    extra: &[
-        ExtraOption {
-            name: "youngs-modulus",
-            value: Some("PA"),
-            help: "Young's modulus of the coke (default 22e9 = Table 1, quick 22e6)",
-        },
-        ExtraOption {
-            name: "radial-cells",
-            value: Some("N"),
-            help: "radial cells of the particle model (default 10, quick 4)",
-        },
-        ExtraOption {
-            name: "coupling-dt",
-            value: Some("SECONDS"),
-            help: "coupling (gas and conversion) step, a whole number of DEM steps (default 0.005)",
-        },
-        ExtraOption {
-            name: "blast-speed",
-            value: Some("M/S"),
-            help: "blast speed through the inlet (default 20 = the paper's); the inlet mass flow \
-                   is ρ u A at 1200 K",
-        },
-        ExtraOption {
-            name: "resettle",
-            value: None,
-            help: "pour and settle again even if a settled bed is cached",
-        },
-    ],
 };
+
+/// The command line: the shared options and the case's own (checked in `main`, naming the
+/// option, as they were before clap).
+#[derive(clap::Parser)]
+struct Cli {
+    #[command(flatten)]
+    run: RunArgs,
+    /// Young's modulus of the coke (default 22e9 = Table 1, quick 22e6)
+    #[arg(long, value_name = "PA", allow_negative_numbers = true)]
+    youngs_modulus: Option<Real>,
+    /// Radial cells of the particle model (default 10, quick 4)
+    #[arg(long, value_name = "N")]
+    radial_cells: Option<usize>,
+    /// Coupling (gas and conversion) step, a whole number of DEM steps (default 0.005)
+    #[arg(long, value_name = "SECONDS", allow_negative_numbers = true)]
+    coupling_dt: Option<Real>,
+    /// Blast speed through the inlet (default 20 = the paper's); the inlet mass flow is ρ u A at 1200 K
+    #[arg(long, value_name = "M/S", allow_negative_numbers = true)]
+    blast_speed: Option<Real>,
+    /// Pour and settle again even if a settled bed is cached
+    #[arg(long)]
+    resettle: bool,
+}
 
 /// Paper §Simulation Domain, geometry 2.
 const PARTICLES: usize = 3000;
@@ -338,21 +333,13 @@ impl LastOutput {
 }
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
-    let mut youngs_modulus: Option<Real> = None;
-    let mut radial_cells: Option<usize> = None;
-    let mut coupling_dt = COUPLING_DT;
-    let mut blast_speed = BLAST_SPEED;
-    let mut resettle = false;
-    let options = RunOptions::from_env_or_exit_with(&CASE, |name, value| {
-        match name {
-            "youngs-modulus" => youngs_modulus = Some(value.parse()?),
-            "radial-cells" => radial_cells = Some(value.parse()?),
-            "coupling-dt" => coupling_dt = value.parse()?,
-            "blast-speed" => blast_speed = value.parse()?,
-            _ => resettle = true,
-        }
-        Ok(())
-    });
+    let cli: Cli = CASE.parse_or_exit();
+    let youngs_modulus = cli.youngs_modulus;
+    let radial_cells = cli.radial_cells;
+    let coupling_dt = cli.coupling_dt.unwrap_or(COUPLING_DT);
+    let blast_speed = cli.blast_speed.unwrap_or(BLAST_SPEED);
+    let resettle = cli.resettle;
+    let options = cli.run.resolve(&CASE);
     let youngs_modulus = youngs_modulus.unwrap_or(if options.quick { 22e6 } else { 22e9 });
     if !(youngs_modulus.is_finite() && youngs_modulus > 0.0) {
         return Err(Box::new(RacewayError::Option {
@@ -419,7 +406,7 @@ fn run(options: &RunOptions, settings: &Settings, last: &mut LastOutput) -> Resu
     let wall_start = Instant::now();
     let output = options.output.clone();
     if let Some(dir) = &output {
-        std::fs::create_dir_all(dir).map_err(|e| xdem::run::RunError::io(dir, e))?;
+        std::fs::create_dir_all(dir).map_err(|e| xdem_app::RunError::io(dir, e))?;
     }
     let sector = CylinderSector::paper_geometry_2();
     let mesh = Arc::new(sector.build()?);
@@ -958,15 +945,11 @@ fn conversion_model(settings: &Settings) -> Result<ConversionModel<CharKinetics>
 }
 
 fn coupling_params(settings: &Settings) -> CouplingParams {
-    let mut ambient = Ambient {
-        temperature: INITIAL_TEMPERATURE,
-        pressure: PRESSURE,
-        ..Ambient::default()
-    };
-    // Conversion order O₂, N₂, CO, CO₂.
-    ambient.mass_fractions = [0.0; Species::COUNT];
-    ambient.mass_fractions[0] = 0.21;
-    ambient.mass_fractions[1] = 0.79;
+    let ambient = Ambient::new(
+        INITIAL_TEMPERATURE,
+        PRESSURE,
+        &[(Species::O2, 0.21), (Species::N2, 0.79)],
+    );
     CouplingParams {
         fluid_dt: settings.coupling_dt,
         // Stable at coupling steps beyond the small cells' relaxation times.
@@ -1016,15 +999,18 @@ fn build_world(
         )?;
     }
     let gas = gas_solver(mesh, inlet, settings.blast_speed)?;
-    Ok(CoupledWorld::new(
+    Ok(CoupledWorld::builder(
         dem,
-        conversion,
-        states,
         gas,
-        DiFelice::default(),
-        WakaoKaguei::default(),
+        xdem::coupling::CouplingModels {
+            conversion,
+            drag: DiFelice::default(),
+            heat_transfer: WakaoKaguei::default(),
+        },
         coupling_params(settings),
-    )?)
+    )
+    .with_conversion_states(states)
+    .and_then(|b| b.build())?)
 }
 
 /// Writes all four sections (DEM, conversion, gas, coupling) atomically to `path`.
@@ -1067,11 +1053,13 @@ fn restore(
     let world = CoupledWorld::from_checkpoint(
         &checkpoint,
         dem,
-        conversion,
-        states,
         gas,
-        DiFelice::default(),
-        WakaoKaguei::default(),
+        xdem::coupling::CouplingModels {
+            conversion,
+            drag: DiFelice::default(),
+            heat_transfer: WakaoKaguei::default(),
+        },
+        states,
     )?;
     settings.check_restart_record(&checkpoint, path)?;
     if world.params.fluid_dt != settings.coupling_dt {
@@ -1199,12 +1187,12 @@ fn outlet_mass_fraction(world: &World, species: &str) -> Result<Real, Error> {
 
 /// The numeric rows of a CSV written by [`CsvSeries`] (header skipped).
 fn read_rows(path: &Path) -> Result<Vec<Vec<Real>>, Error> {
-    let text = std::fs::read_to_string(path).map_err(|e| xdem::run::RunError::io(path, e))?;
+    let text = std::fs::read_to_string(path).map_err(|e| xdem_app::RunError::io(path, e))?;
     let mut rows = Vec::new();
     for (line_number, line) in text.lines().enumerate().skip(1) {
         let row: Result<Vec<Real>, _> = line.split(',').map(|v| v.trim().parse()).collect();
         rows.push(row.map_err(|e| {
-            xdem::run::RunError::output(path, format!("line {}: {e}", line_number + 1))
+            xdem_app::RunError::output(path, format!("line {}: {e}", line_number + 1))
         })?);
     }
     Ok(rows)

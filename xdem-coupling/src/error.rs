@@ -78,6 +78,29 @@ pub enum CouplingError {
         /// What differs.
         reason: String,
     },
+    /// The ambient gas holds a species the conversion model's mixture does not carry.
+    #[error("the ambient gas holds {species}, which the mixture {mixture:?} does not carry")]
+    UnknownAmbientSpecies {
+        /// The species' name.
+        species: String,
+        /// The mixture's species names, in its order.
+        mixture: Vec<String>,
+    },
+    /// A DEM particle and its conversion state describe different particles.
+    #[error(
+        "particle {particle}: the DEM's {quantity} is {dem:e} but its conversion state's is \
+         {conversion:e} (SI units)"
+    )]
+    ParticleDisagreement {
+        /// Persistent particle id.
+        particle: u64,
+        /// What differs ("radius", m, or "mass", kg).
+        quantity: &'static str,
+        /// The DEM's value.
+        dem: Real,
+        /// The conversion state's value.
+        conversion: Real,
+    },
     /// The DEM failed.
     #[error("DEM: {0}")]
     Dynamics(#[from] xdem_dynamics::DemError),
