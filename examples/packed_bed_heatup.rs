@@ -308,7 +308,6 @@ fn run(options: &RunOptions, coupling_dt: Real) -> Result<(), Error> {
     }
     let coupling = CouplingParams {
         fluid_dt: STARTUP_DT,
-        dynamics: false,
         semi_implicit_exchange: true,
         ..CouplingParams::default()
     };
@@ -351,6 +350,7 @@ fn run(options: &RunOptions, coupling_dt: Real) -> Result<(), Error> {
                 },
                 coupling,
             )
+            .static_bed()
             .with_conversion_states(states)
             .and_then(|b| b.build())?,
             RunProgress::default(),

@@ -1072,6 +1072,7 @@ fn restore(
             drag: DiFelice::default(),
             heat_transfer: WakaoKaguei::default(),
         },
+        xdem::coupling::CouplingParts::ALL,
         states,
     )?;
     settings.check_restart_record(&checkpoint, path)?;

@@ -3,7 +3,7 @@
 //! A coupled run's checkpoint holds one section per part, each written by its owner:
 //! `dynamics` ([`xdem_dynamics::DemWorld::save_checkpoint`]), `conversion`
 //! ([`xdem_conversion::ConversionModel::save_checkpoint`]), the gas solver's, and `coupling`
-//! (this module): the coupling parameters, the coupled time, the fixed contact list of a static
+//! (this module): the coupling parameters, the world's parts (its mode), the coupled time, the fixed contact list of a static
 //! bed, the particle locations (the incremental location may pick a different one of two cells
 //! sharing a face than a fresh search would), the void-fraction field whose ε_f is the "old"
 //! value of the next ∂ε_f/∂t, and the heat deferred to the next step by the semi-implicit
@@ -30,7 +30,9 @@ use crate::drag::DragLaw;
 use crate::heat_transfer::HeatTransferCorrelation;
 use crate::location::Located;
 use crate::void_fraction::VoidFractionField;
-use crate::world::{CoupledWorld, CouplingModels, CouplingParams, FixedPair};
+use crate::world::{
+    CoupledWorld, CouplingModels, CouplingParams, CouplingParts, FixedPair, Motion,
+};
 use xdem_cfd::fluid::FluidSolver;
 use xdem_conversion::{ParticleStates, ReactionKinetics};
 use xdem_core::Real;
@@ -54,6 +56,60 @@ struct SavedCoupling {
     /// Heat to hand back to the particles in the next step (semi-implicit exchange), J by id.
     #[serde(default)]
     deferred_heat: Vec<(u64, Real)>,
+    /// The world's parts (its mode); absent in checkpoints written before the parts, whose
+    /// `params` carry the mode as flags.
+    #[serde(default)]
+    parts: Option<CouplingParts>,
+}
+
+/// The mode of a checkpoint written before [`CouplingParts`]: the flags its `params` held
+/// (all on when absent, their old default).
+#[derive(serde::Deserialize)]
+#[serde(default)]
+struct ModeFlags {
+    dynamics: bool,
+    conversion: bool,
+    gas: bool,
+}
+
+impl Default for ModeFlags {
+    fn default() -> Self {
+        Self {
+            dynamics: true,
+            conversion: true,
+            gas: true,
+        }
+    }
+}
+
+/// The part of the coupling section that says the mode (other fields ignored).
+#[derive(serde::Deserialize)]
+struct SavedMode {
+    #[serde(default)]
+    params: ModeFlags,
+    #[serde(default)]
+    parts: Option<CouplingParts>,
+}
+
+/// The parts (mode) of the world saved in `checkpoint`: written since [`CouplingParts`], or
+/// from the flags of an older checkpoint's parameters.
+///
+/// # Errors
+/// [`CouplingError::Checkpoint`] if the coupling section is missing, of another version or
+/// does not decode.
+pub fn saved_parts(checkpoint: &Checkpoint) -> Result<CouplingParts, CouplingError> {
+    let saved: SavedMode = checkpoint
+        .get(COUPLING_SECTION, COUPLING_SECTION_VERSION)
+        .map_err(|e| CouplingError::Checkpoint(e.to_string()))?;
+    Ok(saved.parts.unwrap_or(CouplingParts {
+        motion: if saved.params.dynamics {
+            Motion::Moving
+        } else {
+            Motion::StaticBed
+        },
+        conversion: saved.params.conversion,
+        gas: saved.params.gas,
+    }))
 }
 
 impl<M, D, H, K, F> CoupledWorld<M, D, H, K, F>
@@ -79,6 +135,7 @@ where
             located: self.locations().to_vec(),
             void_fraction: self.void_fraction().clone(),
             deferred_heat: self.deferred_heat(),
+            parts: Some(self.parts()),
         };
         checkpoint.insert(COUPLING_SECTION, COUPLING_SECTION_VERSION, &saved)?;
         checkpoint.set_metadata("coupling.time", format!("{:e}", self.time));
@@ -88,22 +145,32 @@ where
     /// Rebuilds the coupled world from its restored parts and the coupling section of
     /// `checkpoint`, so it continues exactly where [`CoupledWorld::save_checkpoint`] left it.
     /// `conversion_states` are matched to the DEM by id (a checkpoint of this version holds
-    /// them in the DEM's order already).
+    /// them in the DEM's order already). `parts` must be the saved world's
+    /// ([`saved_parts`] reads them).
     ///
     /// # Errors
     /// [`CouplingError::Checkpoint`] if the section is missing, of another version or does not
-    /// decode; [`CouplingError::ParticleMismatch`] if the DEM particles are not the saved ones;
-    /// the errors of [`crate::CoupledWorldBuilder::build`].
+    /// decode; [`CouplingError::ModeMismatch`] naming both if `parts` are not the saved
+    /// world's; [`CouplingError::ParticleMismatch`] if the DEM particles are not the saved
+    /// ones; the errors of [`crate::CoupledWorldBuilder::build`].
     pub fn from_checkpoint(
         checkpoint: &Checkpoint,
         dem: DemWorld<M>,
         fluid: F,
         models: CouplingModels<D, H, K>,
+        parts: CouplingParts,
         conversion_states: ParticleStates,
     ) -> Result<Self, CouplingError> {
         let saved: SavedCoupling = checkpoint
             .get(COUPLING_SECTION, COUPLING_SECTION_VERSION)
             .map_err(|e| CouplingError::Checkpoint(e.to_string()))?;
+        let saved_parts = saved_parts(checkpoint)?;
+        if saved_parts != parts {
+            return Err(CouplingError::ModeMismatch {
+                checkpoint: saved_parts,
+                world: parts,
+            });
+        }
         if saved.ids != dem.particles.ids()
             || saved.located.len() != saved.ids.len()
             || saved.void_fraction.gas_volume_fraction.len() != fluid.mesh().n_cells()
@@ -112,7 +179,7 @@ where
                 reason: "the DEM particles or the mesh differ from the checkpoint's".into(),
             });
         }
-        let mut world = Self::assemble(dem, fluid, models, conversion_states, saved.params)?;
+        let mut world = Self::assemble(dem, fluid, models, conversion_states, saved.params, parts)?;
         world.time = saved.time;
         world.restore_coupling_state(
             saved.fixed_pairs,

@@ -110,6 +110,16 @@ pub enum CouplingError {
     /// The gas solver failed.
     #[error("gas solver: {0}")]
     Fluid(#[from] xdem_cfd::CfdError),
+    /// The mode saved in a checkpoint is not the parts given to restore it.
+    #[error(
+        "the checkpoint was written by a world with {checkpoint}, but the restored world has {world}"
+    )]
+    ModeMismatch {
+        /// The parts of the world that wrote the checkpoint.
+        checkpoint: crate::world::CouplingParts,
+        /// The parts given to [`crate::CoupledWorld::from_checkpoint`].
+        world: crate::world::CouplingParts,
+    },
     /// A checkpoint section could not be read.
     #[error("checkpoint: {0}")]
     Checkpoint(String),

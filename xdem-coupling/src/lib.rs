@@ -163,6 +163,6 @@ pub use error::CouplingError;
 pub use heat_transfer::{HeatTransferCorrelation, MassTransferCorrelation, SherwoodAnalogy};
 pub use ledger::StepLedger;
 pub use world::{
-    Ambient, CoupledWorld, CoupledWorldBuilder, CouplingModels, CouplingParams, CouplingReport,
-    InitialConversion,
+    Ambient, CoupledWorld, CoupledWorldBuilder, CouplingModels, CouplingParams, CouplingParts,
+    CouplingReport, InitialConversion, Motion,
 };

@@ -12,13 +12,16 @@
 //! [`CoupledWorldBuilder::add_particle`] adds a sphere to the DEM and its conversion state in
 //! one call (the state takes the sphere's id and radius, the masses must agree), and
 //! [`CoupledWorldBuilder::conversion_from_dem`] makes the states of a DEM world already filled
-//! (a settled bed) from the particles' radii. The crate docs show a whole run in a few lines.
+//! (a settled bed) from the particles' radii. The world's mode is which parts it has
+//! ([`CouplingParts`]): [`CoupledWorldBuilder::static_bed`],
+//! [`CoupledWorldBuilder::without_conversion`] and [`CoupledWorldBuilder::without_gas`] leave
+//! one out. The crate docs show a whole run in a few lines.
 //!
 //! ## One coupling step (Δt = [`CouplingParams::fluid_dt`])
 //!
 //! 1. **Gas → particles.** The gas state (u, T, p, ∇p, Y, ρ, μ, ε_f) is sampled at every particle
 //!    ([`crate::interpolation`]) and held for the whole step.
-//! 2. **DEM sub-steps** (dynamics on): N = Δt / dt_DEM steps (Δt must be a whole multiple of the
+//! 2. **DEM sub-steps** (moving DEM, [`Motion::Moving`]): N = Δt / dt_DEM steps (Δt must be a whole multiple of the
 //!    DEM's own `params.dt`; the two are set independently). Before each sub-step the drag
 //!    F = β (u_f − u_p) is re-evaluated with the particle's current velocity (so the drag stays
 //!    stable when the particle response time is shorter than Δt) and, with the pressure-gradient
@@ -26,21 +29,21 @@
 //!    [`CouplingParams::drag_coefficient_once_per_step`] β is taken from the start of the step and
 //!    only F = β (u_f − u_p) is re-evaluated). β and F are **averaged over the
 //!    sub-steps** (arithmetic mean, equal sub-steps): the gas receives exactly the impulse the
-//!    particles were given. Dynamics off (static bed): particles stay put, the drag is evaluated
+//!    particles were given. Static bed ([`Motion::StaticBed`]): particles stay put, the drag is evaluated
 //!    once at their (zero or fixed) velocity and handed to the gas.
 //! 3. **Relocation** at the new positions (incremental location).
-//! 4. **Conversion** (conversion on): every particle steps Δt with surroundings from the sampled
+//! 4. **Conversion** (with the conversion part, [`CouplingParts::conversion`]): every particle steps Δt with surroundings from the sampled
 //!    gas (T, p, Y, α from `H`, Sherwood from the analogy with the mass-fraction-weighted mean
 //!    diffusivity, radiation temperature = gas temperature) and the contact heat of its
 //!    neighbours ([`crate::contact_heat`], evaluated from the surface temperatures at the start
-//!    of the step on the DEM's neighbour list, or on a fixed list built once when dynamics is
-//!    off). The DEM radius, mass and inertia follow the shrinking particle. Then the **void
+//!    of the step on the DEM's neighbour list, or on a fixed list built once in a static
+//!    bed). The DEM radius, mass and inertia follow the shrinking particle. Then the **void
 //!    fraction** is recomputed (when the particles moved or shrank) and
 //!    ∂ε_f/∂t = (ε_f,new − ε_f,old)/Δt, which carries the volume freed by shrinking.
-//! 5. **Particles → gas** (gas on): drag (implicit β and explicit part), heat (convection plus
+//! 5. **Particles → gas** (with the gas part, [`CouplingParts::gas`]): drag (implicit β and explicit part), heat (convection plus
 //!    radiation, Eq. 22), species mass sources (heat and film mass transfer optionally
 //!    semi-implicit, [`CouplingParams::semi_implicit_exchange`]) and ε_f, ∂ε_f/∂t go into an
-//!    [`xdem_cfd::fluid::Exchange`] ([`crate::exchange`]), and the gas advances Δt. Gas off: the
+//!    [`xdem_cfd::fluid::Exchange`] ([`crate::exchange`]), and the gas advances Δt. Without it: the
 //!    gas is not advanced, there is no drag or buoyancy, and the particles see the fixed
 //!    [`CouplingParams::ambient`] without convection (vacuum); heat they radiate leaves to it.
 //! 6. **Ledger** ([`crate::ledger::StepLedger`]).
@@ -171,17 +174,72 @@ fn species_slot(species: Species) -> usize {
         .expect("Species::ALL lists every species")
 }
 
+/// How the particles of a coupled world move.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+pub enum Motion {
+    /// The DEM takes its sub-steps (Δt / dt_DEM per coupling step) and the contact heat uses
+    /// its neighbour list.
+    #[default]
+    Moving,
+    /// A static bed (the paper's first case): the particles stay where they are, the drag is
+    /// evaluated once per step at their fixed velocities and the contact heat uses the fixed
+    /// contact list built once ([`CoupledWorld::fixed_pairs`]).
+    StaticBed,
+}
+
+/// Which parts a coupled world has: its mode. Set on the builder
+/// ([`CoupledWorldBuilder::static_bed`], [`CoupledWorldBuilder::without_conversion`],
+/// [`CoupledWorldBuilder::without_gas`]); saved in the checkpoint so that a restart restores
+/// the same mode. `Default`: every part (moving DEM, conversion, gas).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+pub struct CouplingParts {
+    /// The motion part: the moving DEM or a static bed.
+    pub motion: Motion,
+    /// The conversion part (heat and mass inside the particles). Without it the particles keep
+    /// their conversion state and give no heat or species to the gas.
+    pub conversion: bool,
+    /// The gas part (the gas solver advanced, the drag law and the heat-transfer correlation
+    /// coupling it to the particles). Without it the gas is not advanced, there is no drag and
+    /// the particles see the fixed [`CouplingParams::ambient`] without convection.
+    pub gas: bool,
+}
+
+impl Default for CouplingParts {
+    fn default() -> Self {
+        Self::ALL
+    }
+}
+
+impl CouplingParts {
+    /// Every part: the moving DEM, the conversion and the gas.
+    pub const ALL: Self = Self {
+        motion: Motion::Moving,
+        conversion: true,
+        gas: true,
+    };
+}
+
+impl std::fmt::Display for CouplingParts {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let motion = match self.motion {
+            Motion::Moving => "moving DEM",
+            Motion::StaticBed => "static bed",
+        };
+        let on = |present: bool| if present { "with" } else { "without" };
+        write!(
+            f,
+            "{motion}, {} conversion, {} gas",
+            on(self.conversion),
+            on(self.gas)
+        )
+    }
+}
+
 /// Parameters of the coupled step. All SI.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct CouplingParams {
     /// Coupling (gas) time step Δt_CFD, s; a whole multiple of the DEM step. Default 1e-3 s.
     pub fluid_dt: Real,
-    /// Move the particles (DEM). Off: the static bed of the paper's first case. Default on.
-    pub dynamics: bool,
-    /// Resolve heat and mass inside the particles (conversion). Default on.
-    pub conversion: bool,
-    /// Advance the gas and couple drag, heat and mass to it. Default on.
-    pub gas: bool,
     /// Apply the pressure-gradient force −V_p ∇p to the particles. Default on.
     pub pressure_gradient_force: bool,
     /// Heat between neighbouring particles (contact, gas lens, radiation). Default on.
@@ -190,7 +248,8 @@ pub struct CouplingParams {
     pub pair_heat: PairHeatParams,
     /// Solid conductivity at the contact spot, W/(m K) (`None`: the first solid phase's).
     pub particle_conductivity: Option<Real>,
-    /// Neighbour pairs of the fixed contact list (dynamics off): surface gap below this, m.
+    /// Neighbour pairs of the fixed contact list (static bed, [`Motion::StaticBed`]): surface
+    /// gap below this, m.
     /// Default 1e-3 m.
     pub static_neighbour_gap: Real,
     /// Void-fraction computation.
@@ -199,7 +258,7 @@ pub struct CouplingParams {
     pub locator: LocatorParams,
     /// Gas sampling at the particles.
     pub interpolation: InterpolationMethod,
-    /// What the particles see when the gas is off.
+    /// What the particles see without the gas part ([`CouplingParts::gas`] off).
     pub ambient: Ambient,
     /// Hand the particles' heat and film mass transfer to the gas semi-implicitly (conductances
     /// G = (α + 4 e σ T³) A and M = β ρ A implicit in the gas temperature and mass fractions,
@@ -225,9 +284,6 @@ impl Default for CouplingParams {
     fn default() -> Self {
         Self {
             fluid_dt: 1e-3,
-            dynamics: true,
-            conversion: true,
-            gas: true,
             pressure_gradient_force: true,
             contact_heat: true,
             pair_heat: PairHeatParams::default(),
@@ -321,7 +377,8 @@ where
     pub heat_transfer: H,
     /// Coupling parameters.
     pub params: CouplingParams,
-    /// Fixed contact list of the static bed (built at construction when dynamics is off).
+    /// Fixed contact list of the static bed (built at construction with
+    /// [`Motion::StaticBed`]).
     pub fixed_pairs: Vec<FixedPair>,
     /// Last conversion outputs, in the order of `conversion_states`.
     pub conversion_outputs: Vec<ParticleOutputs>,
@@ -348,6 +405,8 @@ where
     ambient_mass_fractions: [Real; Species::COUNT],
     /// The stages' buffers, kept between steps.
     workspace: CouplingWorkspace,
+    /// Which parts the world has (its mode), fixed when it is built.
+    parts: CouplingParts,
 }
 
 /// Builds a [`CoupledWorld`] so that every DEM particle and its conversion state are the same
@@ -365,6 +424,7 @@ where
     models: CouplingModels<D, H, K>,
     states: ParticleStates,
     params: CouplingParams,
+    parts: CouplingParts,
 }
 
 /// The initial conversion state of one particle without its id and radius, which come from
@@ -501,8 +561,8 @@ where
     /// the DEM's order). Their radii must be the DEM's; their masses are not checked here (a
     /// DEM density may stand for another apparent density than the solids'; the one-call paths
     /// [`CoupledWorldBuilder::add_particle`] and [`CoupledWorldBuilder::conversion_from_dem`]
-    /// check it). With the conversion off ([`CouplingParams::conversion`]) the states are not
-    /// used and not checked.
+    /// check it). Without the conversion part ([`CoupledWorldBuilder::without_conversion`],
+    /// called before this) the states are not used and not checked.
     ///
     /// # Errors
     /// [`CouplingError::ParticleMismatch`] if the ids are not the DEM's;
@@ -510,7 +570,7 @@ where
     /// from the DEM's beyond round-off.
     pub fn with_conversion_states(mut self, states: ParticleStates) -> Result<Self, CouplingError> {
         let mut states = states;
-        if !self.params.conversion {
+        if !self.parts.conversion {
             self.states = states;
             return Ok(self);
         }
@@ -528,6 +588,39 @@ where
         Ok(self)
     }
 
+    /// A static bed: the particles do not move (no DEM sub-steps) and the contact heat uses a
+    /// fixed contact list built once ([`Motion::StaticBed`]).
+    pub fn static_bed(mut self) -> Self {
+        self.parts.motion = Motion::StaticBed;
+        self
+    }
+
+    /// Without the conversion part: the particles keep their conversion state (call before
+    /// [`CoupledWorldBuilder::with_conversion_states`], whose states are then not checked).
+    pub fn without_conversion(mut self) -> Self {
+        self.parts.conversion = false;
+        self
+    }
+
+    /// Without the gas part: the gas solver is not advanced (its mesh still locates the
+    /// particles), there is no drag, and the particles see the fixed
+    /// [`CouplingParams::ambient`] without convection.
+    pub fn without_gas(mut self) -> Self {
+        self.parts.gas = false;
+        self
+    }
+
+    /// Sets every part at once (e.g. the mode read from a checkpoint).
+    pub fn with_parts(mut self, parts: CouplingParts) -> Self {
+        self.parts = parts;
+        self
+    }
+
+    /// The parts the world will have.
+    pub fn parts(&self) -> CouplingParts {
+        self.parts
+    }
+
     /// The DEM world as filled so far.
     pub fn dem(&self) -> &DemWorld<M> {
         &self.dem
@@ -541,15 +634,22 @@ where
     /// Bundles the parts, locates every particle and computes the initial void fraction.
     ///
     /// # Errors
-    /// - [`CouplingError::ParticleMismatch`] if conversion is on and a DEM particle has no
-    ///   conversion state;
+    /// - [`CouplingError::ParticleMismatch`] if the world has the conversion part and a DEM
+    ///   particle has no conversion state;
     /// - [`CouplingError::ParticleOutsideMesh`] naming a particle outside the gas mesh;
     /// - [`CouplingError::SpeciesMismatch`] if the gas and the conversion carry different
     ///   species;
     /// - [`CouplingError::CellTooSmall`] from the void fraction; bad parameters;
     /// - [`CouplingError::NonSphericalParticle`] naming a non-spherical DEM body.
     pub fn build(self) -> Result<CoupledWorld<M, D, H, K, F>, CouplingError> {
-        CoupledWorld::assemble(self.dem, self.fluid, self.models, self.states, self.params)
+        CoupledWorld::assemble(
+            self.dem,
+            self.fluid,
+            self.models,
+            self.states,
+            self.params,
+            self.parts,
+        )
     }
 }
 
@@ -646,6 +746,7 @@ where
             models,
             states,
             params,
+            parts: CouplingParts::ALL,
         }
     }
 
@@ -657,6 +758,7 @@ where
         models: CouplingModels<D, H, K>,
         conversion_states: ParticleStates,
         params: CouplingParams,
+        parts: CouplingParts,
     ) -> Result<Self, CouplingError> {
         let CouplingModels {
             conversion,
@@ -668,7 +770,7 @@ where
         let species = SpeciesMap::new(fluid.state().species_names, conversion.mixture().species())?;
         let ambient_mass_fractions = params.ambient.resolve(conversion.mixture().species())?;
         let mut conversion_states = conversion_states;
-        if params.conversion {
+        if parts.conversion {
             align_states(dem.particles.ids(), &mut conversion_states, None)?;
         }
         let mesh = fluid.mesh();
@@ -701,16 +803,22 @@ where
             deferred_ids: Vec::new(),
             ambient_mass_fractions,
             workspace: CouplingWorkspace::default(),
+            parts,
         };
         world.relocate(false)?;
         world.void_fraction = world.compute_void_fraction()?;
         world
             .interpolator
             .update(&world.fluid, world.species.as_ref());
-        if !world.params.dynamics {
+        if world.parts.motion == Motion::StaticBed {
             world.fixed_pairs = world.build_fixed_pairs();
         }
         Ok(world)
+    }
+
+    /// Which parts the world has (its mode, fixed when it was built).
+    pub fn parts(&self) -> CouplingParts {
+        self.parts
     }
 
     /// The current void-fraction field (cells of the gas mesh; particle weights in DEM order).
@@ -802,11 +910,8 @@ where
         let mut report = CouplingReport::default();
         let mut ledger = StepLedger::default();
         self.prepare_particles()?;
-        let substeps = if self.params.dynamics {
-            self.dem_substeps()?
-        } else {
-            1
-        };
+        let moving = self.parts.motion == Motion::Moving;
+        let substeps = if moving { self.dem_substeps()? } else { 1 };
 
         // 1. Gas at the particles (start-of-step order, held for the whole step).
         sample::sample_gas(
@@ -822,13 +927,14 @@ where
         // 2. DEM sub-steps; the conversion states follow the DEM's re-sorts.
         motion::dem_substeps(
             &mut self.dem,
-            &self.drag,
+            self.parts.motion,
+            self.parts.gas.then_some(&self.drag),
             &self.params,
             substeps,
             &mut self.workspace,
         )?;
         self.follow_reorder()?;
-        report.dem_substeps = if self.params.dynamics { substeps } else { 0 };
+        report.dem_substeps = if moving { substeps } else { 0 };
         let sub_dt = dt * (1.0 / substeps as Real);
         ledger.impulse_on_particles =
             motion::impulse_on_particles(&self.workspace, &self.located, sub_dt);
@@ -838,7 +944,7 @@ where
         ws.old_fraction.clear();
         ws.old_fraction
             .extend_from_slice(&self.void_fraction.gas_volume_fraction);
-        if self.params.dynamics {
+        if moving {
             self.relocate(true)?;
         }
 
@@ -849,12 +955,12 @@ where
             .gas_sources
             .resize(n, ParticleGasSource::default());
         let mut shrunk = false;
-        if self.params.conversion && !self.conversion_states.is_empty() {
+        if self.parts.conversion && !self.conversion_states.is_empty() {
             self.contact_pairs();
             let deferred = std::mem::take(&mut self.deferred_heat);
             let stage = ConversionStage {
                 model: &self.conversion,
-                heat_transfer: &self.heat_transfer,
+                heat_transfer: self.parts.gas.then_some(&self.heat_transfer),
                 params: &self.params,
                 ambient_mass_fractions: &self.ambient_mass_fractions,
                 images: &self.images,
@@ -870,12 +976,12 @@ where
             shrunk = freed != 0.0;
             report.solid_volume_freed = freed;
         }
-        if self.params.dynamics || shrunk {
+        if moving || shrunk {
             self.void_fraction = self.compute_void_fraction()?;
         }
 
         // 5. Particles → gas.
-        if self.params.gas {
+        if self.parts.gas {
             let fluid_report = exchange::exchange_with_gas(
                 &mut self.fluid,
                 &self.conversion,
@@ -918,7 +1024,7 @@ where
             self.relocate(false)?;
             self.void_fraction = self.compute_void_fraction()?;
         }
-        if self.params.conversion {
+        if self.parts.conversion {
             align_states(
                 self.dem.particles.ids(),
                 &mut self.conversion_states,
@@ -956,7 +1062,7 @@ where
             return Ok(());
         }
         let order = &self.workspace.slot;
-        if self.params.conversion {
+        if self.parts.conversion {
             self.conversion_states.permute(order)?;
             permute_values(&mut self.conversion_outputs, order)?;
         }
@@ -973,7 +1079,7 @@ where
     fn contact_pairs(&mut self) {
         let pairs = &mut self.workspace.pairs;
         pairs.clear();
-        if self.params.dynamics {
+        if self.parts.motion == Motion::Moving {
             pairs.extend(
                 self.dem
                     .contacts

@@ -123,6 +123,7 @@ fn restart(world: &World) -> World {
             drag: DiFelice::default(),
             heat_transfer: RanzMarshall::default(),
         },
+        world.parts(),
         states,
     )
     .unwrap()
@@ -219,6 +220,7 @@ fn static_bed_continues_bit_for_bit() {
             drag: DiFelice::default(),
             heat_transfer: RanzMarshall::default(),
         },
+        interrupted.parts(),
         states,
     )
     .unwrap();

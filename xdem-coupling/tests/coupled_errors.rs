@@ -10,7 +10,7 @@ use xdem_core::{SolidMaterial, Vec3};
 use xdem_coupling::drag::DiFelice;
 use xdem_coupling::heat_transfer::RanzMarshall;
 use xdem_coupling::prescribed_gas::PrescribedGas;
-use xdem_coupling::{CoupledWorld, CouplingError, CouplingParams};
+use xdem_coupling::{CoupledWorld, CouplingError, CouplingParams, CouplingParts, Motion};
 use xdem_dynamics::{DemParams, DemWorld, HertzMindlin, MaterialTable, SphereSpec};
 
 fn parts(
@@ -42,7 +42,7 @@ fn parts(
 type World = CoupledWorld<HertzMindlin, DiFelice, RanzMarshall, NoReactions, PrescribedGas>;
 
 /// Couples `parts` (as made by [`parts`], perhaps changed) with Di Felice drag and
-/// Ranz–Marshall heat transfer.
+/// Ranz–Marshall heat transfer, with the given parameters and parts.
 fn couple(
     (dem, model, states, gas): (
         DemWorld<HertzMindlin>,
@@ -50,7 +50,7 @@ fn couple(
         ParticleStates,
         PrescribedGas,
     ),
-    params: CouplingParams,
+    (params, modes): (CouplingParams, CouplingParts),
 ) -> Result<World, CouplingError> {
     CoupledWorld::builder(
         dem,
@@ -62,15 +62,20 @@ fn couple(
         },
         params,
     )
+    .with_parts(modes)
     .with_conversion_states(states)
     .and_then(|b| b.build())
 }
 
-fn off() -> CouplingParams {
-    CouplingParams {
-        conversion: false,
-        ..CouplingParams::default()
-    }
+/// The default parameters, without the conversion part.
+fn off() -> (CouplingParams, CouplingParts) {
+    (
+        CouplingParams::default(),
+        CouplingParts {
+            conversion: false,
+            ..CouplingParts::ALL
+        },
+    )
 }
 
 #[test]
@@ -99,9 +104,12 @@ fn species_sets_must_agree() {
 #[test]
 fn every_dem_particle_needs_a_conversion_state() {
     let (dem, model, states, gas) = parts(Vec3::new(0.5, 0.5, 0.5));
-    let err = couple((dem, model, states, gas), CouplingParams::default())
-        .err()
-        .unwrap();
+    let err = couple(
+        (dem, model, states, gas),
+        (CouplingParams::default(), CouplingParts::ALL),
+    )
+    .err()
+    .unwrap();
     assert!(
         matches!(err, CouplingError::ParticleMismatch { .. }),
         "{err}"
@@ -111,10 +119,13 @@ fn every_dem_particle_needs_a_conversion_state() {
 #[test]
 fn coupling_step_must_be_a_whole_number_of_dem_steps() {
     let (dem, model, states, gas) = parts(Vec3::new(0.5, 0.5, 0.5));
-    let params = CouplingParams {
-        fluid_dt: 2.5e-5, // DEM dt is 1e-5
-        ..off()
-    };
+    let params = (
+        CouplingParams {
+            fluid_dt: 2.5e-5, // DEM dt is 1e-5
+            ..CouplingParams::default()
+        },
+        off().1,
+    );
     let mut world = couple((dem, model, states, gas), params).unwrap();
     let err = world.step().unwrap_err();
     assert!(matches!(err, CouplingError::Core(_)), "{err}");
@@ -139,11 +150,16 @@ fn removing_a_conversion_state_mid_run_is_an_error_not_a_panic() {
             },
         )
         .unwrap();
-    let params = CouplingParams {
-        fluid_dt: 1e-2,
-        dynamics: false,
-        ..CouplingParams::default()
-    };
+    let params = (
+        CouplingParams {
+            fluid_dt: 1e-2,
+            ..CouplingParams::default()
+        },
+        CouplingParts {
+            motion: Motion::StaticBed,
+            ..CouplingParts::ALL
+        },
+    );
     let mut world = couple((dem, model, states, gas), params).unwrap();
     world.step().unwrap();
     world.conversion_states.swap_remove(0);

@@ -200,6 +200,7 @@ fn restart(world: &World) -> World {
             drag: DiFelice::default(),
             heat_transfer: RanzMarshall::default(),
         },
+        world.parts(),
         states,
     )
     .unwrap()

@@ -76,7 +76,6 @@ fn settle<L: DragLaw>(
     let states = conversion.new_states();
     let params = CouplingParams {
         fluid_dt,
-        conversion: false,
         contact_heat: false,
         void_fraction: VoidFractionParams {
             method: VoidFractionMethod::Centre,
@@ -95,6 +94,7 @@ fn settle<L: DragLaw>(
         },
         params,
     )
+    .without_conversion()
     .with_conversion_states(states)
     .and_then(|b| b.build())
     .unwrap();

@@ -88,7 +88,6 @@ fn ledgers_close_for_a_reacting_bed() {
     }
     let coupling = CouplingParams {
         fluid_dt: 0.05,
-        dynamics: false,
         static_neighbour_gap: 1e-4,
         ..CouplingParams::default()
     };
@@ -102,6 +101,7 @@ fn ledgers_close_for_a_reacting_bed() {
         },
         coupling,
     )
+    .static_bed()
     .with_conversion_states(states)
     .and_then(|b| b.build())
     .unwrap();

@@ -168,11 +168,11 @@ fn coupled(bed: &DemWorld<HertzMindlin>, superficial: f64, rho: f64) -> World {
         },
         CouplingParams {
             fluid_dt: 10.0 * bed.params.dt,
-            conversion: false,
             contact_heat: false,
             ..CouplingParams::default()
         },
     )
+    .without_conversion()
     .with_conversion_states(states)
     .and_then(|b| b.build())
     .unwrap()

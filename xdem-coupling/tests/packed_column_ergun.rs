@@ -74,8 +74,6 @@ fn column(
     let states = conversion.new_states();
     let params = CouplingParams {
         fluid_dt: 1.0, // replaced per case below
-        dynamics: false,
-        conversion: false,
         contact_heat: false,
         ..CouplingParams::default()
     };
@@ -89,6 +87,8 @@ fn column(
         },
         params,
     )
+    .static_bed()
+    .without_conversion()
     .with_conversion_states(states)
     .and_then(|b| b.build())
     .unwrap()

@@ -186,7 +186,6 @@ fn schumann_bed(fluid_dt: f64, semi_implicit_exchange: bool) -> f64 {
     let xi_per_metre = heat.coefficient * a_v / (mass_flux * cp);
     let coupling = CouplingParams {
         fluid_dt,
-        dynamics: false,
         contact_heat: false,
         semi_implicit_exchange,
         ..CouplingParams::default()
@@ -201,6 +200,7 @@ fn schumann_bed(fluid_dt: f64, semi_implicit_exchange: bool) -> f64 {
         },
         coupling,
     )
+    .static_bed()
     .with_conversion_states(states)
     .and_then(|b| b.build())
     .unwrap();

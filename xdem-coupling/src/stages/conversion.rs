@@ -24,8 +24,10 @@ use xdem_dynamics::boundary::ImageTable;
 pub(crate) struct ConversionStage<'a, K: ReactionKinetics, H: HeatTransferCorrelation> {
     /// The conversion model.
     pub model: &'a ConversionModel<K>,
-    /// Heat-transfer correlation (mass transfer by its Sherwood analogy).
-    pub heat_transfer: &'a H,
+    /// The gas part's heat-transfer correlation (mass transfer by its Sherwood analogy); `None`
+    /// without the gas part: the particles see the fixed ambient without convection and give
+    /// nothing to the gas.
+    pub heat_transfer: Option<&'a H>,
     /// Coupling parameters.
     pub params: &'a CouplingParams,
     /// The ambient composition in the mixture's order (what the particles see without gas).
@@ -99,7 +101,7 @@ impl<K: ReactionKinetics, H: HeatTransferCorrelation> ConversionStage<'_, K, H> 
             ledger.contact_heat_scale += ws.contact[k].abs() * dt;
             ledger.heat_returned += ws.returned[k] * dt;
             ledger.heat_into_particles += out.heat_through_surface;
-            if self.params.gas {
+            if self.heat_transfer.is_some() {
                 ws.gas_sources[k] = ParticleGasSource {
                     heat: q,
                     heat_conductance,
@@ -141,7 +143,7 @@ impl<K: ReactionKinetics, H: HeatTransferCorrelation> ConversionStage<'_, K, H> 
     ) -> Result<(), CouplingError> {
         let n = p.len();
         let pair_params = PairHeatParams {
-            fluid_lens: if self.params.gas {
+            fluid_lens: if self.heat_transfer.is_some() {
                 self.params.pair_heat.fluid_lens
             } else {
                 None
@@ -213,7 +215,7 @@ impl<K: ReactionKinetics, H: HeatTransferCorrelation> ConversionStage<'_, K, H> 
         (0..p.len())
             .into_par_iter()
             .map(|k| {
-                if !self.params.gas {
+                let Some(heat_transfer) = self.heat_transfer else {
                     let mut s = Surroundings::quiescent(
                         ambient.temperature,
                         ambient.pressure,
@@ -221,14 +223,14 @@ impl<K: ReactionKinetics, H: HeatTransferCorrelation> ConversionStage<'_, K, H> 
                     );
                     s.contact_heat = surface_input[k];
                     return Ok((s, 0.0));
-                }
+                };
                 let gas = &samples[slot[k]];
                 let y = &gas.mass_fractions[..ns];
                 let mixture = self.model.mixture();
                 let slip = (gas.velocity - p.velocities()[k]).norm();
                 let diameter = 2.0 * p.radii()[k];
                 let heat = heat_transfer_coefficient(
-                    self.heat_transfer,
+                    heat_transfer,
                     &HeatTransferInput {
                         diameter,
                         gas_volume_fraction: gas.gas_volume_fraction,
@@ -248,7 +250,7 @@ impl<K: ReactionKinetics, H: HeatTransferCorrelation> ConversionStage<'_, K, H> 
                     .sum::<Real>()
                     .max(Real::MIN_POSITIVE);
                 // Sherwood analogy: Sh = Nu(Re, Sc).
-                let sherwood = self.heat_transfer.nusselt(&TransferGroups {
+                let sherwood = heat_transfer.nusselt(&TransferGroups {
                     reynolds: particle_reynolds(
                         gas.gas_volume_fraction,
                         gas.density,

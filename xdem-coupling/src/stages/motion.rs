@@ -5,13 +5,14 @@ use crate::CouplingError;
 use crate::drag::{DragInput, DragLaw, drag_force, pressure_gradient_force};
 use crate::interpolation::GasSample;
 use crate::void_fraction::sphere_volume;
-use crate::world::CouplingParams;
+use crate::world::{CouplingParams, Motion};
 use rayon::prelude::*;
 use xdem_core::{Real, Vec3};
 use xdem_dynamics::{ContactModel, DemWorld, ParticleSet};
 
-/// Takes `substeps` DEM steps (none in a static bed, `params.dynamics` off: the drag is then
-/// evaluated once at the particles' fixed velocities). Before each, the drag and the
+/// Takes `substeps` DEM steps (none in a static bed, [`Motion::StaticBed`]: the drag is then
+/// evaluated once at the particles' fixed velocities). `drag` is the gas part's drag law
+/// (`None` without the gas part: no drag, no pressure-gradient force). Before each, the drag and the
 /// pressure-gradient force are evaluated in the gas of `workspace.samples` (start-of-step
 /// order, reached through `workspace.slot`) and written to the DEM's external force; β and F
 /// are summed by slot into `workspace.drag_coefficient_sum` and `drag_force_sum`. At return
@@ -21,7 +22,8 @@ use xdem_dynamics::{ContactModel, DemWorld, ParticleSet};
 /// The drag law's or the DEM's errors.
 pub(crate) fn dem_substeps<M: ContactModel, D: DragLaw>(
     dem: &mut DemWorld<M>,
-    drag: &D,
+    motion: Motion,
+    drag: Option<&D>,
     params: &CouplingParams,
     substeps: usize,
     workspace: &mut CouplingWorkspace,
@@ -70,11 +72,11 @@ pub(crate) fn dem_substeps<M: ContactModel, D: DragLaw>(
         for (k, &(beta, drag, buoyancy)) in ws.forces.iter().enumerate() {
             ws.drag_coefficient_sum[ws.slot[k]] += beta;
             ws.drag_force_sum[ws.slot[k]] += drag;
-            if params.dynamics {
+            if motion == Motion::Moving {
                 p.external_forces_mut()[k] = drag + buoyancy;
             }
         }
-        if params.dynamics && dem.step()?.rebuilt {
+        if motion == Motion::Moving && dem.step()?.rebuilt {
             if let Some(order) = dem.last_reorder() {
                 // after[k] = before[order[k]]: the slot of the particle now at k.
                 ws.slot = order.iter().map(|&k| ws.slot[k]).collect();
@@ -101,9 +103,9 @@ pub(crate) fn impulse_on_particles(
 
 /// Drag coefficient, drag force and pressure-gradient force of every DEM particle (DEM order)
 /// in the gas sampled at the start of the step (`samples[slot[k]]` for particle k), into
-/// `out`. Without gas all are zero.
+/// `out`. Without the gas part (`drag` `None`) all are zero.
 fn particle_forces<D: DragLaw>(
-    drag: &D,
+    drag: Option<&D>,
     params: &CouplingParams,
     p: &ParticleSet,
     samples: &[GasSample],
@@ -112,9 +114,9 @@ fn particle_forces<D: DragLaw>(
 ) -> Result<(), CouplingError> {
     out.clear();
     out.resize(p.len(), (0.0, Vec3::zeros(), Vec3::zeros()));
-    if !params.gas {
+    let Some(drag) = drag else {
         return Ok(());
-    }
+    };
     out.par_iter_mut().enumerate().try_for_each(|(k, out)| {
         let gas = &samples[slot[k]];
         let input = DragInput {

@@ -110,8 +110,6 @@ pub fn static_vacuum_bed(
     }
     let params = CouplingParams {
         fluid_dt: dt,
-        dynamics: false,
-        gas: false,
         pair_heat: PairHeatParams {
             fluid_lens: None,
             radiation: false,
@@ -130,6 +128,8 @@ pub fn static_vacuum_bed(
         },
         params,
     )
+    .static_bed()
+    .without_gas()
     .with_conversion_states(states)
     .and_then(|b| b.build())
     .unwrap()
