@@ -190,3 +190,82 @@ where
         Ok(world)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The parameters as checkpoints before the parts wrote them: with the mode flags.
+    #[derive(serde::Serialize)]
+    struct ParamsWithFlags {
+        #[serde(flatten)]
+        params: CouplingParams,
+        dynamics: bool,
+        conversion: bool,
+        gas: bool,
+    }
+
+    #[derive(serde::Serialize)]
+    struct OldSection {
+        params: ParamsWithFlags,
+        time: Real,
+    }
+
+    #[test]
+    fn old_checkpoints_give_their_mode_from_the_flags() {
+        let params = CouplingParams {
+            fluid_dt: 2e-3,
+            ..CouplingParams::default()
+        };
+        let mut checkpoint = Checkpoint::new();
+        let old = OldSection {
+            params: ParamsWithFlags {
+                params,
+                dynamics: false,
+                conversion: true,
+                gas: false,
+            },
+            time: 1.0,
+        };
+        checkpoint
+            .insert(COUPLING_SECTION, COUPLING_SECTION_VERSION, &old)
+            .unwrap();
+        let read = Checkpoint::from_bytes(&checkpoint.to_bytes().unwrap()).unwrap();
+        assert_eq!(
+            saved_parts(&read).unwrap(),
+            CouplingParts {
+                motion: Motion::StaticBed,
+                conversion: true,
+                gas: false,
+            }
+        );
+        // The flags are ignored by the parameters themselves.
+        #[derive(serde::Deserialize)]
+        struct ParamsOnly {
+            params: CouplingParams,
+        }
+        let decoded: ParamsOnly = read
+            .get(COUPLING_SECTION, COUPLING_SECTION_VERSION)
+            .unwrap();
+        assert_eq!(decoded.params, params);
+    }
+
+    #[test]
+    fn a_section_without_flags_or_parts_has_every_part() {
+        #[derive(serde::Serialize)]
+        struct Bare {
+            params: CouplingParams,
+        }
+        let mut checkpoint = Checkpoint::new();
+        checkpoint
+            .insert(
+                COUPLING_SECTION,
+                COUPLING_SECTION_VERSION,
+                &Bare {
+                    params: CouplingParams::default(),
+                },
+            )
+            .unwrap();
+        assert_eq!(saved_parts(&checkpoint).unwrap(), CouplingParts::ALL);
+    }
+}

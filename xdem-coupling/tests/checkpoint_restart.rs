@@ -13,7 +13,7 @@ use xdem_core::{SolidMaterial, Vec3};
 use xdem_coupling::drag::DiFelice;
 use xdem_coupling::heat_transfer::RanzMarshall;
 use xdem_coupling::prescribed_gas::PrescribedGas;
-use xdem_coupling::{CoupledWorld, CouplingParams};
+use xdem_coupling::{CoupledWorld, CouplingError, CouplingParams, CouplingParts, Motion};
 use xdem_dynamics::MaterialId;
 use xdem_dynamics::{DemParams, DemWorld, HertzMindlin, MaterialTable, SphereSpec, Wall};
 
@@ -210,6 +210,15 @@ fn static_bed_continues_bit_for_bit() {
         .unwrap();
     interrupted.save_checkpoint(&mut checkpoint).unwrap();
     let read = Checkpoint::from_bytes(&checkpoint.to_bytes().unwrap()).unwrap();
+    // The checkpoint says the mode: a static bed without gas.
+    assert_eq!(
+        xdem_coupling::checkpoint::saved_parts(&read).unwrap(),
+        CouplingParts {
+            motion: Motion::StaticBed,
+            conversion: true,
+            gas: false,
+        }
+    );
     let (model, states) = ConversionModel::<NoReactions>::from_checkpoint(&read).unwrap();
     let mut resumed = CoupledWorld::from_checkpoint(
         &read,
@@ -235,4 +244,48 @@ fn static_bed_continues_bit_for_bit() {
         bits(&resumed.conversion_states.temperature)
     );
     assert_eq!(straight.time.to_bits(), resumed.time.to_bits());
+}
+
+#[test]
+fn restart_in_another_mode_is_refused() {
+    let world = falling_world();
+    let mut checkpoint = Checkpoint::new();
+    world.dem.save_checkpoint(&mut checkpoint).unwrap();
+    world
+        .conversion
+        .save_checkpoint(&world.conversion_states, &mut checkpoint)
+        .unwrap();
+    world.save_checkpoint(&mut checkpoint).unwrap();
+    let read = Checkpoint::from_bytes(&checkpoint.to_bytes().unwrap()).unwrap();
+    let (model, states) = ConversionModel::<NoReactions>::from_checkpoint(&read).unwrap();
+    let static_bed = CouplingParts {
+        motion: Motion::StaticBed,
+        ..CouplingParts::ALL
+    };
+    let err = CoupledWorld::from_checkpoint(
+        &read,
+        DemWorld::<HertzMindlin>::from_checkpoint(&read).unwrap(),
+        world.fluid.clone(),
+        xdem_coupling::CouplingModels {
+            conversion: model,
+            drag: DiFelice::default(),
+            heat_transfer: RanzMarshall::default(),
+        },
+        static_bed,
+        states,
+    )
+    .err()
+    .expect("a moving world's checkpoint restored as a static bed");
+    assert_eq!(
+        err,
+        CouplingError::ModeMismatch {
+            checkpoint: CouplingParts::ALL,
+            world: static_bed,
+        }
+    );
+    let message = err.to_string();
+    assert!(
+        message.contains("moving DEM") && message.contains("static bed"),
+        "{message}"
+    );
 }

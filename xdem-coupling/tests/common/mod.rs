@@ -42,7 +42,7 @@ pub fn fixed_cubic_bed(side: usize, layers: usize, diameter: f64) -> DemWorld<He
     dem
 }
 
-/// A static bed (dynamics off, gas off: vacuum) of spheres at `centres` with radius `radius`
+/// A static bed without the gas part (vacuum) of spheres at `centres` with radius `radius`
 /// and initial temperatures `temperatures`, inert conversion with emissivity 0 (conduction
 /// through contacts only), coupling step `dt`. The mesh is a box around the particles.
 pub fn static_vacuum_bed(
