@@ -4,10 +4,10 @@
 //! `dynamics` ([`xdem_dynamics::DemWorld::save_checkpoint`]), `conversion`
 //! ([`xdem_conversion::ConversionModel::save_checkpoint`]), the gas solver's, and `coupling`
 //! (this module): the coupling parameters, the world's parts (its mode), the coupled time, the
-//! fixed contact list of a static bed, the particle locations (the incremental location may pick a different one of two cells
-//! sharing a face than a fresh search would), the void-fraction field whose ε_f is the "old"
-//! value of the next ∂ε_f/∂t, and the heat deferred to the next step by the semi-implicit
-//! exchange. With all sections restored, the run continues bit for bit.
+//! fixed contact list of a static bed, the particle locations (the incremental location may
+//! pick a different one of two cells sharing a face than a fresh search would), the
+//! void-fraction field whose ε_f is the "old" value of the next ∂ε_f/∂t, and the heat deferred
+//! to the next step by the semi-implicit exchange. With all sections restored, the run continues bit for bit.
 //!
 //! ```no_run
 //! # use xdem_coupling::CoupledWorld;
