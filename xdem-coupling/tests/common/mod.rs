@@ -42,7 +42,7 @@ pub fn fixed_cubic_bed(side: usize, layers: usize, diameter: f64) -> DemWorld<He
     dem
 }
 
-/// A static bed (dynamics off, gas off: vacuum) of spheres at `centres` with radius `radius`
+/// A static bed without the gas part (vacuum) of spheres at `centres` with radius `radius`
 /// and initial temperatures `temperatures`, inert conversion with emissivity 0 (conduction
 /// through contacts only), coupling step `dt`. The mesh is a box around the particles.
 pub fn static_vacuum_bed(
@@ -110,8 +110,6 @@ pub fn static_vacuum_bed(
     }
     let params = CouplingParams {
         fluid_dt: dt,
-        dynamics: false,
-        gas: false,
         pair_heat: PairHeatParams {
             fluid_lens: None,
             radiation: false,
@@ -130,6 +128,8 @@ pub fn static_vacuum_bed(
         },
         params,
     )
+    .static_bed()
+    .without_gas()
     .with_conversion_states(states)
     .and_then(|b| b.build())
     .unwrap()
