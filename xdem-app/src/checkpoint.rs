@@ -129,7 +129,7 @@ where
             drag,
             heat_transfer,
         },
-        crate::coupling::checkpoint::saved_parts(checkpoint)?,
+        xdem_coupling::checkpoint::saved_parts(checkpoint)?,
         states,
     )?;
     Ok(RestoredRun { world, progress })
