@@ -95,6 +95,20 @@ fn non_positive_temperature_and_pressure_are_refused() {
 }
 
 #[test]
+fn a_non_finite_initial_velocity_is_named() {
+    let bad = InitialGas {
+        velocity: Vec3::new(0.0, f64::NAN, 0.0),
+        ..initial()
+    };
+    let error = build(bad, inlet(1200.0, vec![0.23, 0.77]), NAMES).unwrap_err();
+    let text = error.to_string();
+    assert!(
+        text.contains("velocity") && text.contains("NaN") && text.contains("initial gas state"),
+        "{text}"
+    );
+}
+
+#[test]
 fn unknown_patch_is_named() {
     let mut names = NAMES;
     names[3] = "roof";

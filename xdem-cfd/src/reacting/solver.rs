@@ -241,6 +241,11 @@ impl<R: PorousResistance> PorousReactingSolver<R> {
         let initial_location = Location::Other("initial gas state".into());
         check_positive_at("pressure", initial.pressure, initial_location.clone())?;
         check_positive_at("temperature", initial.temperature, initial_location.clone())?;
+        xdem_core::validate::finite_vec_at(
+            "velocity",
+            &initial.velocity,
+            initial_location.clone(),
+        )?;
         mixture.check_mass_fractions(&initial.mass_fractions, &initial_location)?;
         if mixture.len() > MAX_SPECIES {
             return Err(CoreError::LengthMismatch {
