@@ -268,20 +268,8 @@ pub fn check_time_step(
 ) -> Result<TimeStepReport, DemError> {
     validate::positive("dt", dt)?;
     limits.validate()?;
-    let (rayleigh, hertz) = material_times(particles, materials, limits)?;
-    let times = [
-        CriticalTime {
-            criterion: "Rayleigh",
-            time: rayleigh,
-            fraction: limits.rayleigh_fraction,
-        },
-        CriticalTime {
-            criterion: "Hertz",
-            time: hertz,
-            fraction: limits.hertz_fraction,
-        },
-    ];
-    report_and_check(dt, rayleigh, hertz, &times, limits)
+    let times = material_critical_times(particles, materials, limits)?;
+    report_and_check(dt, times[0].time, times[1].time, &times, limits)
 }
 
 #[cfg(test)]
