@@ -1,6 +1,7 @@
 //! Preconditioned Krylov solvers on face-addressed matrices.
 
 use super::gamg::Hierarchy;
+use super::compact::{CompactOperator, empty_sum};
 use super::{LduSystem, LinearSolverParams, Preconditioner, SolverWorkspace};
 use crate::error::{CfdError, CfdResult};
 use xdem_core::Real;
@@ -36,25 +37,49 @@ pub(super) fn norm_factor(system: &LduSystem<'_>, x: &[Real], b: &[Real], ax: &[
     norm
 }
 
-/// Reciprocal diagonal of the preconditioner: DIC (symmetric) or DILU, or 1/diag for Jacobi.
-fn factorise(system: &LduSystem<'_>, preconditioner: Preconditioner, r_diag: &mut [Real]) {
+/// Reciprocal diagonal of the preconditioner: DIC (symmetric) or DILU, or 1/diag for Jacobi;
+/// for the incomplete factorisation also the sweep coefficients `r_diag[n]·lower` (forward)
+/// and `r_diag[o]·upper` (backward) per face: the first product of each sweep's
+/// `r_diag · a · w`, which it evaluates left to right, so precomputing it keeps the bits.
+fn factorise(
+    system: &LduSystem<'_>,
+    op: &CompactOperator,
+    preconditioner: Preconditioner,
+    r_diag: &mut [Real],
+    sweeps: &mut Sweeps,
+) {
     r_diag.copy_from_slice(system.diag);
-    if preconditioner == Preconditioner::Incomplete {
-        for f in 0..system.upper.len() {
-            let (o, n) = (system.owner[f], system.neighbour[f]);
-            r_diag[n] -= system.upper[f] * system.lower[f] / r_diag[o];
+    let incomplete = preconditioner == Preconditioner::Incomplete;
+    let faces = || {
+        op.owner
+            .iter()
+            .zip(&op.neighbour)
+            .zip(system.upper.iter().zip(system.lower))
+    };
+    if incomplete {
+        for ((&o, &n), (&u, &l)) in faces() {
+            r_diag[n as usize] -= u * l / r_diag[o as usize];
         }
     }
     for d in r_diag.iter_mut() {
         *d = 1.0 / *d;
     }
+    if incomplete {
+        sweeps.forward.clear();
+        sweeps.backward.clear();
+        for ((&o, &n), (&u, &l)) in faces() {
+            sweeps.forward.push(r_diag[n as usize] * l);
+            sweeps.backward.push(r_diag[o as usize] * u);
+        }
+    }
 }
 
 /// `w = M⁻¹ r`.
 fn precondition(
-    system: &LduSystem<'_>,
+    op: &CompactOperator,
     preconditioner: Preconditioner,
     r_diag: &[Real],
+    sweeps: &Sweeps,
     r: &[Real],
     w: &mut [Real],
 ) {
@@ -62,31 +87,37 @@ fn precondition(
         // GAMG is applied by the solvers with its hierarchy (see `apply`), never here.
         Preconditioner::None | Preconditioner::Gamg => w.copy_from_slice(r),
         Preconditioner::Jacobi => {
-            for i in 0..r.len() {
-                w[i] = r_diag[i] * r[i];
+            for (w, (&d, &r)) in w.iter_mut().zip(r_diag.iter().zip(r)) {
+                *w = d * r;
             }
         }
         Preconditioner::Incomplete => {
-            for i in 0..r.len() {
-                w[i] = r_diag[i] * r[i];
+            for (w, (&d, &r)) in w.iter_mut().zip(r_diag.iter().zip(r)) {
+                *w = d * r;
             }
-            for f in 0..system.upper.len() {
-                let (o, n) = (system.owner[f], system.neighbour[f]);
-                w[n] -= r_diag[n] * system.lower[f] * w[o];
+            for ((&o, &n), &a) in op.owner.iter().zip(&op.neighbour).zip(&sweeps.forward) {
+                w[n as usize] -= a * w[o as usize];
             }
-            for f in (0..system.upper.len()).rev() {
-                let (o, n) = (system.owner[f], system.neighbour[f]);
-                w[o] -= r_diag[o] * system.upper[f] * w[n];
+            for ((&o, &n), &a) in op
+                .owner
+                .iter()
+                .zip(&op.neighbour)
+                .zip(&sweeps.backward)
+                .rev()
+            {
+                w[o as usize] -= a * w[n as usize];
             }
         }
     }
 }
 
 /// `w = M⁻¹ r` with the hierarchy when the preconditioner is GAMG, else [`precondition`].
+#[allow(clippy::too_many_arguments)]
 fn apply(
-    system: &LduSystem<'_>,
+    op: &CompactOperator,
     preconditioner: Preconditioner,
     r_diag: &[Real],
+    sweeps: &Sweeps,
     hierarchy: &mut Option<&mut Hierarchy>,
     params: &LinearSolverParams,
     r: &[Real],
@@ -94,26 +125,103 @@ fn apply(
 ) {
     match hierarchy {
         Some(h) => h.precondition(&params.gamg, r, w),
-        None => precondition(system, preconditioner, r_diag, r, w),
+        None => precondition(op, preconditioner, r_diag, sweeps, r, w),
     }
 }
 
-/// The work vectors, and the GAMG hierarchy made ready for `system` if it preconditions.
-fn vectors_and_hierarchy<'w>(
+/// Per-face coefficients of the incomplete factorisation's sweeps (see [`factorise`]).
+#[derive(Debug, Default)]
+pub(super) struct Sweeps {
+    forward: Vec<Real>,
+    backward: Vec<Real>,
+}
+
+/// Where a solve starts when [`super::solve`] has already evaluated the initial residual:
+/// the first work vector holds `A x`.
+#[derive(Debug, Clone, Copy)]
+pub(super) struct Start {
+    /// Normalisation factor.
+    pub(super) norm: Real,
+    /// Normalised initial residual.
+    pub(super) initial: Real,
+}
+
+/// What a Krylov solve borrows from its workspace.
+struct Parts<'w> {
+    v: &'w mut [Vec<Real>],
+    hierarchy: Option<&'w mut Hierarchy>,
+    op: &'w CompactOperator,
+    sweeps: &'w mut Sweeps,
+}
+
+/// The work vectors, the compact operator of `system` (prepared here unless `start` says
+/// [`super::solve`] did) and the GAMG hierarchy made ready for `system` if it preconditions.
+fn parts<'w>(
     workspace: &'w mut SolverWorkspace,
     count: usize,
     system: &LduSystem<'_>,
     preconditioner: Preconditioner,
     params: &LinearSolverParams,
     field: &str,
-) -> CfdResult<(&'w mut [Vec<Real>], Option<&'w mut Hierarchy>)> {
+    start: Option<Start>,
+) -> CfdResult<Parts<'w>> {
     let n = system.n();
-    if preconditioner == Preconditioner::Gamg {
-        let (v, h) = workspace.vectors_and_gamg(count, n);
+    let SolverWorkspace {
+        gamg,
+        vectors,
+        compact,
+        sweeps,
+        ..
+    } = workspace;
+    if start.is_none() {
+        compact.prepare(system)?;
+    }
+    let hierarchy = if preconditioner == Preconditioner::Gamg {
+        let h = gamg.get_or_insert_with(Hierarchy::default);
         h.prepare(system, &params.gamg, field)?;
-        Ok((v, Some(h)))
+        Some(h)
     } else {
-        Ok((workspace.vectors(count, n), None))
+        None
+    };
+    while vectors.len() < count {
+        vectors.push(Vec::new());
+    }
+    for v in vectors.iter_mut() {
+        v.resize(n, 0.0);
+    }
+    Ok(Parts {
+        v: &mut vectors[..count],
+        hierarchy,
+        op: compact,
+        sweeps,
+    })
+}
+
+/// `r = b − A x` into `r`, the normalisation factor and the normalised initial residual:
+/// from `start` (`r` holds `A x`) or evaluated here (`ax` is scratch).
+fn initial_residual(
+    op: &CompactOperator,
+    system: &LduSystem<'_>,
+    x: &[Real],
+    b: &[Real],
+    r: &mut [Real],
+    ax: &mut [Real],
+    start: Option<Start>,
+) -> (Real, Real) {
+    match start {
+        Some(start) => {
+            for (r, &b) in r.iter_mut().zip(b) {
+                *r = b - *r;
+            }
+            (start.norm, start.initial)
+        }
+        None => {
+            let (_, norm) = op.residual_and_norm(system.diag, x, b, ax);
+            for (r, (&b, &ax)) in r.iter_mut().zip(b.iter().zip(ax.iter())) {
+                *r = b - ax;
+            }
+            (norm, sum_abs(r) / norm)
+        }
     }
 }
 
@@ -140,54 +248,93 @@ pub fn pcg(
     workspace: &mut SolverWorkspace,
     field: &str,
 ) -> CfdResult<(usize, Real)> {
+    pcg_from(
+        system,
+        x,
+        b,
+        preconditioner,
+        target,
+        params,
+        workspace,
+        field,
+        None,
+    )
+}
+
+/// [`pcg`], from `start` if [`super::solve`] evaluated the initial residual.
+#[allow(clippy::too_many_arguments)]
+pub(super) fn pcg_from(
+    system: &LduSystem<'_>,
+    x: &mut [Real],
+    b: &[Real],
+    preconditioner: Preconditioner,
+    target: Real,
+    params: &LinearSolverParams,
+    workspace: &mut SolverWorkspace,
+    field: &str,
+    start: Option<Start>,
+) -> CfdResult<(usize, Real)> {
     let n = system.n();
-    let (v, mut hierarchy) =
-        vectors_and_hierarchy(workspace, 5, system, preconditioner, params, field)?;
+    let Parts {
+        v,
+        mut hierarchy,
+        op,
+        sweeps,
+    } = parts(workspace, 5, system, preconditioner, params, field, start)?;
     let (r, rest) = v.split_first_mut().expect("5 vectors");
     let (z, rest) = rest.split_first_mut().expect("4 vectors");
     let (p, rest) = rest.split_first_mut().expect("3 vectors");
     let (q, rest) = rest.split_first_mut().expect("2 vectors");
     let r_diag = &mut rest[0];
-    system.multiply(x, q);
-    let norm = norm_factor(system, x, b, q);
-    for i in 0..n {
-        r[i] = b[i] - q[i];
-    }
-    let initial = sum_abs(r) / norm;
+    let (norm, initial) = initial_residual(op, system, x, b, r, q, start);
     let mut residual = initial;
     if hierarchy.is_none() {
-        factorise(system, preconditioner, r_diag);
+        factorise(system, op, preconditioner, r_diag, sweeps);
     }
     let mut rho_old = 1.0;
     let mut iteration = 0;
     while iteration < params.max_iterations
         && (residual >= target || iteration < params.min_iterations)
     {
-        apply(system, preconditioner, r_diag, &mut hierarchy, params, r, z);
+        apply(
+            op,
+            preconditioner,
+            r_diag,
+            sweeps,
+            &mut hierarchy,
+            params,
+            r,
+            z,
+        );
         let rho = dot(r, z);
         if iteration == 0 {
             p.copy_from_slice(z);
         } else {
             let beta = rho / rho_old;
-            for i in 0..n {
-                p[i] = z[i] + beta * p[i];
+            for (p, &z) in p.iter_mut().zip(z.iter()) {
+                *p = z + beta * *p;
             }
         }
-        system.multiply(p, q);
-        let pq = dot(p, q);
+        // q = A p with p·q summed left to right in the same pass.
+        let mut pq = empty_sum();
+        op.multiply_then(system.diag, p, q, |i, qi| pq += p[i] * qi);
         if pq.abs() < 1e-300 {
             break;
         }
         let alpha = rho / pq;
-        for i in 0..n {
-            x[i] += alpha * p[i];
-            r[i] -= alpha * q[i];
+        // x += α p, r −= α q and Σ|r| in one pass.
+        let mut sum = empty_sum();
+        for ((x, r), (&p, &q)) in x.iter_mut().zip(r.iter_mut()).zip(p.iter().zip(q.iter())) {
+            *x += alpha * p;
+            *r -= alpha * q;
+            sum += r.abs();
         }
         rho_old = rho;
         iteration += 1;
-        residual = sum_abs(r) / norm;
+        residual = sum / norm;
         check(field, iteration, residual, initial)?;
     }
+    debug_assert_eq!(x.len(), n);
     if residual >= target && iteration >= params.max_iterations {
         return Err(CfdError::NoConvergence {
             field: field.to_string(),
@@ -210,24 +357,48 @@ pub fn pbicgstab(
     workspace: &mut SolverWorkspace,
     field: &str,
 ) -> CfdResult<(usize, Real)> {
-    let n = system.n();
-    let (v, mut hierarchy) =
-        vectors_and_hierarchy(workspace, 9, system, preconditioner, params, field)?;
+    pbicgstab_from(
+        system,
+        x,
+        b,
+        preconditioner,
+        target,
+        params,
+        workspace,
+        field,
+        None,
+    )
+}
+
+/// [`pbicgstab`], from `start` if [`super::solve`] evaluated the initial residual.
+#[allow(clippy::too_many_arguments)]
+pub(super) fn pbicgstab_from(
+    system: &LduSystem<'_>,
+    x: &mut [Real],
+    b: &[Real],
+    preconditioner: Preconditioner,
+    target: Real,
+    params: &LinearSolverParams,
+    workspace: &mut SolverWorkspace,
+    field: &str,
+    start: Option<Start>,
+) -> CfdResult<(usize, Real)> {
+    let Parts {
+        v,
+        mut hierarchy,
+        op,
+        sweeps,
+    } = parts(workspace, 9, system, preconditioner, params, field, start)?;
     let [r, r0, p, vv, y, s, z, t, r_diag] = v else {
         unreachable!("nine work vectors requested")
     };
-    system.multiply(x, t);
-    let norm = norm_factor(system, x, b, t);
-    for i in 0..n {
-        r[i] = b[i] - t[i];
-    }
+    let (norm, initial) = initial_residual(op, system, x, b, r, t, start);
     r0.copy_from_slice(r);
     p.iter_mut().for_each(|e| *e = 0.0);
     vv.iter_mut().for_each(|e| *e = 0.0);
-    let initial = sum_abs(r) / norm;
     let mut residual = initial;
     if hierarchy.is_none() {
-        factorise(system, preconditioner, r_diag);
+        factorise(system, op, preconditioner, r_diag, sweeps);
     }
     let (mut rho, mut alpha, mut omega) = (1.0, 1.0, 1.0);
     let mut iteration = 0;
@@ -249,38 +420,69 @@ pub fn pbicgstab(
             continue;
         }
         let beta = (rho_new / rho) * (alpha / omega);
-        for i in 0..n {
-            p[i] = r[i] + beta * (p[i] - omega * vv[i]);
+        for (p, (&r, &vv)) in p.iter_mut().zip(r.iter().zip(vv.iter())) {
+            *p = r + beta * (*p - omega * vv);
         }
-        apply(system, preconditioner, r_diag, &mut hierarchy, params, p, y);
-        system.multiply(y, vv);
-        let r0v = dot(r0, vv);
+        apply(
+            op,
+            preconditioner,
+            r_diag,
+            sweeps,
+            &mut hierarchy,
+            params,
+            p,
+            y,
+        );
+        // vv = A y with r0·vv in the same pass.
+        let mut r0v = empty_sum();
+        op.multiply_then(system.diag, y, vv, |i, vi| r0v += r0[i] * vi);
         if r0v.abs() < 1e-300 {
             break;
         }
         alpha = rho_new / r0v;
-        for i in 0..n {
-            s[i] = r[i] - alpha * vv[i];
+        let mut sum = empty_sum();
+        for (s, (&r, &vv)) in s.iter_mut().zip(r.iter().zip(vv.iter())) {
+            *s = r - alpha * vv;
+            sum += s.abs();
         }
         iteration += 1;
-        let s_residual = sum_abs(s) / norm;
+        let s_residual = sum / norm;
         if s_residual < target && iteration >= params.min_iterations {
-            for i in 0..n {
-                x[i] += alpha * y[i];
+            for (x, &y) in x.iter_mut().zip(y.iter()) {
+                *x += alpha * y;
             }
             residual = s_residual;
             break;
         }
-        apply(system, preconditioner, r_diag, &mut hierarchy, params, s, z);
-        system.multiply(z, t);
-        let tt = dot(t, t);
-        omega = if tt > 0.0 { dot(t, s) / tt } else { 0.0 };
-        for i in 0..n {
-            x[i] += alpha * y[i] + omega * z[i];
-            r[i] = s[i] - omega * t[i];
+        apply(
+            op,
+            preconditioner,
+            r_diag,
+            sweeps,
+            &mut hierarchy,
+            params,
+            s,
+            z,
+        );
+        // t = A z with t·t and t·s in the same pass.
+        let (mut tt, mut ts) = (empty_sum(), empty_sum());
+        op.multiply_then(system.diag, z, t, |i, ti| {
+            tt += ti * ti;
+            ts += ti * s[i];
+        });
+        omega = if tt > 0.0 { ts / tt } else { 0.0 };
+        let mut sum = empty_sum();
+        for ((x, r), ((&y, &z), (&s, &t))) in x
+            .iter_mut()
+            .zip(r.iter_mut())
+            .zip(y.iter().zip(z.iter()).zip(s.iter().zip(t.iter())))
+        {
+            *x += alpha * y + omega * z;
+            *r = s - omega * t;
+            sum += r.abs();
         }
         rho = rho_new;
-        residual = sum_abs(r) / norm;
+        residual = sum / norm;
         check(field, iteration, residual, initial)?;
         if omega == 0.0 {
             break;

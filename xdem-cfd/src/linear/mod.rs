@@ -16,6 +16,7 @@
 //! `Σ|b − Ax| / (Σ|Ax − A x̄| + Σ|b − A x̄| + 1e-20)` with `x̄` the mean of `x`, against an
 //! absolute `tolerance` and a `rel_tol` relative to the initial residual.
 
+mod compact;
 pub mod direct;
 pub mod gamg;
 pub mod krylov;
@@ -237,6 +238,10 @@ pub struct SolverWorkspace {
     gamg: Option<gamg::Hierarchy>,
     vectors: Vec<Vec<Real>>,
     iterations: usize,
+    /// Row-wise `u32` copy of the system for the Krylov kernels (pattern reused).
+    compact: compact::CompactOperator,
+    /// Sweep coefficients of the incomplete factorisation.
+    sweeps: krylov::Sweeps,
 }
 
 impl SolverWorkspace {
@@ -260,22 +265,6 @@ impl SolverWorkspace {
     /// Cells per GAMG level, finest first (empty if GAMG was never used).
     pub fn gamg_level_sizes(&self) -> Vec<usize> {
         self.gamg.as_ref().map_or(Vec::new(), |h| h.level_sizes())
-    }
-
-    /// [`SolverWorkspace::vectors`] and the GAMG hierarchy (created if absent) at once.
-    fn vectors_and_gamg(
-        &mut self,
-        count: usize,
-        n: usize,
-    ) -> (&mut [Vec<Real>], &mut gamg::Hierarchy) {
-        let hierarchy = self.gamg.get_or_insert_with(gamg::Hierarchy::default);
-        while self.vectors.len() < count {
-            self.vectors.push(Vec::new());
-        }
-        for v in &mut self.vectors {
-            v.resize(n, 0.0);
-        }
-        (&mut self.vectors[..count], hierarchy)
     }
 
     /// Work vectors of length `n`, at least `count` of them.
@@ -313,9 +302,15 @@ pub fn solve(
         }
         .into());
     }
-    let mut scratch = std::mem::take(workspace.vectors(1, n).first_mut().expect("one vector"));
-    let initial = system.normalised_residual(x, b, &mut scratch);
-    workspace.vectors[0] = scratch;
+    workspace.vectors(1, n);
+    workspace.compact.prepare(system)?;
+    // The Krylov solvers start from this A x (left in the first work vector) and norm.
+    let (residual, norm) =
+        workspace
+            .compact
+            .residual_and_norm(system.diag, x, b, &mut workspace.vectors[0]);
+    let initial = residual / norm;
+    let start = Some(krylov::Start { norm, initial });
     if !initial.is_finite() {
         return Err(CfdError::Diverged {
             field: field.to_string(),
@@ -345,7 +340,7 @@ pub fn solve(
             performance.iterations = 1;
         }
         SolverKind::Cg(preconditioner) => {
-            let (iterations, residual) = krylov::pcg(
+            let (iterations, residual) = krylov::pcg_from(
                 system,
                 x,
                 b,
@@ -354,6 +349,7 @@ pub fn solve(
                 params,
                 workspace,
                 field,
+                start,
             )?;
             performance.iterations = iterations;
             performance.final_residual = residual;
@@ -366,7 +362,7 @@ pub fn solve(
             performance.final_residual = residual;
         }
         SolverKind::BiCgStab => {
-            let (iterations, residual) = krylov::pbicgstab(
+            let (iterations, residual) = krylov::pbicgstab_from(
                 system,
                 x,
                 b,
@@ -375,6 +371,7 @@ pub fn solve(
                 params,
                 workspace,
                 field,
+                start,
             )?;
             performance.iterations = iterations;
             performance.final_residual = residual;
