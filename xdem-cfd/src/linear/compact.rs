@@ -90,9 +90,21 @@ impl CompactOperator {
         // Owners and neighbours may run on over the boundary faces (a mesh's lists); the
         // first `upper.len()` are the internal faces'.
         for (name, len, enough) in [
-            ("lower coefficients", system.lower.len(), system.lower.len() == faces),
-            ("face owners", system.owner.len(), system.owner.len() >= faces),
-            ("face neighbours", system.neighbour.len(), system.neighbour.len() >= faces),
+            (
+                "lower coefficients",
+                system.lower.len(),
+                system.lower.len() == faces,
+            ),
+            (
+                "face owners",
+                system.owner.len(),
+                system.owner.len() >= faces,
+            ),
+            (
+                "face neighbours",
+                system.neighbour.len(),
+                system.neighbour.len() >= faces,
+            ),
         ] {
             if !enough {
                 return Err(xdem_core::CoreError::LengthMismatch {
@@ -237,10 +249,7 @@ impl CompactOperator {
     fn row(&self, start: u32, end: u32, d: Real, xi: Real, x: &[Real]) -> Real {
         let (start, end) = (start as usize, end as usize);
         let mut sum = d * xi;
-        for (&c, &a) in self.column[start..end]
-            .iter()
-            .zip(&self.values[start..end])
-        {
+        for (&c, &a) in self.column[start..end].iter().zip(&self.values[start..end]) {
             sum += a * x[c as usize];
         }
         sum
@@ -331,10 +340,7 @@ impl CompactOperator {
             let (start, end) = (s[0] as usize, s[1] as usize);
             let mut sum = d * xi;
             let mut row_sum = d;
-            for (&c, &a) in self.column[start..end]
-                .iter()
-                .zip(&self.values[start..end])
-            {
+            for (&c, &a) in self.column[start..end].iter().zip(&self.values[start..end]) {
                 sum += a * x[c as usize];
                 row_sum += a;
             }
@@ -523,9 +529,7 @@ mod tests {
     fn an_index_outside_the_system_is_named() {
         let mut p = lattice(3);
         p.4[5] = 99;
-        let err = CompactOperator::default()
-            .prepare(&system(&p))
-            .unwrap_err();
+        let err = CompactOperator::default().prepare(&system(&p)).unwrap_err();
         assert!(
             matches!(err, CfdError::InvalidAddressing { face: 5, .. }),
             "{err}"
@@ -533,9 +537,7 @@ mod tests {
         assert!(err.to_string().contains("99"), "{err}");
         p.4[5] = 0;
         p.2.pop();
-        let err = CompactOperator::default()
-            .prepare(&system(&p))
-            .unwrap_err();
+        let err = CompactOperator::default().prepare(&system(&p)).unwrap_err();
         assert!(err.to_string().contains("lower"), "{err}");
     }
 }

@@ -1,7 +1,7 @@
 //! Preconditioned Krylov solvers on face-addressed matrices.
 
-use super::gamg::Hierarchy;
 use super::compact::{CompactOperator, empty_sum};
+use super::gamg::Hierarchy;
 use super::{LduSystem, LinearSolverParams, Preconditioner, SolverWorkspace};
 use crate::error::{CfdError, CfdResult};
 use xdem_core::Real;
