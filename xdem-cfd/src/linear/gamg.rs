@@ -122,7 +122,8 @@ impl GamgParams {
 #[derive(Debug, Default, Clone)]
 struct Csr {
     row_ptr: Vec<usize>,
-    col: Vec<usize>,
+    /// Column per entry (`u32`: half the index bytes of the sweeps and products).
+    col: Vec<u32>,
     /// Position of the diagonal entry of each row.
     diag: Vec<usize>,
     val: Vec<Real>,
@@ -147,13 +148,30 @@ impl Csr {
         self.val[start..end]
             .iter()
             .zip(&self.col[start..end])
-            .fold(0.0, |s, (v, &c)| s + v * x[c])
+            .fold(0.0, |s, (v, &c)| s + v * x[c as usize])
     }
 
     /// `r = b − A x`.
     fn residual(&self, x: &[Real], b: &[Real], r: &mut [Real]) {
         for i in 0..self.n() {
             r[i] = b[i] - self.row_dot(i, x);
+        }
+    }
+
+    /// `r = b − A x` and the restriction `coarse[agg_i] += r_i` (rows in order, so each coarse
+    /// sum adds its cells' residuals in increasing cell order, as a separate pass would).
+    fn residual_restrict(
+        &self,
+        x: &[Real],
+        b: &[Real],
+        r: &mut [Real],
+        agg: &[usize],
+        coarse: &mut [Real],
+    ) {
+        for (i, ((r, &b), &c)) in r.iter_mut().zip(b).zip(agg).enumerate() {
+            let ri = b - self.row_dot(i, x);
+            *r = ri;
+            coarse[c] += ri;
         }
     }
 
@@ -172,7 +190,7 @@ impl Csr {
         let mut previous = 0.0;
         for i in 0..self.n() {
             let (start, d, end) = (self.row_ptr[i], self.diag[i], self.row_ptr[i + 1]);
-            let (lo_end, link) = if d > start && self.col[d - 1] + 1 == i {
+            let (lo_end, link) = if d > start && self.col[d - 1] as usize + 1 == i {
                 (d - 1, self.val[d - 1])
             } else {
                 (d, 0.0)
@@ -196,7 +214,7 @@ impl Csr {
         let mut previous = 0.0;
         for i in (0..self.n()).rev() {
             let (start, d, end) = (self.row_ptr[i], self.diag[i], self.row_ptr[i + 1]);
-            let (hi_start, link) = if d + 1 < end && self.col[d + 1] == i + 1 {
+            let (hi_start, link) = if d + 1 < end && self.col[d + 1] as usize == i + 1 {
                 (d + 2, self.val[d + 1])
             } else {
                 (d + 1, 0.0)
@@ -219,7 +237,8 @@ impl Csr {
         let mut last: Option<(usize, usize)> = None;
         for &(row, c, index) in entries.iter() {
             if last != Some((row, c)) {
-                col.push(c);
+                // `c < n`, which `Hierarchy::prepare` keeps within `u32`.
+                col.push(c as u32);
                 row_ptr[row + 1] = col.len();
                 if row == c {
                     diag[row] = col.len() - 1;
@@ -244,6 +263,7 @@ impl Csr {
     /// Position of entry (i, j), if stored.
     fn find(&self, i: usize, j: usize) -> Option<usize> {
         let row = &self.col[self.row_ptr[i]..self.row_ptr[i + 1]];
+        let j = u32::try_from(j).ok()?;
         row.binary_search(&j).ok().map(|k| self.row_ptr[i] + k)
     }
 
@@ -253,7 +273,7 @@ impl Csr {
         let mut entries = Vec::with_capacity(self.col.len());
         for i in 0..self.n() {
             for k in self.row_ptr[i]..self.row_ptr[i + 1] {
-                entries.push((agg[i], agg[self.col[k]], k));
+                entries.push((agg[i], agg[self.col[k] as usize], k));
             }
         }
         let mut slots = vec![0; self.col.len()];
@@ -274,7 +294,7 @@ impl Csr {
         const UNSET: usize = usize::MAX;
         let n = self.n();
         let weight = |i: usize, k: usize| -> Real {
-            let j = self.col[k];
+            let j = self.col[k] as usize;
             let back = self.find(j, i).map_or(0.0, |t| self.val[t].abs());
             self.val[k].abs() + back
         };
@@ -287,7 +307,7 @@ impl Csr {
             let (mut free, mut free_w) = (UNSET, 0.0);
             let (mut taken, mut taken_w) = (UNSET, 0.0);
             for k in self.row_ptr[i]..self.row_ptr[i + 1] {
-                let j = self.col[k];
+                let j = self.col[k] as usize;
                 if j == i {
                     continue;
                 }
@@ -383,7 +403,7 @@ impl DenseLu {
         self.lu.resize(n * n, 0.0);
         for i in 0..n {
             for k in a.row_ptr[i]..a.row_ptr[i + 1] {
-                self.lu[i * n + a.col[k]] = a.val[k];
+                self.lu[i * n + a.col[k] as usize] = a.val[k];
             }
         }
         let scale = self.lu.iter().fold(0.0, |m: Real, v| m.max(v.abs()));
@@ -596,6 +616,14 @@ impl Hierarchy {
         params: &GamgParams,
         field: &str,
     ) -> CfdResult<()> {
+        if u32::try_from(system.n()).is_err() {
+            return Err(xdem_core::CoreError::invalid(
+                format!("cells of `{field}` (GAMG)"),
+                system.n() as Real,
+                "at most 2^32 − 1 (32-bit column indices)",
+            )
+            .into());
+        }
         if self.key_matches(system, params) {
             self.fill_fine(system);
             for l in 0..self.levels.len() - 1 {
@@ -667,11 +695,8 @@ impl Hierarchy {
             for sweep in 0..pre {
                 a.forward_sweep(x, b, zero && sweep == 0);
             }
-            a.residual(x, b, r);
             next.b.iter_mut().for_each(|v| *v = 0.0);
-            for (i, &c) in agg.iter().enumerate() {
-                next.b[c] += r[i];
-            }
+            a.residual_restrict(x, b, r, agg, &mut next.b);
             next.x.iter_mut().for_each(|v| *v = 0.0);
         }
         {
