@@ -497,3 +497,91 @@ pub(super) fn pbicgstab_from(
     }
     Ok((iteration, residual))
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    /// The incomplete factorisation and its two sweeps as the face loops on `usize` addressing
+    /// computed them before the compact kernels (the reference the bits must match).
+    fn face_loop_reference(system: &LduSystem<'_>, r: &[Real]) -> Vec<Real> {
+        let mut r_diag = system.diag.to_vec();
+        for f in 0..system.upper.len() {
+            let (o, n) = (system.owner[f], system.neighbour[f]);
+            r_diag[n] -= system.upper[f] * system.lower[f] / r_diag[o];
+        }
+        for d in r_diag.iter_mut() {
+            *d = 1.0 / *d;
+        }
+        let mut w: Vec<Real> = r_diag.iter().zip(r).map(|(d, r)| d * r).collect();
+        for f in 0..system.upper.len() {
+            let (o, n) = (system.owner[f], system.neighbour[f]);
+            w[n] -= r_diag[n] * system.lower[f] * w[o];
+        }
+        for f in (0..system.upper.len()).rev() {
+            let (o, n) = (system.owner[f], system.neighbour[f]);
+            w[o] -= r_diag[o] * system.upper[f] * w[n];
+        }
+        w
+    }
+
+    /// (diag, upper, lower, owner, neighbour, r): faces between random cells in random order.
+    type Parts = (
+        Vec<Real>,
+        Vec<Real>,
+        Vec<Real>,
+        Vec<usize>,
+        Vec<usize>,
+        Vec<Real>,
+    );
+
+    fn parts() -> impl Strategy<Value = Parts> {
+        (2usize..40).prop_flat_map(|n| {
+            (
+                proptest::collection::vec(4.0..8.0f64, n),
+                proptest::collection::vec((0..n, 0..n, -1.0..0.0f64, -1.0..0.0f64), 0..120),
+                proptest::collection::vec(-1.0..1.0f64, n),
+            )
+                .prop_map(|(diag, faces, r)| {
+                    (
+                        diag,
+                        faces.iter().map(|f| f.2).collect(),
+                        faces.iter().map(|f| f.3).collect(),
+                        faces.iter().map(|f| f.0).collect(),
+                        faces.iter().map(|f| f.1).collect(),
+                        r,
+                    )
+                })
+        })
+    }
+
+    fn bits(v: &[Real]) -> Vec<u64> {
+        v.iter().map(|x| x.to_bits()).collect()
+    }
+
+    proptest! {
+        /// DIC/DILU on the compact addressing (u32 indices, the sweep coefficients
+        /// `r_diag·a` precomputed) gives the bits of the face loops it replaces; Jacobi gives
+        /// `r / diag`'s bits as `(1 / diag) · r`.
+        #[test]
+        fn preconditioners_keep_the_bits(p in parts()) {
+            let (diag, upper, lower, owner, neighbour, r) = &p;
+            let system = LduSystem {
+                diag, upper, lower, owner, neighbour, interfaces: &[(0, 1, -0.5)],
+            };
+            let mut op = CompactOperator::default();
+            op.prepare(&system).unwrap();
+            let n = system.n();
+            let (mut r_diag, mut w) = (vec![0.0; n], vec![0.0; n]);
+            let mut sweeps = Sweeps::default();
+            factorise(&system, &op, Preconditioner::Incomplete, &mut r_diag, &mut sweeps);
+            precondition(&op, Preconditioner::Incomplete, &r_diag, &sweeps, r, &mut w);
+            prop_assert_eq!(bits(&face_loop_reference(&system, r)), bits(&w));
+            factorise(&system, &op, Preconditioner::Jacobi, &mut r_diag, &mut sweeps);
+            precondition(&op, Preconditioner::Jacobi, &r_diag, &sweeps, r, &mut w);
+            let jacobi: Vec<Real> = diag.iter().zip(r).map(|(d, r)| (1.0 / d) * r).collect();
+            prop_assert_eq!(bits(&jacobi), bits(&w));
+        }
+    }
+}
