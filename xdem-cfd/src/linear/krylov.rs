@@ -66,17 +66,26 @@ fn factorise(
     }
     if incomplete {
         sweeps.forward.clear();
+        sweeps
+            .forward
+            .extend(faces().map(|((&o, &n), (_, &l))| SweepFace {
+                from: o,
+                to: n,
+                a: r_diag[n as usize] * l,
+            }));
         sweeps.backward.clear();
-        for ((&o, &n), (&u, &l)) in faces() {
-            sweeps.forward.push(r_diag[n as usize] * l);
-            sweeps.backward.push(r_diag[o as usize] * u);
-        }
+        sweeps
+            .backward
+            .extend(faces().map(|((&o, &n), (&u, _))| SweepFace {
+                from: n,
+                to: o,
+                a: r_diag[o as usize] * u,
+            }));
     }
 }
 
 /// `w = M⁻¹ r`.
 fn precondition(
-    op: &CompactOperator,
     preconditioner: Preconditioner,
     r_diag: &[Real],
     sweeps: &Sweeps,
@@ -95,17 +104,11 @@ fn precondition(
             for (w, (&d, &r)) in w.iter_mut().zip(r_diag.iter().zip(r)) {
                 *w = d * r;
             }
-            for ((&o, &n), &a) in op.owner.iter().zip(&op.neighbour).zip(&sweeps.forward) {
-                w[n as usize] -= a * w[o as usize];
+            for face in &sweeps.forward {
+                w[face.to as usize] -= face.a * w[face.from as usize];
             }
-            for ((&o, &n), &a) in op
-                .owner
-                .iter()
-                .zip(&op.neighbour)
-                .zip(&sweeps.backward)
-                .rev()
-            {
-                w[o as usize] -= a * w[n as usize];
+            for face in sweeps.backward.iter().rev() {
+                w[face.to as usize] -= face.a * w[face.from as usize];
             }
         }
     }
@@ -114,7 +117,6 @@ fn precondition(
 /// `w = M⁻¹ r` with the hierarchy when the preconditioner is GAMG, else [`precondition`].
 #[allow(clippy::too_many_arguments)]
 fn apply(
-    op: &CompactOperator,
     preconditioner: Preconditioner,
     r_diag: &[Real],
     sweeps: &Sweeps,
@@ -125,15 +127,26 @@ fn apply(
 ) {
     match hierarchy {
         Some(h) => h.precondition(&params.gamg, r, w),
-        None => precondition(op, preconditioner, r_diag, sweeps, r, w),
+        None => precondition(preconditioner, r_diag, sweeps, r, w),
     }
 }
 
 /// Per-face coefficients of the incomplete factorisation's sweeps (see [`factorise`]).
 #[derive(Debug, Default)]
 pub(super) struct Sweeps {
-    forward: Vec<Real>,
-    backward: Vec<Real>,
+    /// Per face in face order: `w[n] −= r_diag[n]·lower · w[o]`.
+    forward: Vec<SweepFace>,
+    /// Per face in face order (applied backwards): `w[o] −= r_diag[o]·upper · w[n]`.
+    backward: Vec<SweepFace>,
+}
+
+/// One face's step of a sweep, `w[to] −= a · w[from]`, its indices and coefficient side by
+/// side (one stream per sweep).
+#[derive(Debug, Clone, Copy)]
+struct SweepFace {
+    from: u32,
+    to: u32,
+    a: Real,
 }
 
 /// Where a solve starts when [`super::solve`] has already evaluated the initial residual:
@@ -296,16 +309,7 @@ pub(super) fn pcg_from(
     while iteration < params.max_iterations
         && (residual >= target || iteration < params.min_iterations)
     {
-        apply(
-            op,
-            preconditioner,
-            r_diag,
-            sweeps,
-            &mut hierarchy,
-            params,
-            r,
-            z,
-        );
+        apply(preconditioner, r_diag, sweeps, &mut hierarchy, params, r, z);
         let rho = dot(r, z);
         if iteration == 0 {
             p.copy_from_slice(z);
@@ -423,16 +427,7 @@ pub(super) fn pbicgstab_from(
         for (p, (&r, &vv)) in p.iter_mut().zip(r.iter().zip(vv.iter())) {
             *p = r + beta * (*p - omega * vv);
         }
-        apply(
-            op,
-            preconditioner,
-            r_diag,
-            sweeps,
-            &mut hierarchy,
-            params,
-            p,
-            y,
-        );
+        apply(preconditioner, r_diag, sweeps, &mut hierarchy, params, p, y);
         // vv = A y with r0·vv in the same pass.
         let mut r0v = empty_sum();
         op.multiply_then(system.diag, y, vv, |i, vi| r0v += r0[i] * vi);
@@ -454,16 +449,7 @@ pub(super) fn pbicgstab_from(
             residual = s_residual;
             break;
         }
-        apply(
-            op,
-            preconditioner,
-            r_diag,
-            sweeps,
-            &mut hierarchy,
-            params,
-            s,
-            z,
-        );
+        apply(preconditioner, r_diag, sweeps, &mut hierarchy, params, s, z);
         // t = A z with t·t and t·s in the same pass.
         let (mut tt, mut ts) = (empty_sum(), empty_sum());
         op.multiply_then(system.diag, z, t, |i, ti| {
@@ -576,10 +562,10 @@ mod tests {
             let (mut r_diag, mut w) = (vec![0.0; n], vec![0.0; n]);
             let mut sweeps = Sweeps::default();
             factorise(&system, &op, Preconditioner::Incomplete, &mut r_diag, &mut sweeps);
-            precondition(&op, Preconditioner::Incomplete, &r_diag, &sweeps, r, &mut w);
+            precondition(Preconditioner::Incomplete, &r_diag, &sweeps, r, &mut w);
             prop_assert_eq!(bits(&face_loop_reference(&system, r)), bits(&w));
             factorise(&system, &op, Preconditioner::Jacobi, &mut r_diag, &mut sweeps);
-            precondition(&op, Preconditioner::Jacobi, &r_diag, &sweeps, r, &mut w);
+            precondition(Preconditioner::Jacobi, &r_diag, &sweeps, r, &mut w);
             let jacobi: Vec<Real> = diag.iter().zip(r).map(|(d, r)| (1.0 / d) * r).collect();
             prop_assert_eq!(bits(&jacobi), bits(&w));
         }
