@@ -502,6 +502,58 @@ mod tests {
         }
     }
 
+    /// Whole solves above the parallel threshold (CG + DIC on a symmetric, BiCGStab + DILU on
+    /// an asymmetric diagonally dominant lattice system): 1 and 2 rayon threads give the same
+    /// iterations, residuals and solution bits.
+    #[test]
+    fn solves_on_one_and_two_threads_are_bit_equal() {
+        use crate::linear::{
+            LinearSolverParams, Preconditioner, SolverKind, SolverWorkspace, solve,
+        };
+        let mut p = lattice(26);
+        for symmetric in [true, false] {
+            if symmetric {
+                p.2 = p.1.clone();
+                p.5.clear();
+            }
+            let mut diag = vec![0.5; p.0.len()];
+            for f in 0..p.1.len() {
+                diag[p.3[f]] += p.1[f].abs();
+                diag[p.4[f]] += p.2[f].abs();
+            }
+            for &(row, _, a) in &p.5 {
+                diag[row] += a.abs();
+            }
+            p.0 = diag;
+            let params = LinearSolverParams {
+                kind: if symmetric {
+                    SolverKind::Cg(Preconditioner::Incomplete)
+                } else {
+                    SolverKind::BiCgStab
+                },
+                tolerance: 1e-12,
+                rel_tol: 0.0,
+                ..LinearSolverParams::default()
+            };
+            let run = |threads: usize| {
+                let pool = rayon::ThreadPoolBuilder::new()
+                    .num_threads(threads)
+                    .build()
+                    .unwrap();
+                pool.install(|| {
+                    let mut x = vec![0.0; p.0.len()];
+                    let mut workspace = SolverWorkspace::default();
+                    let performance =
+                        solve(&system(&p), &mut x, &p.7, &params, &mut workspace, "T").unwrap();
+                    (bits(&x), performance)
+                })
+            };
+            let (one, two) = (run(1), run(2));
+            assert!(one.1.iterations > 1, "{:?}", one.1);
+            assert_eq!(one, two, "symmetric: {symmetric}");
+        }
+    }
+
     /// The pattern is built once and reused while the addressing stays; new coefficients are
     /// picked up; another addressing rebuilds it.
     #[test]

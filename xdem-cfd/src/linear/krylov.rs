@@ -405,11 +405,13 @@ pub(super) fn pbicgstab_from(
         factorise(system, op, preconditioner, r_diag, sweeps);
     }
     let (mut rho, mut alpha, mut omega) = (1.0, 1.0, 1.0);
+    // r0·r of the current r when the last update summed it in its pass.
+    let mut r0_r: Option<Real> = None;
     let mut iteration = 0;
     while iteration < params.max_iterations
         && (residual >= target || iteration < params.min_iterations)
     {
-        let rho_new = dot(r0, r);
+        let rho_new = r0_r.take().unwrap_or_else(|| dot(r0, r));
         if rho_new.abs() < 1e-300 {
             // Breakdown: restart the shadow residual.
             r0.copy_from_slice(r);
@@ -457,16 +459,20 @@ pub(super) fn pbicgstab_from(
             ts += ti * s[i];
         });
         omega = if tt > 0.0 { ts / tt } else { 0.0 };
-        let mut sum = empty_sum();
-        for ((x, r), ((&y, &z), (&s, &t))) in x
+        // x += α y + ω z, r = s − ω t, Σ|r| and the next r0·r in one pass.
+        let (mut sum, mut next_r0_r) = (empty_sum(), empty_sum());
+        for (((x, r), &r0), ((&y, &z), (&s, &t))) in x
             .iter_mut()
             .zip(r.iter_mut())
+            .zip(r0.iter())
             .zip(y.iter().zip(z.iter()).zip(s.iter().zip(t.iter())))
         {
             *x += alpha * y + omega * z;
             *r = s - omega * t;
             sum += r.abs();
+            next_r0_r += r0 * *r;
         }
+        r0_r = Some(next_r0_r);
         rho = rho_new;
         residual = sum / norm;
         check(field, iteration, residual, initial)?;
