@@ -35,6 +35,43 @@ pub struct GasMixture {
     /// ((M_j/M_i)^¼, √(8 (1 + M_i/M_j))), so that φ_ij needs no powers of molar masses per
     /// evaluation.
     wilke_factors: Vec<(Real, Real)>,
+    /// The state-free parts of every species' viscosity and Eucken conductivity (mixture
+    /// order; the slots from `len` on are unused).
+    transport_terms: [TransportTerms; Species::COUNT],
+}
+
+/// The constants of one species' Sutherland viscosity and Eucken conductivity, combined as
+/// [`crate::species::Sutherland::viscosity`] and [`Species::eucken_conductivity`] combine them
+/// (the same values to the bit).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+struct TransportTerms {
+    /// μ_ref, Pa s.
+    mu_ref: Real,
+    /// T_ref, K.
+    t_ref: Real,
+    /// S, K.
+    s: Real,
+    /// T_ref + S, K.
+    t_ref_plus_s: Real,
+    /// 5/4 R/M, J/(kg K).
+    eucken_offset: Real,
+    /// The first species (mixture order) with the same T_ref: species sharing T_ref share the
+    /// power (T/T_ref)^{3/2}, evaluated once per call.
+    power_of: usize,
+}
+
+/// Gas constant, transport properties and heat capacity of a mixture at one state, from one
+/// evaluation of the species properties ([`GasMixture::properties`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MixtureProperties {
+    /// Specific gas constant R/W, J/(kg K) ([`GasMixture::gas_constant`]).
+    pub gas_constant: Real,
+    /// Viscosity by Wilke's rule, Pa s ([`GasMixture::viscosity`]).
+    pub viscosity: Real,
+    /// Thermal conductivity, W/(m K) ([`GasMixture::thermal_conductivity`]).
+    pub conductivity: Real,
+    /// Mass-specific heat capacity c_p, J/(kg K) ([`GasMixture::cp_mass`]).
+    pub heat_capacity: Real,
 }
 
 impl GasMixture {
@@ -70,10 +107,27 @@ impl GasMixture {
                 })
             })
             .collect();
+        let mut transport_terms = [TransportTerms::default(); Species::COUNT];
+        for (i, sp) in species.iter().enumerate() {
+            let law = sp.sutherland();
+            let power_of = species[..i]
+                .iter()
+                .position(|earlier| earlier.sutherland().t_ref.to_bits() == law.t_ref.to_bits())
+                .unwrap_or(i);
+            transport_terms[i] = TransportTerms {
+                mu_ref: law.mu_ref,
+                t_ref: law.t_ref,
+                s: law.s,
+                t_ref_plus_s: law.t_ref + law.s,
+                eucken_offset: 1.25 * sp.gas_constant(),
+                power_of,
+            };
+        }
         Ok(Self {
             species: species.to_vec(),
             diffusivity_prefactors,
             wilke_factors,
+            transport_terms,
         })
     }
 
@@ -238,6 +292,20 @@ impl GasMixture {
         s_molar / w
     }
 
+    /// [`GasMixture::enthalpy_mass`] (J/kg) and [`GasMixture::cp_mass`] (J/(kg K)) at `t` (K)
+    /// together, the same values to the bit, from one evaluation of each species' polynomial.
+    pub fn enthalpy_and_cp_mass(&self, t: Real, y: &[Real]) -> (Real, Real) {
+        // −0.0 is the start of `Iterator::sum`: the same sums as the two functions apart.
+        let mut h = -0.0;
+        let mut cp = -0.0;
+        for (s, &yi) in self.species.iter().zip(y) {
+            let (hi, cpi) = s.enthalpy_and_cp_mass(t);
+            h += yi * hi;
+            cp += yi * cpi;
+        }
+        (h, cp)
+    }
+
     /// Temperature at which the mixture has mass-specific enthalpy `h` (J/kg), by Newton's
     /// method from `t_guess` (K).
     ///
@@ -256,8 +324,8 @@ impl GasMixture {
             1000.0
         };
         for _ in 0..50 {
-            let residual = self.enthalpy_mass(t, y) - h;
-            let cp = self.cp_mass(t, y);
+            let (h_t, cp) = self.enthalpy_and_cp_mass(t, y);
+            let residual = h_t - h;
             let step = residual / cp;
             t = (t - step).max(0.5 * t);
             if step.abs() <= 1e-10 * t {
@@ -277,10 +345,41 @@ impl GasMixture {
         let mut x = [0.0; Species::COUNT];
         let mut mu = [0.0; Species::COUNT];
         self.mole_fractions(y, &mut x[..n]);
-        for (m, s) in mu.iter_mut().zip(&self.species) {
-            *m = s.viscosity(t);
-        }
+        self.species_viscosities(t, &mut mu[..n]);
         self.wilke(&x[..n], &mu[..n])
+    }
+
+    /// The species viscosities [`Species::viscosity`] at `t` (K), Pa s, into `mu` (mixture
+    /// order): the same values to the bit, with (T/T_ref)^{3/2} evaluated once per distinct
+    /// T_ref.
+    fn species_viscosities(&self, t: Real, mu: &mut [Real]) {
+        let mut powers = [0.0; Species::COUNT];
+        for (i, (m, v)) in mu.iter_mut().zip(&self.transport_terms).enumerate() {
+            let power = if v.power_of == i {
+                powers[i] = (t / v.t_ref).powf(1.5);
+                powers[i]
+            } else {
+                powers[v.power_of]
+            };
+            *m = v.mu_ref * power * v.t_ref_plus_s / (t + v.s);
+        }
+    }
+
+    /// Species viscosities (Pa s), Eucken conductivities (W/(m K)) and heat capacities
+    /// (J/(kg K)) at `t` (K), into the first `len` slots of `mu`, `lambda` and `cp`.
+    fn species_transport(
+        &self,
+        t: Real,
+        mu: &mut [Real; Species::COUNT],
+        lambda: &mut [Real; Species::COUNT],
+        cp: &mut [Real; Species::COUNT],
+    ) {
+        let n = self.len();
+        self.species_viscosities(t, &mut mu[..n]);
+        for (i, s) in self.species.iter().enumerate() {
+            cp[i] = s.cp_mass(t);
+            lambda[i] = mu[i] * (cp[i] + self.transport_terms[i].eucken_offset);
+        }
     }
 
     /// Wilke's rule for mole fractions `x` and species viscosities `mu` (Pa s).
@@ -308,10 +407,12 @@ impl GasMixture {
         let n = self.len();
         let mut x = [0.0; Species::COUNT];
         self.mole_fractions(y, &mut x[..n]);
-        let mut lambda = [0.0; Species::COUNT];
-        for (l, s) in lambda.iter_mut().zip(&self.species) {
-            *l = s.thermal_conductivity(t);
-        }
+        let (mut mu, mut lambda, mut cp) = (
+            [0.0; Species::COUNT],
+            [0.0; Species::COUNT],
+            [0.0; Species::COUNT],
+        );
+        self.species_transport(t, &mut mu, &mut lambda, &mut cp);
         Self::mathur_saxena(&x[..n], &lambda[..n])
     }
 
@@ -334,27 +435,87 @@ impl GasMixture {
         let n = self.len();
         let mut x = [0.0; Species::COUNT];
         self.mole_fractions(y, &mut x[..n]);
-        let mut mu = [0.0; Species::COUNT];
-        let mut lambda = [0.0; Species::COUNT];
-        for ((m, l), s) in mu.iter_mut().zip(&mut lambda).zip(&self.species) {
-            *m = s.viscosity(t);
-            *l = s.eucken_conductivity(*m, t);
-        }
+        let (mut mu, mut lambda, mut cp) = (
+            [0.0; Species::COUNT],
+            [0.0; Species::COUNT],
+            [0.0; Species::COUNT],
+        );
+        self.species_transport(t, &mut mu, &mut lambda, &mut cp);
         (
             self.wilke(&x[..n], &mu[..n]),
             Self::mathur_saxena(&x[..n], &lambda[..n]),
         )
     }
 
+    /// [`GasMixture::gas_constant`], [`GasMixture::viscosity`],
+    /// [`GasMixture::thermal_conductivity`] and [`GasMixture::cp_mass`] at temperature `t` (K)
+    /// and mass fractions `y`, and [`GasMixture::diffusivities`] at `t` and pressure `p` (Pa)
+    /// into `diffusivities` (m²/s): the same values to the bit, with the mean molar mass, the
+    /// mole fractions and the species properties evaluated once for all.
+    pub fn properties(
+        &self,
+        t: Real,
+        p: Real,
+        y: &[Real],
+        diffusivities: &mut [Real],
+    ) -> MixtureProperties {
+        let n = self.len();
+        let w = self.molar_mass(y);
+        let mut x = [0.0; Species::COUNT];
+        for ((xi, &yi), s) in x.iter_mut().zip(y).zip(&self.species) {
+            *xi = yi * w / s.molar_mass();
+        }
+        let (mut mu, mut lambda, mut cp) = (
+            [0.0; Species::COUNT],
+            [0.0; Species::COUNT],
+            [0.0; Species::COUNT],
+        );
+        self.species_transport(t, &mut mu, &mut lambda, &mut cp);
+        // −0.0 is the start of `Iterator::sum`: the sum of `cp_mass` to the bit.
+        let mut heat_capacity = -0.0;
+        for (&yi, &c) in y.iter().zip(&cp[..n]) {
+            heat_capacity += yi * c;
+        }
+        if n == 1 {
+            diffusivities[0] = self.single_diffusivity(t, p);
+        } else {
+            self.diffusivities_of_mole_fractions(t, p, x, diffusivities);
+        }
+        MixtureProperties {
+            gas_constant: GAS_CONSTANT / w,
+            viscosity: self.wilke(&x[..n], &mu[..n]),
+            conductivity: Self::mathur_saxena(&x[..n], &lambda[..n]),
+            heat_capacity,
+        }
+    }
+
+    /// D of a one-species mixture (its self-diffusivity), m²/s.
+    fn single_diffusivity(&self, t: Real, p: Real) -> Real {
+        self.diffusivity_prefactors[0] * t.powf(1.75) / p
+    }
+
     /// Mixture-averaged diffusivities D_im of every species, m²/s, written into `out`.
     pub fn diffusivities(&self, t: Real, p: Real, y: &[Real], out: &mut [Real]) {
         let n = self.len();
         if n == 1 {
-            out[0] = self.diffusivity_prefactors[0] * t.powf(1.75) / p;
+            out[0] = self.single_diffusivity(t, p);
             return;
         }
         let mut x = [0.0; Species::COUNT];
         self.mole_fractions(y, &mut x[..n]);
+        self.diffusivities_of_mole_fractions(t, p, x, out);
+    }
+
+    /// [`GasMixture::diffusivities`] of two or more species from their mole fractions `x`
+    /// (the first `len` slots).
+    fn diffusivities_of_mole_fractions(
+        &self,
+        t: Real,
+        p: Real,
+        mut x: [Real; Species::COUNT],
+        out: &mut [Real],
+    ) {
+        let n = self.len();
         // Clip trace species so pure gases and absent species get their dilute-limit values.
         for xi in &mut x[..n] {
             *xi = xi.max(TRACE);
@@ -446,6 +607,91 @@ mod tests {
             prop_assert_eq!(mu.to_bits(), mix.viscosity(t, &y).to_bits());
             prop_assert_eq!(mu.to_bits(), wilke_reference(&mix, t, &y).to_bits());
             prop_assert_eq!(lambda.to_bits(), mix.thermal_conductivity(t, &y).to_bits());
+        }
+    }
+
+    /// The Newton iteration of [`GasMixture::temperature_from_enthalpy`] as it was written
+    /// before h and c_p came from one pass: the two mixture sums apart.
+    fn temperature_reference(mix: &GasMixture, h: Real, y: &[Real], t_guess: Real) -> Real {
+        let mut t = t_guess;
+        for _ in 0..50 {
+            let residual = mix.enthalpy_mass(t, y) - h;
+            let cp = mix.cp_mass(t, y);
+            let step = residual / cp;
+            t = (t - step).max(0.5 * t);
+            if step.abs() <= 1e-10 * t {
+                return t;
+            }
+        }
+        Real::NAN
+    }
+
+    /// A mixture of `k` species taken from a permutation of all of them (H₂O, with its own
+    /// Sutherland reference temperature, somewhere or absent), and a composition with some
+    /// species absent (exact zeros).
+    fn mixture_and_composition() -> impl Strategy<Value = (GasMixture, Vec<Real>)> {
+        (
+            1usize..=Species::COUNT,
+            Just(Species::ALL.to_vec()).prop_shuffle(),
+            proptest::collection::vec(prop_oneof![Just(0.0f64), 0.0f64..1.0], Species::COUNT),
+        )
+            .prop_map(|(k, species, raw)| {
+                let mix = GasMixture::new(&species[..k]).unwrap();
+                let mut y = raw[..k].to_vec();
+                if y.iter().all(|&v| v == 0.0) {
+                    y[0] = 1.0;
+                }
+                let sum: Real = y.iter().sum();
+                (mix, y.iter().map(|v| v / sum).collect())
+            })
+    }
+
+    proptest! {
+        #[test]
+        fn properties_together_are_those_apart_to_the_bit(
+            (mix, y) in mixture_and_composition(),
+            t in 250.0f64..4000.0,
+            p in 1e3f64..1e7,
+        ) {
+            let n = mix.len();
+            let mut d = [0.0; Species::COUNT];
+            let mut d_apart = [0.0; Species::COUNT];
+            let props = mix.properties(t, p, &y, &mut d[..n]);
+            mix.diffusivities(t, p, &y, &mut d_apart[..n]);
+            prop_assert_eq!(props.gas_constant.to_bits(), mix.gas_constant(&y).to_bits());
+            prop_assert_eq!(props.viscosity.to_bits(), mix.viscosity(t, &y).to_bits());
+            prop_assert_eq!(props.viscosity.to_bits(), wilke_reference(&mix, t, &y).to_bits());
+            prop_assert_eq!(
+                props.conductivity.to_bits(),
+                mix.thermal_conductivity(t, &y).to_bits()
+            );
+            prop_assert_eq!(props.heat_capacity.to_bits(), mix.cp_mass(t, &y).to_bits());
+            for i in 0..n {
+                prop_assert_eq!(d[i].to_bits(), d_apart[i].to_bits());
+            }
+            // The mixture conductivity from the species' own Eucken values.
+            let mut x = vec![0.0; n];
+            mix.mole_fractions(&y, &mut x);
+            let lambda: Vec<Real> =
+                mix.species().iter().map(|s| s.thermal_conductivity(t)).collect();
+            prop_assert_eq!(
+                props.conductivity.to_bits(),
+                GasMixture::mathur_saxena(&x, &lambda).to_bits()
+            );
+            let (h, cp) = mix.enthalpy_and_cp_mass(t, &y);
+            prop_assert_eq!(h.to_bits(), mix.enthalpy_mass(t, &y).to_bits());
+            prop_assert_eq!(cp.to_bits(), mix.cp_mass(t, &y).to_bits());
+        }
+
+        #[test]
+        fn temperature_from_enthalpy_is_the_two_sum_iteration_to_the_bit(
+            (mix, y) in mixture_and_composition(),
+            t in 250.0f64..4000.0,
+            guess in 300.0f64..2500.0,
+        ) {
+            let h = mix.enthalpy_mass(t, &y);
+            let got = mix.temperature_from_enthalpy(h, &y, guess).unwrap();
+            prop_assert_eq!(got.to_bits(), temperature_reference(&mix, h, &y, guess).to_bits());
         }
     }
 

@@ -63,7 +63,7 @@ impl Element {
     pub const ALL: [Element; 5] = [Element::C, Element::H, Element::O, Element::N, Element::Ar];
 
     /// Atomic mass, kg/mol (IUPAC conventional values).
-    pub fn atomic_mass(self) -> Real {
+    pub const fn atomic_mass(self) -> Real {
         match self {
             Element::C => 12.011e-3,
             Element::H => 1.008e-3,
@@ -118,6 +118,16 @@ impl Nasa7 {
 
     fn clamp(&self, t: Real) -> Real {
         t.clamp(self.t_low, self.t_high)
+    }
+
+    /// [`Nasa7::h_over_r`] (K) and [`Nasa7::cp_over_r`] at `t` (K) together, the same values
+    /// to the bit, with the range chosen and cp/R evaluated once for both (h/R continues with
+    /// cp/R beyond the fit).
+    #[inline]
+    pub fn h_and_cp_over_r(&self, t: Real) -> (Real, Real) {
+        let tc = self.clamp(t);
+        let cp = self.cp_over_r_raw(tc);
+        (self.h_over_r_raw(tc) + cp * (t - tc), cp)
     }
 
     /// Dimensionless heat capacity cp/R at temperature `t` (K).
@@ -197,7 +207,7 @@ impl Species {
     }
 
     /// Atoms of `element` in one molecule.
-    pub fn atoms(self, element: Element) -> u32 {
+    pub const fn atoms(self, element: Element) -> u32 {
         use Element as E;
         match (self, element) {
             (Species::O2, E::O) => 2,
@@ -215,12 +225,10 @@ impl Species {
         }
     }
 
-    /// Molar mass, kg/mol, summed from the atomic masses.
+    /// Molar mass, kg/mol, summed from the atomic masses (once, at compile time).
+    #[inline]
     pub fn molar_mass(self) -> Real {
-        Element::ALL
-            .iter()
-            .map(|&e| self.atoms(e) as Real * e.atomic_mass())
-            .sum()
+        MOLAR_MASSES[self as usize]
     }
 
     /// Mass fraction of `element` in this species, kg element per kg species.
@@ -228,9 +236,10 @@ impl Species {
         self.atoms(element) as Real * element.atomic_mass() / self.molar_mass()
     }
 
-    /// Specific gas constant R/M, J/(kg K).
+    /// Specific gas constant R/M, J/(kg K) (divided once, at compile time).
+    #[inline]
     pub fn gas_constant(self) -> Real {
-        GAS_CONSTANT / self.molar_mass()
+        GAS_CONSTANTS[self as usize]
     }
 
     /// GRI-Mech 3.0 NASA 7-coefficient polynomial of this species.
@@ -275,6 +284,15 @@ impl Species {
     /// Mass-specific enthalpy (formation included), J/kg.
     pub fn enthalpy_mass(self, t: Real) -> Real {
         self.enthalpy_molar(t) / self.molar_mass()
+    }
+
+    /// [`Species::enthalpy_mass`] (J/kg) and [`Species::cp_mass`] (J/(kg K)) at `t` (K)
+    /// together, the same values to the bit, from one evaluation of the polynomial's cp/R.
+    #[inline]
+    pub fn enthalpy_and_cp_mass(self, t: Real) -> (Real, Real) {
+        let (h, cp) = self.nasa7().h_and_cp_over_r(t);
+        let m = self.molar_mass();
+        (GAS_CONSTANT * h / m, GAS_CONSTANT * cp / m)
     }
 
     /// Sutherland constants of this species.
@@ -346,6 +364,41 @@ impl Species {
         0.00143 * 10.0 / (mab.sqrt() * (va + vb).powi(2))
     }
 }
+
+/// Molar mass of `species`, kg/mol: Σ_e atoms × atomic mass in the order of [`Element::ALL`],
+/// summed from −0.0 as `Iterator::sum` does (the formula the tables below are built with).
+const fn molar_mass_from_atoms(species: Species) -> Real {
+    let mut sum = -0.0;
+    let mut k = 0;
+    while k < Element::ALL.len() {
+        let e = Element::ALL[k];
+        sum += species.atoms(e) as Real * e.atomic_mass();
+        k += 1;
+    }
+    sum
+}
+
+/// [`molar_mass_from_atoms`] of every species, indexed by declaration order.
+const MOLAR_MASSES: [Real; Species::COUNT] = {
+    let mut m = [0.0; Species::COUNT];
+    let mut k = 0;
+    while k < Species::COUNT {
+        m[k] = molar_mass_from_atoms(Species::ALL[k]);
+        k += 1;
+    }
+    m
+};
+
+/// R/M of every species, J/(kg K), indexed by declaration order.
+const GAS_CONSTANTS: [Real; Species::COUNT] = {
+    let mut r = [0.0; Species::COUNT];
+    let mut k = 0;
+    while k < Species::COUNT {
+        r[k] = GAS_CONSTANT / MOLAR_MASSES[k];
+        k += 1;
+    }
+    r
+};
 
 impl std::fmt::Display for Species {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
@@ -652,7 +705,37 @@ mod tests {
         );
     }
 
+    /// The compile-time tables hold what the formulas give at run time, to the bit.
+    #[test]
+    fn tabulated_molar_masses_and_gas_constants_are_the_formulas() {
+        for (k, s) in Species::ALL.into_iter().enumerate() {
+            assert_eq!(s as usize, k, "declaration order indexes the tables");
+            let atoms: Vec<(u32, Real)> = Element::ALL
+                .iter()
+                .map(|&e| (std::hint::black_box(s.atoms(e)), e.atomic_mass()))
+                .collect();
+            let m: Real = atoms.iter().map(|&(n, a)| n as Real * a).sum();
+            assert_eq!(s.molar_mass().to_bits(), m.to_bits(), "{s}");
+            let r = std::hint::black_box(GAS_CONSTANT) / m;
+            assert_eq!(s.gas_constant().to_bits(), r.to_bits(), "{s}");
+        }
+    }
+
     proptest! {
+        #[test]
+        fn enthalpy_and_cp_together_are_those_apart_to_the_bit(
+            si in 0usize..Species::COUNT,
+            t in prop_oneof![100.0f64..6000.0, Just(1000.0), Just(300.0), Just(3500.0)],
+        ) {
+            let s = Species::ALL[si];
+            let (h, cp) = s.nasa7().h_and_cp_over_r(t);
+            prop_assert_eq!(h.to_bits(), s.nasa7().h_over_r(t).to_bits());
+            prop_assert_eq!(cp.to_bits(), s.nasa7().cp_over_r(t).to_bits());
+            let (h, cp) = s.enthalpy_and_cp_mass(t);
+            prop_assert_eq!(h.to_bits(), s.enthalpy_mass(t).to_bits());
+            prop_assert_eq!(cp.to_bits(), s.cp_mass(t).to_bits());
+        }
+
         #[test]
         fn dh_dt_equals_cp(si in 0usize..Species::COUNT, t in 250.0f64..3400.0) {
             let s = Species::ALL[si];
