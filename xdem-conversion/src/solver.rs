@@ -687,11 +687,12 @@ impl<K: ReactionKinetics> ConversionModel<K> {
         let pressure = pressure_over_t * t;
         sc.gas_total[c] = gas.iter().sum::<Real>();
         sc.pressure[c] = pressure;
-        let (mu, lambda_gas) = self.mixture.viscosity_and_conductivity(t, &y[..ns]);
-        sc.density_over_viscosity[c] = total / mu;
         let mut d = [0.0; Species::COUNT];
-        self.mixture
-            .diffusivities(t, pressure.max(1.0), &y[..ns], &mut d[..ns]);
+        let gas_properties = self
+            .mixture
+            .properties(t, pressure.max(1.0), &y[..ns], &mut d[..ns]);
+        let (mu, lambda_gas) = (gas_properties.viscosity, gas_properties.conductivity);
+        sc.density_over_viscosity[c] = total / mu;
         for i in 0..ns {
             sc.diffusivity[c * ns + i] = effective_diffusivity(d[i], eps, p.tortuosity);
         }

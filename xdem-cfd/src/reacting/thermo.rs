@@ -108,19 +108,19 @@ impl<R: PorousResistance> PorousReactingSolver<R> {
                     })?;
                 check_positive_at("temperature", temperature, Location::Cell(c))?;
                 let mut diffusivities = [0.0; MAX_SPECIES];
-                mixture.diffusivities(
+                // R, μ, λ, c_p and D_i from one evaluation of the species properties.
+                let properties = mixture.properties(
                     temperature,
                     pressure[c].max(1.0),
                     y,
                     &mut diffusivities[..ns],
                 );
-                let (viscosity, conductivity) = mixture.viscosity_and_conductivity(temperature, y);
                 Ok(CellThermo {
                     temperature,
-                    gas_constant: mixture.gas_constant(y),
-                    viscosity,
-                    conductivity,
-                    heat_capacity: mixture.cp_mass(temperature, y),
+                    gas_constant: properties.gas_constant,
+                    viscosity: properties.viscosity,
+                    conductivity: properties.conductivity,
+                    heat_capacity: properties.heat_capacity,
                     diffusivities,
                 })
             })
