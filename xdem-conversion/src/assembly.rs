@@ -151,6 +151,23 @@ impl<K: ReactionKinetics> ConversionModel<K> {
                     // ∂F_in/∂x: +K ε_prev ∂p_prev, −K ε ∂p; the residual takes −Y_up ∂F_in.
                     l[0] -= y_up * k_in * eps_prev * sc.pressure[c - 1] / t_prev;
                     d[row * m] += y_up * k_in * eps * sc.pressure[c] / t_c;
+                    // The column terms take one value for j = i (δ_ij = 1) and one for all
+                    // j ≠ i, and R_j times a column-free product: both evaluated once per row
+                    // (the same operations on the same values as per entry).
+                    let by_delta = |delta: Real| {
+                        (
+                            gd * (delta - y) / total,
+                            -gd * (delta - y_prev) / total_prev,
+                            if f_in > 0.0 {
+                                f_in * (delta - y_prev) / total_prev
+                            } else {
+                                f_in * (delta - y) / total
+                            },
+                        )
+                    };
+                    let (own, others) = (by_delta(1.0), by_delta(0.0));
+                    let advected = y_up * k_in * eps * t_c;
+                    let advected_prev = y_up * k_in * eps_prev * t_prev;
                     // Row slices of the gas columns: one bounds check per row, not per entry.
                     let d_gas = &mut d[row * m + 1..row * m + 1 + ns];
                     for (j, ((dj, lj), &rg)) in d_gas
@@ -159,14 +176,13 @@ impl<K: ReactionKinetics> ConversionModel<K> {
                         .zip(gas_constant)
                         .enumerate()
                     {
-                        let delta = if i == j { 1.0 } else { 0.0 };
-                        *dj += gd * (delta - y) / total + y_up * k_in * eps * t_c * rg;
-                        *lj += -gd * (delta - y_prev) / total_prev
-                            - y_up * k_in * eps_prev * t_prev * rg;
+                        let (diffusion, diffusion_prev, upwind) = if i == j { own } else { others };
+                        *dj += diffusion + advected * rg;
+                        *lj += diffusion_prev - advected_prev * rg;
                         if f_in > 0.0 {
-                            *lj -= f_in * (delta - y_prev) / total_prev;
+                            *lj -= upwind;
                         } else {
-                            *dj -= f_in * (delta - y) / total;
+                            *dj -= upwind;
                         }
                     }
                 }
@@ -183,6 +199,21 @@ impl<K: ReactionKinetics> ConversionModel<K> {
                     // ∂F_out/∂x: +K ε ∂p, −K ε_next ∂p_next.
                     d[row * m] += y_up * k_out * eps * sc.pressure[c] / t_c;
                     u[0] -= y_up * k_out * eps_next * sc.pressure[c + 1] / t_next;
+                    // Column terms once per row, as for the inner face.
+                    let by_delta = |delta: Real| {
+                        (
+                            gd * (delta - y) / total,
+                            -gd * (delta - y_next) / total_next,
+                            if f_out > 0.0 {
+                                f_out * (delta - y) / total
+                            } else {
+                                f_out * (delta - y_next) / total_next
+                            },
+                        )
+                    };
+                    let (own, others) = (by_delta(1.0), by_delta(0.0));
+                    let advected = y_up * k_out * eps * t_c;
+                    let advected_next = y_up * k_out * eps_next * t_next;
                     let d_gas = &mut d[row * m + 1..row * m + 1 + ns];
                     for (j, ((dj, uj), &rg)) in d_gas
                         .iter_mut()
@@ -190,14 +221,13 @@ impl<K: ReactionKinetics> ConversionModel<K> {
                         .zip(gas_constant)
                         .enumerate()
                     {
-                        let delta = if i == j { 1.0 } else { 0.0 };
-                        *dj += gd * (delta - y) / total + y_up * k_out * eps * t_c * rg;
-                        *uj += -gd * (delta - y_next) / total_next
-                            - y_up * k_out * eps_next * t_next * rg;
+                        let (diffusion, diffusion_next, upwind) = if i == j { own } else { others };
+                        *dj += diffusion + advected * rg;
+                        *uj += diffusion_next - advected_next * rg;
                         if f_out > 0.0 {
-                            *dj += f_out * (delta - y) / total;
+                            *dj += upwind;
                         } else {
-                            *uj += f_out * (delta - y_next) / total_next;
+                            *uj += upwind;
                         }
                     }
                 } else {
@@ -206,12 +236,25 @@ impl<K: ReactionKinetics> ConversionModel<K> {
                     let y_up = if f_s > 0.0 { y } else { y_inf };
                     r += f_s * y_up + film[i] * (y - y_inf) + sc.correction[n * ns + i];
                     d[row * m] += y_up * k_s * eps * sc.pressure[c] / t_c;
+                    // Column terms once per row, as for the inner faces.
+                    let by_delta = |delta: Real| {
+                        (
+                            film[i] * (delta - y) / total,
+                            if f_s > 0.0 {
+                                f_s * (delta - y) / total
+                            } else {
+                                0.0
+                            },
+                        )
+                    };
+                    let (own, others) = (by_delta(1.0), by_delta(0.0));
+                    let advected = y_up * k_s * eps * t_c;
                     let d_gas = &mut d[row * m + 1..row * m + 1 + ns];
                     for (j, (dj, &rg)) in d_gas.iter_mut().zip(gas_constant).enumerate() {
-                        let delta = if i == j { 1.0 } else { 0.0 };
-                        *dj += film[i] * (delta - y) / total + y_up * k_s * eps * t_c * rg;
+                        let (film_term, upwind) = if i == j { own } else { others };
+                        *dj += film_term + advected * rg;
                         if f_s > 0.0 {
-                            *dj += f_s * (delta - y) / total;
+                            *dj += upwind;
                         }
                     }
                 }

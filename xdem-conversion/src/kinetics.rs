@@ -58,6 +58,32 @@ impl Reaction {
         gas + solid
     }
 
+    /// [`Reaction::enthalpy`] with the species' molar enthalpies at `t` taken from `species`
+    /// (J/mol, mixture order; `None` not evaluated yet, then evaluated and kept), so reactions
+    /// sharing a species at one temperature evaluate its polynomial once. The same value to the
+    /// bit.
+    fn enthalpy_sharing(
+        &self,
+        t: Real,
+        mixture: &GasMixture,
+        phases: &[SolidPhase],
+        species: &mut [Option<Real>; Species::COUNT],
+    ) -> Real {
+        let gas: Real = self
+            .gas
+            .iter()
+            .map(|&(i, nu)| {
+                nu * *species[i].get_or_insert_with(|| mixture.species()[i].enthalpy_molar(t))
+            })
+            .sum();
+        let solid: Real = self
+            .solid
+            .iter()
+            .map(|&(j, nu)| nu * phases[j].enthalpy_molar(t))
+            .sum();
+        gas + solid
+    }
+
     /// Checks indices, mass balance (to 1e-9 relative of the reactant mass) and the balance of
     /// every element (to [`crate::phases::COMPOSITION_SUM_TOLERANCE`] relative, the accuracy
     /// a phase composition is stated to), so that the element ledger closes.
@@ -230,8 +256,10 @@ pub trait ReactionKinetics: Send + Sync {
     /// keeps the energy balance consistent with the thermodynamic data; override only for a
     /// reaction whose heat you know better than the data.
     fn heats_of_reaction(&self, state: &LocalState<'_>, heats: &mut [Real]) {
+        // Each species' enthalpy once for all the reactions it takes part in.
+        let mut species = [None; Species::COUNT];
         for (h, r) in heats.iter_mut().zip(self.reactions()) {
-            *h = r.enthalpy(state.temperature, state.mixture, state.phases);
+            *h = r.enthalpy_sharing(state.temperature, state.mixture, state.phases, &mut species);
         }
     }
 }
@@ -332,6 +360,49 @@ mod tests {
         kinetics.rates_with_factors(&state, &factors, &mut with);
         assert_eq!(direct[0].to_bits(), with[0].to_bits());
         assert_eq!(direct[0], 1.5e-3 * 1111.0 * 700.0);
+    }
+
+    /// The default heats, which evaluate a species shared by several reactions once, are
+    /// [`Reaction::enthalpy`] of every reaction, to the bit (all four built-in reactions: CO in
+    /// three, H₂O in two, carbon in three).
+    #[test]
+    fn default_heats_are_the_reaction_enthalpies_to_the_bit() {
+        use crate::char_kinetics::{CharKinetics, CharKineticsParams};
+        let mix = GasMixture::new(&[
+            Species::O2,
+            Species::N2,
+            Species::CO,
+            Species::CO2,
+            Species::H2O,
+            Species::H2,
+        ])
+        .unwrap();
+        let phases = [SolidPhase::carbon(), SolidPhase::moisture()];
+        let kinetics =
+            CharKinetics::new(&CharKineticsParams::with_steam_and_drying(), &mix, &phases).unwrap();
+        assert_eq!(kinetics.reactions().len(), 4);
+        for t in [250.0, 298.15, 999.9, 1000.0, 1000.1, 1873.0, 4000.0] {
+            let state = LocalState {
+                temperature: t,
+                pressure: 1e5,
+                porosity: 0.4,
+                inner_surface: 1e6,
+                gas_density: &[0.1, 0.2, 0.0, 0.05, 0.01, 0.0],
+                solid_density: &[700.0, 10.0],
+                mixture: &mix,
+                phases: &phases,
+            };
+            let mut heats = [Real::NAN; 4];
+            kinetics.heats_of_reaction(&state, &mut heats);
+            for (h, r) in heats.iter().zip(kinetics.reactions()) {
+                assert_eq!(
+                    h.to_bits(),
+                    r.enthalpy(t, &mix, &phases).to_bits(),
+                    "{} at {t} K",
+                    r.name
+                );
+            }
+        }
     }
 
     #[test]
