@@ -168,22 +168,34 @@ impl<K: ReactionKinetics> ConversionModel<K> {
                     let (own, others) = (by_delta(1.0), by_delta(0.0));
                     let advected = y_up * k_in * eps * t_c;
                     let advected_prev = y_up * k_in * eps_prev * t_prev;
-                    // Row slices of the gas columns: one bounds check per row, not per entry.
-                    let d_gas = &mut d[row * m + 1..row * m + 1 + ns];
-                    for (j, ((dj, lj), &rg)) in d_gas
+                    let column =
+                        |dj: &mut Real, lj: &mut Real, rg: Real, terms: (Real, Real, Real)| {
+                            let (diffusion, diffusion_prev, upwind) = terms;
+                            *dj += diffusion + advected * rg;
+                            *lj += diffusion_prev - advected_prev * rg;
+                            if f_in > 0.0 {
+                                *lj -= upwind;
+                            } else {
+                                *dj -= upwind;
+                            }
+                        };
+                    // Row slices of the gas columns: one bounds check per row, not per entry;
+                    // the columns before i, column i, the columns after i.
+                    let (d_gas, l_gas) = (&mut d[row * m + 1..row * m + 1 + ns], &mut l[1..1 + ns]);
+                    for ((dj, lj), &rg) in d_gas[..i]
                         .iter_mut()
-                        .zip(&mut l[1..1 + ns])
-                        .zip(gas_constant)
-                        .enumerate()
+                        .zip(&mut l_gas[..i])
+                        .zip(&gas_constant[..i])
                     {
-                        let (diffusion, diffusion_prev, upwind) = if i == j { own } else { others };
-                        *dj += diffusion + advected * rg;
-                        *lj += diffusion_prev - advected_prev * rg;
-                        if f_in > 0.0 {
-                            *lj -= upwind;
-                        } else {
-                            *dj -= upwind;
-                        }
+                        column(dj, lj, rg, others);
+                    }
+                    column(&mut d_gas[i], &mut l_gas[i], gas_constant[i], own);
+                    for ((dj, lj), &rg) in d_gas[i + 1..]
+                        .iter_mut()
+                        .zip(&mut l_gas[i + 1..])
+                        .zip(&gas_constant[i + 1..])
+                    {
+                        column(dj, lj, rg, others);
                     }
                 }
                 if c + 1 < n {
@@ -214,21 +226,32 @@ impl<K: ReactionKinetics> ConversionModel<K> {
                     let (own, others) = (by_delta(1.0), by_delta(0.0));
                     let advected = y_up * k_out * eps * t_c;
                     let advected_next = y_up * k_out * eps_next * t_next;
-                    let d_gas = &mut d[row * m + 1..row * m + 1 + ns];
-                    for (j, ((dj, uj), &rg)) in d_gas
+                    let column =
+                        |dj: &mut Real, uj: &mut Real, rg: Real, terms: (Real, Real, Real)| {
+                            let (diffusion, diffusion_next, upwind) = terms;
+                            *dj += diffusion + advected * rg;
+                            *uj += diffusion_next - advected_next * rg;
+                            if f_out > 0.0 {
+                                *dj += upwind;
+                            } else {
+                                *uj += upwind;
+                            }
+                        };
+                    let (d_gas, u_gas) = (&mut d[row * m + 1..row * m + 1 + ns], &mut u[1..1 + ns]);
+                    for ((dj, uj), &rg) in d_gas[..i]
                         .iter_mut()
-                        .zip(&mut u[1..1 + ns])
-                        .zip(gas_constant)
-                        .enumerate()
+                        .zip(&mut u_gas[..i])
+                        .zip(&gas_constant[..i])
                     {
-                        let (diffusion, diffusion_next, upwind) = if i == j { own } else { others };
-                        *dj += diffusion + advected * rg;
-                        *uj += diffusion_next - advected_next * rg;
-                        if f_out > 0.0 {
-                            *dj += upwind;
-                        } else {
-                            *uj += upwind;
-                        }
+                        column(dj, uj, rg, others);
+                    }
+                    column(&mut d_gas[i], &mut u_gas[i], gas_constant[i], own);
+                    for ((dj, uj), &rg) in d_gas[i + 1..]
+                        .iter_mut()
+                        .zip(&mut u_gas[i + 1..])
+                        .zip(&gas_constant[i + 1..])
+                    {
+                        column(dj, uj, rg, others);
                     }
                 } else {
                     let y_inf = boundary.density[i] / boundary.total_density;
@@ -249,13 +272,19 @@ impl<K: ReactionKinetics> ConversionModel<K> {
                     };
                     let (own, others) = (by_delta(1.0), by_delta(0.0));
                     let advected = y_up * k_s * eps * t_c;
-                    let d_gas = &mut d[row * m + 1..row * m + 1 + ns];
-                    for (j, (dj, &rg)) in d_gas.iter_mut().zip(gas_constant).enumerate() {
-                        let (film_term, upwind) = if i == j { own } else { others };
+                    let column = |dj: &mut Real, rg: Real, (film_term, upwind): (Real, Real)| {
                         *dj += film_term + advected * rg;
                         if f_s > 0.0 {
                             *dj += upwind;
                         }
+                    };
+                    let d_gas = &mut d[row * m + 1..row * m + 1 + ns];
+                    for (dj, &rg) in d_gas[..i].iter_mut().zip(&gas_constant[..i]) {
+                        column(dj, rg, others);
+                    }
+                    column(&mut d_gas[i], gas_constant[i], own);
+                    for (dj, &rg) in d_gas[i + 1..].iter_mut().zip(&gas_constant[i + 1..]) {
+                        column(dj, rg, others);
                     }
                 }
                 // Porosity depends on the solids (Eq. 8): ∂(ε ρ_i)/∂ρ_j = −ρ_i/(δ ρ_int,j).

@@ -31,7 +31,7 @@ pub mod validate;
 
 pub use error::{CoreError, Location};
 pub use material::{ContactProperties, SolidMaterial, ThermalProperties};
-pub use mixture::GasMixture;
+pub use mixture::{GasMixture, MixtureProperties};
 pub use run_progress::{RunFailure, RunProgress};
 pub use species::{Element, Species};
 pub use time::TimeStep;
