@@ -6,7 +6,7 @@
 use super::params::GasBoundary;
 use super::turbulence::{
     KEpsilonParams, TransportControls, TurbulenceClosure, TurbulenceSnapshot, TurbulenceState,
-    TurbulentFlow,
+    TurbulentFlow, bound,
 };
 use crate::boundary::BoundaryCondition;
 use crate::error::CfdResult;
@@ -311,9 +311,7 @@ impl TurbulenceClosure for StandardKEpsilon {
             Some(flow.flux),
         )?;
         residuals.push(("epsilon".into(), performance[0].initial_residual));
-        for v in &mut epsilon_field.values {
-            *v = v.max(EPSILON_MIN);
-        }
+        bound(mesh, epsilon_field, EPSILON_MIN);
         epsilon_field.check_finite()?;
 
         // k equation (ϵ/k from the new ϵ, implicit in k).
@@ -343,9 +341,7 @@ impl TurbulenceClosure for StandardKEpsilon {
             Some(flow.flux),
         )?;
         residuals.push(("k".into(), performance[0].initial_residual));
-        for v in &mut k_field.values {
-            *v = v.max(K_MIN);
-        }
+        bound(mesh, k_field, K_MIN);
         k_field.check_finite()?;
         k_field.correct_boundary(mesh, Some(flow.flux));
         epsilon_field.correct_boundary(mesh, Some(flow.flux));
@@ -419,6 +415,100 @@ fn check_fits(fields: &TurbulenceFields, mesh: &Mesh) -> Result<(), String> {
 mod tests {
     use super::*;
     use crate::mesh::block::BoxMesh;
+
+    /// The ϵ upstream of a peak, convected with central differencing (unbounded: its deferred
+    /// correction takes more out of the cell than flows in), solves to a negative value. It
+    /// must then be bounded as OpenFOAM's `bound(epsilon_, epsilonMin_)` does, to the average of
+    /// its faces' values, not clipped to ϵ_min = 10⁻¹⁵: clipped, μ_t = ρ C_μ k²/ϵ is about
+    /// 10¹⁰ Pa·s in that cell, and in the packed bed such a cell made the next k system stall.
+    #[test]
+    fn negative_epsilon_is_bounded_by_its_neighbours() {
+        use crate::boundary::BoundaryCondition;
+        use crate::field::VolVectorField;
+        use crate::fvm::{ConvectionScheme, DivScheme};
+        use crate::linear::{LinearSolverParams, SolverWorkspace};
+        let n = 20;
+        let mesh = BoxMesh::column(0, 0.2, [0.01, 0.01], n)
+            .unwrap()
+            .build()
+            .unwrap();
+        let outlet = || Some(GasBoundary::PressureOutlet { pressure: 101325.0 });
+        let boundaries: Vec<Option<GasBoundary>> = mesh
+            .patches()
+            .iter()
+            .map(|p| (p.name != "sides").then(outlet).flatten())
+            .collect();
+        let params = KEpsilonParams {
+            initial_k: 1e-2,
+            initial_epsilon: 1e-3,
+            ..KEpsilonParams::default()
+        };
+        let mut model = StandardKEpsilon::new(params, &mesh, &boundaries).unwrap();
+        let peak = 10;
+        model.fields.epsilon.values[peak] = 1.0;
+        model.fields.epsilon.correct_boundary(&mesh, None);
+        model.store_old_time();
+        let u = Vec3::new(10.0, 0.0, 0.0);
+        let velocity = VolVectorField::new(
+            "U",
+            &mesh,
+            u,
+            vec![
+                ("inlet", BoundaryCondition::FixedValue(u)),
+                ("outlet", BoundaryCondition::ZeroGradient),
+            ],
+        )
+        .unwrap();
+        let ones = vec![1.0; n];
+        let viscosity = vec![1.8e-5; n];
+        let flux: Vec<Real> = mesh.face_areas().iter().map(|s| u.dot(s)).collect();
+        let walls = vec![false; mesh.patches().len()];
+        let flow = TurbulentFlow {
+            mesh: &mesh,
+            walls: &walls,
+            velocity: &velocity,
+            density: &ones,
+            viscosity: &viscosity,
+            porosity: &ones,
+            flux: &flux,
+            gas_mass_per_volume: &ones,
+            gas_mass_per_volume_old: &ones,
+        };
+        model.update_viscosity(&flow);
+        let solver = LinearSolverParams {
+            tolerance: 1e-12,
+            rel_tol: 0.0,
+            ..LinearSolverParams::default()
+        };
+        let mut workspaces = vec![SolverWorkspace::default()];
+        let controls = TransportControls {
+            convection: DivScheme {
+                interpolation: ConvectionScheme::Linear,
+                ..DivScheme::default()
+            },
+            non_orthogonal_correction: false,
+            solver: &solver,
+            workspaces: &mut workspaces,
+        };
+        let mut residuals = Vec::new();
+        model
+            .correct(&flow, 1e-4, controls, &mut residuals)
+            .unwrap();
+        let e = model.epsilon();
+        let minimum = 1e-15;
+        // The cell before the peak: two equal x faces, each the mean of its two cells (the
+        // sides are empty), the cell itself counted as ϵ_min.
+        let up = peak - 1;
+        let average = (0.5 * (e[up - 1] + minimum) + 0.5 * (minimum + e[peak])) / 2.0;
+        assert!(
+            (e[up] - average).abs() <= 1e-12 * average,
+            "ϵ before the peak {:e}, its faces' average {average:e}",
+            e[up]
+        );
+        let mu_t_max = model.fields.mu_t.iter().cloned().fold(0.0, Real::max);
+        assert!(mu_t_max < 1.0, "largest μ_t {mu_t_max:e} Pa·s");
+        assert!(e.iter().all(|&v| v > 0.0 && v.is_finite()));
+    }
 
     #[test]
     fn checkpoint_state_has_the_bytes_of_the_fields() {

@@ -51,5 +51,5 @@ pub use solver::PorousReactingSolver;
 pub use solver::checkpoint::{GAS_SECTION, GAS_SECTION_VERSION};
 pub use turbulence::{
     KEpsilonParams, LaminarClosure, StandardKEpsilon, TransportControls, TurbulenceClosure,
-    TurbulenceModel, TurbulenceSnapshot, TurbulenceState, TurbulentFlow,
+    TurbulenceModel, TurbulenceSnapshot, TurbulenceState, TurbulentFlow, bound,
 };

@@ -19,10 +19,10 @@
 
 pub use super::k_epsilon::StandardKEpsilon;
 use crate::error::CfdResult;
-use crate::field::VolVectorField;
+use crate::field::{VolScalarField, VolVectorField};
 use crate::fvm::DivScheme;
 use crate::linear::{LinearSolverParams, SolverWorkspace};
-use crate::mesh::Mesh;
+use crate::mesh::{Mesh, PatchKind};
 use xdem_core::{Real, Vec3};
 
 /// Constants and inlet values of the standard k–ε model.
@@ -176,6 +176,75 @@ impl TurbulentFlow<'_> {
     pub fn interpolate_cells(&self, values: &[Real]) -> Vec<Real> {
         interpolate_cells(self.mesh, values)
     }
+}
+
+/// Bounds a turbulence quantity from below after its solve, as OpenFOAM's
+/// `bound(psi, psiMin)` does for k and ϵ: a cell value ≤ 0 becomes the face-area-weighted
+/// average over the cell's faces of `max(ψ, ψ_min)` interpolated to them (`fvc::average`),
+/// but at least `minimum`; a value in (0, `minimum`) or NaN becomes `minimum`; larger values are
+/// kept bit for bit. Returns how many cells had a value ≤ 0. `minimum` is in the field's units
+/// (m²/s² for k, m²/s³ for ϵ).
+///
+/// Why not `max(ψ, ψ_min)` alone: an explicit correction (non-orthogonal Laplacian, deferred
+/// convection) can push ϵ below zero in a cell where it is small; clipped to ψ_min ≈ 10⁻¹⁵ it
+/// makes `μ_t = ρ C_μ k²/ϵ` some 10¹³ k² Pa·s there, and the next k and ϵ systems, dominated by
+/// that one diffusivity, lose all precision (their solves stall, the run fails). The
+/// neighbours' average is what the flow around the cell says ϵ is.
+///
+/// The field's boundary values must be those of its cell values (as after a solve); `empty`
+/// patches do not count, cyclic faces interpolate with the far cell.
+pub fn bound(mesh: &Mesh, field: &mut VolScalarField, minimum: Real) -> usize {
+    let cells: Vec<usize> = (0..field.values.len())
+        .filter(|&c| field.values[c] <= 0.0)
+        .collect();
+    let averages: Vec<Real> = cells
+        .iter()
+        .map(|&c| face_average_bounded(mesh, field, minimum, c))
+        .collect();
+    for (&c, average) in cells.iter().zip(averages) {
+        field.values[c] = average.max(minimum);
+    }
+    for v in &mut field.values {
+        *v = v.max(minimum);
+    }
+    cells.len()
+}
+
+/// `fvc::average(max(ψ, ψ_min))` in cell `cell`: Σ_f |S_f| ψ_f / Σ_f |S_f| over its faces,
+/// `empty` faces left out.
+fn face_average_bounded(mesh: &Mesh, field: &VolScalarField, minimum: Real, cell: usize) -> Real {
+    let bounded = |c: usize| field.values[c].max(minimum);
+    let (mut weighted, mut area) = (0.0, 0.0);
+    for &f in mesh.cell_faces(cell) {
+        let value = if f < mesh.n_internal_faces() {
+            let w = mesh.weights()[f];
+            w * bounded(mesh.owner()[f]) + (1.0 - w) * bounded(mesh.neighbour()[f])
+        } else {
+            let Some(p) = mesh
+                .patches()
+                .iter()
+                .position(|patch| patch.faces().contains(&f))
+            else {
+                continue;
+            };
+            let patch = &mesh.patches()[p];
+            if matches!(patch.kind, PatchKind::Empty) {
+                continue;
+            }
+            let i = f - patch.start;
+            match mesh.cyclic(p) {
+                Some(c) => {
+                    let w = c.weights[i];
+                    w * bounded(mesh.owner()[f]) + (1.0 - w) * bounded(c.neighbour_cells[i])
+                }
+                None => field.boundary[p].values[i].max(minimum),
+            }
+        };
+        let magnitude = mesh.face_area_magnitudes()[f];
+        weighted += magnitude * value;
+        area += magnitude;
+    }
+    if area > 0.0 { weighted / area } else { minimum }
 }
 
 /// Linear interpolation of a cell quantity to faces (see [`TurbulentFlow::interpolate_cells`]).
@@ -476,6 +545,46 @@ mod tests {
         let y = p.y_plus_laminar();
         assert_relative_eq!(y, (p.e * y).ln() / p.kappa, max_relative = 1e-10);
         assert!((y - 11.53).abs() < 0.01, "{y}");
+    }
+
+    /// OpenFOAM's `bound(psi, psiMin)` (src/finiteVolume/cfdTools/general/bound/bound.C): a
+    /// value ≤ 0 becomes `max(fvc::average(max(psi, psiMin)), psiMin)`, the area-weighted
+    /// mean of the faces' values; here on a column of four equal cells, where each internal
+    /// face value is the mean of its two cells and the `empty` sides do not count.
+    #[test]
+    fn bound_replaces_values_at_or_below_zero_by_the_face_average() {
+        use crate::boundary::BoundaryCondition;
+        use crate::mesh::block::BoxMesh;
+        let mesh = BoxMesh::column(0, 0.04, [0.01, 0.01], 4)
+            .unwrap()
+            .build()
+            .unwrap();
+        let mut field = VolScalarField::new(
+            "k",
+            &mesh,
+            1.0,
+            vec![
+                ("inlet", BoundaryCondition::FixedValue(3.0)),
+                ("outlet", BoundaryCondition::ZeroGradient),
+            ],
+        )
+        .unwrap();
+        let minimum = 1e-15;
+        field.values = vec![-1.0, 2.0, -0.5, 1e-20];
+        field.correct_boundary(&mesh, None);
+        assert_eq!(bound(&mesh, &mut field, minimum), 2);
+        // Cell 0: the inlet face (3) and the face to cell 1 ((ψ_min + 2)/2).
+        assert_relative_eq!(field.values[0], (3.0 + 1.0) / 2.0, max_relative = 1e-14);
+        assert_eq!(field.values[1], 2.0);
+        // Cell 2: faces (2 + ψ_min)/2 and (ψ_min + ψ_min)/2.
+        assert_relative_eq!(field.values[2], 0.5, max_relative = 1e-14);
+        // Positive but below the minimum: the minimum.
+        assert_eq!(field.values[3], minimum);
+        // Nothing at or below zero: only the clip.
+        let mut positive = field.clone();
+        positive.values = vec![1.0, 1e-16, 0.5, 2.0];
+        assert_eq!(bound(&mesh, &mut positive, minimum), 0);
+        assert_eq!(positive.values, vec![1.0, minimum, 0.5, 2.0]);
     }
 
     #[test]
