@@ -11,6 +11,8 @@
 //!   stand-alone solver ([`SolverKind::Gamg`]) or as the preconditioner of CG or BiCGStab
 //!   ([`Preconditioner::Gamg`]); the agglomeration is built on first use and reused while the
 //!   pattern stays the same.
+//! - [`smooth`]: OpenFOAM's `smoothSolver` with symmetric Gauss–Seidel
+//!   ([`SolverKind::Smooth`]).
 //!
 //! Convergence is judged OpenFOAM's way: the normalised residual
 //! `Σ|b − Ax| / (Σ|Ax − A x̄| + Σ|b − A x̄| + 1e-20)` with `x̄` the mean of `x`, against an
@@ -19,6 +21,7 @@
 pub mod direct;
 pub mod gamg;
 pub mod krylov;
+pub mod smooth;
 
 use crate::error::{CfdError, CfdResult};
 use xdem_core::Real;
@@ -54,6 +57,9 @@ pub enum SolverKind {
     /// Stand-alone algebraic multigrid (OpenFOAM's `GAMG`): V-cycles until the tolerance
     /// (controls in [`LinearSolverParams::gamg`]); iterations count V-cycles.
     Gamg,
+    /// OpenFOAM's `smoothSolver`: sweeps of the smoother until the tolerance (see
+    /// [`smooth`]); iterations count sweeps.
+    Smooth(smooth::Smoother),
 }
 
 /// Per-equation solver controls, as in OpenFOAM's `fvSolution`.
@@ -362,6 +368,12 @@ pub fn solve(
             let hierarchy = workspace.gamg.get_or_insert_with(gamg::Hierarchy::default);
             let (iterations, residual) =
                 gamg::solve(hierarchy, system, x, b, target, params, field)?;
+            performance.iterations = iterations;
+            performance.final_residual = residual;
+        }
+        SolverKind::Smooth(smoother) => {
+            let (iterations, residual) =
+                smooth::solve(system, x, b, smoother, target, params, workspace, field)?;
             performance.iterations = iterations;
             performance.final_residual = residual;
         }
