@@ -20,14 +20,19 @@
 //! `GAMG`) or `gamg-pcg` (CG preconditioned by one GAMG V-cycle); each step line ends with the
 //! pressure solver's iterations (V-cycles for `gamg`) in that step.
 //!
-//! Run: `cargo run --release --example cfd_cavity3d_bench [N] [CSV] [--p-solver pcg|gamg|gamg-pcg]`
-//! (defaults 40, `output/cfd_cavity3d_centreline.csv` and `pcg`).
+//! `--scalar-solver` picks the solver of U, h, k and ϵ: `bicgstab` (DILU-preconditioned
+//! BiCGStab, the default) or `smooth` (OpenFOAM's `smoothSolver` with `symGaussSeidel`, the
+//! residual checked every sweep: what the OpenFOAM case uses); same tolerances.
+//!
+//! Run: `cargo run --release --example cfd_cavity3d_bench [N] [CSV] [--p-solver pcg|gamg|gamg-pcg] [--scalar-solver bicgstab|smooth]`
+//! (defaults 40, `output/cfd_cavity3d_centreline.csv`, `pcg` and `bicgstab`).
 
 use std::sync::Arc;
 use std::time::Instant;
 use xdem_cfd::fluid::{Exchange, FluidSolver};
 use xdem_cfd::fvc::GradScheme;
 use xdem_cfd::fvm::{ConvectionScheme, DivScheme};
+use xdem_cfd::linear::smooth::Smoother;
 use xdem_cfd::linear::{LinearSolverParams, Preconditioner, SolverKind};
 use xdem_cfd::mesh::PatchKind;
 use xdem_cfd::mesh::block::BoxMesh;
@@ -64,6 +69,16 @@ enum PressureSolver {
     GamgPcg,
 }
 
+/// Solver of U, h, k and ϵ.
+#[derive(Clone, Copy, clap::ValueEnum)]
+enum TransportSolver {
+    /// BiCGStab with DILU (the default).
+    Bicgstab,
+    /// OpenFOAM's smoothSolver with symmetric Gauss–Seidel, the residual checked every sweep
+    /// (the OpenFOAM case's choice).
+    Smooth,
+}
+
 /// Gas-phase benchmark: the 3-D lid-driven cavity against rhoPimpleFoam.
 #[derive(clap::Parser)]
 #[command(name = "cfd_cavity3d_bench")]
@@ -77,10 +92,18 @@ struct Cli {
     /// Pressure solver of both correctors
     #[arg(long, value_enum, default_value_t = PressureSolver::Pcg)]
     p_solver: PressureSolver,
+    /// Solver of U, h, k and ϵ
+    #[arg(long, value_enum, default_value_t = TransportSolver::Bicgstab)]
+    scalar_solver: TransportSolver,
 }
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
-    let Cli { n, csv, p_solver } = clap::Parser::parse();
+    let Cli {
+        n,
+        csv,
+        p_solver,
+        scalar_solver,
+    } = clap::Parser::parse();
     let wall = || ("fixedWalls".to_string(), PatchKind::Wall);
     let mesh = Arc::new(
         BoxMesh {
@@ -116,7 +139,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         ..LinearSolverParams::default()
     };
     let final_solver = LinearSolverParams {
-        kind: SolverKind::BiCgStab,
+        kind: match scalar_solver {
+            TransportSolver::Bicgstab => SolverKind::BiCgStab,
+            TransportSolver::Smooth => SolverKind::Smooth(Smoother::default()),
+        },
         preconditioner: Preconditioner::Incomplete,
         tolerance: 1e-5,
         rel_tol: 0.0,
