@@ -17,7 +17,13 @@ use crate::error::{CfdError, CfdResult};
 use xdem_core::Real;
 
 /// Rows at or above which [`CompactOperator::multiply`] shares the rows out over the rayon
-/// threads (below, the fork costs more than it saves). The bits do not depend on it.
+/// threads (below, the fork and the separate pass of the dot products cost more than they
+/// save: on the 64,000-cell cavity, 2 threads, the parallel product made the whole run 1.06×
+/// slower, sitting S12a). The bits do not depend on it; the unit tests lower it so that their
+/// small systems take the parallel path.
+#[cfg(not(test))]
+pub(crate) const PARALLEL_ROWS: usize = 1 << 20;
+#[cfg(test)]
 pub(crate) const PARALLEL_ROWS: usize = 16_384;
 
 /// Rows per rayon task in the parallel product.
