@@ -145,7 +145,7 @@ where
                 walls.len()
             )));
         }
-        contacts.index(n);
+        contacts.index(particles.ids());
         let pipeline = DemPipeline::restored(neighbours, &particles, &params.boundaries)
             .map_err(|e| inconsistent(e.to_string()))?;
         Ok(Self {

@@ -216,9 +216,15 @@ impl<H: ContactHistory> ContactSet<H> {
         }
     }
 
-    /// Rebuilds the per-particle index ranges after `pairs` and `wall_pairs` were refilled.
-    pub(crate) fn index(&mut self, particle_count: usize) {
-        let n = particle_count;
+    /// Rebuilds the per-particle index ranges after `pairs` and `wall_pairs` were refilled;
+    /// `ids` are the particles' ids, in storage order.
+    ///
+    /// The reactions a particle receives are slotted in ascending id of the other body, so
+    /// that their sum has an order that does not depend on where the particles are stored
+    /// (which follows the neighbour grid, and so the domain's bounding box or, on MPI, the
+    /// decomposition).
+    pub(crate) fn index(&mut self, ids: &[u64]) {
+        let n = ids.len();
         debug_assert!(
             self.pairs
                 .iter()
@@ -242,11 +248,18 @@ impl<H: ContactHistory> ContactSet<H> {
         self.j_slot.clear();
         self.j_slot.resize(self.pairs.len(), 0);
         let mut fill: Vec<u32> = self.j_start[..n].to_vec();
-        for (k, p) in self.pairs.iter().enumerate() {
-            let slot = &mut fill[p.second as usize];
-            self.j_pairs[*slot as usize] = k as u32;
-            self.j_slot[k] = *slot;
-            *slot += 1;
+        // The pairs of one first body are contiguous: visit the first bodies by id (ids are
+        // unique, so the unstable sort is deterministic).
+        let mut by_id: Vec<u32> = (0..n as u32).collect();
+        by_id.sort_unstable_by_key(|&k| ids[k as usize]);
+        for &first in &by_id {
+            let first = first as usize;
+            for k in self.i_start[first] as usize..self.i_start[first + 1] as usize {
+                let slot = &mut fill[self.pairs[k].second as usize];
+                self.j_pairs[*slot as usize] = k as u32;
+                self.j_slot[k] = *slot;
+                *slot += 1;
+            }
         }
         self.wall_start.clear();
         self.wall_start.resize(n + 1, 0);

@@ -231,6 +231,7 @@ impl DemPipeline {
                     }
                     let x = p.position[k];
                     let (rk, idk) = (p.radius[k], p.id[k]);
+                    let run_start = out.len();
                     let c = grid.coords(&x);
                     for cz in c[2].saturating_sub(1)..=(c[2] + 1).min(grid.dims[2] - 1) {
                         for cy in c[1].saturating_sub(1)..=(c[1] + 1).min(grid.dims[1] - 1) {
@@ -253,6 +254,10 @@ impl DemPipeline {
                             }
                         }
                     }
+                    // The run in ascending (id, image) of the second body, not in grid order:
+                    // the sum of the pair forces then has an order that does not depend on the
+                    // grid (the bounding box, or on MPI the decomposition). The key is unique.
+                    out[run_start..].sort_unstable_by_key(|e| (p.id[e.second as usize], e.image));
                 }
                 out
             })
@@ -273,6 +278,11 @@ impl DemPipeline {
                 });
             contacts.pairs = plain;
             contacts.shaped_pairs = narrow;
+            // The shaped pass adds its totals in this order: make it one of ids.
+            let ids = &p.id;
+            contacts
+                .shaped_pairs
+                .sort_unstable_by_key(|e| (ids[e.first as usize], ids[e.second as usize], e.image));
         }
         // 6. Carry histories over by id, rotating those whose first body was wrapped.
         let lookup = |old: &[KeyedHistory<H>], key: (u64, u64), rotation_code: u16| -> H {
@@ -368,7 +378,7 @@ impl DemPipeline {
                 )
             })
             .collect();
-        contacts.index(n);
+        contacts.index(&p.id);
         self.reference_positions.clone_from(&particles.position);
         self.reference_wall_origins = walls
             .iter()
