@@ -1,5 +1,6 @@
 //! The error type of xdem-dynamics.
 
+use xdem_core::comm::CommError;
 use xdem_core::{CoreError, Real};
 
 /// Everything that can go wrong in the DEM: bad input, unsafe time steps, non-finite state.
@@ -101,6 +102,9 @@ pub enum DemError {
         /// The domain's upper corner, m.
         hi: [Real; 3],
     },
+    /// A decomposed run's communication failed, or another rank failed (the error names it).
+    #[error(transparent)]
+    Comm(#[from] CommError),
     /// Settling did not bring the kinetic energy below the threshold in the allowed steps.
     #[error(
         "bed not settled after {steps} steps: kinetic energy {kinetic_energy} J > {threshold} J"

@@ -86,6 +86,7 @@ pub mod checkpoint;
 pub mod contact;
 pub mod contacts;
 pub mod decomposition;
+pub mod distributed;
 pub mod energy;
 pub mod error;
 pub mod insertion;
@@ -112,6 +113,7 @@ pub use contact::{
 };
 pub use contacts::{ContactSet, PartHistory, PartKey, ParticleContact, WallContact};
 pub use decomposition::{Decomposition, DecompositionKind, Region};
+pub use distributed::{DistributedDem, DistributedStats};
 pub use energy::EnergyReport;
 pub use error::DemError;
 pub use insertion::{

@@ -72,6 +72,9 @@ impl ParticleFlags {
     /// The particle is a non-spherical body ([`ParticleSet::shape_ids`] names its shape): its
     /// contacts go through the narrow phase and its rotation through the full inertia tensor.
     pub const SHAPED: u8 = 4;
+    /// The particle is a ghost: a copy of a particle owned by another rank of a decomposed run
+    /// (always together with [`ParticleFlags::FIXED`]: this rank does not integrate it).
+    pub const GHOST: u8 = 8;
 
     /// Active and free: the default for a new particle.
     pub const fn free() -> Self {
@@ -96,11 +99,38 @@ impl ParticleFlags {
     pub const fn is_shaped(self) -> bool {
         self.0 & Self::SHAPED != 0
     }
+    /// Whether the particle is a ghost copy of another rank's particle.
+    #[inline]
+    pub const fn is_ghost(self) -> bool {
+        self.0 & Self::GHOST != 0
+    }
     /// Whether the integrator moves the particle (active and not fixed).
     #[inline]
     pub const fn is_moving(self) -> bool {
         self.0 & (Self::ACTIVE | Self::FIXED) == Self::ACTIVE
     }
+}
+
+/// Every column of one particle, as a decomposed run sends it to another rank.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+pub(crate) struct ParticleRecord {
+    pub(crate) id: u64,
+    pub(crate) position: Vec3,
+    pub(crate) velocity: Vec3,
+    pub(crate) orientation: UnitQuat,
+    pub(crate) angular_velocity: Vec3,
+    pub(crate) force: Vec3,
+    pub(crate) torque: Vec3,
+    pub(crate) radius: Real,
+    pub(crate) mass: Real,
+    pub(crate) inertia: Real,
+    pub(crate) principal_inertia: Vec3,
+    pub(crate) shape: ShapeId,
+    pub(crate) material: MaterialId,
+    pub(crate) flags: ParticleFlags,
+    pub(crate) external_force: Vec3,
+    pub(crate) external_torque: Vec3,
+    pub(crate) heat_input: Real,
 }
 
 /// Everything needed to add one sphere; mass and moment of inertia follow from radius and
@@ -784,8 +814,69 @@ impl ParticleSet {
         Ok(specs.iter().map(|s| self.push_unchecked(s)).collect())
     }
 
+    /// Every column of particle `k` (for sending it to another rank).
+    pub(crate) fn record(&self, k: usize) -> ParticleRecord {
+        ParticleRecord {
+            id: self.id[k],
+            position: self.position[k],
+            velocity: self.velocity[k],
+            orientation: self.orientation[k],
+            angular_velocity: self.angular_velocity[k],
+            force: self.force[k],
+            torque: self.torque[k],
+            radius: self.radius[k],
+            mass: self.mass[k],
+            inertia: self.inertia[k],
+            principal_inertia: self.principal_inertia[k],
+            shape: self.shape[k],
+            material: self.material[k],
+            flags: self.flags[k],
+            external_force: self.external_force[k],
+            external_torque: self.external_torque[k],
+            heat_input: self.heat_input[k],
+        }
+    }
+
+    /// Appends a particle with its own id (one received from another rank); ids handed out
+    /// later stay above it.
+    pub(crate) fn push_record(&mut self, r: &ParticleRecord) {
+        self.id.push(r.id);
+        self.position.push(r.position);
+        self.velocity.push(r.velocity);
+        self.orientation.push(r.orientation);
+        self.angular_velocity.push(r.angular_velocity);
+        self.force.push(r.force);
+        self.torque.push(r.torque);
+        self.radius.push(r.radius);
+        self.mass.push(r.mass);
+        self.inertia.push(r.inertia);
+        self.principal_inertia.push(r.principal_inertia);
+        self.shape.push(r.shape);
+        self.material.push(r.material);
+        self.flags.push(r.flags);
+        self.external_force.push(r.external_force);
+        self.external_torque.push(r.external_torque);
+        self.heat_input.push(r.heat_input);
+        self.next_id = self.next_id.max(r.id + 1);
+        self.layout_version += 1;
+    }
+
+    /// Makes the next handed-out id at least `next_id` (a set gathered from ranks).
+    pub(crate) fn raise_next_id(&mut self, next_id: u64) {
+        self.next_id = self.next_id.max(next_id);
+    }
+
+    /// Keeps the particles whose `keep` entry is true, in their order.
+    pub(crate) fn retain(&mut self, keep: &[bool]) {
+        let order: Vec<u32> = (0..self.len() as u32)
+            .filter(|&k| keep[k as usize])
+            .collect();
+        self.permute(&order);
+    }
+
     /// Reorders every column so that new index `k` holds the particle that was at
-    /// `order[k]`. `order` must be a permutation of `0..len()`.
+    /// `order[k]`. `order` must be a permutation of `0..len()`, or (for [`ParticleSet::retain`])
+    /// a selection of distinct indices.
     pub(crate) fn permute(&mut self, order: &[u32]) {
         fn apply<T: Copy>(column: &mut Vec<T>, order: &[u32]) {
             let reordered: Vec<T> = order.iter().map(|&k| column[k as usize]).collect();

@@ -53,6 +53,7 @@ mod triangle_grid;
 use forces::{pair_geometry, wall_geometry};
 use integrate::kick_drift;
 use mesh_contacts::for_each_wall_contact;
+pub(crate) use neighbours::wrap_into_domain;
 
 /// Parameters of the DEM step. All SI.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -386,39 +387,7 @@ impl DemPipeline {
         if steps == 0 {
             return Ok(report);
         }
-        params.validate()?;
-        model.validate()?;
-        for (index, wall) in walls.iter().enumerate() {
-            wall.validate().map_err(|error| wall_error(index, error))?;
-        }
-        self.images(&params.boundaries)?;
-        if self.checked_for != Some((particles.len(), params.dt.to_bits())) {
-            self.time_step_report = Some(check_model_time_step(
-                model,
-                params.dt,
-                particles,
-                materials,
-                &params.time_step_limits,
-            )?);
-            self.checked_for = Some((particles.len(), params.dt.to_bits()));
-        }
-        let layout = (particles.len(), particles.layout_version());
-        let tracked_points: usize = walls.iter().map(|w| w.tracked_points().1).sum();
-        if self.built_for != Some(layout) || self.reference_wall_origins.len() != tracked_points {
-            self.forces_valid = false;
-        }
-        if !self.forces_valid {
-            self.rebuild(particles, contacts, walls, materials, params)?;
-            report.rebuilds += 1;
-            // Forces at the start of the very first step; dt = 0 leaves the histories unchanged.
-            // A resumed run trusts the force and torque columns it was handed instead.
-            if !std::mem::take(&mut self.resume) {
-                self.compute_forces(
-                    model, particles, contacts, walls, materials, params, 0.0, false, None,
-                )?;
-            }
-            self.forces_valid = true;
-        }
+        report.rebuilds += self.prepare(model, particles, contacts, walls, materials, params)?;
         let dt = params.dt;
         let trigger = 0.25 * params.skin * params.skin;
         // The largest squared displacement after a drift the previous gather already did.
@@ -438,15 +407,7 @@ impl DemPipeline {
                     max_disp2
                 }
             };
-            let mut max_wall2: Real = 0.0;
-            let mut references = self.reference_wall_origins.iter();
-            for w in walls.iter_mut() {
-                w.advance(dt);
-                let (points, count) = w.tracked_points();
-                for (point, origin) in points[..count].iter().zip(references.by_ref()) {
-                    max_wall2 = max_wall2.max((point - origin).norm_squared());
-                }
-            }
+            let max_wall2 = self.advance_walls(walls, dt);
             if !(max_disp2 <= trigger && max_wall2 <= trigger) {
                 if !max_disp2.is_finite() {
                     return Err(self.non_finite(particles));
@@ -475,7 +436,152 @@ impl DemPipeline {
         Ok(report)
     }
 
-    fn non_finite(&self, particles: &ParticleSet) -> DemError {
+    /// Checks the run's set-up (parameters, model, walls, boundaries, the time step) and, if
+    /// the neighbour list is not current, rebuilds it and evaluates the forces at the start of
+    /// the step (with dt = 0, which leaves the histories unchanged; a resumed run trusts the
+    /// saved force columns instead). Returns the number of rebuilds (0 or 1).
+    pub(crate) fn prepare<M: ContactModel>(
+        &mut self,
+        model: &M,
+        particles: &mut ParticleSet,
+        contacts: &mut ContactSet<M::History>,
+        walls: &mut [Wall],
+        materials: &MaterialTable,
+        params: &DemParams,
+    ) -> Result<u64, DemError> {
+        params.validate()?;
+        model.validate()?;
+        for (index, wall) in walls.iter().enumerate() {
+            wall.validate().map_err(|error| wall_error(index, error))?;
+        }
+        self.images(&params.boundaries)?;
+        if self.checked_for != Some((particles.len(), params.dt.to_bits())) {
+            self.time_step_report = Some(check_model_time_step(
+                model,
+                params.dt,
+                particles,
+                materials,
+                &params.time_step_limits,
+            )?);
+            self.checked_for = Some((particles.len(), params.dt.to_bits()));
+        }
+        let layout = (particles.len(), particles.layout_version());
+        let tracked_points: usize = walls.iter().map(|w| w.tracked_points().1).sum();
+        if self.built_for != Some(layout) || self.reference_wall_origins.len() != tracked_points {
+            self.forces_valid = false;
+        }
+        if self.forces_valid {
+            return Ok(0);
+        }
+        self.rebuild(particles, contacts, walls, materials, params)?;
+        // Forces at the start of the very first step; dt = 0 leaves the histories unchanged.
+        // A resumed run trusts the force and torque columns it was handed instead.
+        if !std::mem::take(&mut self.resume) {
+            self.compute_forces(
+                model, particles, contacts, walls, materials, params, 0.0, false, None,
+            )?;
+        }
+        self.forces_valid = true;
+        Ok(1)
+    }
+
+    /// Moves the walls by one step and returns the largest squared displacement of a tracked
+    /// wall point since the last rebuild, m².
+    fn advance_walls(&self, walls: &mut [Wall], dt: Real) -> Real {
+        let mut max_wall2: Real = 0.0;
+        let mut references = self.reference_wall_origins.iter();
+        for w in walls.iter_mut() {
+            w.advance(dt);
+            let (points, count) = w.tracked_points();
+            for (point, origin) in points[..count].iter().zip(references.by_ref()) {
+                max_wall2 = max_wall2.max((point - origin).norm_squared());
+            }
+        }
+        max_wall2
+    }
+
+    /// First half of one step of a decomposed run (`crate::distributed`): the half kick and
+    /// drift of the moving particles and the walls' motion. Returns the largest squared
+    /// displacement since the last rebuild over particles and walls, m², compared with
+    /// `(skin/2)²` by the caller after the ranks agreed on it; NaN if a particle's is not finite.
+    pub(crate) fn begin_step(
+        &mut self,
+        particles: &mut ParticleSet,
+        walls: &mut [Wall],
+        params: &DemParams,
+    ) -> Real {
+        let clock = Instant::now();
+        let max_disp2 = kick_drift(
+            particles,
+            &self.reference_positions,
+            params.dt,
+            params.integrate_orientation,
+        );
+        self.stats.drift_seconds += clock.elapsed().as_secs_f64();
+        let max_wall2 = self.advance_walls(walls, params.dt);
+        if max_disp2.is_nan() {
+            Real::NAN
+        } else {
+            max_disp2.max(max_wall2)
+        }
+    }
+
+    /// Rebuilds the neighbour list of a decomposed run's rank after its particles changed
+    /// (migrants and ghosts), taking the histories from `contacts`' restored keyed histories.
+    pub(crate) fn rebuild_for_ranks<H: ContactHistory>(
+        &mut self,
+        particles: &mut ParticleSet,
+        contacts: &mut ContactSet<H>,
+        walls: &[Wall],
+        materials: &MaterialTable,
+        params: &DemParams,
+    ) -> Result<(), DemError> {
+        self.images(&params.boundaries)?;
+        // The set changed by more than a permutation: there is no reorder to publish.
+        self.last_reorder = None;
+        self.rebuild(particles, contacts, walls, materials, params)?;
+        self.forces_valid = true;
+        Ok(())
+    }
+
+    /// The forces at the start of a decomposed run's first step (dt = 0, as
+    /// [`DemPipeline::prepare`] does for a serial run), after [`DemPipeline::rebuild_for_ranks`].
+    pub(crate) fn start_forces<M: ContactModel>(
+        &mut self,
+        model: &M,
+        particles: &mut ParticleSet,
+        contacts: &mut ContactSet<M::History>,
+        walls: &[Wall],
+        materials: &MaterialTable,
+        params: &DemParams,
+    ) -> Result<(), DemError> {
+        self.compute_forces(
+            model, particles, contacts, walls, materials, params, 0.0, false, None,
+        )?;
+        Ok(())
+    }
+
+    /// Second half of one step of a decomposed run: the contact forces and the second half
+    /// kick. Returns the energy dissipated on this rank, J.
+    pub(crate) fn finish_step<M: ContactModel>(
+        &mut self,
+        model: &M,
+        particles: &mut ParticleSet,
+        contacts: &mut ContactSet<M::History>,
+        walls: &[Wall],
+        materials: &MaterialTable,
+        params: &DemParams,
+    ) -> Result<Real, DemError> {
+        let (dissipation, _) = self.compute_forces(
+            model, particles, contacts, walls, materials, params, params.dt, true, None,
+        )?;
+        self.stats.steps += 1;
+        self.stats.dissipated_energy += dissipation;
+        Ok(dissipation)
+    }
+
+    /// The error naming the first particle whose state is not finite.
+    pub(crate) fn non_finite(&self, particles: &ParticleSet) -> DemError {
         for k in 0..particles.len() {
             for (quantity, v) in [
                 ("position", particles.position[k]),

@@ -96,24 +96,7 @@ impl DemPipeline {
                 continue;
             }
             materials.check_id(particles.material[k])?;
-            for _ in 0..3 {
-                let code = images.wrap_code(&particles.position[k]);
-                if code == IDENTITY_IMAGE {
-                    break;
-                }
-                let t = images.get(code);
-                particles.position[k] = images.apply_point(code, &particles.position[k]);
-                if t.rotates {
-                    particles.velocity[k] = t.rotation * particles.velocity[k];
-                    particles.angular_velocity[k] = t.rotation * particles.angular_velocity[k];
-                    particles.orientation[k] = t.rotation_quat * particles.orientation[k];
-                    particles.force[k] = t.rotation * particles.force[k];
-                    particles.torque[k] = t.rotation * particles.torque[k];
-                    particles.external_force[k] = t.rotation * particles.external_force[k];
-                    particles.external_torque[k] = t.rotation * particles.external_torque[k];
-                    wrap_rotation[k] = code;
-                }
-            }
+            wrap_rotation[k] = wrap_into_domain(images, particles, k);
             particles.orientation[k].renormalize();
             let x = particles.position[k];
             if !x.iter().all(|c| c.is_finite()) {
@@ -231,6 +214,8 @@ impl DemPipeline {
                     }
                     let x = p.position[k];
                     let (rk, idk) = (p.radius[k], p.id[k]);
+                    // On a decomposed run a pair of two ghosts is another rank's.
+                    let ghost_k = p.flags[k].is_ghost();
                     let run_start = out.len();
                     let c = grid.coords(&x);
                     for cz in c[2].saturating_sub(1)..=(c[2] + 1).min(grid.dims[2] - 1) {
@@ -240,7 +225,7 @@ impl DemPipeline {
                             let last = row + (c[0] + 1).min(grid.dims[0] - 1);
                             for e in cell_start[first] as usize..cell_start[last + 1] as usize {
                                 let q = sorted_index[e] as usize;
-                                if p.id[q] <= idk {
+                                if p.id[q] <= idk || (ghost_k && p.flags[q].is_ghost()) {
                                     continue;
                                 }
                                 let reach = rk + p.radius[q] + skin;
@@ -317,7 +302,8 @@ impl DemPipeline {
         let triangles = TriangleGrid::new(walls, max_radius + skin);
         let mut near = Vec::new();
         for k in 0..n {
-            if !p.flags[k].is_active() {
+            // A ghost's wall contacts are its owner's.
+            if !p.flags[k].is_active() || p.flags[k].is_ghost() {
                 continue;
             }
             let x = p.position[k];
@@ -392,6 +378,33 @@ impl DemPipeline {
         self.stats.neighbour_seconds += clock.elapsed().as_secs_f64();
         Ok(())
     }
+}
+
+/// Brings particle `k` back into the primary domain through the periodic and cyclic
+/// boundaries (at most three wraps), turning its vectors with a rotational boundary. Returns
+/// the code of the last rotating wrap (its histories turn with it), or the identity. (The
+/// rebuild renormalises the orientation afterwards, once.)
+pub(crate) fn wrap_into_domain(images: &ImageTable, particles: &mut ParticleSet, k: usize) -> u16 {
+    let mut rotation = IDENTITY_IMAGE;
+    for _ in 0..3 {
+        let code = images.wrap_code(&particles.position[k]);
+        if code == IDENTITY_IMAGE {
+            break;
+        }
+        let t = images.get(code);
+        particles.position[k] = images.apply_point(code, &particles.position[k]);
+        if t.rotates {
+            particles.velocity[k] = t.rotation * particles.velocity[k];
+            particles.angular_velocity[k] = t.rotation * particles.angular_velocity[k];
+            particles.orientation[k] = t.rotation_quat * particles.orientation[k];
+            particles.force[k] = t.rotation * particles.force[k];
+            particles.torque[k] = t.rotation * particles.torque[k];
+            particles.external_force[k] = t.rotation * particles.external_force[k];
+            particles.external_torque[k] = t.rotation * particles.external_torque[k];
+            rotation = code;
+        }
+    }
+    rotation
 }
 
 /// Checks that the triangles of each mesh form one contiguous run of the wall list: the force

@@ -1,0 +1,650 @@
+//! [`DistributedDem`]: the DEM over a spatial domain decomposition, one rank per sub-domain,
+//! talking through a [`Communicator`] (MPI in `xdem-mpi`, threads in
+//! [`xdem_core::comm::LocalRanks`] for tests).
+//!
+//! Each rank runs the serial [`DemPipeline`] on the particles it owns plus *ghosts*: copies of
+//! the other ranks' particles within the interaction cut-off (2 r_max + skin) of its
+//! sub-domain, flagged [`ParticleFlags::GHOST`] and fixed, so this rank never integrates them.
+//! A pair of an owned particle and a ghost is evaluated on both ranks from the same inputs, so
+//! both hold the same contact history; a pair of two ghosts is left to their owners.
+//!
+//! One step:
+//! 1. half kick and drift of the owned particles, the walls' motion (every rank moves every
+//!    wall the same way);
+//! 2. the largest displacement since the last rebuild, reduced over the ranks (exact, so every
+//!    rank takes the rebuild decision of the serial run);
+//! 3. without a rebuild: the owners send the ghosts' new position, velocity, orientation and
+//!    angular velocity; with a rebuild: particles that left their sub-domain migrate with their
+//!    whole state and every contact history that names them (keyed by particle id), are
+//!    wrapped through periodic and cyclic boundaries (histories turn with a rotational wrap,
+//!    on the owner and on every rank holding them as ghosts), and the ghosts are chosen anew;
+//! 4. the contact forces and the second half kick, then the ranks agree that the step
+//!    succeeded (an error on one rank reaches every rank; none is left waiting).
+//!
+//! The pipeline sums every particle's forces in an order of particle ids and evaluates every
+//! pair with the lower id as first body, so a particle's force does not depend on where it is
+//! stored, nor on which rank stores it: the trajectory on any number of ranks is the serial
+//! one, bit for bit. The dissipated energy (`PipelineStats::dissipated_energy`) is per rank
+//! and counts ghost pairs on both ranks: it is not a global ledger.
+//!
+//! Not yet decomposed (refused with [`DemError::InvalidDecomposition`]): non-spherical bodies.
+
+use crate::boundary::{IDENTITY_IMAGE, ImageTable};
+use crate::contact::{ContactHistory, ContactModel};
+use crate::contacts::KeyedHistory;
+use crate::decomposition::Decomposition;
+use crate::error::DemError;
+use crate::particles::{ParticleFlags, ParticleRecord, ParticleSet};
+use crate::pipeline::wrap_into_domain;
+use crate::world::DemWorld;
+use serde::de::DeserializeOwned;
+use serde::{Deserialize, Serialize};
+use std::collections::{HashMap, HashSet};
+use xdem_core::comm::{Communicator, decode, encode};
+use xdem_core::{Real, UnitQuat, Vec3};
+
+/// What a particle leaving a sub-domain takes along.
+#[derive(Serialize, Deserialize)]
+#[serde(bound = "H: Serialize + DeserializeOwned")]
+struct Migrants<H> {
+    particles: Vec<ParticleRecord>,
+    pair_history: Vec<KeyedHistory<H>>,
+    wall_history: Vec<KeyedHistory<H>>,
+}
+
+/// A ghost as chosen at a rebuild: the particle and the code of the rotational wrap it took
+/// at this rebuild (its histories turn with it on every rank).
+#[derive(Serialize, Deserialize)]
+struct Ghost {
+    particle: ParticleRecord,
+    rotation: u16,
+}
+
+/// The state of a ghost that changes every step.
+#[derive(Serialize, Deserialize)]
+struct GhostState {
+    position: Vec3,
+    velocity: Vec3,
+    orientation: UnitQuat,
+    angular_velocity: Vec3,
+}
+
+/// Counters of a decomposed run on one rank.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub struct DistributedStats {
+    /// Redistributions (one per neighbour-list rebuild, and the first).
+    pub redistributions: u64,
+    /// Particles that arrived here from another rank.
+    pub migrants_received: u64,
+    /// Particles that left for another rank.
+    pub migrants_sent: u64,
+    /// Ghosts held after the last redistribution.
+    pub ghosts: usize,
+    /// Bytes sent to other ranks (payloads), all steps.
+    pub bytes_sent: u64,
+}
+
+/// One rank of a decomposed DEM run: the particles it owns and their ghosts in a
+/// [`DemWorld`], the decomposition, and the communicator. See the module documentation.
+pub struct DistributedDem<'c, M: ContactModel, C: Communicator> {
+    comm: &'c C,
+    decomposition: Decomposition,
+    world: DemWorld<M>,
+    /// (rank, ids of our particles it holds as ghosts, ascending).
+    send_ids: Vec<(usize, Vec<u64>)>,
+    /// (rank, ids of its ghosts here, in the order it sends them).
+    receive_ids: Vec<(usize, Vec<u64>)>,
+    /// `send_ids` as indices into the set (after the rebuild's re-sort).
+    sends: Vec<(usize, Vec<usize>)>,
+    /// `receive_ids` as indices into the set.
+    receives: Vec<(usize, Vec<usize>)>,
+    stats: DistributedStats,
+}
+
+impl<'c, M, C> DistributedDem<'c, M, C>
+where
+    M: ContactModel,
+    M::History: Serialize + DeserializeOwned,
+    C: Communicator,
+{
+    /// Splits `world` over the ranks of `comm`: every rank passes the same world (the same
+    /// particles with the same ids, walls, materials and parameters — as every rank of an MPI
+    /// run that read the same input) and keeps the particles its sub-domain owns, with the
+    /// contact histories that name them. The neighbour list is built and the forces evaluated
+    /// at the start, as the serial run's first step does.
+    ///
+    /// # Errors
+    /// On every rank: [`DemError::InvalidDecomposition`] if the decomposition has another
+    /// number of sub-domains than `comm` has ranks, or the world holds non-spherical bodies;
+    /// [`DemError::OutsideDomain`] naming a particle outside the decomposed domain; the
+    /// pipeline's errors (as [`crate::DemPipeline::step`]) — on the rank where they arose as
+    /// such, on the others as [`DemError::Comm`] naming that rank.
+    pub fn new(
+        comm: &'c C,
+        decomposition: Decomposition,
+        world: DemWorld<M>,
+    ) -> Result<Self, DemError> {
+        let mut world = world;
+        let ranks = comm.size();
+        let mut check = if decomposition.ranks() != ranks {
+            Err(DemError::InvalidDecomposition {
+                ranks,
+                reason: format!(
+                    "the decomposition has {} sub-domains for {ranks} ranks",
+                    decomposition.ranks()
+                ),
+            })
+        } else if world.particles.has_shaped() {
+            Err(DemError::InvalidDecomposition {
+                ranks,
+                reason: "non-spherical bodies are not decomposed yet".into(),
+            })
+        } else {
+            Ok(())
+        };
+        let images = match ImageTable::new(world.params.boundaries) {
+            Ok(table) => Some(table),
+            Err(e) => {
+                check = check.and(Err(e));
+                None
+            }
+        };
+        // The histories the world brings: those of its list, or those waiting to be restored.
+        let (pair_history, wall_history) = match world.contacts.restored.take() {
+            Some(restored) => restored,
+            None if world.contacts.i_start.len() == world.particles.len() + 1 => (
+                world.contacts.keyed_pair_history(&world.particles.id),
+                world.contacts.keyed_wall_history(&world.particles.id),
+            ),
+            None => (Vec::new(), Vec::new()),
+        };
+        // Every rank sees every particle here, so every rank finds the same outside particle.
+        let mut keep = vec![false; world.particles.len()];
+        if let (Ok(()), Some(images)) = (&check, &images) {
+            let me = comm.rank();
+            for (k, kept) in keep.iter_mut().enumerate() {
+                let p = &world.particles;
+                if !p.flags[k].is_active() {
+                    // Inactive particles take no part; rank 0 keeps them for the record.
+                    *kept = me == 0;
+                    continue;
+                }
+                match decomposition.owner(p.id[k], &wrapped_position(images, &p.position[k])) {
+                    Ok(owner) => *kept = owner == me,
+                    Err(e) => {
+                        check = Err(e);
+                        break;
+                    }
+                }
+            }
+        }
+        let agreed = agree(comm, check);
+        agreed?;
+        world.particles.retain(&keep);
+        world.contacts = crate::contacts::ContactSet::new();
+        world.pipeline = crate::pipeline::DemPipeline::new();
+        let mut dem = Self {
+            comm,
+            decomposition,
+            world,
+            send_ids: Vec::new(),
+            receive_ids: Vec::new(),
+            sends: Vec::new(),
+            receives: Vec::new(),
+            stats: DistributedStats::default(),
+        };
+        let images = images.expect("checked above");
+        dem.place_ghosts(&images, pair_history, wall_history)?;
+        let w = &mut dem.world;
+        let started = w.pipeline.start_forces(
+            &w.model,
+            &mut w.particles,
+            &mut w.contacts,
+            &w.walls,
+            &w.materials,
+            &w.params,
+        );
+        agree(dem.comm, started)?;
+        dem.resolve_exchange_lists();
+        Ok(dem)
+    }
+
+    /// This rank's world: owned particles and ghosts ([`ParticleFlags::is_ghost`]), their
+    /// contacts, the walls and the clock.
+    pub fn world(&self) -> &DemWorld<M> {
+        &self.world
+    }
+
+    /// The decomposition.
+    pub fn decomposition(&self) -> &Decomposition {
+        &self.decomposition
+    }
+
+    /// Counters of this rank.
+    pub fn stats(&self) -> DistributedStats {
+        self.stats
+    }
+
+    /// Number of particles this rank owns.
+    pub fn owned_count(&self) -> usize {
+        self.world
+            .particles
+            .flags
+            .iter()
+            .filter(|f| !f.is_ghost())
+            .count()
+    }
+
+    /// `steps` steps of `params.dt` on every rank (all ranks call it with the same `steps`).
+    ///
+    /// # Errors
+    /// As [`DistributedDem::new`]; a particle that leaves the decomposed domain gives
+    /// [`DemError::OutsideDomain`], a non-finite state [`xdem_core::CoreError::NonFinite`]
+    /// naming the particle (on the rank owning it; [`DemError::Comm`] on the others).
+    pub fn run(&mut self, steps: u64) -> Result<(), DemError> {
+        if steps == 0 {
+            return Ok(());
+        }
+        {
+            let w = &mut self.world;
+            let prepared = w
+                .pipeline
+                .prepare(
+                    &w.model,
+                    &mut w.particles,
+                    &mut w.contacts,
+                    &mut w.walls,
+                    &w.materials,
+                    &w.params,
+                )
+                .map(|_| ());
+            let prepared = prepared.and_then(|()| {
+                if w.clock.dt != w.params.dt {
+                    w.clock.set_dt(w.params.dt).map_err(DemError::from)
+                } else {
+                    Ok(())
+                }
+            });
+            agree(self.comm, prepared)?;
+        }
+        let images = ImageTable::new(self.world.params.boundaries)?;
+        let trigger = 0.25 * self.world.params.skin * self.world.params.skin;
+        for _ in 0..steps {
+            let w = &mut self.world;
+            let local = w
+                .pipeline
+                .begin_step(&mut w.particles, &mut w.walls, &w.params);
+            let global = self.comm.all_reduce_max(local)?;
+            if global <= trigger {
+                self.send_ghost_states()?;
+            } else {
+                if global.is_nan() {
+                    let w = &self.world;
+                    let mine = if local.is_nan() {
+                        Err(w.pipeline.non_finite(&w.particles))
+                    } else {
+                        Ok(())
+                    };
+                    agree(self.comm, mine)?;
+                }
+                self.redistribute(&images)?;
+            }
+            let w = &mut self.world;
+            let finished = w.pipeline.finish_step(
+                &w.model,
+                &mut w.particles,
+                &mut w.contacts,
+                &w.walls,
+                &w.materials,
+                &w.params,
+            );
+            agree(self.comm, finished)?;
+            self.world.clock.advance();
+        }
+        Ok(())
+    }
+
+    /// Every rank's owned particles, gathered on rank 0 in ascending id (`None` on the other
+    /// ranks): the whole set as one serial run would hold it (all ranks call it).
+    ///
+    /// # Errors
+    /// [`DemError::Comm`] if the transport fails or a rank's message is malformed.
+    pub fn gather_particles(&self) -> Result<Option<ParticleSet>, DemError> {
+        let p = &self.world.particles;
+        let mine: Vec<ParticleRecord> = (0..p.len())
+            .filter(|&k| !p.flags[k].is_ghost())
+            .map(|k| p.record(k))
+            .collect();
+        let me = self.comm.rank();
+        let all = self.comm.all_gather(&encode(&(p.next_id(), mine), me)?)?;
+        if me != 0 {
+            return Ok(None);
+        }
+        let mut records = Vec::new();
+        let mut next_id = 0;
+        for (peer, bytes) in all.iter().enumerate() {
+            let (next, part): (u64, Vec<ParticleRecord>) = decode(bytes, peer)?;
+            next_id = next_id.max(next);
+            records.extend(part);
+        }
+        records.sort_unstable_by_key(|r| r.id);
+        let mut set = ParticleSet::new();
+        for r in &records {
+            set.push_record(r);
+        }
+        set.raise_next_id(next_id);
+        Ok(Some(set))
+    }
+
+    /// The global cut-off of the interactions: twice the largest radius over the ranks plus
+    /// the skin, m.
+    fn cutoff(&self) -> Result<Real, DemError> {
+        let p = &self.world.particles;
+        let local = (0..p.len())
+            .filter(|&k| p.flags[k].is_active() && !p.flags[k].is_ghost())
+            .map(|k| p.radius[k])
+            .fold(0.0, Real::max);
+        let max_radius = self.comm.all_reduce_max(local)?;
+        Ok(2.0 * max_radius + self.world.params.skin)
+    }
+
+    /// A rebuild step: migrate the particles that left, wrap, choose the ghosts, rebuild.
+    fn redistribute(&mut self, images: &ImageTable) -> Result<(), DemError> {
+        let me = self.comm.rank();
+        let others: Vec<usize> = (0..self.comm.size()).filter(|&r| r != me).collect();
+        let p = &self.world.particles;
+        let owned = |k: usize| !p.flags[k].is_ghost();
+        // 1. The histories this rank is the authority for: those naming one of its particles.
+        let owned_ids: HashSet<u64> = (0..p.len())
+            .filter(|&k| owned(k))
+            .map(|k| p.id[k])
+            .collect();
+        let mut pair_history: Vec<KeyedHistory<M::History>> = self
+            .world
+            .contacts
+            .keyed_pair_history(&p.id)
+            .into_iter()
+            .filter(|h| owned_ids.contains(&h.key.0) || owned_ids.contains(&h.key.1))
+            .collect();
+        let mut wall_history: Vec<KeyedHistory<M::History>> = self
+            .world
+            .contacts
+            .keyed_wall_history(&p.id)
+            .into_iter()
+            .filter(|h| owned_ids.contains(&h.key.0))
+            .collect();
+        // 2. Where each owned particle belongs now.
+        let mut keep = vec![false; p.len()];
+        let mut leaving: HashMap<usize, Vec<usize>> = HashMap::new();
+        let mut outcome = Ok(());
+        for k in 0..p.len() {
+            if !owned(k) {
+                continue;
+            }
+            if !p.flags[k].is_active() {
+                keep[k] = true;
+                continue;
+            }
+            match self
+                .decomposition
+                .owner(p.id[k], &wrapped_position(images, &p.position[k]))
+            {
+                Ok(r) if r == me => keep[k] = true,
+                Ok(r) => leaving.entry(r).or_default().push(k),
+                Err(e) => {
+                    outcome = Err(e);
+                    break;
+                }
+            }
+        }
+        agree(self.comm, outcome)?;
+        // 3. Migrate, with every history naming the migrants.
+        let mut outgoing = Vec::with_capacity(others.len());
+        for &r in &others {
+            let ks = leaving.remove(&r).unwrap_or_default();
+            let ids: HashSet<u64> = ks.iter().map(|&k| p.id[k]).collect();
+            let message = Migrants {
+                particles: ks.iter().map(|&k| p.record(k)).collect(),
+                pair_history: pair_history
+                    .iter()
+                    .filter(|h| ids.contains(&h.key.0) || ids.contains(&h.key.1))
+                    .copied()
+                    .collect(),
+                wall_history: wall_history
+                    .iter()
+                    .filter(|h| ids.contains(&h.key.0))
+                    .copied()
+                    .collect(),
+            };
+            self.stats.migrants_sent += ks.len() as u64;
+            outgoing.push((r, encode(&message, me)?));
+        }
+        self.stats.bytes_sent += outgoing.iter().map(|(_, b)| b.len() as u64).sum::<u64>();
+        let incoming = self.comm.exchange(&outgoing, &others)?;
+        let particles = &mut self.world.particles;
+        particles.retain(&keep);
+        for (bytes, &peer) in incoming.iter().zip(&others) {
+            let message: Migrants<M::History> = decode(bytes, peer)?;
+            self.stats.migrants_received += message.particles.len() as u64;
+            for r in &message.particles {
+                particles.push_record(r);
+            }
+            pair_history.extend(message.pair_history);
+            wall_history.extend(message.wall_history);
+        }
+        dedup_by_key(&mut pair_history);
+        dedup_by_key(&mut wall_history);
+        // 4. Wrap, choose the ghosts, rebuild.
+        self.world.contacts = crate::contacts::ContactSet::new();
+        self.place_ghosts(images, pair_history, wall_history)?;
+        self.resolve_exchange_lists();
+        Ok(())
+    }
+
+    /// With only owned particles in the set: wraps them, turns the histories of rotational
+    /// wraps, sends and receives the ghosts, and rebuilds the neighbour list from the keyed
+    /// histories.
+    fn place_ghosts(
+        &mut self,
+        images: &ImageTable,
+        mut pair_history: Vec<KeyedHistory<M::History>>,
+        mut wall_history: Vec<KeyedHistory<M::History>>,
+    ) -> Result<(), DemError> {
+        let me = self.comm.rank();
+        let others: Vec<usize> = (0..self.comm.size()).filter(|&r| r != me).collect();
+        let cutoff = self.cutoff()?;
+        let particles = &mut self.world.particles;
+        let mut rotated: HashMap<u64, u16> = HashMap::new();
+        for k in 0..particles.len() {
+            if particles.flags[k].is_active() {
+                let code = wrap_into_domain(images, particles, k);
+                if code != IDENTITY_IMAGE {
+                    rotated.insert(particles.id[k], code);
+                }
+            }
+        }
+        // Ghost destinations: the ranks near the particle or near one of its images.
+        let mut to: HashMap<usize, Vec<Ghost>> = HashMap::new();
+        let mut codes = Vec::new();
+        let mut order: Vec<usize> = (0..particles.len()).collect();
+        order.sort_unstable_by_key(|&k| particles.id[k]);
+        for k in order {
+            if !particles.flags[k].is_active() {
+                continue;
+            }
+            let x = particles.position[k];
+            let mut ranks = self.decomposition.ranks_near(me, &x, cutoff);
+            if images.boundaries().has_images() {
+                codes.clear();
+                images.ghost_codes(&x, cutoff, &mut codes);
+                for &c in &codes {
+                    ranks.extend(self.decomposition.ranks_near(
+                        me,
+                        &images.apply_point(c, &x),
+                        cutoff,
+                    ));
+                }
+                ranks.sort_unstable();
+                ranks.dedup();
+            }
+            for r in ranks {
+                to.entry(r).or_default().push(Ghost {
+                    particle: particles.record(k),
+                    rotation: rotated
+                        .get(&particles.id[k])
+                        .copied()
+                        .unwrap_or(IDENTITY_IMAGE),
+                });
+            }
+        }
+        let mut outgoing = Vec::with_capacity(others.len());
+        self.send_ids.clear();
+        for &r in &others {
+            let ghosts = to.remove(&r).unwrap_or_default();
+            if !ghosts.is_empty() {
+                self.send_ids
+                    .push((r, ghosts.iter().map(|g| g.particle.id).collect()));
+            }
+            outgoing.push((r, encode(&ghosts, me)?));
+        }
+        self.stats.bytes_sent += outgoing.iter().map(|(_, b)| b.len() as u64).sum::<u64>();
+        let incoming = self.comm.exchange(&outgoing, &others)?;
+        self.receive_ids.clear();
+        let mut ghosts = 0;
+        for (bytes, &peer) in incoming.iter().zip(&others) {
+            let list: Vec<Ghost> = decode(bytes, peer)?;
+            if list.is_empty() {
+                continue;
+            }
+            let mut ids = Vec::with_capacity(list.len());
+            for g in &list {
+                let mut record = g.particle;
+                record.flags =
+                    ParticleFlags(record.flags.0 | ParticleFlags::FIXED | ParticleFlags::GHOST);
+                particles.push_record(&record);
+                ids.push(record.id);
+                if g.rotation != IDENTITY_IMAGE {
+                    rotated.insert(record.id, g.rotation);
+                }
+            }
+            ghosts += ids.len();
+            self.receive_ids.push((peer, ids));
+        }
+        self.stats.ghosts = ghosts;
+        // Histories of pairs whose first body took a rotational wrap turn with it, as in the
+        // serial rebuild.
+        if !rotated.is_empty() {
+            for h in pair_history.iter_mut().chain(wall_history.iter_mut()) {
+                if let Some(&code) = rotated.get(&h.key.0) {
+                    h.history.rotate(&images.get(code).rotation);
+                }
+            }
+        }
+        self.world.contacts.restored = Some((pair_history, wall_history));
+        let w = &mut self.world;
+        let rebuilt = w.pipeline.rebuild_for_ranks(
+            &mut w.particles,
+            &mut w.contacts,
+            &w.walls,
+            &w.materials,
+            &w.params,
+        );
+        self.stats.redistributions += 1;
+        agree(self.comm, rebuilt)
+    }
+}
+
+impl<M: ContactModel, C: Communicator> DistributedDem<'_, M, C> {
+    /// Maps the exchange lists' ids to the indices the rebuild's re-sort left them at.
+    fn resolve_exchange_lists(&mut self) {
+        let index: HashMap<u64, usize> = self
+            .world
+            .particles
+            .id
+            .iter()
+            .enumerate()
+            .map(|(k, &id)| (id, k))
+            .collect();
+        let resolve = |lists: &[(usize, Vec<u64>)]| -> Vec<(usize, Vec<usize>)> {
+            lists
+                .iter()
+                .map(|(r, ids)| (*r, ids.iter().map(|id| index[id]).collect()))
+                .collect()
+        };
+        self.sends = resolve(&self.send_ids);
+        self.receives = resolve(&self.receive_ids);
+    }
+
+    /// The step's forward exchange: each owner sends its ghosts' moving state.
+    fn send_ghost_states(&mut self) -> Result<(), DemError> {
+        let me = self.comm.rank();
+        let p = &self.world.particles;
+        let mut outgoing = Vec::with_capacity(self.sends.len());
+        for (r, ks) in &self.sends {
+            let states: Vec<GhostState> = ks
+                .iter()
+                .map(|&k| GhostState {
+                    position: p.position[k],
+                    velocity: p.velocity[k],
+                    orientation: p.orientation[k],
+                    angular_velocity: p.angular_velocity[k],
+                })
+                .collect();
+            outgoing.push((*r, encode(&states, me)?));
+        }
+        self.stats.bytes_sent += outgoing.iter().map(|(_, b)| b.len() as u64).sum::<u64>();
+        let sources: Vec<usize> = self.receives.iter().map(|(r, _)| *r).collect();
+        let incoming = self.comm.exchange(&outgoing, &sources)?;
+        let p = &mut self.world.particles;
+        for (bytes, (peer, ks)) in incoming.iter().zip(&self.receives) {
+            let states: Vec<GhostState> = decode(bytes, *peer)?;
+            if states.len() != ks.len() {
+                return Err(xdem_core::comm::CommError::Malformed {
+                    peer: *peer,
+                    detail: format!("{} ghost states for {} ghosts", states.len(), ks.len()),
+                }
+                .into());
+            }
+            for (s, &k) in states.iter().zip(ks) {
+                p.position[k] = s.position;
+                p.velocity[k] = s.velocity;
+                p.orientation[k] = s.orientation;
+                p.angular_velocity[k] = s.angular_velocity;
+            }
+        }
+        Ok(())
+    }
+}
+
+/// The position `x` is wrapped to through the periodic and cyclic boundaries (the same
+/// arithmetic as the rebuild's wrap), m.
+fn wrapped_position(images: &ImageTable, x: &Vec3) -> Vec3 {
+    let mut x = *x;
+    for _ in 0..3 {
+        let code = images.wrap_code(&x);
+        if code == IDENTITY_IMAGE {
+            break;
+        }
+        x = images.apply_point(code, &x);
+    }
+    x
+}
+
+/// Sorts keyed histories and keeps one per key (two ranks holding a pair hold the same bits).
+fn dedup_by_key<H>(histories: &mut Vec<KeyedHistory<H>>) {
+    histories.sort_unstable_by_key(|h| h.key);
+    histories.dedup_by_key(|h| h.key);
+}
+
+/// Every rank learns whether all succeeded; the failing rank keeps its own error, the others
+/// get [`DemError::Comm`] naming the lowest failing rank.
+fn agree<T>(comm: &impl Communicator, local: Result<T, DemError>) -> Result<T, DemError> {
+    let outcome = local.as_ref().map(|_| ()).map_err(ToString::to_string);
+    match comm.agree(outcome) {
+        Ok(()) => local,
+        Err(remote) => Err(match local {
+            Err(mine) => mine,
+            Ok(_) => remote.into(),
+        }),
+    }
+}

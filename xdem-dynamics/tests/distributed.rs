@@ -1,0 +1,191 @@
+//! The DEM over a domain decomposition follows the serial trajectory to the last bit, on 1, 2
+//! and 3 ranks (threads standing in for MPI ranks: `LocalRanks`; the same code runs under
+//! `mpirun` in `xdem-mpi`'s tests), with walls, periodic and rotational-cyclic boundaries;
+//! particles migrate many times and keep their contact histories.
+
+mod worlds;
+
+use worlds::{cyclic_sector, periodic_bed, sphere_box, state_bits};
+use xdem_core::Vec3;
+use xdem_core::comm::{Communicator, LocalRanks};
+use xdem_dynamics::{
+    ContactModel, Decomposition, DemError, DemWorld, DistributedDem, DistributedStats, Region,
+};
+
+/// Runs `make()` for `steps` steps on `counts` sub-domains of `domain` (one rank each) and
+/// returns rank 0's gathered particles and every rank's counters.
+fn run_decomposed<M>(
+    make: &(impl Fn() -> DemWorld<M> + Sync),
+    domain: Region,
+    counts: [usize; 3],
+    steps: u64,
+) -> (xdem_dynamics::ParticleSet, Vec<DistributedStats>)
+where
+    M: ContactModel,
+    M::History: serde::Serialize + serde::de::DeserializeOwned,
+{
+    let ranks = counts.iter().product();
+    let results = LocalRanks::run(ranks, |comm| {
+        let decomposition = Decomposition::grid(domain, counts, comm.size(), 0.011).unwrap();
+        let mut dem = DistributedDem::new(comm, decomposition, make()).unwrap();
+        dem.run(steps).unwrap();
+        (dem.gather_particles().unwrap(), dem.stats())
+    })
+    .unwrap();
+    let stats = results.iter().map(|(_, s)| *s).collect();
+    let set = results.into_iter().next().unwrap().0.unwrap();
+    (set, stats)
+}
+
+/// Asserts the decomposed runs on every grid of `grids` end on the serial run's bits, and
+/// that particles migrated on the multi-rank runs.
+fn same_bits_on_any_ranks<M>(
+    make: impl Fn() -> DemWorld<M> + Sync,
+    domain: Region,
+    grids: &[[usize; 3]],
+    steps: u64,
+) where
+    M: ContactModel,
+    M::History: serde::Serialize + serde::de::DeserializeOwned,
+{
+    let mut serial = make();
+    let report = serial.run(steps).unwrap();
+    assert!(report.rebuilds > 3, "the run must rebuild the lists");
+    let expected = state_bits(&serial.particles, None);
+    for &counts in grids {
+        let (set, stats) = run_decomposed(&make, domain, counts, steps);
+        let got = state_bits(&set, None);
+        assert_eq!(got.len(), expected.len(), "grid {counts:?}: particle count");
+        for ((id, a), (id_b, b)) in expected.iter().zip(&got) {
+            assert_eq!(id, id_b, "grid {counts:?}: ids");
+            assert_eq!(
+                a, b,
+                "grid {counts:?}: particle {id} left the serial trajectory"
+            );
+        }
+        if stats.len() > 1 {
+            let migrated: u64 = stats.iter().map(|s| s.migrants_received).sum();
+            assert!(migrated > 5, "grid {counts:?}: only {migrated} migrations");
+            let ghosts: usize = stats.iter().map(|s| s.ghosts).sum();
+            assert!(ghosts > 0, "grid {counts:?}: no ghosts");
+        }
+    }
+}
+
+#[test]
+fn a_bed_settling_in_a_box_follows_the_serial_bits_on_one_to_three_ranks() {
+    // The lattice's top layer starts at z = 0.039 m and the spheres fly up to 0.3 m/s: the
+    // cuts at z = 0.04 m (two ranks) and 0.027 m (three) are crossed both ways.
+    let domain = Region {
+        lo: Vec3::new(-0.06, -0.06, 0.0),
+        hi: Vec3::new(0.06, 0.06, 0.08),
+    };
+    same_bits_on_any_ranks(
+        sphere_box,
+        domain,
+        &[
+            [1, 1, 1],
+            [2, 1, 1],
+            [1, 1, 2],
+            [3, 1, 1],
+            [1, 3, 1],
+            [1, 1, 3],
+        ],
+        2500,
+    );
+}
+
+#[test]
+fn a_periodic_bed_follows_the_serial_bits_on_one_to_three_ranks() {
+    let domain = Region {
+        lo: Vec3::zeros(),
+        hi: Vec3::new(0.1, 0.08, 0.2),
+    };
+    same_bits_on_any_ranks(
+        periodic_bed,
+        domain,
+        &[[2, 1, 1], [1, 2, 1], [3, 1, 1]],
+        2500,
+    );
+}
+
+#[test]
+fn a_rotational_cyclic_sector_follows_the_serial_bits_on_one_to_three_ranks() {
+    let domain = Region {
+        lo: Vec3::zeros(),
+        hi: Vec3::new(0.08, 0.08, 0.2),
+    };
+    same_bits_on_any_ranks(
+        cyclic_sector,
+        domain,
+        &[[2, 1, 1], [1, 2, 1], [3, 1, 1]],
+        2500,
+    );
+}
+
+#[test]
+fn a_decomposition_for_another_rank_count_is_refused_on_every_rank() {
+    let domain = Region {
+        lo: Vec3::new(-0.06, -0.06, 0.0),
+        hi: Vec3::new(0.06, 0.06, 0.2),
+    };
+    let errors = LocalRanks::run(2, |comm| {
+        let decomposition = Decomposition::grid(domain, [3, 1, 1], 3, 0.011).unwrap();
+        DistributedDem::new(comm, decomposition, sphere_box()).err()
+    })
+    .unwrap();
+    for e in errors {
+        let e = e.expect("every rank refuses");
+        assert!(
+            matches!(e, DemError::InvalidDecomposition { ranks: 2, .. }),
+            "{e}"
+        );
+        assert!(e.to_string().contains("3 sub-domains for 2 ranks"), "{e}");
+    }
+}
+
+#[test]
+fn a_particle_outside_the_domain_is_named_on_every_rank() {
+    let domain = Region {
+        lo: Vec3::new(-0.06, -0.06, 0.0),
+        hi: Vec3::new(0.06, 0.06, 0.03),
+    };
+    let errors = LocalRanks::run(2, |comm| {
+        let decomposition = Decomposition::grid(domain, [2, 1, 1], 2, 0.011).unwrap();
+        DistributedDem::new(comm, decomposition, sphere_box()).err()
+    })
+    .unwrap();
+    for e in errors {
+        let e = e.expect("every rank refuses");
+        // The lattice's fourth layer (z = 0.039 m) lies above the domain's top.
+        match e {
+            DemError::OutsideDomain { id, position, .. } => {
+                assert!(position[2] > 0.03, "particle {id} at {position:?}");
+            }
+            other => panic!("expected OutsideDomain, got {other}"),
+        }
+    }
+}
+
+#[test]
+fn a_particle_leaving_the_domain_mid_run_stops_every_rank() {
+    // The top layer starts at z = 0.039 m with up to 0.3 m/s upwards (a rise of 4.6 mm): the
+    // domain's top at 0.041 m is crossed within the run.
+    let domain = Region {
+        lo: Vec3::new(-0.06, -0.06, 0.0),
+        hi: Vec3::new(0.06, 0.06, 0.041),
+    };
+    let outcomes = LocalRanks::run(2, |comm| {
+        let decomposition = Decomposition::grid(domain, [1, 1, 2], 2, 0.011).unwrap();
+        let mut dem = DistributedDem::new(comm, decomposition, sphere_box()).unwrap();
+        dem.run(5000).err().map(|e| e.to_string())
+    })
+    .unwrap();
+    for o in outcomes {
+        let message = o.expect("every rank stops");
+        assert!(
+            message.contains("outside the decomposed domain"),
+            "{message}"
+        );
+    }
+}
