@@ -1,0 +1,150 @@
+//! The decomposed DEM under `mpirun -np N` (N = 1, 2, 3, …): every rank builds the same worlds,
+//! runs them serially for reference, then decomposed over the N ranks; rank 0 compares the
+//! gathered particles with the serial run bit for bit and prints one line per case, then the
+//! closing `mpi_dem: N passed, N failed`. Bad input must reach every rank as an error.
+
+#[path = "../../xdem-dynamics/tests/worlds/mod.rs"]
+mod worlds;
+
+use worlds::{cyclic_sector, periodic_bed, sphere_box, state_bits};
+use xdem_core::Vec3;
+use xdem_core::comm::Communicator;
+use xdem_dynamics::{ContactModel, Decomposition, DemError, DemWorld, DistributedDem, Region};
+use xdem_mpi::MpiCommunicator;
+
+/// Runs `make()` serially and over `counts` sub-domains of `domain`; `Ok` on rank 0 if the
+/// gathered particles carry the serial bits and some migrated (other ranks: `Ok`).
+fn same_bits<M>(
+    comm: &MpiCommunicator,
+    make: impl Fn() -> DemWorld<M>,
+    domain: Region,
+    counts: [usize; 3],
+    steps: u64,
+) -> Result<String, String>
+where
+    M: ContactModel,
+    M::History: serde::Serialize + serde::de::DeserializeOwned,
+{
+    let mut serial = make();
+    serial.run(steps).map_err(|e| e.to_string())?;
+    let decomposition =
+        Decomposition::grid(domain, counts, comm.size(), 0.011).map_err(|e| e.to_string())?;
+    let mut dem = DistributedDem::new(comm, decomposition, make()).map_err(|e| e.to_string())?;
+    dem.run(steps).map_err(|e| e.to_string())?;
+    let migrated = comm
+        .all_gather(&dem.stats().migrants_received.to_le_bytes())
+        .map_err(|e| e.to_string())?
+        .iter()
+        .map(|b| u64::from_le_bytes(b.as_slice().try_into().unwrap_or([0; 8])))
+        .sum::<u64>();
+    let Some(set) = dem.gather_particles().map_err(|e| e.to_string())? else {
+        return Ok(String::new());
+    };
+    let (expected, got) = (state_bits(&serial.particles, None), state_bits(&set, None));
+    if expected.len() != got.len() {
+        return Err(format!("{} particles gathered, {} expected", got.len(), expected.len()));
+    }
+    if let Some(((id, _), _)) = expected.iter().zip(&got).find(|(a, b)| a != b) {
+        return Err(format!("particle {id} left the serial trajectory"));
+    }
+    if comm.size() > 1 && migrated == 0 {
+        return Err("no particle migrated".into());
+    }
+    Ok(format!("{} particles on the serial bits, {migrated} migrations", got.len()))
+}
+
+/// Every rank must refuse a decomposition made for one rank more.
+fn refused_everywhere(comm: &MpiCommunicator) -> Result<String, String> {
+    let domain = Region {
+        lo: Vec3::new(-0.06, -0.06, 0.0),
+        hi: Vec3::new(0.06, 0.06, 0.2),
+    };
+    let ranks = comm.size() + 1;
+    let decomposition =
+        Decomposition::grid(domain, [ranks, 1, 1], ranks, 0.011).map_err(|e| e.to_string())?;
+    match DistributedDem::new(comm, decomposition, sphere_box()) {
+        Err(DemError::InvalidDecomposition { .. }) => Ok("refused on this rank".into()),
+        Err(other) => Err(format!("wrong error: {other}")),
+        Ok(_) => Err("accepted a decomposition for another rank count".into()),
+    }
+}
+
+/// A particle leaving the domain mid-run stops every rank with the error.
+fn stopped_everywhere(comm: &MpiCommunicator) -> Result<String, String> {
+    let domain = Region {
+        lo: Vec3::new(-0.06, -0.06, 0.0),
+        hi: Vec3::new(0.06, 0.06, 0.041),
+    };
+    let decomposition =
+        Decomposition::grid(domain, [1, 1, comm.size()], comm.size(), 0.011).map_err(|e| e.to_string())?;
+    let mut dem = DistributedDem::new(comm, decomposition, sphere_box()).map_err(|e| e.to_string())?;
+    match dem.run(5000) {
+        Err(e) if e.to_string().contains("outside the decomposed domain") => {
+            Ok("stopped on this rank".into())
+        }
+        Err(other) => Err(format!("wrong error: {other}")),
+        Ok(()) => Err("ran on with a particle outside the domain".into()),
+    }
+}
+
+fn main() {
+    let comm = MpiCommunicator::initialize().expect("MPI initializes once");
+    let n = comm.size();
+    let settling = Region {
+        lo: Vec3::new(-0.06, -0.06, 0.0),
+        hi: Vec3::new(0.06, 0.06, 0.08),
+    };
+    let periodic = Region {
+        lo: Vec3::zeros(),
+        hi: Vec3::new(0.1, 0.08, 0.2),
+    };
+    let sector = Region {
+        lo: Vec3::zeros(),
+        hi: Vec3::new(0.08, 0.08, 0.2),
+    };
+    let cases: Vec<(String, Result<String, String>)> = vec![
+        (
+            format!("settling box, {n}x1x1"),
+            same_bits(&comm, sphere_box, settling, [n, 1, 1], 2500),
+        ),
+        (
+            format!("settling box, 1x1x{n}"),
+            same_bits(&comm, sphere_box, settling, [1, 1, n], 2500),
+        ),
+        (
+            format!("periodic bed, {n}x1x1"),
+            same_bits(&comm, periodic_bed, periodic, [n, 1, 1], 2500),
+        ),
+        (
+            format!("cyclic sector, 1x{n}x1"),
+            same_bits(&comm, cyclic_sector, sector, [1, n, 1], 2500),
+        ),
+        ("decomposition for another rank count".into(), refused_everywhere(&comm)),
+        ("particle leaving the domain".into(), stopped_everywhere(&comm)),
+    ];
+    let rank = comm.rank();
+    let mut failed = 0;
+    let mut lines = Vec::new();
+    for (name, outcome) in &cases {
+        // Every rank's outcome counts: a case fails if it failed anywhere.
+        let agreed = comm.agree(outcome.as_ref().map(|_| ()).map_err(Clone::clone));
+        if agreed.is_err() {
+            failed += 1;
+        }
+        lines.push(match (outcome, agreed) {
+            (Ok(detail), Ok(())) => format!("ok: {name} ({detail})"),
+            (_, Err(e)) => format!("FAILED: {name}: {e}"),
+            (Err(e), Ok(())) => format!("FAILED: {name}: {e}"),
+        });
+    }
+    if rank == 0 {
+        for l in &lines {
+            println!("{l}");
+        }
+        println!("mpi_dem: {} passed, {failed} failed", cases.len() - failed);
+    }
+    drop(comm);
+    if failed > 0 {
+        std::process::exit(1);
+    }
+}
