@@ -60,6 +60,18 @@ struct Ghost {
     rotation: u16,
 }
 
+/// One rank's share of [`DistributedDem::gather_world`].
+#[derive(Serialize, Deserialize)]
+#[serde(bound = "H: Serialize + DeserializeOwned")]
+struct GatheredPart<H> {
+    next_id: u64,
+    particles: Vec<ParticleRecord>,
+    reference_positions: Vec<Vec3>,
+    pair_history: Vec<KeyedHistory<H>>,
+    wall_history: Vec<KeyedHistory<H>>,
+    dissipated_energy: Real,
+}
+
 /// The state of a ghost that changes every step.
 #[derive(Serialize, Deserialize)]
 struct GhostState {
@@ -158,6 +170,30 @@ where
             ),
             None => (Vec::new(), Vec::new()),
         };
+        // A world that ran already continues from its last rebuild: the list, the owners and
+        // the ghosts are chosen at the positions of that rebuild, then every particle gets its
+        // current position and orientation back.
+        let saved = world.pipeline.neighbour_state();
+        let now: Option<HashMap<u64, (Vec3, UnitQuat)>> = if saved.built {
+            if saved.reference_positions.len() == world.particles.len() {
+                let p = &mut world.particles;
+                let now = (0..p.len())
+                    .map(|k| (p.id[k], (p.position[k], p.orientation[k])))
+                    .collect();
+                p.position.clone_from(&saved.reference_positions);
+                Some(now)
+            } else {
+                check = check.and(Err(xdem_core::CoreError::LengthMismatch {
+                    name: "reference_positions".into(),
+                    expected: world.particles.len(),
+                    actual: saved.reference_positions.len(),
+                }
+                .into()));
+                None
+            }
+        } else {
+            None
+        };
         // Every rank sees every particle here, so every rank finds the same outside particle.
         let mut keep = vec![false; world.particles.len()];
         if let (Ok(()), Some(images)) = (&check, &images) {
@@ -196,15 +232,26 @@ where
         let images = images.expect("checked above");
         dem.place_ghosts(&images, pair_history, wall_history)?;
         let w = &mut dem.world;
-        let started = w.pipeline.start_forces(
-            &w.model,
-            &mut w.particles,
-            &mut w.contacts,
-            &w.walls,
-            &w.materials,
-            &w.params,
-        );
-        agree(dem.comm, started)?;
+        if let Some(now) = now {
+            // Owned and ghosts alike: every rank holds the whole input.
+            let p = &mut w.particles;
+            for k in 0..p.len() {
+                (p.position[k], p.orientation[k]) = now[&p.id[k]];
+            }
+            // The saved force columns stand for the forces at the start of the next step.
+            w.pipeline
+                .keep_saved_state(saved.reference_wall_origins, saved.stats);
+        } else {
+            let started = w.pipeline.start_forces(
+                &w.model,
+                &mut w.particles,
+                &mut w.contacts,
+                &w.walls,
+                &w.materials,
+                &w.params,
+            );
+            agree(dem.comm, started)?;
+        }
         dem.resolve_exchange_lists();
         Ok(dem)
     }
@@ -334,6 +381,95 @@ where
         }
         set.raise_next_id(next_id);
         Ok(Some(set))
+    }
+
+    /// The whole run as one serial [`DemWorld`] on rank 0 (`None` on the others; all ranks
+    /// call it): particles in ascending id, every contact history, the walls, the clock and
+    /// the neighbour list as the last rebuild built it, so that the world — or a checkpoint of
+    /// it ([`DemWorld::save_checkpoint`]), restored on any number of ranks through
+    /// [`DistributedDem::new`] — continues on the same bits. Its dissipated energy is the sum
+    /// of the ranks' (in rank order; ghost pairs counted on both of their ranks).
+    ///
+    /// # Errors
+    /// [`DemError::Comm`] if the transport fails; the rebuild's errors on rank 0.
+    pub fn gather_world(&self) -> Result<Option<DemWorld<M>>, DemError>
+    where
+        M: Clone,
+    {
+        let w = &self.world;
+        let p = &w.particles;
+        let state = w.pipeline.neighbour_state();
+        let owned: Vec<usize> = (0..p.len()).filter(|&k| !p.flags[k].is_ghost()).collect();
+        let ids: HashSet<u64> = owned.iter().map(|&k| p.id[k]).collect();
+        let part = GatheredPart::<M::History> {
+            next_id: p.next_id(),
+            particles: owned.iter().map(|&k| p.record(k)).collect(),
+            reference_positions: owned.iter().map(|&k| state.reference_positions[k]).collect(),
+            pair_history: w
+                .contacts
+                .keyed_pair_history(&p.id)
+                .into_iter()
+                .filter(|h| ids.contains(&h.key.0) || ids.contains(&h.key.1))
+                .collect(),
+            wall_history: w
+                .contacts
+                .keyed_wall_history(&p.id)
+                .into_iter()
+                .filter(|h| ids.contains(&h.key.0))
+                .collect(),
+            dissipated_energy: state.stats.dissipated_energy,
+        };
+        let me = self.comm.rank();
+        let all = self.comm.all_gather(&encode(&part, me)?)?;
+        if me != 0 {
+            return Ok(None);
+        }
+        let mut entries: Vec<(ParticleRecord, Vec3)> = Vec::new();
+        let (mut pair_history, mut wall_history) = (Vec::new(), Vec::new());
+        let (mut next_id, mut dissipated) = (0, 0.0);
+        for (peer, bytes) in all.iter().enumerate() {
+            let part: GatheredPart<M::History> = decode(bytes, peer)?;
+            next_id = part.next_id.max(next_id);
+            dissipated += part.dissipated_energy;
+            entries.extend(part.particles.into_iter().zip(part.reference_positions));
+            pair_history.extend(part.pair_history);
+            wall_history.extend(part.wall_history);
+        }
+        entries.sort_unstable_by_key(|(r, _)| r.id);
+        let mut particles = ParticleSet::new();
+        for (r, _) in &entries {
+            particles.push_record(r);
+        }
+        particles.raise_next_id(next_id);
+        let mut world = DemWorld {
+            model: w.model.clone(),
+            particles,
+            contacts: crate::contacts::ContactSet::restore(pair_history, wall_history),
+            walls: w.walls.clone(),
+            materials: w.materials.clone(),
+            params: w.params,
+            pipeline: crate::pipeline::DemPipeline::new(),
+            clock: w.clock,
+        };
+        let mut stats = state.stats;
+        stats.dissipated_energy = dissipated;
+        let saved = crate::pipeline::NeighbourState {
+            built: true,
+            reference_positions: entries.iter().map(|(_, x)| *x).collect(),
+            reference_wall_origins: state.reference_wall_origins,
+            stats,
+        };
+        let DemWorld {
+            particles,
+            contacts,
+            walls,
+            materials,
+            params,
+            pipeline,
+            ..
+        } = &mut world;
+        pipeline.rebuild_at_reference(particles, contacts, walls, materials, params, saved)?;
+        Ok(Some(world))
     }
 
     /// The global cut-off of the interactions: twice the largest radius over the ranks plus

@@ -7,6 +7,7 @@ mod worlds;
 
 use worlds::{cyclic_sector, periodic_bed, sphere_box, state_bits};
 use xdem_core::Vec3;
+use xdem_core::checkpoint::Checkpoint;
 use xdem_core::comm::{Communicator, LocalRanks};
 use xdem_dynamics::{
     ContactModel, Decomposition, DemError, DemWorld, DistributedDem, DistributedStats, Region,
@@ -188,4 +189,109 @@ fn a_particle_leaving_the_domain_mid_run_stops_every_rank() {
             "{message}"
         );
     }
+}
+
+/// `world` written to a checkpoint's bytes and read back.
+fn through_checkpoint<M>(world: &DemWorld<M>) -> DemWorld<M>
+where
+    M: ContactModel + serde::Serialize + serde::de::DeserializeOwned,
+    M::History: serde::Serialize + serde::de::DeserializeOwned,
+{
+    let mut checkpoint = Checkpoint::new();
+    world.save_checkpoint(&mut checkpoint).unwrap();
+    let bytes = checkpoint.to_bytes().unwrap();
+    DemWorld::from_checkpoint(&Checkpoint::from_bytes(&bytes).unwrap()).unwrap()
+}
+
+/// Runs `world` for `steps` on `counts` sub-domains of `domain` and returns the gathered
+/// world (rank 0's).
+fn run_and_gather<M>(world: &DemWorld<M>, domain: Region, counts: [usize; 3], steps: u64) -> DemWorld<M>
+where
+    M: ContactModel + Clone + Send + Sync,
+    M::History: serde::Serialize + serde::de::DeserializeOwned,
+{
+    let ranks = counts.iter().product();
+    let mut worlds = LocalRanks::run(ranks, |comm| {
+        let decomposition = Decomposition::grid(domain, counts, comm.size(), 0.011).unwrap();
+        let mut dem = DistributedDem::new(comm, decomposition, world.clone()).unwrap();
+        dem.run(steps).unwrap();
+        dem.gather_world().unwrap()
+    })
+    .unwrap();
+    worlds.swap_remove(0).unwrap()
+}
+
+/// Serial for `steps[0]`, then through a checkpoint on each grid of `grids` in turn for the
+/// next entries of `steps`, then serial again from a checkpoint: the same bits as one
+/// uninterrupted serial run.
+fn restarts_continue_on_the_same_bits<M>(
+    make: impl Fn() -> DemWorld<M>,
+    domain: Region,
+    grids: &[[usize; 3]],
+    steps: &[u64],
+) where
+    M: ContactModel + Clone + Send + Sync + serde::Serialize + serde::de::DeserializeOwned,
+    M::History: serde::Serialize + serde::de::DeserializeOwned,
+{
+    assert_eq!(steps.len(), grids.len() + 2);
+    let mut uninterrupted = make();
+    uninterrupted.run(steps.iter().sum()).unwrap();
+    let mut world = make();
+    world.run(steps[0]).unwrap();
+    for (counts, &n) in grids.iter().zip(&steps[1..]) {
+        world = run_and_gather(&through_checkpoint(&world), domain, *counts, n);
+    }
+    let mut last = through_checkpoint(&world);
+    last.run(steps[steps.len() - 1]).unwrap();
+    assert_eq!(last.clock.step, uninterrupted.clock.step);
+    let (a, b) = (
+        state_bits(&uninterrupted.particles, None),
+        state_bits(&last.particles, None),
+    );
+    assert_eq!(a.len(), b.len());
+    for ((id, x), (_, y)) in a.iter().zip(&b) {
+        assert_eq!(x, y, "particle {id} left the uninterrupted trajectory");
+    }
+}
+
+#[test]
+fn a_bed_restarts_from_one_rank_to_two_to_three_to_one_on_the_same_bits() {
+    let domain = Region {
+        lo: Vec3::new(-0.06, -0.06, 0.0),
+        hi: Vec3::new(0.06, 0.06, 0.08),
+    };
+    restarts_continue_on_the_same_bits(
+        sphere_box,
+        domain,
+        &[[1, 1, 2], [3, 1, 1]],
+        &[700, 900, 800, 600],
+    );
+}
+
+#[test]
+fn a_periodic_bed_with_rolling_springs_restarts_across_rank_counts_on_the_same_bits() {
+    let domain = Region {
+        lo: Vec3::zeros(),
+        hi: Vec3::new(0.1, 0.08, 0.2),
+    };
+    restarts_continue_on_the_same_bits(
+        periodic_bed,
+        domain,
+        &[[2, 1, 1], [1, 3, 1]],
+        &[700, 900, 800, 600],
+    );
+}
+
+#[test]
+fn a_cyclic_sector_restarts_across_rank_counts_on_the_same_bits() {
+    let domain = Region {
+        lo: Vec3::zeros(),
+        hi: Vec3::new(0.08, 0.08, 0.2),
+    };
+    restarts_continue_on_the_same_bits(
+        cyclic_sector,
+        domain,
+        &[[3, 1, 1], [1, 2, 1]],
+        &[700, 900, 800, 600],
+    );
 }

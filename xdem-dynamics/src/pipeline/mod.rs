@@ -544,6 +544,60 @@ impl DemPipeline {
         Ok(())
     }
 
+    /// Rebuilds the neighbour list as it was built at the last rebuild of the run that saved
+    /// `state` (a restart onto another number of ranks): the search runs at the saved
+    /// reference positions (`state.reference_positions`, by index of `particles`), then the
+    /// particles get their current positions and orientations back; the saved counters and
+    /// wall reference points are kept, and the next step trusts the saved force columns.
+    ///
+    /// # Errors
+    /// [`CoreError::LengthMismatch`] if the reference positions do not match the set; the
+    /// rebuild's errors.
+    pub(crate) fn rebuild_at_reference<H: ContactHistory>(
+        &mut self,
+        particles: &mut ParticleSet,
+        contacts: &mut ContactSet<H>,
+        walls: &[Wall],
+        materials: &MaterialTable,
+        params: &DemParams,
+        state: NeighbourState,
+    ) -> Result<(), DemError> {
+        if state.reference_positions.len() != particles.len() {
+            return Err(CoreError::LengthMismatch {
+                name: "reference_positions".into(),
+                expected: particles.len(),
+                actual: state.reference_positions.len(),
+            }
+            .into());
+        }
+        let now: std::collections::HashMap<u64, (Vec3, UnitQuat)> = (0..particles.len())
+            .map(|k| {
+                (
+                    particles.id[k],
+                    (particles.position[k], particles.orientation[k]),
+                )
+            })
+            .collect();
+        particles.position = state.reference_positions;
+        self.rebuild_for_ranks(particles, contacts, walls, materials, params)?;
+        for k in 0..particles.len() {
+            (particles.position[k], particles.orientation[k]) = now[&particles.id[k]];
+        }
+        self.keep_saved_state(state.reference_wall_origins, state.stats);
+        Ok(())
+    }
+
+    /// Takes over the wall reference points and counters of a saved run (after a rebuild at
+    /// its reference positions).
+    pub(crate) fn keep_saved_state(
+        &mut self,
+        reference_wall_origins: Vec<Vec3>,
+        stats: PipelineStats,
+    ) {
+        self.reference_wall_origins = reference_wall_origins;
+        self.stats = stats;
+    }
+
     /// The forces at the start of a decomposed run's first step (dt = 0, as
     /// [`DemPipeline::prepare`] does for a serial run), after [`DemPipeline::rebuild_for_ranks`].
     pub(crate) fn start_forces<M: ContactModel>(
