@@ -404,7 +404,10 @@ where
         let part = GatheredPart::<M::History> {
             next_id: p.next_id(),
             particles: owned.iter().map(|&k| p.record(k)).collect(),
-            reference_positions: owned.iter().map(|&k| state.reference_positions[k]).collect(),
+            reference_positions: owned
+                .iter()
+                .map(|&k| state.reference_positions[k])
+                .collect(),
             pair_history: w
                 .contacts
                 .keyed_pair_history(&p.id)

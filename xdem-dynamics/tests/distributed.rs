@@ -5,9 +5,8 @@
 
 mod worlds;
 
-use worlds::{cyclic_sector, periodic_bed, sphere_box, state_bits};
+use worlds::{cyclic_sector, periodic_bed, sphere_box, state_bits, through_checkpoint};
 use xdem_core::Vec3;
-use xdem_core::checkpoint::Checkpoint;
 use xdem_core::comm::{Communicator, LocalRanks};
 use xdem_dynamics::{
     ContactModel, Decomposition, DemError, DemWorld, DistributedDem, DistributedStats, Region,
@@ -191,21 +190,14 @@ fn a_particle_leaving_the_domain_mid_run_stops_every_rank() {
     }
 }
 
-/// `world` written to a checkpoint's bytes and read back.
-fn through_checkpoint<M>(world: &DemWorld<M>) -> DemWorld<M>
-where
-    M: ContactModel + serde::Serialize + serde::de::DeserializeOwned,
-    M::History: serde::Serialize + serde::de::DeserializeOwned,
-{
-    let mut checkpoint = Checkpoint::new();
-    world.save_checkpoint(&mut checkpoint).unwrap();
-    let bytes = checkpoint.to_bytes().unwrap();
-    DemWorld::from_checkpoint(&Checkpoint::from_bytes(&bytes).unwrap()).unwrap()
-}
-
 /// Runs `world` for `steps` on `counts` sub-domains of `domain` and returns the gathered
 /// world (rank 0's).
-fn run_and_gather<M>(world: &DemWorld<M>, domain: Region, counts: [usize; 3], steps: u64) -> DemWorld<M>
+fn run_and_gather<M>(
+    world: &DemWorld<M>,
+    domain: Region,
+    counts: [usize; 3],
+    steps: u64,
+) -> DemWorld<M>
 where
     M: ContactModel + Clone + Send + Sync,
     M::History: serde::Serialize + serde::de::DeserializeOwned,

@@ -11,10 +11,12 @@ use xdem_core::comm::{CommError, Communicator as Seam};
 /// own MPI context, so they cannot be confused with it).
 const EXCHANGE_TAG: i32 = 19;
 
-/// The ranks of `MPI_COMM_WORLD`. Owns the MPI environment: dropping it finalizes MPI.
+/// The ranks of `MPI_COMM_WORLD` ([`MpiCommunicator::initialize`]), or of a part of them
+/// ([`MpiCommunicator::split`]). The world's communicator owns the MPI environment: dropping
+/// it finalizes MPI, so drop the parts first.
 pub struct MpiCommunicator {
     world: SimpleCommunicator,
-    _universe: Universe,
+    _universe: Option<Universe>,
 }
 
 impl std::fmt::Debug for MpiCommunicator {
@@ -36,8 +38,24 @@ impl MpiCommunicator {
             .ok_or_else(|| CommError::Transport("MPI is already initialized".into()))?;
         Ok(MpiCommunicator {
             world: universe.world(),
-            _universe: universe,
+            _universe: Some(universe),
         })
+    }
+
+    /// The ranks that pass the same `Some(group)`, as a communicator of their own (ranks
+    /// numbered in the order of this one's); `None` for a rank that passes `None`. Every rank
+    /// of this communicator calls it (`MPI_Comm_split`): a run restarted on fewer ranks than
+    /// it was started on, or a test of several rank counts in one `mpirun`.
+    pub fn split(&self, group: Option<u16>) -> Option<MpiCommunicator> {
+        let color = group.map_or_else(mpi::topology::Color::undefined, |g| {
+            mpi::topology::Color::with_value(i32::from(g))
+        });
+        self.world
+            .split_by_color(color)
+            .map(|world| MpiCommunicator {
+                world,
+                _universe: None,
+            })
     }
 
     fn check_rank(&self, rank: usize) -> Result<i32, CommError> {

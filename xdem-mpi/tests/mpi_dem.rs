@@ -6,7 +6,7 @@
 #[path = "../../xdem-dynamics/tests/worlds/mod.rs"]
 mod worlds;
 
-use worlds::{cyclic_sector, periodic_bed, sphere_box, state_bits};
+use worlds::{cyclic_sector, periodic_bed, sphere_box, state_bits, through_checkpoint};
 use xdem_core::Vec3;
 use xdem_core::comm::Communicator;
 use xdem_dynamics::{ContactModel, Decomposition, DemError, DemWorld, DistributedDem, Region};
@@ -42,7 +42,11 @@ where
     };
     let (expected, got) = (state_bits(&serial.particles, None), state_bits(&set, None));
     if expected.len() != got.len() {
-        return Err(format!("{} particles gathered, {} expected", got.len(), expected.len()));
+        return Err(format!(
+            "{} particles gathered, {} expected",
+            got.len(),
+            expected.len()
+        ));
     }
     if let Some(((id, _), _)) = expected.iter().zip(&got).find(|(a, b)| a != b) {
         return Err(format!("particle {id} left the serial trajectory"));
@@ -50,7 +54,69 @@ where
     if comm.size() > 1 && migrated == 0 {
         return Err("no particle migrated".into());
     }
-    Ok(format!("{} particles on the serial bits, {migrated} migrations", got.len()))
+    Ok(format!(
+        "{} particles on the serial bits, {migrated} migrations",
+        got.len()
+    ))
+}
+
+/// A periodic bed run serially, restarted from a checkpoint on all ranks, then from the
+/// gathered checkpoint on one rank fewer (a sub-communicator; at least one): rank 0 checks the
+/// bits against one uninterrupted serial run.
+fn restarted_on_fewer_ranks(comm: &MpiCommunicator) -> Result<String, String> {
+    let e = |e: DemError| e.to_string();
+    let domain = Region {
+        lo: Vec3::zeros(),
+        hi: Vec3::new(0.1, 0.08, 0.2),
+    };
+    let steps = [700, 900, 800];
+    let mut uninterrupted = periodic_bed();
+    uninterrupted.run(steps.iter().sum()).map_err(e)?;
+    let mut world = periodic_bed();
+    world.run(steps[0]).map_err(e)?;
+    let n = comm.size();
+    let decomposition = Decomposition::grid(domain, [n, 1, 1], n, 0.011).map_err(e)?;
+    let mut dem =
+        DistributedDem::new(comm, decomposition, through_checkpoint(&world)).map_err(e)?;
+    dem.run(steps[1]).map_err(e)?;
+    // Rank 0 holds the gathered world; every rank reads it from rank 0's checkpoint bytes.
+    let bytes = match dem.gather_world().map_err(e)? {
+        Some(gathered) => {
+            let mut checkpoint = xdem_core::checkpoint::Checkpoint::new();
+            gathered
+                .save_checkpoint(&mut checkpoint)
+                .map_err(|e| e.to_string())?;
+            checkpoint.to_bytes().map_err(|e| e.to_string())?
+        }
+        None => Vec::new(),
+    };
+    let all = comm.all_gather(&bytes).map_err(|e| e.to_string())?;
+    let checkpoint =
+        xdem_core::checkpoint::Checkpoint::from_bytes(&all[0]).map_err(|e| e.to_string())?;
+    let world: DemWorld<worlds::PeriodicBedModel> =
+        DemWorld::from_checkpoint(&checkpoint).map_err(|e| e.to_string())?;
+    let m = (n - 1).max(1);
+    let Some(part) = comm.split((comm.rank() < m).then_some(0)) else {
+        return Ok(format!("idle while the run continues on {m} ranks"));
+    };
+    let decomposition = Decomposition::grid(domain, [1, m, 1], m, 0.011).map_err(e)?;
+    let mut dem = DistributedDem::new(&part, decomposition, world).map_err(e)?;
+    dem.run(steps[2]).map_err(e)?;
+    let Some(set) = dem.gather_particles().map_err(e)? else {
+        return Ok(format!("continued on {m} ranks"));
+    };
+    let (expected, got) = (
+        state_bits(&uninterrupted.particles, None),
+        state_bits(&set, None),
+    );
+    if expected != got {
+        return Err(format!(
+            "the run restarted {n} -> {m} ranks left the serial bits"
+        ));
+    }
+    Ok(format!(
+        "serial -> {n} -> {m} ranks on the uninterrupted bits"
+    ))
 }
 
 /// Every rank must refuse a decomposition made for one rank more.
@@ -75,9 +141,10 @@ fn stopped_everywhere(comm: &MpiCommunicator) -> Result<String, String> {
         lo: Vec3::new(-0.06, -0.06, 0.0),
         hi: Vec3::new(0.06, 0.06, 0.041),
     };
-    let decomposition =
-        Decomposition::grid(domain, [1, 1, comm.size()], comm.size(), 0.011).map_err(|e| e.to_string())?;
-    let mut dem = DistributedDem::new(comm, decomposition, sphere_box()).map_err(|e| e.to_string())?;
+    let decomposition = Decomposition::grid(domain, [1, 1, comm.size()], comm.size(), 0.011)
+        .map_err(|e| e.to_string())?;
+    let mut dem =
+        DistributedDem::new(comm, decomposition, sphere_box()).map_err(|e| e.to_string())?;
     match dem.run(5000) {
         Err(e) if e.to_string().contains("outside the decomposed domain") => {
             Ok("stopped on this rank".into())
@@ -119,8 +186,18 @@ fn main() {
             format!("cyclic sector, 1x{n}x1"),
             same_bits(&comm, cyclic_sector, sector, [1, n, 1], 2500),
         ),
-        ("decomposition for another rank count".into(), refused_everywhere(&comm)),
-        ("particle leaving the domain".into(), stopped_everywhere(&comm)),
+        (
+            "restart on fewer ranks".into(),
+            restarted_on_fewer_ranks(&comm),
+        ),
+        (
+            "decomposition for another rank count".into(),
+            refused_everywhere(&comm),
+        ),
+        (
+            "particle leaving the domain".into(),
+            stopped_everywhere(&comm),
+        ),
     ];
     let rank = comm.rank();
     let mut failed = 0;

@@ -3,6 +3,7 @@
 //! enough to cross cell and sub-domain boundaries many times.
 #![allow(dead_code)] // each test file uses some of them
 
+use xdem_core::checkpoint::Checkpoint;
 use xdem_core::{Real, SolidMaterial, UnitQuat, Vec3};
 use xdem_dynamics::MaterialId;
 use xdem_dynamics::{
@@ -50,8 +51,11 @@ pub fn spheres(origin: Vec3, counts: [usize; 3], pitch: Real, seed: u64) -> Vec<
     specs
 }
 
+/// The contact law of [`periodic_bed`].
+pub type PeriodicBedModel = WithRolling<HertzMindlin, ElasticPlasticRolling>;
+
 /// A bed periodic in x and y on a floor, Hertz–Mindlin with rolling resistance.
-pub fn periodic_bed() -> DemWorld<WithRolling<HertzMindlin, ElasticPlasticRolling>> {
+pub fn periodic_bed() -> DemWorld<PeriodicBedModel> {
     let params = DemParams {
         dt: 2e-5,
         gravity: Vec3::new(0.0, 0.0, -9.81),
@@ -245,4 +249,16 @@ pub fn sphere_box() -> DemWorld<HertzMindlin> {
         ))
         .unwrap();
     w
+}
+
+/// `world` written to a checkpoint's bytes and read back.
+pub fn through_checkpoint<M>(world: &DemWorld<M>) -> DemWorld<M>
+where
+    M: ContactModel + serde::Serialize + serde::de::DeserializeOwned,
+    M::History: serde::Serialize + serde::de::DeserializeOwned,
+{
+    let mut checkpoint = Checkpoint::new();
+    world.save_checkpoint(&mut checkpoint).unwrap();
+    let bytes = checkpoint.to_bytes().unwrap();
+    DemWorld::from_checkpoint(&Checkpoint::from_bytes(&bytes).unwrap()).unwrap()
 }
