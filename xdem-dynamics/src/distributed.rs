@@ -27,11 +27,12 @@
 //! one, bit for bit. The dissipated energy (`PipelineStats::dissipated_energy`) is per rank
 //! and counts ghost pairs on both ranks: it is not a global ledger.
 //!
-//! Not yet decomposed (refused with [`DemError::InvalidDecomposition`]): non-spherical bodies.
+//! Non-spherical bodies decompose like spheres (their parts' histories are keyed by ids too);
+//! their shapes must be registered on every rank in the same order, as the same input does.
 
 use crate::boundary::{IDENTITY_IMAGE, ImageTable};
 use crate::contact::{ContactHistory, ContactModel};
-use crate::contacts::KeyedHistory;
+use crate::contacts::{ContactSet, KeyedHistory, PartHistory};
 use crate::decomposition::Decomposition;
 use crate::error::DemError;
 use crate::particles::{ParticleFlags, ParticleRecord, ParticleSet};
@@ -43,13 +44,131 @@ use std::collections::{HashMap, HashSet};
 use xdem_core::comm::{Communicator, decode, encode};
 use xdem_core::{Real, UnitQuat, Vec3};
 
-/// What a particle leaving a sub-domain takes along.
+/// Contact histories keyed by particle ids: of sphere pairs, sphere–wall contacts, and the
+/// parts of non-spherical bodies (pairs and walls).
+#[derive(Serialize, Deserialize)]
+#[serde(bound = "H: Serialize + DeserializeOwned")]
+struct Histories<H> {
+    pairs: Vec<KeyedHistory<H>>,
+    walls: Vec<KeyedHistory<H>>,
+    parts: Vec<PartHistory<H>>,
+    part_walls: Vec<PartHistory<H>>,
+}
+
+impl<H: ContactHistory> Histories<H> {
+    fn empty() -> Self {
+        Self {
+            pairs: Vec::new(),
+            walls: Vec::new(),
+            parts: Vec::new(),
+            part_walls: Vec::new(),
+        }
+    }
+
+    /// Every history of `contacts` (whose list indexes `ids`), or those waiting to be
+    /// restored.
+    fn of(contacts: &ContactSet<H>, ids: &[u64]) -> Self {
+        let (pairs, walls) = match &contacts.restored {
+            Some(restored) => restored.clone(),
+            None if contacts.i_start.len() == ids.len() + 1 => (
+                contacts.keyed_pair_history(ids),
+                contacts.keyed_wall_history(ids),
+            ),
+            None => (Vec::new(), Vec::new()),
+        };
+        Self {
+            pairs,
+            walls,
+            parts: contacts.part_history.clone(),
+            part_walls: contacts.part_wall_history.clone(),
+        }
+    }
+
+    /// Those naming a particle `named` accepts (a pair: either body; a wall contact: its
+    /// particle).
+    fn naming(&self, named: impl Fn(u64) -> bool) -> Self {
+        Self {
+            pairs: self
+                .pairs
+                .iter()
+                .filter(|h| named(h.key.0) || named(h.key.1))
+                .copied()
+                .collect(),
+            walls: self
+                .walls
+                .iter()
+                .filter(|h| named(h.key.0))
+                .copied()
+                .collect(),
+            parts: self
+                .parts
+                .iter()
+                .filter(|h| named(h.key.first) || named(h.key.second))
+                .copied()
+                .collect(),
+            part_walls: self
+                .part_walls
+                .iter()
+                .filter(|h| named(h.key.first))
+                .copied()
+                .collect(),
+        }
+    }
+
+    fn extend(&mut self, other: Self) {
+        self.pairs.extend(other.pairs);
+        self.walls.extend(other.walls);
+        self.parts.extend(other.parts);
+        self.part_walls.extend(other.part_walls);
+    }
+
+    /// Sorted by key, one per key (two ranks holding a contact hold the same bits).
+    fn dedup(&mut self) {
+        self.pairs.sort_unstable_by_key(|h| h.key);
+        self.pairs.dedup_by_key(|h| h.key);
+        self.walls.sort_unstable_by_key(|h| h.key);
+        self.walls.dedup_by_key(|h| h.key);
+        self.parts.sort_unstable_by_key(|h| h.key);
+        self.parts.dedup_by_key(|h| h.key);
+        self.part_walls.sort_unstable_by_key(|h| h.key);
+        self.part_walls.dedup_by_key(|h| h.key);
+    }
+
+    /// Turns the histories whose first body took a rotational wrap (`rotated`: id → image
+    /// code), as the serial rebuild does.
+    fn rotate(&mut self, rotated: &HashMap<u64, u16>, images: &ImageTable) {
+        if rotated.is_empty() {
+            return;
+        }
+        let turn = |id: u64, h: &mut H| {
+            if let Some(&code) = rotated.get(&id) {
+                h.rotate(&images.get(code).rotation);
+            }
+        };
+        for k in self.pairs.iter_mut().chain(self.walls.iter_mut()) {
+            turn(k.key.0, &mut k.history);
+        }
+        for k in self.parts.iter_mut().chain(self.part_walls.iter_mut()) {
+            turn(k.key.first, &mut k.history);
+        }
+    }
+
+    /// A contact set that picks these up at its next rebuild.
+    fn into_contacts(mut self) -> ContactSet<H> {
+        self.dedup();
+        let mut contacts = ContactSet::restore(self.pairs, self.walls);
+        contacts.part_history = self.parts;
+        contacts.part_wall_history = self.part_walls;
+        contacts
+    }
+}
+
+/// What the particles leaving a sub-domain take along.
 #[derive(Serialize, Deserialize)]
 #[serde(bound = "H: Serialize + DeserializeOwned")]
 struct Migrants<H> {
     particles: Vec<ParticleRecord>,
-    pair_history: Vec<KeyedHistory<H>>,
-    wall_history: Vec<KeyedHistory<H>>,
+    histories: Histories<H>,
 }
 
 /// A ghost as chosen at a rebuild: the particle and the code of the rotational wrap it took
@@ -67,8 +186,7 @@ struct GatheredPart<H> {
     next_id: u64,
     particles: Vec<ParticleRecord>,
     reference_positions: Vec<Vec3>,
-    pair_history: Vec<KeyedHistory<H>>,
-    wall_history: Vec<KeyedHistory<H>>,
+    histories: Histories<H>,
     dissipated_energy: Real,
 }
 
@@ -92,6 +210,8 @@ pub struct DistributedStats {
     pub migrants_sent: u64,
     /// Ghosts held after the last redistribution.
     pub ghosts: usize,
+    /// The most ghosts held at once.
+    pub peak_ghosts: usize,
     /// Bytes sent to other ranks (payloads), all steps.
     pub bytes_sent: u64,
 }
@@ -127,7 +247,7 @@ where
     ///
     /// # Errors
     /// On every rank: [`DemError::InvalidDecomposition`] if the decomposition has another
-    /// number of sub-domains than `comm` has ranks, or the world holds non-spherical bodies;
+    /// number of sub-domains than `comm` has ranks;
     /// [`DemError::OutsideDomain`] naming a particle outside the decomposed domain; the
     /// pipeline's errors (as [`crate::DemPipeline::step`]) — on the rank where they arose as
     /// such, on the others as [`DemError::Comm`] naming that rank.
@@ -146,11 +266,6 @@ where
                     decomposition.ranks()
                 ),
             })
-        } else if world.particles.has_shaped() {
-            Err(DemError::InvalidDecomposition {
-                ranks,
-                reason: "non-spherical bodies are not decomposed yet".into(),
-            })
         } else {
             Ok(())
         };
@@ -162,14 +277,7 @@ where
             }
         };
         // The histories the world brings: those of its list, or those waiting to be restored.
-        let (pair_history, wall_history) = match world.contacts.restored.take() {
-            Some(restored) => restored,
-            None if world.contacts.i_start.len() == world.particles.len() + 1 => (
-                world.contacts.keyed_pair_history(&world.particles.id),
-                world.contacts.keyed_wall_history(&world.particles.id),
-            ),
-            None => (Vec::new(), Vec::new()),
-        };
+        let histories = Histories::of(&world.contacts, &world.particles.id);
         // A world that ran already continues from its last rebuild: the list, the owners and
         // the ghosts are chosen at the positions of that rebuild, then every particle gets its
         // current position and orientation back.
@@ -230,7 +338,7 @@ where
             stats: DistributedStats::default(),
         };
         let images = images.expect("checked above");
-        dem.place_ghosts(&images, pair_history, wall_history)?;
+        dem.place_ghosts(&images, histories)?;
         let w = &mut dem.world;
         if let Some(now) = now {
             // Owned and ghosts alike: every rank holds the whole input.
@@ -376,6 +484,8 @@ where
         }
         records.sort_unstable_by_key(|r| r.id);
         let mut set = ParticleSet::new();
+        // Every rank registered the same shapes.
+        set.shapes.clone_from(&p.shapes);
         for r in &records {
             set.push_record(r);
         }
@@ -408,18 +518,7 @@ where
                 .iter()
                 .map(|&k| state.reference_positions[k])
                 .collect(),
-            pair_history: w
-                .contacts
-                .keyed_pair_history(&p.id)
-                .into_iter()
-                .filter(|h| ids.contains(&h.key.0) || ids.contains(&h.key.1))
-                .collect(),
-            wall_history: w
-                .contacts
-                .keyed_wall_history(&p.id)
-                .into_iter()
-                .filter(|h| ids.contains(&h.key.0))
-                .collect(),
+            histories: Histories::of(&w.contacts, &p.id).naming(|id| ids.contains(&id)),
             dissipated_energy: state.stats.dissipated_energy,
         };
         let me = self.comm.rank();
@@ -428,18 +527,19 @@ where
             return Ok(None);
         }
         let mut entries: Vec<(ParticleRecord, Vec3)> = Vec::new();
-        let (mut pair_history, mut wall_history) = (Vec::new(), Vec::new());
+        let mut histories = Histories::empty();
         let (mut next_id, mut dissipated) = (0, 0.0);
         for (peer, bytes) in all.iter().enumerate() {
             let part: GatheredPart<M::History> = decode(bytes, peer)?;
             next_id = part.next_id.max(next_id);
             dissipated += part.dissipated_energy;
             entries.extend(part.particles.into_iter().zip(part.reference_positions));
-            pair_history.extend(part.pair_history);
-            wall_history.extend(part.wall_history);
+            histories.extend(part.histories);
         }
         entries.sort_unstable_by_key(|(r, _)| r.id);
         let mut particles = ParticleSet::new();
+        // Every rank registered the same shapes.
+        particles.shapes.clone_from(&w.particles.shapes);
         for (r, _) in &entries {
             particles.push_record(r);
         }
@@ -447,7 +547,7 @@ where
         let mut world = DemWorld {
             model: w.model.clone(),
             particles,
-            contacts: crate::contacts::ContactSet::restore(pair_history, wall_history),
+            contacts: histories.into_contacts(),
             walls: w.walls.clone(),
             materials: w.materials.clone(),
             params: w.params,
@@ -498,20 +598,8 @@ where
             .filter(|&k| owned(k))
             .map(|k| p.id[k])
             .collect();
-        let mut pair_history: Vec<KeyedHistory<M::History>> = self
-            .world
-            .contacts
-            .keyed_pair_history(&p.id)
-            .into_iter()
-            .filter(|h| owned_ids.contains(&h.key.0) || owned_ids.contains(&h.key.1))
-            .collect();
-        let mut wall_history: Vec<KeyedHistory<M::History>> = self
-            .world
-            .contacts
-            .keyed_wall_history(&p.id)
-            .into_iter()
-            .filter(|h| owned_ids.contains(&h.key.0))
-            .collect();
+        let mut histories =
+            Histories::of(&self.world.contacts, &p.id).naming(|id| owned_ids.contains(&id));
         // 2. Where each owned particle belongs now.
         let mut keep = vec![false; p.len()];
         let mut leaving: HashMap<usize, Vec<usize>> = HashMap::new();
@@ -544,16 +632,7 @@ where
             let ids: HashSet<u64> = ks.iter().map(|&k| p.id[k]).collect();
             let message = Migrants {
                 particles: ks.iter().map(|&k| p.record(k)).collect(),
-                pair_history: pair_history
-                    .iter()
-                    .filter(|h| ids.contains(&h.key.0) || ids.contains(&h.key.1))
-                    .copied()
-                    .collect(),
-                wall_history: wall_history
-                    .iter()
-                    .filter(|h| ids.contains(&h.key.0))
-                    .copied()
-                    .collect(),
+                histories: histories.naming(|id| ids.contains(&id)),
             };
             self.stats.migrants_sent += ks.len() as u64;
             outgoing.push((r, encode(&message, me)?));
@@ -568,14 +647,10 @@ where
             for r in &message.particles {
                 particles.push_record(r);
             }
-            pair_history.extend(message.pair_history);
-            wall_history.extend(message.wall_history);
+            histories.extend(message.histories);
         }
-        dedup_by_key(&mut pair_history);
-        dedup_by_key(&mut wall_history);
         // 4. Wrap, choose the ghosts, rebuild.
-        self.world.contacts = crate::contacts::ContactSet::new();
-        self.place_ghosts(images, pair_history, wall_history)?;
+        self.place_ghosts(images, histories)?;
         self.resolve_exchange_lists();
         Ok(())
     }
@@ -586,8 +661,7 @@ where
     fn place_ghosts(
         &mut self,
         images: &ImageTable,
-        mut pair_history: Vec<KeyedHistory<M::History>>,
-        mut wall_history: Vec<KeyedHistory<M::History>>,
+        mut histories: Histories<M::History>,
     ) -> Result<(), DemError> {
         let me = self.comm.rank();
         let others: Vec<usize> = (0..self.comm.size()).filter(|&r| r != me).collect();
@@ -670,16 +744,9 @@ where
             self.receive_ids.push((peer, ids));
         }
         self.stats.ghosts = ghosts;
-        // Histories of pairs whose first body took a rotational wrap turn with it, as in the
-        // serial rebuild.
-        if !rotated.is_empty() {
-            for h in pair_history.iter_mut().chain(wall_history.iter_mut()) {
-                if let Some(&code) = rotated.get(&h.key.0) {
-                    h.history.rotate(&images.get(code).rotation);
-                }
-            }
-        }
-        self.world.contacts.restored = Some((pair_history, wall_history));
+        self.stats.peak_ghosts = self.stats.peak_ghosts.max(ghosts);
+        histories.rotate(&rotated, images);
+        self.world.contacts = histories.into_contacts();
         let w = &mut self.world;
         let rebuilt = w.pipeline.rebuild_for_ranks(
             &mut w.particles,
@@ -767,12 +834,6 @@ fn wrapped_position(images: &ImageTable, x: &Vec3) -> Vec3 {
         x = images.apply_point(code, &x);
     }
     x
-}
-
-/// Sorts keyed histories and keeps one per key (two ranks holding a pair hold the same bits).
-fn dedup_by_key<H>(histories: &mut Vec<KeyedHistory<H>>) {
-    histories.sort_unstable_by_key(|h| h.key);
-    histories.dedup_by_key(|h| h.key);
 }
 
 /// Every rank learns whether all succeeded; the failing rank keeps its own error, the others

@@ -5,7 +5,10 @@
 
 mod worlds;
 
-use worlds::{cyclic_sector, periodic_bed, sphere_box, state_bits, through_checkpoint};
+use worlds::{
+    cyclic_sector, mixed_box, mixed_hopper, periodic_bed, sphere_box, state_bits,
+    through_checkpoint,
+};
 use xdem_core::Vec3;
 use xdem_core::comm::{Communicator, LocalRanks};
 use xdem_dynamics::{
@@ -66,7 +69,7 @@ fn same_bits_on_any_ranks<M>(
         if stats.len() > 1 {
             let migrated: u64 = stats.iter().map(|s| s.migrants_received).sum();
             assert!(migrated > 5, "grid {counts:?}: only {migrated} migrations");
-            let ghosts: usize = stats.iter().map(|s| s.ghosts).sum();
+            let ghosts: usize = stats.iter().map(|s| s.peak_ghosts).sum();
             assert!(ghosts > 0, "grid {counts:?}: no ghosts");
         }
     }
@@ -120,6 +123,43 @@ fn a_rotational_cyclic_sector_follows_the_serial_bits_on_one_to_three_ranks() {
         domain,
         &[[2, 1, 1], [1, 2, 1], [3, 1, 1]],
         2500,
+    );
+}
+
+#[test]
+fn spheres_and_bodies_in_a_box_follow_the_serial_bits_on_two_and_three_ranks() {
+    let domain = Region {
+        lo: Vec3::new(-0.06, -0.06, 0.0),
+        hi: Vec3::new(0.06, 0.06, 0.15),
+    };
+    same_bits_on_any_ranks(mixed_box, domain, &[[2, 1, 1], [1, 1, 3], [1, 3, 1]], 8000);
+}
+
+#[test]
+fn spheres_and_bodies_in_an_stl_hopper_follow_the_serial_bits_on_two_three_and_four_ranks() {
+    let domain = Region {
+        lo: Vec3::new(-0.1, -0.1, 0.0),
+        hi: Vec3::new(0.1, 0.1, 0.3),
+    };
+    same_bits_on_any_ranks(
+        mixed_hopper,
+        domain,
+        &[[1, 1, 2], [1, 1, 3], [2, 2, 1]],
+        10_000,
+    );
+}
+
+#[test]
+fn spheres_and_bodies_restart_across_rank_counts_on_the_same_bits() {
+    let domain = Region {
+        lo: Vec3::new(-0.06, -0.06, 0.0),
+        hi: Vec3::new(0.06, 0.06, 0.15),
+    };
+    restarts_continue_on_the_same_bits(
+        mixed_box,
+        domain,
+        &[[2, 1, 1], [1, 1, 3]],
+        &[3000, 2000, 2000, 1000],
     );
 }
 

@@ -1,4 +1,6 @@
-//! The decomposed DEM under `mpirun -np N` (N = 1, 2, 3, …): every rank builds the same worlds,
+//! The decomposed DEM under `mpirun -np N` (N = 1, 2, 3, …) — a settling box, a periodic bed, a
+//! rotational-cyclic sector, spheres and bodies in an STL hopper, a restart onto fewer ranks,
+//! and bad input: every rank builds the same worlds,
 //! runs them serially for reference, then decomposed over the N ranks; rank 0 compares the
 //! gathered particles with the serial run bit for bit and prints one line per case, then the
 //! closing `mpi_dem: N passed, N failed`. Bad input must reach every rank as an error.
@@ -6,7 +8,9 @@
 #[path = "../../xdem-dynamics/tests/worlds/mod.rs"]
 mod worlds;
 
-use worlds::{cyclic_sector, periodic_bed, sphere_box, state_bits, through_checkpoint};
+use worlds::{
+    cyclic_sector, mixed_hopper, periodic_bed, sphere_box, state_bits, through_checkpoint,
+};
 use xdem_core::Vec3;
 use xdem_core::comm::Communicator;
 use xdem_dynamics::{ContactModel, Decomposition, DemError, DemWorld, DistributedDem, Region};
@@ -169,6 +173,10 @@ fn main() {
         lo: Vec3::zeros(),
         hi: Vec3::new(0.08, 0.08, 0.2),
     };
+    let hopper = Region {
+        lo: Vec3::new(-0.1, -0.1, 0.0),
+        hi: Vec3::new(0.1, 0.1, 0.3),
+    };
     let cases: Vec<(String, Result<String, String>)> = vec![
         (
             format!("settling box, {n}x1x1"),
@@ -185,6 +193,10 @@ fn main() {
         (
             format!("cyclic sector, 1x{n}x1"),
             same_bits(&comm, cyclic_sector, sector, [1, n, 1], 2500),
+        ),
+        (
+            format!("spheres and bodies in the STL hopper, 1x1x{n}"),
+            same_bits(&comm, mixed_hopper, hopper, [1, 1, n], 10_000),
         ),
         (
             "restart on fewer ranks".into(),

@@ -262,3 +262,89 @@ where
     let bytes = checkpoint.to_bytes().unwrap();
     DemWorld::from_checkpoint(&Checkpoint::from_bytes(&bytes).unwrap()).unwrap()
 }
+
+/// Spheres, cubes, two-sphere clumps and ellipsoids poured into the STL hopper of
+/// `data/hopper.stl` (a funnel of triangles, outlet at z = 0.1 m) above a floor: they slide
+/// down the triangles and out through the outlet. Hertz–Mindlin.
+pub fn mixed_hopper() -> DemWorld<HertzMindlin> {
+    let mut material = material();
+    material.youngs_modulus = 5e6;
+    let params = DemParams {
+        dt: 2e-5,
+        gravity: Vec3::new(0.0, 0.0, -9.81),
+        skin: 0.002,
+        ..Default::default()
+    };
+    let mut w = DemWorld::new(
+        HertzMindlin::default(),
+        MaterialTable::single(material).unwrap(),
+        params,
+    )
+    .unwrap();
+    let stl = concat!(env!("CARGO_MANIFEST_DIR"), "/../data/hopper.stl");
+    let hopper = xdem_dynamics::TriangleMesh::read_stl(stl, 1e-3).unwrap();
+    w.walls.extend(hopper.walls(0, MaterialId::new(0)).unwrap());
+    w.walls
+        .push(Wall::plane(Vec3::zeros(), Vec3::z(), MaterialId::new(0)).unwrap());
+    let half = 0.005;
+    let cube: Vec<Vec3> = (0..8)
+        .map(|c| {
+            Vec3::new(
+                if c & 1 == 0 { -half } else { half },
+                if c & 2 == 0 { -half } else { half },
+                if c & 4 == 0 { -half } else { half },
+            )
+        })
+        .collect();
+    let shapes = [
+        w.particles
+            .add_shape(&Shape::convex_hull(&cube).unwrap())
+            .unwrap(),
+        w.particles
+            .add_shape(
+                &Shape::clump(&[
+                    (Vec3::new(-0.0035, 0.0, 0.0), 0.005),
+                    (Vec3::new(0.0035, 0.0, 0.0), 0.005),
+                ])
+                .unwrap(),
+            )
+            .unwrap(),
+        w.particles
+            .add_shape(&Shape::ellipsoid(0.008, 0.006, 0.0045).unwrap())
+            .unwrap(),
+    ];
+    // Inside the funnel, whose half-width is 0.058 m at z = 0.16 m.
+    let region = xdem_dynamics::InsertionRegion::Box {
+        min: Vec3::new(-0.045, -0.045, 0.16),
+        max: Vec3::new(0.045, 0.045, 0.24),
+    };
+    let mut rng = Rng::seed_from_u64(2026);
+    xdem_dynamics::insert_random(
+        &mut w.particles,
+        &region,
+        xdem_dynamics::InsertionTarget::Count(40),
+        &xdem_dynamics::InsertionSpec {
+            radius_min: 0.006,
+            radius_max: 0.006,
+            density: 1000.0,
+            ..Default::default()
+        },
+        &mut rng,
+    )
+    .unwrap();
+    xdem_dynamics::insert_random_bodies(
+        &mut w.particles,
+        &region,
+        xdem_dynamics::InsertionTarget::Count(60),
+        &xdem_dynamics::BodyInsertionSpec {
+            templates: shapes.iter().map(|&s| (s, 1.0)).collect(),
+            density: 1000.0,
+            material: MaterialId::new(0),
+            velocity: Vec3::zeros(),
+            max_attempts: 1_000_000,
+        },
+        &mut rng,
+    )
+    .unwrap();
+    w
+}
