@@ -190,13 +190,37 @@ struct GatheredPart<H> {
     dissipated_energy: Real,
 }
 
-/// The state of a ghost that changes every step.
-#[derive(Serialize, Deserialize)]
-struct GhostState {
-    position: Vec3,
-    velocity: Vec3,
-    orientation: UnitQuat,
-    angular_velocity: Vec3,
+/// The state of a ghost that changes every step, sent as raw little-endian `f64`s (13 per
+/// ghost: position, velocity, orientation as i, j, k, w, angular velocity) — every step, so
+/// without an encoding's overhead.
+struct GhostState;
+
+impl GhostState {
+    const BYTES: usize = 13 * 8;
+
+    fn pack(p: &ParticleSet, k: usize, out: &mut Vec<u8>) {
+        let q = p.orientation[k].quaternion().coords;
+        for v in p.position[k]
+            .iter()
+            .chain(p.velocity[k].iter())
+            .chain(q.iter())
+            .chain(p.angular_velocity[k].iter())
+        {
+            out.extend_from_slice(&v.to_le_bytes());
+        }
+    }
+
+    fn unpack(bytes: &[u8], p: &mut ParticleSet, k: usize) {
+        let mut w = [0.0; 13];
+        for (word, b) in w.iter_mut().zip(bytes.chunks_exact(8)) {
+            *word = Real::from_le_bytes(b.try_into().expect("chunks of 8 bytes"));
+        }
+        p.position[k] = Vec3::new(w[0], w[1], w[2]);
+        p.velocity[k] = Vec3::new(w[3], w[4], w[5]);
+        p.orientation[k] =
+            UnitQuat::new_unchecked(xdem_core::nalgebra::Quaternion::new(w[9], w[6], w[7], w[8]));
+        p.angular_velocity[k] = Vec3::new(w[10], w[11], w[12]);
+    }
 }
 
 /// Counters of a decomposed run on one rank.
@@ -783,39 +807,33 @@ impl<M: ContactModel, C: Communicator> DistributedDem<'_, M, C> {
 
     /// The step's forward exchange: each owner sends its ghosts' moving state.
     fn send_ghost_states(&mut self) -> Result<(), DemError> {
-        let me = self.comm.rank();
         let p = &self.world.particles;
         let mut outgoing = Vec::with_capacity(self.sends.len());
         for (r, ks) in &self.sends {
-            let states: Vec<GhostState> = ks
-                .iter()
-                .map(|&k| GhostState {
-                    position: p.position[k],
-                    velocity: p.velocity[k],
-                    orientation: p.orientation[k],
-                    angular_velocity: p.angular_velocity[k],
-                })
-                .collect();
-            outgoing.push((*r, encode(&states, me)?));
+            let mut bytes = Vec::with_capacity(ks.len() * GhostState::BYTES);
+            for &k in ks {
+                GhostState::pack(p, k, &mut bytes);
+            }
+            outgoing.push((*r, bytes));
         }
         self.stats.bytes_sent += outgoing.iter().map(|(_, b)| b.len() as u64).sum::<u64>();
         let sources: Vec<usize> = self.receives.iter().map(|(r, _)| *r).collect();
         let incoming = self.comm.exchange(&outgoing, &sources)?;
         let p = &mut self.world.particles;
         for (bytes, (peer, ks)) in incoming.iter().zip(&self.receives) {
-            let states: Vec<GhostState> = decode(bytes, *peer)?;
-            if states.len() != ks.len() {
+            if bytes.len() != ks.len() * GhostState::BYTES {
                 return Err(xdem_core::comm::CommError::Malformed {
                     peer: *peer,
-                    detail: format!("{} ghost states for {} ghosts", states.len(), ks.len()),
+                    detail: format!(
+                        "{} bytes of ghost states for {} ghosts",
+                        bytes.len(),
+                        ks.len()
+                    ),
                 }
                 .into());
             }
-            for (s, &k) in states.iter().zip(ks) {
-                p.position[k] = s.position;
-                p.velocity[k] = s.velocity;
-                p.orientation[k] = s.orientation;
-                p.angular_velocity[k] = s.angular_velocity;
+            for (state, &k) in bytes.chunks_exact(GhostState::BYTES).zip(ks) {
+                GhostState::unpack(state, p, k);
             }
         }
         Ok(())
