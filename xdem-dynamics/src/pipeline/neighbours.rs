@@ -96,24 +96,7 @@ impl DemPipeline {
                 continue;
             }
             materials.check_id(particles.material[k])?;
-            for _ in 0..3 {
-                let code = images.wrap_code(&particles.position[k]);
-                if code == IDENTITY_IMAGE {
-                    break;
-                }
-                let t = images.get(code);
-                particles.position[k] = images.apply_point(code, &particles.position[k]);
-                if t.rotates {
-                    particles.velocity[k] = t.rotation * particles.velocity[k];
-                    particles.angular_velocity[k] = t.rotation * particles.angular_velocity[k];
-                    particles.orientation[k] = t.rotation_quat * particles.orientation[k];
-                    particles.force[k] = t.rotation * particles.force[k];
-                    particles.torque[k] = t.rotation * particles.torque[k];
-                    particles.external_force[k] = t.rotation * particles.external_force[k];
-                    particles.external_torque[k] = t.rotation * particles.external_torque[k];
-                    wrap_rotation[k] = code;
-                }
-            }
+            wrap_rotation[k] = wrap_into_domain(images, particles, k);
             particles.orientation[k].renormalize();
             let x = particles.position[k];
             if !x.iter().all(|c| c.is_finite()) {
@@ -231,6 +214,9 @@ impl DemPipeline {
                     }
                     let x = p.position[k];
                     let (rk, idk) = (p.radius[k], p.id[k]);
+                    // On a decomposed run a pair of two ghosts is another rank's.
+                    let ghost_k = p.flags[k].is_ghost();
+                    let run_start = out.len();
                     let c = grid.coords(&x);
                     for cz in c[2].saturating_sub(1)..=(c[2] + 1).min(grid.dims[2] - 1) {
                         for cy in c[1].saturating_sub(1)..=(c[1] + 1).min(grid.dims[1] - 1) {
@@ -239,7 +225,7 @@ impl DemPipeline {
                             let last = row + (c[0] + 1).min(grid.dims[0] - 1);
                             for e in cell_start[first] as usize..cell_start[last + 1] as usize {
                                 let q = sorted_index[e] as usize;
-                                if p.id[q] <= idk {
+                                if p.id[q] <= idk || (ghost_k && p.flags[q].is_ghost()) {
                                     continue;
                                 }
                                 let reach = rk + p.radius[q] + skin;
@@ -253,6 +239,10 @@ impl DemPipeline {
                             }
                         }
                     }
+                    // The run in ascending (id, image) of the second body, not in grid order:
+                    // the sum of the pair forces then has an order that does not depend on the
+                    // grid (the bounding box, or on MPI the decomposition). The key is unique.
+                    out[run_start..].sort_unstable_by_key(|e| (p.id[e.second as usize], e.image));
                 }
                 out
             })
@@ -273,6 +263,11 @@ impl DemPipeline {
                 });
             contacts.pairs = plain;
             contacts.shaped_pairs = narrow;
+            // The shaped pass adds its totals in this order: make it one of ids.
+            let ids = &p.id;
+            contacts
+                .shaped_pairs
+                .sort_unstable_by_key(|e| (ids[e.first as usize], ids[e.second as usize], e.image));
         }
         // 6. Carry histories over by id, rotating those whose first body was wrapped.
         let lookup = |old: &[KeyedHistory<H>], key: (u64, u64), rotation_code: u16| -> H {
@@ -307,7 +302,8 @@ impl DemPipeline {
         let triangles = TriangleGrid::new(walls, max_radius + skin);
         let mut near = Vec::new();
         for k in 0..n {
-            if !p.flags[k].is_active() {
+            // A ghost's wall contacts are its owner's.
+            if !p.flags[k].is_active() || p.flags[k].is_ghost() {
                 continue;
             }
             let x = p.position[k];
@@ -368,7 +364,7 @@ impl DemPipeline {
                 )
             })
             .collect();
-        contacts.index(n);
+        contacts.index(&p.id);
         self.reference_positions.clone_from(&particles.position);
         self.reference_wall_origins = walls
             .iter()
@@ -382,6 +378,33 @@ impl DemPipeline {
         self.stats.neighbour_seconds += clock.elapsed().as_secs_f64();
         Ok(())
     }
+}
+
+/// Brings particle `k` back into the primary domain through the periodic and cyclic
+/// boundaries (at most three wraps), turning its vectors with a rotational boundary. Returns
+/// the code of the last rotating wrap (its histories turn with it), or the identity. (The
+/// rebuild renormalises the orientation afterwards, once.)
+pub(crate) fn wrap_into_domain(images: &ImageTable, particles: &mut ParticleSet, k: usize) -> u16 {
+    let mut rotation = IDENTITY_IMAGE;
+    for _ in 0..3 {
+        let code = images.wrap_code(&particles.position[k]);
+        if code == IDENTITY_IMAGE {
+            break;
+        }
+        let t = images.get(code);
+        particles.position[k] = images.apply_point(code, &particles.position[k]);
+        if t.rotates {
+            particles.velocity[k] = t.rotation * particles.velocity[k];
+            particles.angular_velocity[k] = t.rotation * particles.angular_velocity[k];
+            particles.orientation[k] = t.rotation_quat * particles.orientation[k];
+            particles.force[k] = t.rotation * particles.force[k];
+            particles.torque[k] = t.rotation * particles.torque[k];
+            particles.external_force[k] = t.rotation * particles.external_force[k];
+            particles.external_torque[k] = t.rotation * particles.external_torque[k];
+            rotation = code;
+        }
+    }
+    rotation
 }
 
 /// Checks that the triangles of each mesh form one contiguous run of the wall list: the force
