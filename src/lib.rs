@@ -27,6 +27,9 @@ pub use xdem_conversion as conversion;
 pub use xdem_core as core;
 pub use xdem_coupling as coupling;
 pub use xdem_dynamics as dynamics;
+/// MPI (OpenMPI through rsmpi): the communicator of the decomposed runs. Feature `mpi`.
+#[cfg(feature = "mpi")]
+pub use xdem_mpi as mpi;
 
 pub mod analysis;
 
