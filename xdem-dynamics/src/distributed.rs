@@ -2,7 +2,7 @@
 //! talking through a [`Communicator`] (MPI in `xdem-mpi`, threads in
 //! [`xdem_core::comm::LocalRanks`] for tests).
 //!
-//! Each rank runs the serial [`DemPipeline`] on the particles it owns plus *ghosts*: copies of
+//! Each rank runs the serial [`crate::DemPipeline`] on the particles it owns plus *ghosts*: copies of
 //! the other ranks' particles within the interaction cut-off (2 r_max + skin) of its
 //! sub-domain, flagged [`ParticleFlags::GHOST`] and fixed, so this rank never integrates them.
 //! A pair of an owned particle and a ghost is evaluated on both ranks from the same inputs, so
@@ -238,6 +238,18 @@ pub struct DistributedStats {
     pub peak_ghosts: usize,
     /// Bytes sent to other ranks (payloads), all steps.
     pub bytes_sent: u64,
+    /// Times the sub-domains were cut anew to balance the load
+    /// ([`DistributedDem::set_rebalancing`]).
+    pub rebalances: u64,
+}
+
+/// When and how a decomposed run cuts its sub-domains anew (LAMMPS' `fix balance … rcb`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Rebalancing {
+    /// Largest particle count of a rank over the mean that is tolerated.
+    threshold: Real,
+    /// Smallest width of a sub-domain, m.
+    min_size: Real,
 }
 
 /// One rank of a decomposed DEM run: the particles it owns and their ghosts in a
@@ -254,6 +266,7 @@ pub struct DistributedDem<'c, M: ContactModel, C: Communicator> {
     sends: Vec<(usize, Vec<usize>)>,
     /// `receive_ids` as indices into the set.
     receives: Vec<(usize, Vec<usize>)>,
+    rebalancing: Option<Rebalancing>,
     stats: DistributedStats,
 }
 
@@ -359,6 +372,7 @@ where
             receive_ids: Vec::new(),
             sends: Vec::new(),
             receives: Vec::new(),
+            rebalancing: None,
             stats: DistributedStats::default(),
         };
         let images = images.expect("checked above");
@@ -397,6 +411,34 @@ where
     /// The decomposition.
     pub fn decomposition(&self) -> &Decomposition {
         &self.decomposition
+    }
+
+    /// Re-balances the load: at each neighbour-list rebuild where the largest particle count
+    /// of a rank exceeds `threshold` times the mean ([`Decomposition::imbalance`]; LAMMPS'
+    /// `balance` thresholds are typically 1.1–1.2), the domain is cut anew by recursive
+    /// coordinate bisection of all particles ([`Decomposition::bisection`], sub-domains at
+    /// least `min_size` wide, m — use the interaction cut-off) and the particles migrate to
+    /// their new owners. The trajectory does not depend on the cut. Call it on every rank with
+    /// the same values.
+    ///
+    /// # Errors
+    /// [`xdem_core::CoreError::InvalidParameter`] naming `threshold` (finite and ≥ 1) or
+    /// `min_size` (finite and > 0).
+    pub fn set_rebalancing(&mut self, threshold: Real, min_size: Real) -> Result<(), DemError> {
+        if !(threshold.is_finite() && threshold >= 1.0) {
+            return Err(xdem_core::CoreError::invalid(
+                "rebalancing threshold",
+                threshold,
+                "a finite ratio >= 1 (largest count over the mean)",
+            )
+            .into());
+        }
+        xdem_core::validate::positive("rebalancing min_size", min_size)?;
+        self.rebalancing = Some(Rebalancing {
+            threshold,
+            min_size,
+        });
+        Ok(())
     }
 
     /// Counters of this rank.
@@ -624,23 +666,28 @@ where
             .collect();
         let mut histories =
             Histories::of(&self.world.contacts, &p.id).naming(|id| owned_ids.contains(&id));
-        // 2. Where each owned particle belongs now.
+        // 2. Where each owned particle belongs now (after a new cut, if the load drifted).
+        if let Some(balance) = self.rebalancing {
+            self.rebalance(images, balance)?;
+        }
+        let p = &self.world.particles;
+        let owned = |k: usize| !p.flags[k].is_ghost();
         let mut keep = vec![false; p.len()];
         let mut leaving: HashMap<usize, Vec<usize>> = HashMap::new();
         let mut outcome = Ok(());
-        for k in 0..p.len() {
+        for (k, kept) in keep.iter_mut().enumerate() {
             if !owned(k) {
                 continue;
             }
             if !p.flags[k].is_active() {
-                keep[k] = true;
+                *kept = true;
                 continue;
             }
             match self
                 .decomposition
                 .owner(p.id[k], &wrapped_position(images, &p.position[k]))
             {
-                Ok(r) if r == me => keep[k] = true,
+                Ok(r) if r == me => *kept = true,
                 Ok(r) => leaving.entry(r).or_default().push(k),
                 Err(e) => {
                     outcome = Err(e);
@@ -676,6 +723,45 @@ where
         // 4. Wrap, choose the ghosts, rebuild.
         self.place_ghosts(images, histories)?;
         self.resolve_exchange_lists();
+        Ok(())
+    }
+
+    /// Cuts the domain anew by bisection of every rank's particles if the counts drifted past
+    /// the threshold (every rank computes the same cut from the same gathered points).
+    fn rebalance(&mut self, images: &ImageTable, balance: Rebalancing) -> Result<(), DemError> {
+        let me = self.comm.rank();
+        let p = &self.world.particles;
+        let mine: Vec<(u64, Vec3)> = (0..p.len())
+            .filter(|&k| p.flags[k].is_active() && !p.flags[k].is_ghost())
+            .map(|k| (p.id[k], wrapped_position(images, &p.position[k])))
+            .collect();
+        let counts: Vec<usize> = self
+            .comm
+            .all_gather(&(mine.len() as u64).to_le_bytes())?
+            .iter()
+            .map(|b| u64::from_le_bytes(b.as_slice().try_into().unwrap_or([0; 8])) as usize)
+            .collect();
+        if Decomposition::imbalance(&counts) <= balance.threshold {
+            return Ok(());
+        }
+        let mut points = Vec::with_capacity(counts.iter().sum());
+        for (peer, bytes) in self
+            .comm
+            .all_gather(&encode(&mine, me)?)?
+            .iter()
+            .enumerate()
+        {
+            points.extend(decode::<Vec<(u64, Vec3)>>(bytes, peer)?);
+        }
+        points.sort_unstable_by_key(|(id, _)| *id);
+        let cut = Decomposition::bisection(
+            self.decomposition.domain(),
+            &points,
+            self.comm.size(),
+            balance.min_size,
+        );
+        self.decomposition = agree(self.comm, cut)?;
+        self.stats.rebalances += 1;
         Ok(())
     }
 

@@ -327,3 +327,45 @@ fn a_cyclic_sector_restarts_across_rank_counts_on_the_same_bits() {
         &[700, 900, 800, 600],
     );
 }
+
+#[test]
+fn a_settling_bed_rebalanced_by_bisection_follows_the_serial_bits() {
+    // Tall domain: the bisection cuts along z, and as the bed falls and packs the counts
+    // below and above the cuts drift apart.
+    let domain = Region {
+        lo: Vec3::new(-0.06, -0.06, 0.0),
+        hi: Vec3::new(0.06, 0.06, 0.3),
+    };
+    let steps = 2500;
+    let mut serial = sphere_box();
+    serial.run(steps).unwrap();
+    let expected = state_bits(&serial.particles, None);
+    for ranks in [2, 3] {
+        let results = LocalRanks::run(ranks, |comm| {
+            let world = sphere_box();
+            let points: Vec<(u64, Vec3)> = world
+                .particles
+                .ids()
+                .iter()
+                .copied()
+                .zip(world.particles.positions().iter().copied())
+                .collect();
+            let decomposition = Decomposition::bisection(domain, &points, ranks, 0.011).unwrap();
+            let mut dem = DistributedDem::new(comm, decomposition, world).unwrap();
+            assert!(
+                dem.set_rebalancing(0.9, 0.011).is_err(),
+                "a threshold below 1"
+            );
+            dem.set_rebalancing(1.02, 0.011).unwrap();
+            dem.run(steps).unwrap();
+            (dem.gather_particles().unwrap(), dem.stats())
+        })
+        .unwrap();
+        assert!(
+            results.iter().all(|(_, s)| s.rebalances > 0),
+            "{ranks} ranks: the load never drifted past 1.02"
+        );
+        let got = state_bits(results[0].0.as_ref().unwrap(), None);
+        assert_eq!(got, expected, "{ranks} ranks: left the serial bits");
+    }
+}

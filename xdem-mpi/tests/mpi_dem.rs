@@ -139,6 +139,45 @@ fn refused_everywhere(comm: &MpiCommunicator) -> Result<String, String> {
     }
 }
 
+/// More sub-domains than cells of the cut-off fit: refused on every rank (each rank builds the
+/// same decomposition, so none goes on alone).
+fn too_many_subdomains_refused(comm: &MpiCommunicator) -> Result<String, String> {
+    let narrow = Region {
+        lo: Vec3::zeros(),
+        hi: Vec3::new(0.03, 0.1, 0.1),
+    };
+    let n = comm.size() + 1;
+    match Decomposition::grid(narrow, [n, 1, 1], n, 0.022) {
+        Err(DemError::InvalidDecomposition { .. }) => Ok("refused on this rank".into()),
+        Err(other) => Err(format!("wrong error: {other}")),
+        Ok(_) => Err(format!(
+            "{n} sub-domains of a 0.03 m box with a 0.022 m cut-off accepted"
+        )),
+    }
+}
+
+/// A checkpoint whose DEM section comes from another build (another layout version): every
+/// rank reading it gets the typed error naming the versions.
+fn foreign_checkpoint_refused(comm: &MpiCommunicator) -> Result<String, String> {
+    let _ = comm;
+    let mut checkpoint = xdem_core::checkpoint::Checkpoint::new();
+    let future = xdem_dynamics::DYNAMICS_SECTION_VERSION + 1;
+    checkpoint
+        .insert(xdem_dynamics::DYNAMICS_SECTION, future, &"a later layout")
+        .map_err(|e| e.to_string())?;
+    let bytes = checkpoint.to_bytes().map_err(|e| e.to_string())?;
+    let read = xdem_core::checkpoint::Checkpoint::from_bytes(&bytes).map_err(|e| e.to_string())?;
+    match DemWorld::<xdem_dynamics::HertzMindlin>::from_checkpoint(&read) {
+        Err(xdem_core::checkpoint::CheckpointError::UnsupportedSection { found, .. })
+            if found == future =>
+        {
+            Ok("refused on this rank".into())
+        }
+        Err(other) => Err(format!("wrong error: {other}")),
+        Ok(_) => Err("a checkpoint of another layout was read".into()),
+    }
+}
+
 /// A particle leaving the domain mid-run stops every rank with the error.
 fn stopped_everywhere(comm: &MpiCommunicator) -> Result<String, String> {
     let domain = Region {
@@ -201,6 +240,14 @@ fn main() {
         (
             "restart on fewer ranks".into(),
             restarted_on_fewer_ranks(&comm),
+        ),
+        (
+            "more sub-domains than cells".into(),
+            too_many_subdomains_refused(&comm),
+        ),
+        (
+            "checkpoint from another build".into(),
+            foreign_checkpoint_refused(&comm),
         ),
         (
             "decomposition for another rank count".into(),
