@@ -10,7 +10,9 @@
 //! (a grid split in x and y only, like LAMMPS' `processors * * 1` in the timed deck: the bed
 //! fills the bottom of its box) and the timed segment runs: `--timed-steps N` (5,000) steps,
 //! orientations not integrated (like `fix nve/sphere`). Options: `--grid AxBxC` (sub-domains
-//! per axis; default N×1×1), `--threads N` per rank (1).
+//! per axis; default N×1×1), `--threads N` per rank (1), `--output DIR` (the particles at the
+//! end as a parallel VTK file: a `.vtp` piece per rank, `DIR/particles_00000.pvtp` joining them,
+//! `DIR/particles.pvd` for ParaView).
 //! Rank 0 prints the ghosts and the bytes each rank sent per step (the ghost layer against
 //! the owned particles' state), then the last line `particle_steps_per_s=VALUE`.
 
@@ -20,6 +22,8 @@ use xdem::core::comm::Communicator;
 use xdem::core::{Real, Vec3};
 use xdem::dynamics::{Decomposition, DemWorld, DistributedDem, HertzMindlin, Region};
 use xdem::mpi::MpiCommunicator;
+use xdem_app::vtk::ParticleFields;
+use xdem_app::vtk_parallel::ParallelParticleSeries;
 
 /// The command line.
 #[derive(clap::Parser)]
@@ -38,6 +42,9 @@ struct Cli {
     /// Threads per rank
     #[arg(long, value_name = "N", default_value_t = 1)]
     threads: usize,
+    /// Write the particles at the end as a parallel VTK series in DIR
+    #[arg(long, value_name = "DIR")]
+    output: Option<std::path::PathBuf>,
 }
 
 /// What a rank reports at the end.
@@ -97,6 +104,15 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         ghosts: stats.ghosts,
         bytes_per_step: (stats.bytes_sent - sent_before) as f64 / cli.timed_steps as f64,
     };
+    let written = match &cli.output {
+        Some(dir) => {
+            let mut series = ParallelParticleSeries::new(dir, "particles", &comm)?;
+            let owned = dem.owned_particles();
+            let time = dem.world().clock.time();
+            Some(series.write(&comm, time, &ParticleFields::from_particles(&owned))?)
+        }
+        None => None,
+    };
     let all = comm.all_gather(&xdem::core::comm::encode(&report, comm.rank())?)?;
     if comm.rank() == 0 {
         println!(
@@ -113,6 +129,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 r.bytes_per_step,
                 r.bytes_per_step / (r.owned as f64 * 13.0 * 8.0).max(1.0)
             );
+        }
+        if let Some(path) = written {
+            println!("particles: {}", path.display());
         }
         println!("seconds={seconds:.3}");
         println!(

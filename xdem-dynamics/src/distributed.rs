@@ -456,6 +456,19 @@ where
             .count()
     }
 
+    /// A copy of the particles this rank owns (no ghosts), in storage order: this rank's piece
+    /// of a parallel output.
+    pub fn owned_particles(&self) -> ParticleSet {
+        let p = &self.world.particles;
+        let mut set = ParticleSet::new();
+        set.shapes.clone_from(&p.shapes);
+        for k in (0..p.len()).filter(|&k| !p.flags[k].is_ghost()) {
+            set.push_record(&p.record(k));
+        }
+        set.raise_next_id(p.next_id());
+        set
+    }
+
     /// `steps` steps of `params.dt` on every rank (all ranks call it with the same `steps`).
     ///
     /// # Errors

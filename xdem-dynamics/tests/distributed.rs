@@ -32,6 +32,10 @@ where
         let decomposition = Decomposition::grid(domain, counts, comm.size(), 0.011).unwrap();
         let mut dem = DistributedDem::new(comm, decomposition, make()).unwrap();
         dem.run(steps).unwrap();
+        // This rank's piece of an output: its own particles, no ghosts.
+        let piece = dem.owned_particles();
+        assert_eq!(piece.len(), dem.owned_count());
+        assert!(piece.flags().iter().all(|f| !f.is_ghost()));
         (dem.gather_particles().unwrap(), dem.stats())
     })
     .unwrap();
