@@ -24,8 +24,9 @@
 //! The pipeline sums every particle's forces in an order of particle ids and evaluates every
 //! pair with the lower id as first body, so a particle's force does not depend on where it is
 //! stored, nor on which rank stores it: the trajectory on any number of ranks is the serial
-//! one, bit for bit. The dissipated energy (`PipelineStats::dissipated_energy`) is per rank
-//! and counts ghost pairs on both ranks: it is not a global ledger.
+//! one, bit for bit. Energies and the dissipation are counted once per particle and contact
+//! (by the rank owning the particle, or the pair's first body): [`DistributedDem::energy`]
+//! sums them over the ranks.
 //!
 //! Non-spherical bodies decompose like spheres (their parts' histories are keyed by ids too);
 //! their shapes must be registered on every rank in the same order, as the same input does.
@@ -34,6 +35,7 @@ use crate::boundary::{IDENTITY_IMAGE, ImageTable};
 use crate::contact::{ContactHistory, ContactModel};
 use crate::contacts::{ContactSet, KeyedHistory, PartHistory};
 use crate::decomposition::Decomposition;
+use crate::energy::EnergyReport;
 use crate::error::DemError;
 use crate::particles::{ParticleFlags, ParticleRecord, ParticleSet};
 use crate::pipeline::wrap_into_domain;
@@ -469,6 +471,33 @@ where
         set
     }
 
+    /// The energies of the whole run (all ranks call it; every rank gets the same report):
+    /// each rank's particles and the contacts whose first body it owns, so every particle and
+    /// contact counts once; the dissipation likewise. Summed over the ranks in rank order, so it
+    /// matches the serial run's report to rounding, not to the bit.
+    ///
+    /// # Errors
+    /// [`DemError::Comm`] if the transport fails.
+    pub fn energy(&self) -> Result<EnergyReport, DemError> {
+        let mine = self.world.energy();
+        let me = self.comm.rank();
+        let mut total = EnergyReport::default();
+        for (peer, bytes) in self
+            .comm
+            .all_gather(&encode(&mine, me)?)?
+            .iter()
+            .enumerate()
+        {
+            let r: EnergyReport = decode(bytes, peer)?;
+            total.kinetic += r.kinetic;
+            total.rotational += r.rotational;
+            total.potential += r.potential;
+            total.elastic += r.elastic;
+            total.dissipated += r.dissipated;
+        }
+        Ok(total)
+    }
+
     /// `steps` steps of `params.dt` on every rank (all ranks call it with the same `steps`).
     ///
     /// # Errors
@@ -577,7 +606,7 @@ where
     /// the neighbour list as the last rebuild built it, so that the world — or a checkpoint of
     /// it ([`DemWorld::save_checkpoint`]), restored on any number of ranks through
     /// [`DistributedDem::new`] — continues on the same bits. Its dissipated energy is the sum
-    /// of the ranks' (in rank order; ghost pairs counted on both of their ranks).
+    /// of the ranks' (in rank order: the serial run's to rounding).
     ///
     /// # Errors
     /// [`DemError::Comm`] if the transport fails; the rebuild's errors on rank 0.

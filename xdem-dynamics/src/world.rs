@@ -103,11 +103,12 @@ impl<M: ContactModel> DemWorld<M> {
         )
     }
 
-    /// Translational plus rotational kinetic energy, J.
+    /// Translational plus rotational kinetic energy, J (of the particles this set owns: a
+    /// decomposed run's ghosts are left out).
     pub fn kinetic_energy(&self) -> Real {
         let p = &self.particles;
         (0..p.len())
-            .filter(|&k| p.flags[k].is_active())
+            .filter(|&k| p.flags[k].is_active() && !p.flags[k].is_ghost())
             .map(|k| {
                 0.5 * (p.mass[k] * p.velocity[k].norm_squared()
                     + p.inertia[k] * p.angular_velocity[k].norm_squared())

@@ -1,7 +1,8 @@
 //! The DEM over a domain decomposition follows the serial trajectory to the last bit, on 1, 2
 //! and 3 ranks (threads standing in for MPI ranks: `LocalRanks`; the same code runs under
 //! `mpirun` in `xdem-mpi`'s tests), with walls, periodic and rotational-cyclic boundaries;
-//! particles migrate many times and keep their contact histories.
+//! particles migrate many times and keep their contact histories, and the energy ledger summed
+//! over the ranks is the serial one.
 
 mod worlds;
 
@@ -12,7 +13,8 @@ use worlds::{
 use xdem_core::Vec3;
 use xdem_core::comm::{Communicator, LocalRanks};
 use xdem_dynamics::{
-    ContactModel, Decomposition, DemError, DemWorld, DistributedDem, DistributedStats, Region,
+    ContactModel, Decomposition, DemError, DemWorld, DistributedDem, DistributedStats,
+    EnergyReport, Region,
 };
 
 /// Runs `make()` for `steps` steps on `counts` sub-domains of `domain` (one rank each) and
@@ -22,7 +24,11 @@ fn run_decomposed<M>(
     domain: Region,
     counts: [usize; 3],
     steps: u64,
-) -> (xdem_dynamics::ParticleSet, Vec<DistributedStats>)
+) -> (
+    xdem_dynamics::ParticleSet,
+    Vec<DistributedStats>,
+    EnergyReport,
+)
 where
     M: ContactModel,
     M::History: serde::Serialize + serde::de::DeserializeOwned,
@@ -36,12 +42,21 @@ where
         let piece = dem.owned_particles();
         assert_eq!(piece.len(), dem.owned_count());
         assert!(piece.flags().iter().all(|f| !f.is_ghost()));
-        (dem.gather_particles().unwrap(), dem.stats())
+        (
+            dem.gather_particles().unwrap(),
+            dem.stats(),
+            dem.energy().unwrap(),
+        )
     })
     .unwrap();
-    let stats = results.iter().map(|(_, s)| *s).collect();
-    let set = results.into_iter().next().unwrap().0.unwrap();
-    (set, stats)
+    let stats = results.iter().map(|(_, s, _)| *s).collect();
+    let energies: Vec<EnergyReport> = results.iter().map(|(_, _, e)| *e).collect();
+    assert!(
+        energies.windows(2).all(|w| w[0] == w[1]),
+        "every rank gets the same report"
+    );
+    let (set, _, energy) = results.into_iter().next().unwrap();
+    (set.unwrap(), stats, energy)
 }
 
 /// Asserts the decomposed runs on every grid of `grids` end on the serial run's bits, and
@@ -59,8 +74,23 @@ fn same_bits_on_any_ranks<M>(
     let report = serial.run(steps).unwrap();
     assert!(report.rebuilds > 3, "the run must rebuild the lists");
     let expected = state_bits(&serial.particles, None);
+    let ledger = serial.energy();
     for &counts in grids {
-        let (set, stats) = run_decomposed(&make, domain, counts, steps);
+        let (set, stats, energy) = run_decomposed(&make, domain, counts, steps);
+        // Every particle and contact counted once: the serial ledger, to rounding (the ranks'
+        // partial sums are added in another order).
+        for (name, a, b) in [
+            ("kinetic", ledger.kinetic, energy.kinetic),
+            ("rotational", ledger.rotational, energy.rotational),
+            ("potential", ledger.potential, energy.potential),
+            ("elastic", ledger.elastic, energy.elastic),
+            ("dissipated", ledger.dissipated, energy.dissipated),
+        ] {
+            assert!(
+                (a - b).abs() <= 1e-11 * a.abs().max(1e-9),
+                "grid {counts:?}: {name} energy {b} J, serial {a} J"
+            );
+        }
         let got = state_bits(&set, None);
         assert_eq!(got.len(), expected.len(), "grid {counts:?}: particle count");
         for ((id, a), (id_b, b)) in expected.iter().zip(&got) {

@@ -41,6 +41,19 @@ where
         .iter()
         .map(|b| u64::from_le_bytes(b.as_slice().try_into().unwrap_or([0; 8])))
         .sum::<u64>();
+    // The energy ledger over the ranks: every particle and contact once, the serial sums to
+    // rounding.
+    let (ledger, energy) = (serial.energy(), dem.energy().map_err(|e| e.to_string())?);
+    for (name, a, b) in [
+        ("kinetic", ledger.kinetic, energy.kinetic),
+        ("elastic", ledger.elastic, energy.elastic),
+        ("potential", ledger.potential, energy.potential),
+        ("dissipated", ledger.dissipated, energy.dissipated),
+    ] {
+        if (a - b).abs() > 1e-11 * a.abs().max(1e-9) {
+            return Err(format!("{name} energy {b} J over the ranks, serial {a} J"));
+        }
+    }
     let Some(set) = dem.gather_particles().map_err(|e| e.to_string())? else {
         return Ok(String::new());
     };

@@ -318,6 +318,7 @@ struct PairColumns<'a> {
     mass: &'a [Real],
     inertia: &'a [Real],
     material: &'a [MaterialId],
+    flags: &'a [ParticleFlags],
 }
 
 macro_rules! unchecked_column {
@@ -343,6 +344,7 @@ impl<'a> PairColumns<'a> {
             mass: &p.mass,
             inertia: &p.inertia,
             material: &p.material,
+            flags: &p.flags,
         }
     }
     unchecked_column!(position, Vec3);
@@ -352,6 +354,7 @@ impl<'a> PairColumns<'a> {
     unchecked_column!(mass, Real);
     unchecked_column!(inertia, Real);
     unchecked_column!(material, MaterialId);
+    unchecked_column!(flags, ParticleFlags);
 }
 
 /// Geometry of particle `k` touching `wall` at `distance` (m) along the unit `normal` (from
@@ -749,7 +752,10 @@ fn pair_block<M: ContactModel>(
             let o = &mut own[i - first];
             o.force += c.force;
             o.torque += c.torque_i;
-            dissipated += c.dissipation;
+            // A pair with a ghost as first body is counted by the rank owning that body.
+            if !p.flags(i).is_ghost() {
+                dissipated += c.dissipation;
+            }
             let (force, torque) = (-c.force, c.torque_j);
             let on_j = if e.image != IDENTITY_IMAGE && images.get(e.image).rotates {
                 // Back from i's frame into j's.

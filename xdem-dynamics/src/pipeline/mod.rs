@@ -36,7 +36,7 @@ use crate::contacts::{
 use crate::energy::EnergyReport;
 use crate::error::DemError;
 use crate::materials::{MaterialId, MaterialTable};
-use crate::particles::ParticleSet;
+use crate::particles::{ParticleFlags, ParticleSet};
 use crate::timestep::{TimeStepLimits, TimeStepReport, check_model_time_step};
 use crate::walls::Wall;
 use rayon::prelude::*;
@@ -769,7 +769,9 @@ impl DemPipeline {
         out
     }
 
-    /// Kinetic, rotational, gravitational and elastic energy now, and the dissipation so far.
+    /// Kinetic, rotational, gravitational and elastic energy now, and the dissipation so far
+    /// (on a rank of a decomposed run: of the particles it owns and the contacts whose first
+    /// body it owns; see `DistributedDem::energy`).
     ///
     /// The potential energy is −Σ m g·x (zero at the origin); with periodicity along gravity
     /// it jumps at wraps.
@@ -786,8 +788,9 @@ impl DemPipeline {
             dissipated: self.stats.dissipated_energy,
             ..EnergyReport::default()
         };
+        // A decomposed run's ghosts, and their pairs as first body, are other ranks' energy.
         for k in 0..particles.len() {
-            if !particles.flags[k].is_active() {
+            if !particles.flags[k].is_active() || particles.flags[k].is_ghost() {
                 continue;
             }
             report.kinetic += 0.5 * particles.mass[k] * particles.velocity[k].norm_squared();
@@ -802,6 +805,9 @@ impl DemPipeline {
             return report;
         };
         for (e, h) in contacts.pairs.iter().zip(&contacts.history) {
+            if particles.flags[e.first as usize].is_ghost() {
+                continue;
+            }
             if let Some(g) = pair_geometry(particles, images, e) {
                 let pair = materials.pair(
                     particles.material[e.first as usize],

@@ -350,7 +350,10 @@ pub(super) fn shaped_forces<M: ContactModel>(
             }
             own[j].force += force;
             own[j].torque += torque;
-            dissipation += outcome.dissipation;
+            // A pair with a ghost as first body is counted by the rank owning that body.
+            if !p.flags[i].is_ghost() {
+                dissipation += outcome.dissipation;
+            }
             histories.extend(outcome.histories);
         }
         let mut wall_histories = Vec::new();
@@ -420,6 +423,9 @@ impl DemPipeline {
         };
         let mut energy = 0.0;
         for_each_shaped_pair_contact(particles, images, contacts, |e, c| {
+            if particles.flags[e.first as usize].is_ghost() {
+                return; // the owning rank's
+            }
             let pair = materials.pair(particles.material[e.first as usize], c.material_j);
             let h = find_part_history(&contacts.part_history, &c.key);
             energy += model.elastic_energy(pair, &c.geometry, &h);
