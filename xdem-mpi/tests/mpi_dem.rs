@@ -1,5 +1,5 @@
 //! The decomposed DEM under `mpirun -np N` (N = 1, 2, 3, …) — a settling box, a periodic bed, a
-//! rotational-cyclic sector, spheres and bodies in an STL hopper, a restart onto fewer ranks,
+//! rotational-cyclic sector, spheres and bodies in an STL hopper, restarts across rank counts,
 //! and bad input: every rank builds the same worlds,
 //! runs them serially for reference, then decomposed over the N ranks; rank 0 compares the
 //! gathered particles with the serial run bit for bit and prints one line per case, then the
@@ -77,30 +77,15 @@ where
     ))
 }
 
-/// A periodic bed run serially, restarted from a checkpoint on all ranks, then from the
-/// gathered checkpoint on one rank fewer (a sub-communicator; at least one): rank 0 checks the
-/// bits against one uninterrupted serial run.
-fn restarted_on_fewer_ranks(comm: &MpiCommunicator) -> Result<String, String> {
-    let e = |e: DemError| e.to_string();
-    let domain = Region {
-        lo: Vec3::zeros(),
-        hi: Vec3::new(0.1, 0.08, 0.2),
-    };
-    let steps = [700, 900, 800];
-    let mut uninterrupted = periodic_bed();
-    uninterrupted.run(steps.iter().sum()).map_err(e)?;
-    let mut world = periodic_bed();
-    world.run(steps[0]).map_err(e)?;
-    let n = comm.size();
-    let decomposition = Decomposition::grid(domain, [n, 1, 1], n, 0.011).map_err(e)?;
-    let mut dem =
-        DistributedDem::new(comm, decomposition, through_checkpoint(&world)).map_err(e)?;
-    dem.run(steps[1]).map_err(e)?;
-    // Rank 0 holds the gathered world; every rank reads it from rank 0's checkpoint bytes.
-    let bytes = match dem.gather_world().map_err(e)? {
-        Some(gathered) => {
+/// Rank 0's checkpoint bytes of `gathered`, read back on every rank of `comm`.
+fn shared_world(
+    comm: &MpiCommunicator,
+    gathered: Option<DemWorld<worlds::PeriodicBedModel>>,
+) -> Result<DemWorld<worlds::PeriodicBedModel>, String> {
+    let bytes = match gathered {
+        Some(world) => {
             let mut checkpoint = xdem_core::checkpoint::Checkpoint::new();
-            gathered
+            world
                 .save_checkpoint(&mut checkpoint)
                 .map_err(|e| e.to_string())?;
             checkpoint.to_bytes().map_err(|e| e.to_string())?
@@ -110,29 +95,57 @@ fn restarted_on_fewer_ranks(comm: &MpiCommunicator) -> Result<String, String> {
     let all = comm.all_gather(&bytes).map_err(|e| e.to_string())?;
     let checkpoint =
         xdem_core::checkpoint::Checkpoint::from_bytes(&all[0]).map_err(|e| e.to_string())?;
-    let world: DemWorld<worlds::PeriodicBedModel> =
-        DemWorld::from_checkpoint(&checkpoint).map_err(|e| e.to_string())?;
+    DemWorld::from_checkpoint(&checkpoint).map_err(|e| e.to_string())
+}
+
+/// A periodic bed run serially, then from checkpoints on N − 1 ranks (a sub-communicator; 1 if
+/// N = 1), on all N ranks, and on 1 rank: under `-np 3` the restarts 2 → 3 → 1 ranks. Rank 0
+/// checks the bits against one uninterrupted serial run.
+fn restarted_across_rank_counts(comm: &MpiCommunicator) -> Result<String, String> {
+    let e = |e: DemError| e.to_string();
+    let domain = Region {
+        lo: Vec3::zeros(),
+        hi: Vec3::new(0.1, 0.08, 0.2),
+    };
+    let steps = [700, 900, 800, 600];
+    let mut uninterrupted = periodic_bed();
+    uninterrupted.run(steps.iter().sum()).map_err(e)?;
+    let mut world = periodic_bed();
+    world.run(steps[0]).map_err(e)?;
+    let world = through_checkpoint(&world);
+    let n = comm.size();
     let m = (n - 1).max(1);
-    let Some(part) = comm.split((comm.rank() < m).then_some(0)) else {
-        return Ok(format!("idle while the run continues on {m} ranks"));
+    // On m ranks (the others wait), from the serial checkpoint.
+    let gathered = match comm.split((comm.rank() < m).then_some(0)) {
+        Some(part) => {
+            let decomposition = Decomposition::grid(domain, [1, m, 1], m, 0.011).map_err(e)?;
+            let mut dem = DistributedDem::new(&part, decomposition, world).map_err(e)?;
+            dem.run(steps[1]).map_err(e)?;
+            dem.gather_world().map_err(e)?
+        }
+        None => None,
     };
-    let decomposition = Decomposition::grid(domain, [1, m, 1], m, 0.011).map_err(e)?;
-    let mut dem = DistributedDem::new(&part, decomposition, world).map_err(e)?;
+    // On all n ranks, from the m ranks' checkpoint.
+    let world = shared_world(comm, gathered)?;
+    let decomposition = Decomposition::grid(domain, [n, 1, 1], n, 0.011).map_err(e)?;
+    let mut dem = DistributedDem::new(comm, decomposition, world).map_err(e)?;
     dem.run(steps[2]).map_err(e)?;
-    let Some(set) = dem.gather_particles().map_err(e)? else {
-        return Ok(format!("continued on {m} ranks"));
+    let world = shared_world(comm, dem.gather_world().map_err(e)?)?;
+    // On rank 0 alone, from the n ranks' checkpoint.
+    let Some(alone) = comm.split((comm.rank() == 0).then_some(0)) else {
+        return Ok(format!("serial -> {m} -> {n} ranks, then rank 0 alone"));
     };
-    let (expected, got) = (
-        state_bits(&uninterrupted.particles, None),
-        state_bits(&set, None),
-    );
-    if expected != got {
+    let decomposition = Decomposition::grid(domain, [1, 1, 1], 1, 0.011).map_err(e)?;
+    let mut dem = DistributedDem::new(&alone, decomposition, world).map_err(e)?;
+    dem.run(steps[3]).map_err(e)?;
+    let set = dem.gather_particles().map_err(e)?.ok_or("rank 0 gathers")?;
+    if state_bits(&uninterrupted.particles, None) != state_bits(&set, None) {
         return Err(format!(
-            "the run restarted {n} -> {m} ranks left the serial bits"
+            "the run restarted serial -> {m} -> {n} -> 1 ranks left the serial bits"
         ));
     }
     Ok(format!(
-        "serial -> {n} -> {m} ranks on the uninterrupted bits"
+        "serial -> {m} -> {n} -> 1 ranks on the uninterrupted bits"
     ))
 }
 
@@ -251,8 +264,8 @@ fn main() {
             same_bits(&comm, mixed_hopper, hopper, [1, 1, n], 10_000),
         ),
         (
-            "restart on fewer ranks".into(),
-            restarted_on_fewer_ranks(&comm),
+            "restarts across rank counts".into(),
+            restarted_across_rank_counts(&comm),
         ),
         (
             "more sub-domains than cells".into(),
