@@ -395,17 +395,7 @@ impl DemPipeline {
         for step in 0..steps {
             let max_disp2 = match drifted.take() {
                 Some(max_disp2) => max_disp2,
-                None => {
-                    let clock = Instant::now();
-                    let max_disp2 = kick_drift(
-                        particles,
-                        &self.reference_positions,
-                        dt,
-                        params.integrate_orientation,
-                    );
-                    self.stats.drift_seconds += clock.elapsed().as_secs_f64();
-                    max_disp2
-                }
+                None => self.kick_drift(particles, params),
             };
             let max_wall2 = self.advance_walls(walls, dt);
             if !(max_disp2 <= trigger && max_wall2 <= trigger) {
@@ -477,12 +467,24 @@ impl DemPipeline {
         // Forces at the start of the very first step; dt = 0 leaves the histories unchanged.
         // A resumed run trusts the force and torque columns it was handed instead.
         if !std::mem::take(&mut self.resume) {
-            self.compute_forces(
-                model, particles, contacts, walls, materials, params, 0.0, false, None,
-            )?;
+            self.start_forces(model, particles, contacts, walls, materials, params)?;
         }
         self.forces_valid = true;
         Ok(1)
+    }
+
+    /// The first half kick and drift of the moving particles (timed); returns their largest
+    /// squared displacement since the last rebuild, m².
+    fn kick_drift(&mut self, particles: &mut ParticleSet, params: &DemParams) -> Real {
+        let clock = Instant::now();
+        let max_disp2 = kick_drift(
+            particles,
+            &self.reference_positions,
+            params.dt,
+            params.integrate_orientation,
+        );
+        self.stats.drift_seconds += clock.elapsed().as_secs_f64();
+        max_disp2
     }
 
     /// Moves the walls by one step and returns the largest squared displacement of a tracked
@@ -510,14 +512,7 @@ impl DemPipeline {
         walls: &mut [Wall],
         params: &DemParams,
     ) -> Real {
-        let clock = Instant::now();
-        let max_disp2 = kick_drift(
-            particles,
-            &self.reference_positions,
-            params.dt,
-            params.integrate_orientation,
-        );
-        self.stats.drift_seconds += clock.elapsed().as_secs_f64();
+        let max_disp2 = self.kick_drift(particles, params);
         let max_wall2 = self.advance_walls(walls, params.dt);
         if max_disp2.is_nan() {
             Real::NAN
@@ -598,8 +593,9 @@ impl DemPipeline {
         self.stats = stats;
     }
 
-    /// The forces at the start of a decomposed run's first step (dt = 0, as
-    /// [`DemPipeline::prepare`] does for a serial run), after [`DemPipeline::rebuild_for_ranks`].
+    /// The forces at the start of a run's first step, after its first rebuild: dt = 0, which
+    /// leaves the histories unchanged ([`DemPipeline::prepare`]; a decomposed run after
+    /// [`DemPipeline::rebuild_for_ranks`]).
     pub(crate) fn start_forces<M: ContactModel>(
         &mut self,
         model: &M,

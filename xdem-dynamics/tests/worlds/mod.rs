@@ -131,17 +131,7 @@ pub fn mixed_box() -> DemWorld<HertzMindlin> {
         params,
     )
     .unwrap();
-    let l = 0.12;
-    for (point, normal) in [
-        (Vec3::zeros(), Vec3::z()),
-        (Vec3::new(-l / 2.0, 0.0, 0.0), Vec3::x()),
-        (Vec3::new(l / 2.0, 0.0, 0.0), -Vec3::x()),
-        (Vec3::new(0.0, -l / 2.0, 0.0), Vec3::y()),
-        (Vec3::new(0.0, l / 2.0, 0.0), -Vec3::y()),
-    ] {
-        w.walls
-            .push(Wall::plane(point, normal, MaterialId::new(0)).unwrap());
-    }
+    w.walls = open_box(0.12);
     let h = 0.008;
     let corners: Vec<Vec3> = (0..8)
         .map(|c| {
@@ -214,6 +204,20 @@ pub fn state_bits(p: &ParticleSet, skip: Option<u64>) -> Vec<(u64, Vec<u64>)> {
     out
 }
 
+/// A floor at z = 0 and four side planes of a square box of side `l` (m) centred on the z axis.
+fn open_box(l: Real) -> Vec<Wall> {
+    [
+        (Vec3::zeros(), Vec3::z()),
+        (Vec3::new(-l / 2.0, 0.0, 0.0), Vec3::x()),
+        (Vec3::new(l / 2.0, 0.0, 0.0), -Vec3::x()),
+        (Vec3::new(0.0, -l / 2.0, 0.0), Vec3::y()),
+        (Vec3::new(0.0, l / 2.0, 0.0), -Vec3::y()),
+    ]
+    .into_iter()
+    .map(|(point, normal)| Wall::plane(point, normal, MaterialId::new(0)).unwrap())
+    .collect()
+}
+
 /// Spheres poured into a box of five planes (side 0.12 m, open at the top), Hertz–Mindlin:
 /// they fall, collide and settle on the floor.
 pub fn sphere_box() -> DemWorld<HertzMindlin> {
@@ -229,17 +233,7 @@ pub fn sphere_box() -> DemWorld<HertzMindlin> {
         params,
     )
     .unwrap();
-    let l = 0.12;
-    for (point, normal) in [
-        (Vec3::zeros(), Vec3::z()),
-        (Vec3::new(-l / 2.0, 0.0, 0.0), Vec3::x()),
-        (Vec3::new(l / 2.0, 0.0, 0.0), -Vec3::x()),
-        (Vec3::new(0.0, -l / 2.0, 0.0), Vec3::y()),
-        (Vec3::new(0.0, l / 2.0, 0.0), -Vec3::y()),
-    ] {
-        w.walls
-            .push(Wall::plane(point, normal, MaterialId::new(0)).unwrap());
-    }
+    w.walls = open_box(0.12);
     w.particles
         .add_spheres(&spheres(
             Vec3::new(-0.05, -0.05, 0.006),
