@@ -174,6 +174,9 @@ pub enum CfdError {
         /// What went wrong.
         reason: String,
     },
+    /// A decomposed run's communication failed, or another rank failed (the error names it).
+    #[error(transparent)]
+    Comm(#[from] xdem_core::comm::CommError),
 }
 
 impl CfdError {

@@ -68,6 +68,7 @@ pub mod fvc;
 pub mod fvm;
 pub mod linear;
 pub mod matrix;
+pub mod parallel;
 pub mod pimple;
 pub mod reacting;
 pub mod sample;
