@@ -24,6 +24,11 @@
 //! BiCGStab, the default) or `smooth` (OpenFOAM's `smoothSolver` with `symGaussSeidel`, the
 //! residual checked every sweep: what the OpenFOAM case uses); same tolerances.
 //!
+//! The GAMG controls are options too, as in OpenFOAM's `fvSolution`: `--gamg-merge-passes`,
+//! `--gamg-sweeps` (pre and post), `--gamg-coarsest-cells` and `--gamg-k-cycle` (the K-cycle
+//! instead of the V-cycle). `--dt` sets the time step (default 0.01 s, the case's); a size
+//! series at a fixed Courant number scales it with the cell size, Δt = 0.01 s · 40 / N.
+//!
 //! Run: `cargo run --release --example cfd_cavity3d_bench [N] [CSV] [--p-solver pcg|gamg|gamg-pcg] [--scalar-solver bicgstab|smooth]`
 //! (defaults 40, `output/cfd_cavity3d_centreline.csv`, `pcg` and `bicgstab`).
 
@@ -32,6 +37,7 @@ use std::time::Instant;
 use xdem_cfd::fluid::{Exchange, FluidSolver};
 use xdem_cfd::fvc::GradScheme;
 use xdem_cfd::fvm::{ConvectionScheme, DivScheme};
+use xdem_cfd::linear::gamg::{Cycle, GamgParams};
 use xdem_cfd::linear::smooth::Smoother;
 use xdem_cfd::linear::{LinearSolverParams, Preconditioner, SolverKind};
 use xdem_cfd::mesh::PatchKind;
@@ -56,6 +62,7 @@ fn process_cpu_seconds() -> Option<f64> {
     Some((user + system) / 100.0)
 }
 const STEPS: usize = 20;
+/// The case's time step, s (at 40³ cells; `--dt` changes it).
 const DT: f64 = 0.01;
 
 /// Pressure solver of the benchmark.
@@ -95,6 +102,21 @@ struct Cli {
     /// Solver of U, h, k and ϵ
     #[arg(long, value_enum, default_value_t = TransportSolver::Bicgstab)]
     scalar_solver: TransportSolver,
+    /// Time step, s (the size series keeps the Courant number by Δt = 0.01 s · 40 / N)
+    #[arg(long, default_value_t = DT, value_parser = xdem_app::options::positive_seconds)]
+    dt: f64,
+    /// GAMG: pairwise merge passes per level (OpenFOAM's `mergeLevels`)
+    #[arg(long, default_value_t = GamgParams::default().merge_passes)]
+    gamg_merge_passes: usize,
+    /// GAMG: Gauss–Seidel sweeps before and after each coarse correction
+    #[arg(long, default_value_t = GamgParams::default().pre_sweeps)]
+    gamg_sweeps: usize,
+    /// GAMG: the K-cycle instead of the V-cycle
+    #[arg(long)]
+    gamg_k_cycle: bool,
+    /// GAMG: cells on the coarsest level (OpenFOAM's `nCellsInCoarsestLevel`)
+    #[arg(long, default_value_t = GamgParams::default().coarsest_cells)]
+    gamg_coarsest_cells: usize,
 }
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
@@ -103,7 +125,20 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         csv,
         p_solver,
         scalar_solver,
+        gamg_merge_passes,
+        gamg_sweeps,
+        gamg_coarsest_cells,
+        gamg_k_cycle,
+        dt,
     } = clap::Parser::parse();
+    let gamg = GamgParams {
+        merge_passes: gamg_merge_passes,
+        pre_sweeps: gamg_sweeps,
+        post_sweeps: gamg_sweeps,
+        coarsest_cells: gamg_coarsest_cells,
+        cycle: if gamg_k_cycle { Cycle::K } else { Cycle::V },
+        ..GamgParams::default()
+    };
     let wall = || ("fixedWalls".to_string(), PatchKind::Wall);
     let mesh = Arc::new(
         BoxMesh {
@@ -136,6 +171,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         kind: p_kind,
         tolerance: 1e-6,
         rel_tol: 0.01,
+        gamg,
         ..LinearSolverParams::default()
     };
     let final_solver = LinearSolverParams {
@@ -203,7 +239,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let start = Instant::now();
     let mut p_iterations = 0;
     for step in 0..STEPS {
-        let report = solver.advance(DT, &exchange)?;
+        let report = solver.advance(dt, &exchange)?;
         let total = solver.pressure_solver_iterations();
         println!(
             "step {:>2}: t = {:.2} s, Co = {:.3}, continuity {:.2e}, residuals {}, p iterations {}",

@@ -51,7 +51,8 @@
 //! spheres on the lowest sites of a simple cubic lattice instead of pouring and settling them
 //! (pouring 30,000 spheres takes long). The default is the paper's bed, unchanged.
 //! `--p-solver gamg-pcg` solves the pressure with CG preconditioned by a GAMG V-cycle instead
-//! of DIC (same tolerances; see BENCHMARKS.md for what it buys on the refined beds).
+//! of DIC, `gamg-k-pcg` by a GAMG K-cycle (same tolerances; see BENCHMARKS.md for what they
+//! buy on the refined beds).
 //!
 //! The species are ordered O2, CO, CO2, N2: the gas solver closes the last species as
 //! 1 − Σ Y_i, and with CO2 last its round-off (−6e-10) was refused by the particle model.
@@ -63,6 +64,7 @@ use std::sync::Arc;
 use xdem::analysis::raceway::{InletGeometry, mass_loss_fraction, particles_in_front_of_inlet};
 use xdem::cfd::fluid::FluidSolver;
 use xdem::cfd::fvm::{ConvectionScheme, DivScheme};
+use xdem::cfd::linear::gamg::{Cycle, GamgParams};
 use xdem::cfd::linear::{LinearSolverParams, Preconditioner, SolverKind};
 use xdem::cfd::mesh::Mesh;
 use xdem::cfd::mesh::cylinder::CylinderSector;
@@ -164,6 +166,8 @@ enum PressureSolver {
     Pcg,
     /// CG preconditioned by one GAMG V-cycle.
     GamgPcg,
+    /// CG preconditioned by one GAMG K-cycle.
+    GamgKPcg,
 }
 
 fn main() -> Result<(), xdem_app::DriverError> {
@@ -390,6 +394,14 @@ fn gas_solver(
         PressureSolver::Pcg => solver,
         PressureSolver::GamgPcg => LinearSolverParams {
             kind: SolverKind::Cg(Preconditioner::Gamg),
+            ..solver
+        },
+        PressureSolver::GamgKPcg => LinearSolverParams {
+            kind: SolverKind::Cg(Preconditioner::Gamg),
+            gamg: GamgParams {
+                cycle: Cycle::K,
+                ..solver.gamg
+            },
             ..solver
         },
     };

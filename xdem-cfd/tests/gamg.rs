@@ -5,7 +5,7 @@
 //! convection–diffusion system; the agglomeration reused and rebuilt; bad controls refused.
 
 use xdem_cfd::CfdError;
-use xdem_cfd::linear::gamg::GamgParams;
+use xdem_cfd::linear::gamg::{Cycle, GamgParams};
 use xdem_cfd::linear::{
     LduSystem, LinearSolverParams, Preconditioner, SolverKind, SolverWorkspace, solve,
 };
@@ -175,6 +175,49 @@ fn cycle_count_is_nearly_independent_of_the_mesh_size() {
     );
     // As preconditioner, far fewer iterations than DIC.
     assert!(3 * gcg32 <= dic32, "GAMG-PCG {gcg32} vs DIC-PCG {dic32}");
+}
+
+/// The K-cycle (Notay & Vassilevski 2008): two flexible-CG steps on every coarse level make
+/// the aggregation multigrid's convergence independent of the number of levels, so CG
+/// preconditioned by it needs at most 1.25× the iterations from 16³ to 32³ and fewer than with
+/// the V-cycle; the stand-alone K-cycle solver converges too; both reach the direct solution.
+#[test]
+fn k_cycle_converges_faster_than_the_v_cycle() {
+    let k = GamgParams {
+        cycle: Cycle::K,
+        ..GamgParams::default()
+    };
+    let with = |kind: SolverKind, gamg: GamgParams| LinearSolverParams {
+        gamg,
+        ..params(kind, 1e-9)
+    };
+    let gcg = SolverKind::Cg(Preconditioner::Gamg);
+    let count = |n: usize, p: LinearSolverParams| {
+        run(&grid(n, 0.0, false), &p, &mut SolverWorkspace::default()).1
+    };
+    let (k16, k32) = (count(16, with(gcg, k)), count(32, with(gcg, k)));
+    let v32 = count(32, with(gcg, GamgParams::default()));
+    let (sk16, sk32) = (
+        count(16, with(SolverKind::Gamg, k)),
+        count(32, with(SolverKind::Gamg, k)),
+    );
+    let sv32 = count(32, with(SolverKind::Gamg, GamgParams::default()));
+    eprintln!("K-PCG {k16} {k32} (V-PCG {v32}), K stand-alone {sk16} {sk32} (V {sv32})");
+    assert!(4 * k32 <= 5 * k16, "K-cycle PCG: {k16} → {k32}");
+    assert!(k32 < v32, "K-cycle PCG {k32} vs V-cycle PCG {v32}");
+    assert!(sk32 < sv32, "K-cycle GAMG {sk32} vs V-cycle GAMG {sv32}");
+    let g = grid(20, 0.0, true);
+    let (direct, _) = run(
+        &g,
+        &params(SolverKind::Direct, 1e-12),
+        &mut SolverWorkspace::default(),
+    );
+    let scale = direct.iter().fold(0.0, |m: Real, v| m.max(v.abs()));
+    for p in [with(gcg, k), with(SolverKind::Gamg, k)] {
+        let (x, _) = run(&g, &p, &mut SolverWorkspace::default());
+        let diff = max_difference(&x, &direct);
+        assert!(diff < 1e-6 * scale, "{:?}: {diff:e} of {scale:e}", p.kind);
+    }
 }
 
 /// An asymmetric (upwind convection–diffusion, cell Péclet number 2) system converges with

@@ -18,7 +18,10 @@
 //!   of the residual (sum over each aggregate), the coarse correction, prolongation (the
 //!   aggregate's value to each of its cells), [`GamgParams::post_sweeps`] backward sweeps. With
 //!   equal sweep counts the cycle is a symmetric operator for a symmetric matrix, so it is a
-//!   valid preconditioner of conjugate gradients. The coarsest level is solved directly (dense
+//!   valid preconditioner of conjugate gradients. [`Cycle::K`] instead accelerates each
+//!   coarse correction by two flexible-CG steps (the K-cycle of aggregation multigrid), which
+//!   keeps the convergence rate from degrading with the number of levels; the coarsest level is
+//!   solved directly (dense
 //!   LU with partial pivoting; a zero pivot — the constant null space of a pure-Neumann
 //!   problem — sets its unknown to 0, which gives one solution of a consistent system).
 //! - **Correction scaling** ([`GamgParams::scale_correction`], stand-alone solver only, as
@@ -65,7 +68,28 @@ pub struct GamgParams {
     /// Scale each coarse correction by its energy-minimising factor (`scaleCorrection`);
     /// used by the stand-alone solver only (it would make the preconditioner non-linear).
     pub scale_correction: bool,
+    /// The cycle: OpenFOAM's V-cycle, or the K-cycle of aggregation multigrid.
+    pub cycle: Cycle,
 }
+
+/// How the coarse levels are visited.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+pub enum Cycle {
+    /// Each coarse level once per cycle (OpenFOAM's GAMG).
+    #[default]
+    V,
+    /// Each coarse level's correction accelerated by two steps of flexible conjugate gradients,
+    /// each preconditioned by the next level's K-cycle (Notay & Vassilevski, Numer. Linear
+    /// Algebra Appl. 15 (2008) 473; the second step is skipped when the first has reduced the
+    /// coarse residual below [`K_CYCLE_THRESHOLD`] of its start). It mends the slow convergence
+    /// of piecewise-constant transfer that [`GamgParams::scale_correction`] mends only in part;
+    /// the preconditioner it gives is not linear, so CG uses the flexible step with it.
+    K,
+}
+
+/// Residual reduction of the first coarse step after which the K-cycle skips the second
+/// (Notay's `t = 0.25`).
+pub const K_CYCLE_THRESHOLD: Real = 0.25;
 
 impl Default for GamgParams {
     /// 100 cells on the coarsest level, 2 merge passes, 1 + 1 sweeps, correction scaling on.
@@ -76,6 +100,7 @@ impl Default for GamgParams {
             pre_sweeps: 1,
             post_sweeps: 1,
             scale_correction: true,
+            cycle: Cycle::V,
         }
     }
 }
@@ -348,6 +373,37 @@ struct Level {
     r: Vec<Real>,
     d: Vec<Real>,
     t: Vec<Real>,
+    /// The K-cycle's vectors on this level (allocated on first use).
+    k: KVectors,
+}
+
+/// The two flexible-CG steps of the K-cycle on one coarse level: the preconditioned residuals
+/// `c1`, `c2`, their products `v = A c`, and the residual after the first step.
+#[derive(Debug, Default)]
+struct KVectors {
+    c1: Vec<Real>,
+    v1: Vec<Real>,
+    c2: Vec<Real>,
+    v2: Vec<Real>,
+    r2: Vec<Real>,
+}
+
+impl KVectors {
+    fn ready(&mut self, n: usize) {
+        for v in [
+            &mut self.c1,
+            &mut self.v1,
+            &mut self.c2,
+            &mut self.v2,
+            &mut self.r2,
+        ] {
+            v.resize(n, 0.0);
+        }
+    }
+}
+
+fn dot(a: &[Real], b: &[Real]) -> Real {
+    a.iter().zip(b).map(|(x, y)| x * y).sum()
 }
 
 impl Level {
@@ -754,8 +810,51 @@ impl Hierarchy {
     /// `z = M⁻¹ r`: one V-cycle from zero without correction scaling (a fixed linear operator,
     /// symmetric when the sweep counts are equal).
     pub(super) fn precondition(&mut self, params: &GamgParams, r: &[Real], z: &mut [Real]) {
-        z.iter_mut().for_each(|v| *v = 0.0);
-        self.cycle(z, r, true, params.pre_sweeps, params.post_sweeps, false);
+        match params.cycle {
+            Cycle::V => {
+                z.iter_mut().for_each(|v| *v = 0.0);
+                self.cycle(z, r, true, params.pre_sweeps, params.post_sweeps, false);
+            }
+            Cycle::K => k_cycle(
+                &mut self.levels,
+                &mut self.dense,
+                r,
+                z,
+                params.pre_sweeps,
+                params.post_sweeps,
+            ),
+        }
+    }
+
+    /// `x += α K(b − A x)`: one K-cycle on the residual equation, its correction scaled by
+    /// `α = e·r / e·Ae` when [`GamgParams::scale_correction`] is set.
+    fn k_correct(&mut self, x: &mut [Real], b: &[Real], params: &GamgParams) {
+        let mut r = std::mem::take(&mut self.levels[0].d);
+        let mut e = std::mem::take(&mut self.levels[0].t);
+        self.levels[0].a.residual(x, b, &mut r);
+        k_cycle(
+            &mut self.levels,
+            &mut self.dense,
+            &r,
+            &mut e,
+            params.pre_sweeps,
+            params.post_sweeps,
+        );
+        let mut alpha = 1.0;
+        if params.scale_correction {
+            let mut ae = std::mem::take(&mut self.levels[0].x);
+            self.levels[0].a.multiply(&e, &mut ae);
+            let ratio = dot(&e, &r) / dot(&e, &ae);
+            if ratio.is_finite() && ratio > 0.0 {
+                alpha = ratio;
+            }
+            self.levels[0].x = ae;
+        }
+        for (x, &e) in x.iter_mut().zip(&e) {
+            *x += alpha * e;
+        }
+        self.levels[0].d = r;
+        self.levels[0].t = e;
     }
 
     /// `Σ |b − A x|` on the finest level.
@@ -764,6 +863,117 @@ impl Hierarchy {
         level.a.residual(x, b, &mut level.r);
         level.r.iter().map(|v| v.abs()).sum()
     }
+}
+
+/// The coarsest level's solve of `A x = b` from zero: dense LU, or symmetric sweep pairs when
+/// the level is too large for it.
+fn coarsest_solve(level: &mut Level, dense: &mut Option<DenseLu>, b: &[Real], x: &mut [Real]) {
+    match dense {
+        Some(lu) => lu.solve(b, x),
+        None => {
+            for sweep in 0..COARSEST_SWEEPS {
+                level.a.forward_sweep(x, b, sweep == 0);
+                level.a.backward_sweep(x, b);
+            }
+        }
+    }
+}
+
+/// `x ≈ A⁻¹ b` on `levels[0]` by one K-cycle from zero: pre-sweeps, restriction, the coarse
+/// correction of [`k_coarse_correction`], prolongation, post-sweeps.
+fn k_cycle(
+    levels: &mut [Level],
+    dense: &mut Option<DenseLu>,
+    b: &[Real],
+    x: &mut [Real],
+    pre: usize,
+    post: usize,
+) {
+    let (level, coarser) = levels.split_first_mut().expect("a level");
+    if coarser.is_empty() {
+        coarsest_solve(level, dense, b, x);
+        return;
+    }
+    if pre == 0 {
+        x.iter_mut().for_each(|v| *v = 0.0);
+    }
+    for sweep in 0..pre {
+        level.a.forward_sweep(x, b, sweep == 0);
+    }
+    let mut rc = std::mem::take(&mut coarser[0].b);
+    let mut ec = std::mem::take(&mut coarser[0].x);
+    rc.iter_mut().for_each(|v| *v = 0.0);
+    level
+        .a
+        .residual_restrict(x, b, &mut level.r, &level.agg, &mut rc);
+    k_coarse_correction(coarser, dense, &rc, &mut ec, pre, post);
+    for (xi, &c) in x.iter_mut().zip(level.agg.iter()) {
+        *xi += ec[c];
+    }
+    coarser[0].b = rc;
+    coarser[0].x = ec;
+    for _ in 0..post {
+        level.a.backward_sweep(x, b);
+    }
+}
+
+/// The coarse correction `e ≈ A⁻¹ r` on `levels[0]`: the direct solve on the coarsest level,
+/// else up to two flexible-CG steps preconditioned by the K-cycle of `levels[0]`.
+fn k_coarse_correction(
+    levels: &mut [Level],
+    dense: &mut Option<DenseLu>,
+    r: &[Real],
+    e: &mut [Real],
+    pre: usize,
+    post: usize,
+) {
+    if levels.len() == 1 {
+        coarsest_solve(&mut levels[0], dense, r, e);
+        return;
+    }
+    let mut k = std::mem::take(&mut levels[0].k);
+    k.ready(r.len());
+    k_cycle(levels, dense, r, &mut k.c1, pre, post);
+    levels[0].a.multiply(&k.c1, &mut k.v1);
+    let rho1 = dot(&k.c1, &k.v1);
+    let alpha1 = dot(&k.c1, r);
+    let s1 = alpha1 / rho1;
+    if !s1.is_finite() {
+        // A zero correction (a zero residual, or a null-space direction): nothing to add.
+        e.iter_mut().for_each(|v| *v = 0.0);
+        levels[0].k = k;
+        return;
+    }
+    for ((r2, &r), &v1) in k.r2.iter_mut().zip(r).zip(&k.v1) {
+        *r2 = r - s1 * v1;
+    }
+    let norm = |v: &[Real]| dot(v, v).sqrt();
+    let (mut a1, mut a2) = (s1, 0.0);
+    if norm(&k.r2) > K_CYCLE_THRESHOLD * norm(r) {
+        let r2 = std::mem::take(&mut k.r2);
+        k_cycle(levels, dense, &r2, &mut k.c2, pre, post);
+        k.r2 = r2;
+        levels[0].a.multiply(&k.c2, &mut k.v2);
+        let gamma = dot(&k.c2, &k.v1);
+        let beta = dot(&k.c2, &k.v2);
+        let alpha2 = dot(&k.c2, &k.r2);
+        let rho2 = beta - gamma * gamma / rho1;
+        let s2 = alpha2 / rho2;
+        if s2.is_finite() {
+            a1 = s1 - gamma * s2 / rho1;
+            a2 = s2;
+        }
+    }
+    if a2 == 0.0 {
+        for (e, &c1) in e.iter_mut().zip(&k.c1) {
+            *e = a1 * c1;
+        }
+    } else {
+        for ((e, &c1), &c2) in e.iter_mut().zip(&k.c1).zip(&k.c2) {
+            *e = a1 * c1 + a2 * c2;
+        }
+    }
+    levels[0].k = k;
 }
 
 /// Stand-alone GAMG: V-cycles until the normalised residual is below `target` (and at least
@@ -796,14 +1006,17 @@ pub fn solve(
     let mut residual = initial;
     let mut cycles = 0;
     while cycles < params.max_iterations && (residual >= target || cycles < params.min_iterations) {
-        hierarchy.cycle(
-            x,
-            b,
-            false,
-            gamg.pre_sweeps,
-            gamg.post_sweeps,
-            gamg.scale_correction,
-        );
+        match gamg.cycle {
+            Cycle::V => hierarchy.cycle(
+                x,
+                b,
+                false,
+                gamg.pre_sweeps,
+                gamg.post_sweeps,
+                gamg.scale_correction,
+            ),
+            Cycle::K => hierarchy.k_correct(x, b, gamg),
+        }
         cycles += 1;
         residual = hierarchy.residual_sum(x, b) / norm;
         krylov::check(field, cycles, residual, initial)?;
