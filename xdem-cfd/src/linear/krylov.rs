@@ -152,11 +152,11 @@ struct SweepFace {
 /// Where a solve starts when [`super::solve`] has already evaluated the initial residual:
 /// the first work vector holds `A x`.
 #[derive(Debug, Clone, Copy)]
-pub(super) struct Start {
+pub(crate) struct Start {
     /// Normalisation factor.
-    pub(super) norm: Real,
+    pub(crate) norm: Real,
     /// Normalised initial residual.
-    pub(super) initial: Real,
+    pub(crate) initial: Real,
 }
 
 /// What a Krylov solve borrows from its workspace.
@@ -249,6 +249,165 @@ pub(super) fn check(field: &str, iteration: usize, residual: Real, initial: Real
     Ok(())
 }
 
+/// What the Krylov loops do differently on a decomposed system: the terms of the product that
+/// couple to other ranks' cells, the global sums, and the agreement on a local failure. The
+/// loops are generic over it and monomorphised, so the serial path ([`Serial`]) compiles to the
+/// loops it always had (its sums are the partials, its agreement the outcome itself).
+pub(crate) trait Coupling {
+    /// Whether the product has terms beyond the local block; when false the local product is
+    /// fused with the dot products that follow it (the serial kernels).
+    const COUPLED: bool;
+
+    /// Adds to `out` (= the local block's `A x`) the terms that couple to other ranks' cells.
+    ///
+    /// # Errors
+    /// Whatever the halo update reports.
+    fn add_coupled(&mut self, x: &[Real], out: &mut [Real]) -> CfdResult<()>;
+
+    /// Adds the coupling coefficients to each row's sum (OpenFOAM's `sumA` over the full row).
+    fn add_row_sums(&self, row_sum: &mut [Real]);
+
+    /// Whether this rank's partial of the normalisation factor carries its `1e-20` (exactly one
+    /// rank does, so that one rank's sum is the serial one bit for bit).
+    fn carries_norm_floor(&self) -> bool;
+
+    /// The global sums of `K` per-rank partials, the ranks' partials added in rank order.
+    ///
+    /// # Errors
+    /// [`CfdError::Comm`] if the reduction fails.
+    fn sums<const K: usize>(&self, partials: [Real; K]) -> CfdResult<[Real; K]>;
+
+    /// `local` if every rank succeeded; else the failing rank keeps its own error and the
+    /// others return [`CfdError::Comm`] naming the lowest failing rank.
+    ///
+    /// # Errors
+    /// As above.
+    fn agree<T>(&self, local: CfdResult<T>) -> CfdResult<T>;
+}
+
+/// One undecomposed system: no coupling, every sum is the local one.
+pub(crate) struct Serial;
+
+impl Coupling for Serial {
+    const COUPLED: bool = false;
+
+    #[inline(always)]
+    fn add_coupled(&mut self, _: &[Real], _: &mut [Real]) -> CfdResult<()> {
+        Ok(())
+    }
+
+    fn add_row_sums(&self, _: &mut [Real]) {}
+
+    fn carries_norm_floor(&self) -> bool {
+        true
+    }
+
+    #[inline(always)]
+    fn sums<const K: usize>(&self, partials: [Real; K]) -> CfdResult<[Real; K]> {
+        Ok(partials)
+    }
+
+    #[inline(always)]
+    fn agree<T>(&self, local: CfdResult<T>) -> CfdResult<T> {
+        local
+    }
+}
+
+/// `out = A x`, then `each(i, out_i)` for every row in increasing `i`: fused into the compact
+/// product's pass when there is no coupling, else a pass after the coupling terms.
+#[inline(always)]
+fn product<C: Coupling>(
+    op: &CompactOperator,
+    coupling: &mut C,
+    diag: &[Real],
+    x: &[Real],
+    out: &mut [Real],
+    mut each: impl FnMut(usize, Real),
+) -> CfdResult<()> {
+    if C::COUPLED {
+        op.multiply(diag, x, out);
+        coupling.add_coupled(x, out)?;
+        for (i, &o) in out.iter().enumerate() {
+            each(i, o);
+        }
+    } else {
+        op.multiply_then(diag, x, out, each);
+    }
+    Ok(())
+}
+
+/// Makes the workspace's compact operator hold `system` (before [`coupled_start`]).
+///
+/// # Errors
+/// As [`CompactOperator::prepare`].
+pub(crate) fn prepare_operator(
+    workspace: &mut SolverWorkspace,
+    system: &LduSystem<'_>,
+) -> CfdResult<()> {
+    workspace.compact.prepare(system)
+}
+
+/// Adds a successful coupled solve's iterations to the workspace's count
+/// ([`SolverWorkspace::total_iterations`]).
+pub(crate) fn record_iterations(workspace: &mut SolverWorkspace, iterations: usize) {
+    workspace.iterations += iterations;
+}
+
+/// The start of a coupled solve, as [`super::solve`] evaluates it for a serial one: `A x` into
+/// the first work vector, OpenFOAM's normalisation factor with the global mean of `x` and the
+/// full rows' sums, the normalised initial residual, all sums global. On one rank without
+/// coupling terms, the bits of [`super::solve`]'s start (same terms in the same order). The
+/// operator must be prepared ([`prepare_operator`]).
+///
+/// # Errors
+/// What the coupling reports.
+pub(crate) fn coupled_start<C: Coupling>(
+    system: &LduSystem<'_>,
+    coupling: &mut C,
+    x: &[Real],
+    b: &[Real],
+    workspace: &mut SolverWorkspace,
+) -> CfdResult<Start> {
+    let n = system.n();
+    workspace.vectors(1, n);
+    let SolverWorkspace {
+        compact: op,
+        vectors,
+        ..
+    } = workspace;
+    let ax = &mut vectors[0];
+    op.multiply(system.diag, x, ax);
+    coupling.add_coupled(x, ax)?;
+    let [x_sum, cells] = coupling.sums([x.iter().sum::<Real>(), n as Real])?;
+    let mean = x_sum / cells.max(1.0);
+    // Row sums in the product's order of terms: faces in face order, then the interfaces.
+    let mut row_sum = system.diag.to_vec();
+    for f in 0..system.upper.len() {
+        row_sum[system.owner[f]] += system.upper[f];
+        row_sum[system.neighbour[f]] += system.lower[f];
+    }
+    for &(row, _, a) in system.interfaces {
+        row_sum[row] += a;
+    }
+    coupling.add_row_sums(&mut row_sum);
+    let mut residual = empty_sum();
+    let mut norm = if coupling.carries_norm_floor() {
+        1e-20
+    } else {
+        empty_sum()
+    };
+    for ((&axi, &bi), &rs) in ax.iter().zip(b).zip(&row_sum) {
+        residual += (bi - axi).abs();
+        let ax_mean = rs * mean;
+        norm += (axi - ax_mean).abs() + (bi - ax_mean).abs();
+    }
+    let [residual, norm] = coupling.sums([residual, norm])?;
+    Ok(Start {
+        norm,
+        initial: residual / norm,
+    })
+}
+
 /// Preconditioned conjugate gradients. Returns (iterations, final normalised residual).
 #[allow(clippy::too_many_arguments)]
 pub fn pcg(
@@ -287,13 +446,78 @@ pub(super) fn pcg_from(
     field: &str,
     start: Option<Start>,
 ) -> CfdResult<(usize, Real)> {
+    pcg_with(
+        system,
+        &mut Serial,
+        x,
+        b,
+        preconditioner,
+        target,
+        params,
+        workspace,
+        field,
+        start,
+    )
+}
+
+/// [`pcg`] on a decomposed system: the local block `system` with `coupling`, from the start
+/// [`coupled_start`] evaluated (the operator prepared). Preconditioned on the local block.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn pcg_coupled<C: Coupling>(
+    system: &LduSystem<'_>,
+    coupling: &mut C,
+    x: &mut [Real],
+    b: &[Real],
+    preconditioner: Preconditioner,
+    target: Real,
+    params: &LinearSolverParams,
+    workspace: &mut SolverWorkspace,
+    field: &str,
+    start: Start,
+) -> CfdResult<(usize, Real)> {
+    pcg_with(
+        system,
+        coupling,
+        x,
+        b,
+        preconditioner,
+        target,
+        params,
+        workspace,
+        field,
+        Some(start),
+    )
+}
+
+/// The one PCG loop, generic over the coupling (see [`Coupling`]).
+#[allow(clippy::too_many_arguments)]
+fn pcg_with<C: Coupling>(
+    system: &LduSystem<'_>,
+    coupling: &mut C,
+    x: &mut [Real],
+    b: &[Real],
+    preconditioner: Preconditioner,
+    target: Real,
+    params: &LinearSolverParams,
+    workspace: &mut SolverWorkspace,
+    field: &str,
+    start: Option<Start>,
+) -> CfdResult<(usize, Real)> {
     let n = system.n();
     let Parts {
         v,
         mut hierarchy,
         op,
         sweeps,
-    } = parts(workspace, 5, system, preconditioner, params, field, start)?;
+    } = coupling.agree(parts(
+        workspace,
+        5,
+        system,
+        preconditioner,
+        params,
+        field,
+        start,
+    ))?;
     let (r, rest) = v.split_first_mut().expect("5 vectors");
     let (z, rest) = rest.split_first_mut().expect("4 vectors");
     let (p, rest) = rest.split_first_mut().expect("3 vectors");
@@ -310,7 +534,7 @@ pub(super) fn pcg_from(
         && (residual >= target || iteration < params.min_iterations)
     {
         apply(preconditioner, r_diag, sweeps, &mut hierarchy, params, r, z);
-        let rho = dot(r, z);
+        let [rho] = coupling.sums([dot(r, z)])?;
         if iteration == 0 {
             p.copy_from_slice(z);
         } else {
@@ -321,7 +545,8 @@ pub(super) fn pcg_from(
         }
         // q = A p with p·q summed left to right in the same pass.
         let mut pq = empty_sum();
-        op.multiply_then(system.diag, p, q, |i, qi| pq += p[i] * qi);
+        product(op, coupling, system.diag, p, q, |i, qi| pq += p[i] * qi)?;
+        let [pq] = coupling.sums([pq])?;
         if pq.abs() < 1e-300 {
             break;
         }
@@ -333,6 +558,7 @@ pub(super) fn pcg_from(
             *r -= alpha * q;
             sum += r.abs();
         }
+        let [sum] = coupling.sums([sum])?;
         rho_old = rho;
         iteration += 1;
         residual = sum / norm;
@@ -387,12 +613,77 @@ pub(super) fn pbicgstab_from(
     field: &str,
     start: Option<Start>,
 ) -> CfdResult<(usize, Real)> {
+    pbicgstab_with(
+        system,
+        &mut Serial,
+        x,
+        b,
+        preconditioner,
+        target,
+        params,
+        workspace,
+        field,
+        start,
+    )
+}
+
+/// [`pbicgstab`] on a decomposed system: the local block `system` with `coupling`, from the
+/// start [`coupled_start`] evaluated (the operator prepared). Preconditioned on the local block.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn pbicgstab_coupled<C: Coupling>(
+    system: &LduSystem<'_>,
+    coupling: &mut C,
+    x: &mut [Real],
+    b: &[Real],
+    preconditioner: Preconditioner,
+    target: Real,
+    params: &LinearSolverParams,
+    workspace: &mut SolverWorkspace,
+    field: &str,
+    start: Start,
+) -> CfdResult<(usize, Real)> {
+    pbicgstab_with(
+        system,
+        coupling,
+        x,
+        b,
+        preconditioner,
+        target,
+        params,
+        workspace,
+        field,
+        Some(start),
+    )
+}
+
+/// The one BiCGStab loop, generic over the coupling (see [`Coupling`]).
+#[allow(clippy::too_many_arguments)]
+fn pbicgstab_with<C: Coupling>(
+    system: &LduSystem<'_>,
+    coupling: &mut C,
+    x: &mut [Real],
+    b: &[Real],
+    preconditioner: Preconditioner,
+    target: Real,
+    params: &LinearSolverParams,
+    workspace: &mut SolverWorkspace,
+    field: &str,
+    start: Option<Start>,
+) -> CfdResult<(usize, Real)> {
     let Parts {
         v,
         mut hierarchy,
         op,
         sweeps,
-    } = parts(workspace, 9, system, preconditioner, params, field, start)?;
+    } = coupling.agree(parts(
+        workspace,
+        9,
+        system,
+        preconditioner,
+        params,
+        field,
+        start,
+    ))?;
     let [r, r0, p, vv, y, s, z, t, r_diag] = v else {
         unreachable!("nine work vectors requested")
     };
@@ -411,7 +702,10 @@ pub(super) fn pbicgstab_from(
     while iteration < params.max_iterations
         && (residual >= target || iteration < params.min_iterations)
     {
-        let rho_new = r0_r.take().unwrap_or_else(|| dot(r0, r));
+        let rho_new = match r0_r.take() {
+            Some(rho_new) => rho_new,
+            None => coupling.sums([dot(r0, r)])?[0],
+        };
         if rho_new.abs() < 1e-300 {
             // Breakdown: restart the shadow residual.
             r0.copy_from_slice(r);
@@ -420,7 +714,7 @@ pub(super) fn pbicgstab_from(
             rho = 1.0;
             alpha = 1.0;
             omega = 1.0;
-            if dot(r0, r).abs() < 1e-300 {
+            if coupling.sums([dot(r0, r)])?[0].abs() < 1e-300 {
                 break;
             }
             continue;
@@ -432,7 +726,8 @@ pub(super) fn pbicgstab_from(
         apply(preconditioner, r_diag, sweeps, &mut hierarchy, params, p, y);
         // vv = A y with r0·vv in the same pass.
         let mut r0v = empty_sum();
-        op.multiply_then(system.diag, y, vv, |i, vi| r0v += r0[i] * vi);
+        product(op, coupling, system.diag, y, vv, |i, vi| r0v += r0[i] * vi)?;
+        let [r0v] = coupling.sums([r0v])?;
         if r0v.abs() < 1e-300 {
             break;
         }
@@ -442,6 +737,7 @@ pub(super) fn pbicgstab_from(
             *s = r - alpha * vv;
             sum += s.abs();
         }
+        let [sum] = coupling.sums([sum])?;
         iteration += 1;
         let s_residual = sum / norm;
         if s_residual < target && iteration >= params.min_iterations {
@@ -454,10 +750,11 @@ pub(super) fn pbicgstab_from(
         apply(preconditioner, r_diag, sweeps, &mut hierarchy, params, s, z);
         // t = A z with t·t and t·s in the same pass.
         let (mut tt, mut ts) = (empty_sum(), empty_sum());
-        op.multiply_then(system.diag, z, t, |i, ti| {
+        product(op, coupling, system.diag, z, t, |i, ti| {
             tt += ti * ti;
             ts += ti * s[i];
-        });
+        })?;
+        let [tt, ts] = coupling.sums([tt, ts])?;
         omega = if tt > 0.0 { ts / tt } else { 0.0 };
         // x += α y + ω z, r = s − ω t, Σ|r| and the next r0·r in one pass.
         let (mut sum, mut next_r0_r) = (empty_sum(), empty_sum());
@@ -472,6 +769,7 @@ pub(super) fn pbicgstab_from(
             sum += r.abs();
             next_r0_r += r0 * *r;
         }
+        let [sum, next_r0_r] = coupling.sums([sum, next_r0_r])?;
         r0_r = Some(next_r0_r);
         rho = rho_new;
         residual = sum / norm;

@@ -9,6 +9,8 @@
 //! Arithmetic is reproducible for a given number of ranks: every global sum adds the ranks'
 //! partial sums in rank order, so two runs on N ranks give the same bits.
 
+pub mod linear;
+
 use crate::error::CfdResult;
 use xdem_core::Real;
 
