@@ -4,8 +4,8 @@
 //! rank's input is bad.
 
 use xdem_cfd::linear::{
-    LduSystem, LinearSolverParams, Preconditioner, SolverKind, SolverPerformance,
-    SolverWorkspace, solve,
+    LduSystem, LinearSolverParams, Preconditioner, SolverKind, SolverPerformance, SolverWorkspace,
+    solve,
 };
 use xdem_cfd::parallel::HaloUpdate;
 use xdem_cfd::parallel::linear::{DecomposedSystem, solve_decomposed};
@@ -65,9 +65,7 @@ fn lattice(drift: Real) -> Global {
         lower: Vec::new(),
         owner: Vec::new(),
         neighbour: Vec::new(),
-        b: (0..cells)
-            .map(|c| (0.7 * c as Real).sin() + 0.3)
-            .collect(),
+        b: (0..cells).map(|c| (0.7 * c as Real).sin() + 0.3).collect(),
     };
     for k in 0..nz {
         for j in 0..ny {
@@ -245,15 +243,7 @@ fn run_with(
             halo: &halo,
         };
         let mut workspace = SolverWorkspace::default();
-        let outcome = solve_decomposed(
-            &system,
-            comm,
-            &mut x,
-            &part.b,
-            params,
-            &mut workspace,
-            "p",
-        );
+        let outcome = solve_decomposed(&system, comm, &mut x, &part.b, params, &mut workspace, "p");
         (outcome, x)
     })
     .unwrap()
@@ -301,7 +291,9 @@ fn splits(ranks: usize) -> Vec<(&'static str, Vec<usize>)> {
     let [nx, ny, nz] = N;
     let cells = nx * ny * nz;
     let slabs = (0..cells).map(|c| (c / (nx * ny)) * ranks / nz).collect();
-    let irregular = (0..cells).map(|c| ((c * 37) % 101 + c / 50) % ranks).collect();
+    let irregular = (0..cells)
+        .map(|c| ((c * 37) % 101 + c / 50) % ranks)
+        .collect();
     vec![("slabs", slabs), ("irregular", irregular)]
 }
 
@@ -309,11 +301,29 @@ fn splits(ranks: usize) -> Vec<(&'static str, Vec<usize>)> {
 /// BiCGStab with DILU and Jacobi on both.
 fn cases() -> Vec<(Real, LinearSolverParams)> {
     vec![
-        (0.0, params(SolverKind::Cg(Preconditioner::Incomplete), Preconditioner::None)),
-        (0.0, params(SolverKind::Cg(Preconditioner::Jacobi), Preconditioner::None)),
-        (0.0, params(SolverKind::Cg(Preconditioner::Gamg), Preconditioner::None)),
-        (0.0, params(SolverKind::BiCgStab, Preconditioner::Incomplete)),
-        (0.4, params(SolverKind::BiCgStab, Preconditioner::Incomplete)),
+        (
+            0.0,
+            params(
+                SolverKind::Cg(Preconditioner::Incomplete),
+                Preconditioner::None,
+            ),
+        ),
+        (
+            0.0,
+            params(SolverKind::Cg(Preconditioner::Jacobi), Preconditioner::None),
+        ),
+        (
+            0.0,
+            params(SolverKind::Cg(Preconditioner::Gamg), Preconditioner::None),
+        ),
+        (
+            0.0,
+            params(SolverKind::BiCgStab, Preconditioner::Incomplete),
+        ),
+        (
+            0.4,
+            params(SolverKind::BiCgStab, Preconditioner::Incomplete),
+        ),
         (0.4, params(SolverKind::BiCgStab, Preconditioner::Jacobi)),
     ]
 }
@@ -328,7 +338,10 @@ fn one_rank_gives_the_serial_bits() {
         let parts = split(&g, &vec![0; g.b.len()], 1);
         let (expected, performance) = serial(&g, &params);
         let (x, performances) = run(&parts, &params);
-        let label = format!("{:?}/{:?} drift {drift}", params.kind, params.preconditioner);
+        let label = format!(
+            "{:?}/{:?} drift {drift}",
+            params.kind, params.preconditioner
+        );
         assert_eq!(bits(&x), bits(&expected), "{label}");
         assert_eq!(performances[0], performance, "{label}");
         assert!(performance.iterations >= 1, "{label}: {performance:?}");
@@ -355,7 +368,10 @@ fn several_ranks_agree_with_the_serial_solution_and_repeat_their_bits() {
                 assert!(parts.iter().all(|p| !p.interfaces.is_empty()), "{label}");
                 let (x, performances) = run(&parts, &params);
                 // Every rank reports the same global figures.
-                assert!(performances.iter().all(|p| p == &performances[0]), "{label}");
+                assert!(
+                    performances.iter().all(|p| p == &performances[0]),
+                    "{label}"
+                );
                 let performance = &performances[0];
                 assert!(performance.final_residual < params.tolerance, "{label}");
                 let difference = x
@@ -364,10 +380,7 @@ fn several_ranks_agree_with_the_serial_solution_and_repeat_their_bits() {
                     .map(|(a, b)| (a - b).abs())
                     .fold(0.0, Real::max);
                 let bound = (g.residual_max(&x) + r_serial) / MARGIN + 1e-13;
-                assert!(
-                    difference <= bound,
-                    "{label}: {difference:e} > {bound:e}"
-                );
+                assert!(difference <= bound, "{label}: {difference:e} > {bound:e}");
                 assert!(bound < 1e-8, "{label}: bound {bound:e}");
                 let (again, performances_again) = run(&parts, &params);
                 assert_eq!(bits(&again), bits(&x), "{label}: not reproducible");
@@ -396,7 +409,10 @@ fn remote_from(error: &CfdError, failing: usize, text: &str) {
 fn a_bad_length_on_one_rank_stops_every_rank() {
     let g = lattice(0.0);
     let parts = split(&g, &splits(3).remove(0).1, 3);
-    let p = params(SolverKind::Cg(Preconditioner::Incomplete), Preconditioner::None);
+    let p = params(
+        SolverKind::Cg(Preconditioner::Incomplete),
+        Preconditioner::None,
+    );
     let errors = errors(run_with(&parts, &p, |rank, x, _| {
         if rank == 1 {
             x.pop();
@@ -427,7 +443,10 @@ fn a_halo_slot_out_of_range_is_named_on_every_rank() {
     match &errors[0] {
         CfdError::Core(xdem_core::CoreError::InvalidParameter { name, value, .. }) => {
             assert_eq!(*value, 9999.0);
-            assert!(name.contains("halo slot of processor interface 2"), "{name}");
+            assert!(
+                name.contains("halo slot of processor interface 2"),
+                "{name}"
+            );
         }
         other => panic!("{other:?}"),
     }
@@ -438,14 +457,20 @@ fn a_halo_slot_out_of_range_is_named_on_every_rank() {
 fn cg_refuses_an_asymmetric_system_on_every_rank() {
     let g = lattice(0.4);
     let parts = split(&g, &splits(2).remove(0).1, 2);
-    let p = params(SolverKind::Cg(Preconditioner::Incomplete), Preconditioner::None);
+    let p = params(
+        SolverKind::Cg(Preconditioner::Incomplete),
+        Preconditioner::None,
+    );
     let (upper, lower): (Real, Real) = (-1.0 - 0.4, -1.0 + 0.4);
     // Both ranks' blocks are asymmetric: each returns its own error.
     for error in errors(run_with(&parts, &p, |_, _, _| {})) {
         match &error {
             CfdError::Core(xdem_core::CoreError::InvalidParameter { name, value, .. }) => {
                 assert_eq!(*value, upper);
-                assert!(name.contains("face 0") && name.contains(&format!("{lower}")), "{name}");
+                assert!(
+                    name.contains("face 0") && name.contains(&format!("{lower}")),
+                    "{name}"
+                );
             }
             other => panic!("{other:?}"),
         }
@@ -460,7 +485,10 @@ fn solvers_without_global_sums_are_refused_on_several_ranks() {
         let p = params(kind, Preconditioner::None);
         for error in errors(run_with(&parts, &p, |_, _, _| {})) {
             let text = error.to_string();
-            assert!(text.contains(&format!("{kind:?}")) && text.contains("= 2"), "{text}");
+            assert!(
+                text.contains(&format!("{kind:?}")) && text.contains("= 2"),
+                "{text}"
+            );
         }
     }
 }
