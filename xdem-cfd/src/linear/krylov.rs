@@ -1,4 +1,9 @@
 //! Preconditioned Krylov solvers on face-addressed matrices.
+//!
+//! Each loop (PCG, BiCGStab) is written once, generic over a [`Coupling`]: the serial one adds
+//! nothing to the compact product and sums locally (the kernels and bits of before); the
+//! decomposed one ([`crate::parallel::linear`]) adds the processor-interface terms after a
+//! halo update and makes every sum global, in rank order.
 
 use super::compact::{CompactOperator, empty_sum};
 use super::gamg::Hierarchy;

@@ -302,3 +302,46 @@ impl<C: Communicator + ?Sized> Coupling for Processors<'_, '_, C> {
         agree(self.comm, local)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use xdem_core::comm::LocalRanks;
+
+    /// The partials are added in rank order on every rank: `(1e16 + 1) − 1e16` is 0 in
+    /// floating point, any other order of these three gives 1 or 2.
+    #[test]
+    fn global_sums_add_the_ranks_partials_in_rank_order() {
+        let partials = [1e16, 1.0, -1e16];
+        let sums = LocalRanks::run(3, |comm| {
+            global_sums(comm, [partials[comm.rank()], comm.rank() as Real]).unwrap()
+        })
+        .unwrap();
+        for sum in sums {
+            assert_eq!(sum, [0.0, 3.0]);
+        }
+        // One rank: the partial itself, −0.0 included.
+        let one = LocalRanks::run(1, |comm| global_sums(comm, [-0.0, 2.5]).unwrap()).unwrap();
+        assert_eq!(one[0][0].to_bits(), (-0.0 as Real).to_bits());
+        assert_eq!(one[0][1], 2.5);
+    }
+
+    /// A rank that sends the wrong number of partials is named.
+    #[test]
+    fn malformed_partials_are_refused_naming_the_rank() {
+        let outcomes = LocalRanks::run(2, |comm| {
+            if comm.rank() == 1 {
+                global_sums(comm, [1.0]).map(|[a]| [a, a])
+            } else {
+                global_sums(comm, [1.0, 2.0])
+            }
+        })
+        .unwrap();
+        let error = outcomes[0].clone().unwrap_err();
+        assert!(
+            matches!(error, CfdError::Comm(CommError::Malformed { peer: 1, .. })),
+            "{error:?}"
+        );
+        assert!(error.to_string().contains("rank 1"));
+    }
+}
