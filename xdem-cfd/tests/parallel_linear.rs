@@ -325,6 +325,7 @@ fn cases() -> Vec<(Real, LinearSolverParams)> {
             params(SolverKind::BiCgStab, Preconditioner::Incomplete),
         ),
         (0.4, params(SolverKind::BiCgStab, Preconditioner::Jacobi)),
+        (0.4, params(SolverKind::BiCgStab, Preconditioner::Gamg)),
     ]
 }
 
@@ -510,5 +511,53 @@ fn no_convergence_is_decided_together() {
             other => panic!("{other:?}"),
         }
         assert_eq!(error, &errors[0]);
+    }
+}
+
+#[test]
+fn a_non_finite_start_on_one_rank_diverges_on_every_rank() {
+    let g = lattice(0.0);
+    let parts = split(&g, &splits(3).remove(1).1, 3);
+    let p = params(
+        SolverKind::Cg(Preconditioner::Incomplete),
+        Preconditioner::None,
+    );
+    let errors = errors(run_with(&parts, &p, |rank, x, _| {
+        if rank == 2 {
+            x[0] = Real::NAN;
+        }
+    }));
+    for error in &errors {
+        match error {
+            CfdError::Diverged {
+                iteration,
+                residual,
+                field,
+            } => {
+                assert_eq!((*iteration, field.as_str()), (0, "p"));
+                assert!(residual.is_nan());
+            }
+            other => panic!("{other:?}"),
+        }
+    }
+}
+
+/// A rank without cells takes part in every collective and changes nothing.
+#[test]
+fn a_rank_without_cells_joins_in() {
+    let g = lattice(0.4);
+    let (_, two) = splits(2).remove(1);
+    for p in [
+        params(SolverKind::BiCgStab, Preconditioner::Incomplete),
+        params(SolverKind::BiCgStab, Preconditioner::Gamg),
+    ] {
+        let (expected, _) = run(&split(&g, &two, 2), &p);
+        // The same cells on ranks 0 and 2, rank 1 empty.
+        let three: Vec<usize> = two.iter().map(|&r| 2 * r).collect();
+        let parts = split(&g, &three, 3);
+        assert!(parts[1].cells.is_empty());
+        let (x, performances) = run(&parts, &p);
+        assert!(performances.iter().all(|q| q == &performances[0]));
+        assert_eq!(bits(&x), bits(&expected), "{:?}", p.preconditioner);
     }
 }
