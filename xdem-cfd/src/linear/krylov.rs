@@ -1,6 +1,6 @@
 //! Preconditioned Krylov solvers on face-addressed matrices.
 //!
-//! Each loop (PCG, BiCGStab) is written once, generic over a [`Coupling`]: the serial one adds
+//! Each loop (PCG, BiCGStab) is written once, generic over a `Coupling`: the serial one adds
 //! nothing to the compact product and sums locally (the kernels and bits of before); the
 //! decomposed one ([`crate::parallel::linear`]) adds the processor-interface terms after a
 //! halo update and makes every sum global, in rank order.
