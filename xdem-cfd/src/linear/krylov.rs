@@ -6,7 +6,7 @@
 //! halo update and makes every sum global, in rank order.
 
 use super::compact::{CompactOperator, empty_sum};
-use super::gamg::Hierarchy;
+use super::gamg::{Cycle, Hierarchy};
 use super::{LduSystem, LinearSolverParams, Preconditioner, SolverWorkspace};
 use crate::error::{CfdError, CfdResult};
 use xdem_core::Real;
@@ -533,17 +533,27 @@ fn pcg_with<C: Coupling>(
     if hierarchy.is_none() {
         factorise(system, op, preconditioner, r_diag, sweeps);
     }
+    // The K-cycle is not a linear operator: its CG takes the flexible step (Notay, SIAM J.
+    // Sci. Comput. 22 (2000) 1444), β = −z·q_old / p_old·q_old, which keeps the new direction
+    // A-orthogonal to the last one; for a fixed preconditioner it equals PCG's ρ/ρ_old.
+    let flexible = hierarchy.is_some() && params.gamg.cycle == Cycle::K;
     let mut rho_old = 1.0;
+    let mut pq_old = 1.0;
     let mut iteration = 0;
     while iteration < params.max_iterations
         && (residual >= target || iteration < params.min_iterations)
     {
         apply(preconditioner, r_diag, sweeps, &mut hierarchy, params, r, z);
-        let [rho] = coupling.sums([dot(r, z)])?;
+        let (rho, beta) = if flexible && iteration > 0 {
+            let [rho, zq] = coupling.sums([dot(r, z), dot(z, q)])?;
+            (rho, -zq / pq_old)
+        } else {
+            let [rho] = coupling.sums([dot(r, z)])?;
+            (rho, rho / rho_old)
+        };
         if iteration == 0 {
             p.copy_from_slice(z);
         } else {
-            let beta = rho / rho_old;
             for (p, &z) in p.iter_mut().zip(z.iter()) {
                 *p = z + beta * *p;
             }
@@ -565,6 +575,7 @@ fn pcg_with<C: Coupling>(
         }
         let [sum] = coupling.sums([sum])?;
         rho_old = rho;
+        pq_old = pq;
         iteration += 1;
         residual = sum / norm;
         check(field, iteration, residual, initial)?;
