@@ -110,6 +110,16 @@ pub enum CfdError {
         /// What is wrong.
         reason: String,
     },
+    /// A decomposition of the mesh over ranks is impossible or inconsistent (no ranks, more
+    /// ranks than cells, an owner outside the ranks, a rank without cells, a cyclic pair split
+    /// over ranks).
+    #[error("decomposition into {ranks} ranks: {reason}")]
+    InvalidDecomposition {
+        /// Ranks asked for.
+        ranks: usize,
+        /// What is wrong, naming the value.
+        reason: String,
+    },
     /// A field that a solver needs was not given.
     #[error("missing field `{0}`")]
     MissingField(String),

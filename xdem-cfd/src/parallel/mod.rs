@@ -9,6 +9,10 @@
 //! Arithmetic is reproducible for a given number of ranks: every global sum adds the ranks'
 //! partial sums in rank order, so two runs on N ranks give the same bits.
 
+pub mod decompose;
+
+pub use decompose::CellDecomposition;
+
 use crate::error::CfdResult;
 use xdem_core::Real;
 
