@@ -16,6 +16,9 @@ pub mod geometry;
 mod nearest;
 pub mod polymesh;
 pub mod quality;
+mod subdomain;
+
+pub(crate) use subdomain::InheritedGeometry;
 
 pub use block::BoxMesh;
 pub use cylinder::{CylinderSector, InletWindow, SideWalls};

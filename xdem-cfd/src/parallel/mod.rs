@@ -10,8 +10,10 @@
 //! partial sums in rank order, so two runs on N ranks give the same bits.
 
 pub mod decompose;
+pub mod local_mesh;
 
 pub use decompose::CellDecomposition;
+pub use local_mesh::{HaloSlot, LocalMesh, ProcessorPatch};
 
 use crate::error::CfdResult;
 use xdem_core::Real;

@@ -1,0 +1,322 @@
+//! The decomposed mesh (issue #20): sub-domains cut from block meshes by every decomposition
+//! method on 1–4 ranks hold the global mesh's faces and geometry to the bit, every internal
+//! face is internal on one rank or a processor face on two, both sides of a processor patch
+//! list the same faces in the same order, and the halo names the right cells.
+
+use xdem_cfd::CfdError;
+use xdem_cfd::mesh::{BoxMesh, CyclicTransform, Mesh, PatchKind};
+use xdem_cfd::parallel::{CellDecomposition, LocalMesh};
+use xdem_core::Vec3;
+
+/// A graded box (so that weights and deltas are not all equal) of `cells` cells.
+fn block(cells: [usize; 3]) -> Mesh {
+    BoxMesh {
+        lengths: Vec3::new(1.0, 0.7, 0.4),
+        grading: [1.7, 0.6, 1.3],
+        cells,
+        ..BoxMesh::default()
+    }
+    .build()
+    .unwrap()
+}
+
+fn bits(v: &Vec3) -> [u64; 3] {
+    [v.x.to_bits(), v.y.to_bits(), v.z.to_bits()]
+}
+
+fn decompositions(mesh: &Mesh) -> Vec<(String, CellDecomposition)> {
+    let mut all = Vec::new();
+    for counts in [[2, 1, 1], [1, 3, 1], [2, 2, 1], [1, 2, 2], [1, 1, 4]] {
+        all.push((
+            format!("simple {counts:?}"),
+            CellDecomposition::simple(mesh, counts).unwrap(),
+        ));
+    }
+    for (counts, order) in [([2, 1, 1], "xyz"), ([3, 1, 1], "zyx"), ([2, 1, 2], "zxy")] {
+        all.push((
+            format!("hierarchical {counts:?} {order}"),
+            CellDecomposition::hierarchical(mesh, counts, order).unwrap(),
+        ));
+    }
+    // Scattered owners: many small processor patches, cells with several neighbour ranks.
+    let owners = (0..mesh.n_cells()).map(|c| (c * 7 + c / 5) % 4).collect();
+    all.push((
+        "manual scattered".into(),
+        CellDecomposition::from_owners(mesh, owners, 4).unwrap(),
+    ));
+    all
+}
+
+/// Checks everything the sub-domains of `decomposition` promise; returns them.
+fn check(global: &Mesh, decomposition: &CellDecomposition, what: &str) -> Vec<LocalMesh> {
+    let ranks = decomposition.ranks();
+    let locals: Vec<LocalMesh> = (0..ranks)
+        .map(|r| LocalMesh::new(global, decomposition, r).unwrap())
+        .collect();
+    let n_global_patches = global.patches().len();
+    let mut volumes = vec![None; global.n_cells()];
+    let mut internal = vec![0usize; global.n_faces()];
+    let mut processor = vec![Vec::new(); global.n_faces()];
+    let mut boundary = vec![0usize; global.n_faces()];
+    for local in &locals {
+        let mesh = local.mesh();
+        assert_eq!(mesh.n_cells(), local.n_owned());
+        assert_eq!(local.cell_to_global(), decomposition.cells_of(local.rank()));
+        for (l, &g) in local.cell_to_global().iter().enumerate() {
+            assert_eq!(
+                mesh.cell_volumes()[l].to_bits(),
+                global.cell_volumes()[g].to_bits()
+            );
+            assert_eq!(
+                bits(&mesh.cell_centres()[l]),
+                bits(&global.cell_centres()[g])
+            );
+            assert!(volumes[g].replace(mesh.cell_volumes()[l]).is_none());
+        }
+        for (l, (&g, &flipped)) in local
+            .face_to_global()
+            .iter()
+            .zip(local.face_flipped())
+            .enumerate()
+        {
+            let sign = if flipped { -1.0 } else { 1.0 };
+            assert_eq!(
+                bits(&mesh.face_centres()[l]),
+                bits(&global.face_centres()[g])
+            );
+            assert_eq!(
+                bits(&mesh.face_areas()[l]),
+                bits(&(sign * global.face_areas()[g]))
+            );
+            let w = global.weights()[g];
+            let w = if flipped { 1.0 - w } else { w };
+            assert_eq!(mesh.weights()[l].to_bits(), w.to_bits(), "{what}: face {g}");
+            assert_eq!(
+                mesh.delta_coeffs()[l].to_bits(),
+                global.delta_coeffs()[g].to_bits()
+            );
+            assert_eq!(
+                mesh.non_orth_delta_coeffs()[l].to_bits(),
+                global.non_orth_delta_coeffs()[g].to_bits()
+            );
+            assert_eq!(
+                bits(&mesh.non_orth_correction()[l]),
+                bits(&(sign * global.non_orth_correction()[g]))
+            );
+            // The point loop is the global one, reversed (first point kept) where flipped.
+            let mut points: Vec<usize> = mesh.faces()[l]
+                .iter()
+                .map(|&p| local.point_to_global()[p])
+                .collect();
+            if flipped {
+                points[1..].reverse();
+            }
+            assert_eq!(points, global.faces()[g]);
+            let own = local.cell_to_global()[mesh.owner()[l]];
+            if l < mesh.n_internal_faces() {
+                assert!(!flipped);
+                assert_eq!(own, global.owner()[g]);
+                let other = local.cell_to_global()[mesh.neighbour()[l]];
+                assert_eq!(other, global.neighbour()[g]);
+                internal[g] += 1;
+            } else {
+                let patch = mesh.patches().iter().position(|p| p.faces().contains(&l));
+                let patch = patch.unwrap();
+                if patch < n_global_patches {
+                    assert!(!flipped);
+                    assert_eq!(own, global.owner()[g]);
+                    let global_patch = &global.patches()[patch];
+                    assert!(global_patch.faces().contains(&g));
+                    assert_eq!(mesh.patches()[patch].name, global_patch.name);
+                    boundary[g] += 1;
+                } else {
+                    let expected = if flipped {
+                        global.neighbour()[g]
+                    } else {
+                        global.owner()[g]
+                    };
+                    assert_eq!(own, expected);
+                    processor[g].push((local.rank(), flipped));
+                }
+            }
+        }
+        // Processor patches pair up face by face.
+        let mut slot = 0;
+        for patch in local.processor_patches() {
+            let name = &mesh.patches()[patch.patch].name;
+            assert_eq!(
+                name,
+                &format!("procBoundary{}to{}", local.rank(), patch.neighbour_rank)
+            );
+            assert_eq!(patch.halo_start, slot);
+            slot += patch.size;
+            let other = &locals[patch.neighbour_rank];
+            let back = other
+                .processor_patches()
+                .iter()
+                .find(|p| p.neighbour_rank == local.rank())
+                .unwrap();
+            let mine = &local.face_to_global()[patch.faces()];
+            assert_eq!(mine, &other.face_to_global()[back.faces()], "{what}");
+            assert!(mine.windows(2).all(|w| w[0] < w[1]));
+            for (a, b) in patch.faces().zip(back.faces()) {
+                assert_ne!(local.face_flipped()[a], other.face_flipped()[b]);
+            }
+        }
+        assert_eq!(slot, local.halo_len());
+        for (s, h) in local.halo().iter().enumerate() {
+            let patch = local
+                .processor_patches()
+                .iter()
+                .find(|p| p.slots().contains(&s))
+                .unwrap();
+            assert_eq!(h.rank, patch.neighbour_rank);
+            assert_eq!(h.face, patch.start + (s - patch.halo_start));
+            assert_eq!(mesh.owner()[h.face], h.own_cell);
+            let g = local.face_to_global()[h.face];
+            let across = if local.face_flipped()[h.face] {
+                global.owner()[g]
+            } else {
+                global.neighbour()[g]
+            };
+            assert_eq!(h.global_cell, across);
+            assert_eq!(locals[h.rank].cell_to_global()[h.remote_cell], across);
+            assert_eq!(bits(&h.centre), bits(&global.cell_centres()[across]));
+            assert_eq!(h.volume.to_bits(), global.cell_volumes()[across].to_bits());
+        }
+    }
+    // Σ volumes over the ranks, in global cell order, is the global volume to the bit.
+    let total: f64 = volumes.iter().map(|v| v.unwrap()).sum();
+    assert_eq!(total.to_bits(), global.total_volume().to_bits(), "{what}");
+    let mut processor_faces = 0;
+    for f in 0..global.n_faces() {
+        if f < global.n_internal_faces() {
+            let p = &processor[f];
+            match (internal[f], p.len()) {
+                (1, 0) => {}
+                (0, 2) => {
+                    processor_faces += 1;
+                    assert_ne!(p[0].0, p[1].0);
+                    assert_ne!(p[0].1, p[1].1);
+                }
+                other => panic!("{what}: internal face {f} seen as {other:?}"),
+            }
+            assert_eq!(boundary[f], 0);
+        } else {
+            assert_eq!((boundary[f], internal[f]), (1, 0), "{what}: face {f}");
+            assert!(processor[f].is_empty());
+        }
+    }
+    assert_eq!(processor_faces, decomposition.processor_faces(), "{what}");
+    locals
+}
+
+#[test]
+fn block_meshes_decomposed_two_to_four_ways_keep_every_face_and_its_geometry() {
+    let mesh = block([6, 5, 4]);
+    for (what, d) in decompositions(&mesh) {
+        let locals = check(&mesh, &d, &what);
+        assert!(locals.iter().all(|l| l.halo_len() > 0), "{what}");
+    }
+}
+
+#[test]
+fn one_rank_is_the_global_mesh_itself() {
+    let mesh = block([4, 3, 2]);
+    let d = CellDecomposition::from_owners(&mesh, vec![0; mesh.n_cells()], 1).unwrap();
+    let local = &check(&mesh, &d, "one rank")[0];
+    let m = local.mesh();
+    assert_eq!(m.points(), mesh.points());
+    assert_eq!(m.faces(), mesh.faces());
+    assert_eq!(m.owner(), mesh.owner());
+    assert_eq!(m.neighbour(), mesh.neighbour());
+    assert_eq!(m.patches(), mesh.patches());
+    assert_eq!(local.halo_len(), 0);
+    assert!(local.processor_patches().is_empty());
+    let same = |a: &[f64], b: &[f64]| {
+        a.iter()
+            .map(|x| x.to_bits())
+            .eq(b.iter().map(|x| x.to_bits()))
+    };
+    let same3 = |a: &[Vec3], b: &[Vec3]| a.iter().map(bits).eq(b.iter().map(bits));
+    assert!(same(m.cell_volumes(), mesh.cell_volumes()));
+    assert!(same(m.weights(), mesh.weights()));
+    assert!(same(m.delta_coeffs(), mesh.delta_coeffs()));
+    assert!(same(m.face_area_magnitudes(), mesh.face_area_magnitudes()));
+    assert!(same3(m.cell_centres(), mesh.cell_centres()));
+    assert!(same3(m.face_areas(), mesh.face_areas()));
+    assert!(same3(m.non_orth_correction(), mesh.non_orth_correction()));
+}
+
+/// A box periodic in x (patches `left`/`right`), walls elsewhere.
+fn periodic_box() -> Mesh {
+    let cyclic = |partner: &str, dx: f64| PatchKind::Cyclic {
+        neighbour_patch: partner.into(),
+        transform: CyclicTransform::Translation(Vec3::new(dx, 0.0, 0.0)),
+    };
+    let mut b = BoxMesh {
+        cells: [4, 4, 2],
+        grading: [1.0, 1.4, 1.0],
+        ..BoxMesh::default()
+    };
+    b.sides[0] = ("left".into(), cyclic("right", -1.0));
+    b.sides[1] = ("right".into(), cyclic("left", 1.0));
+    b.build().unwrap()
+}
+
+#[test]
+fn cyclic_pairs_on_one_rank_keep_their_coupling_and_split_pairs_are_refused() {
+    let mesh = periodic_box();
+    // Cut along y: every left face and its right partner stay together.
+    let d = CellDecomposition::simple(&mesh, [1, 2, 1]).unwrap();
+    let locals = check(&mesh, &d, "periodic, cut along y");
+    let left = mesh.patch_index("left").unwrap();
+    let global = mesh.cyclic(left).unwrap();
+    for local in &locals {
+        let m = local.mesh();
+        let coupling = m.cyclic(left).unwrap();
+        assert_eq!(coupling.weights.len(), m.patches()[left].size);
+        for (i, f) in m.patches()[left].faces().enumerate() {
+            let k = local.face_to_global()[f] - mesh.patches()[left].start;
+            assert_eq!(coupling.weights[i].to_bits(), global.weights[k].to_bits());
+            assert_eq!(bits(&coupling.delta[i]), bits(&global.delta[k]));
+            let far = local.cell_to_global()[coupling.neighbour_cells[i]];
+            assert_eq!(far, global.neighbour_cells[k]);
+        }
+    }
+    // Cut along x: the pairs end on ranks 0 and 1.
+    let d = CellDecomposition::simple(&mesh, [2, 1, 1]).unwrap();
+    match LocalMesh::new(&mesh, &d, 1).unwrap_err() {
+        CfdError::InvalidCyclic { patch, reason } => {
+            assert_eq!(patch, "left");
+            assert!(
+                reason.contains("rank 0") && reason.contains("rank 1"),
+                "{reason}"
+            );
+        }
+        other => panic!("unexpected {other}"),
+    }
+}
+
+#[test]
+fn a_rank_beyond_the_decomposition_or_another_mesh_is_refused() {
+    let mesh = block([4, 2, 1]);
+    let d = CellDecomposition::simple(&mesh, [2, 1, 1]).unwrap();
+    match LocalMesh::new(&mesh, &d, 2).unwrap_err() {
+        CfdError::InvalidDecomposition { ranks, reason } => {
+            assert_eq!(ranks, 2);
+            assert!(reason.contains("rank 2"), "{reason}");
+        }
+        other => panic!("unexpected {other}"),
+    }
+    let other = block([4, 3, 1]);
+    let error = LocalMesh::new(&other, &d, 0).unwrap_err();
+    assert!(matches!(
+        error,
+        CfdError::Core(xdem_core::CoreError::LengthMismatch {
+            expected: 12,
+            actual: 8,
+            ..
+        })
+    ));
+}
