@@ -5,8 +5,10 @@
 
 use xdem_cfd::CfdError;
 use xdem_cfd::mesh::{BoxMesh, CyclicTransform, Mesh, PatchKind};
-use xdem_cfd::parallel::{CellDecomposition, LocalMesh};
+use xdem_cfd::parallel::{CellDecomposition, HaloExchange, HaloUpdate, LocalMesh};
+use xdem_core::CoreError;
 use xdem_core::Vec3;
+use xdem_core::comm::{CommError, Communicator, LocalRanks};
 
 /// A graded box (so that weights and deltas are not all equal) of `cells` cells.
 fn block(cells: [usize; 3]) -> Mesh {
@@ -319,4 +321,110 @@ fn a_rank_beyond_the_decomposition_or_another_mesh_is_refused() {
             ..
         })
     ));
+}
+
+/// The value every test field takes in global cell `cell`: distinct per cell, not an integer.
+fn value(mesh: &Mesh, cell: usize) -> f64 {
+    cell as f64 + mesh.cell_centres()[cell].x.sqrt()
+}
+
+#[test]
+fn the_halo_exchange_brings_the_owners_values_on_two_to_four_ranks() {
+    let mesh = block([6, 5, 4]);
+    let mut all = decompositions(&mesh);
+    all.push((
+        "one rank".into(),
+        CellDecomposition::simple(&mesh, [1, 1, 1]).unwrap(),
+    ));
+    for (what, d) in all {
+        let results = LocalRanks::run(d.ranks(), |comm| -> xdem_cfd::CfdResult<()> {
+            let local = LocalMesh::new(&mesh, &d, comm.rank())?;
+            let exchange = HaloExchange::new(&local, comm)?;
+            assert_eq!(exchange.halo_len(), local.halo_len());
+            let cells = local.cell_to_global();
+            let owned: Vec<f64> = cells.iter().map(|&c| value(&mesh, c)).collect();
+            let mut halo = vec![f64::NAN; local.halo_len()];
+            exchange.update(&owned, &mut halo)?;
+            for (h, slot) in halo.iter().zip(local.halo()) {
+                assert_eq!(h.to_bits(), value(&mesh, slot.global_cell).to_bits());
+            }
+            let owned: Vec<Vec3> = cells.iter().map(|&c| mesh.cell_centres()[c]).collect();
+            let mut halo = vec![Vec3::repeat(f64::NAN); local.halo_len()];
+            exchange.update_vectors(&owned, &mut halo)?;
+            for (h, slot) in halo.iter().zip(local.halo()) {
+                assert_eq!(bits(h), bits(&slot.centre));
+            }
+            Ok(())
+        })
+        .unwrap();
+        for r in results {
+            r.unwrap_or_else(|e| panic!("{what}: {e}"));
+        }
+    }
+}
+
+#[test]
+fn a_wrong_length_on_one_rank_fails_every_rank() {
+    let mesh = block([6, 5, 4]);
+    for ranks in [2, 3, 4] {
+        let d = CellDecomposition::hierarchical(&mesh, [ranks, 1, 1], "xyz").unwrap();
+        let results = LocalRanks::run(ranks, |comm| {
+            let local = LocalMesh::new(&mesh, &d, comm.rank()).unwrap();
+            let exchange = HaloExchange::new(&local, comm).unwrap();
+            let short = usize::from(comm.rank() == 1);
+            let owned = vec![0.0; local.n_owned() - short];
+            let mut halo = vec![0.0; local.halo_len()];
+            let scalar = exchange.update(&owned, &mut halo).unwrap_err();
+            let owned = vec![Vec3::zeros(); local.n_owned()];
+            let mut halo = vec![Vec3::zeros(); local.halo_len() + short];
+            let vector = exchange.update_vectors(&owned, &mut halo).unwrap_err();
+            // Still usable afterwards: every rank took the same path.
+            let owned = vec![1.0; local.n_owned()];
+            let mut halo = vec![0.0; local.halo_len()];
+            exchange.update(&owned, &mut halo).unwrap();
+            assert!(halo.iter().all(|&h| h == 1.0));
+            (scalar, vector, local.n_owned(), local.halo_len())
+        })
+        .unwrap();
+        for (rank, (scalar, vector, owned, halo)) in results.into_iter().enumerate() {
+            if rank == 1 {
+                match scalar {
+                    CfdError::Core(CoreError::LengthMismatch {
+                        name,
+                        expected,
+                        actual,
+                    }) => {
+                        assert!(name.starts_with("owned"));
+                        assert_eq!((expected, actual), (owned, owned - 1));
+                    }
+                    other => panic!("unexpected {other}"),
+                }
+                assert!(vector.to_string().contains(&format!("got {}", halo + 1)));
+            } else {
+                for e in [scalar, vector] {
+                    match e {
+                        CfdError::Comm(CommError::Remote { rank, message }) => {
+                            assert_eq!(rank, 1);
+                            assert!(message.contains("length mismatch"), "{message}");
+                        }
+                        other => panic!("unexpected {other}"),
+                    }
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn a_communicator_of_other_ranks_is_refused_on_every_rank() {
+    let mesh = block([4, 2, 1]);
+    let d = CellDecomposition::simple(&mesh, [2, 1, 1]).unwrap();
+    let results = LocalRanks::run(3, |comm| {
+        let local = LocalMesh::new(&mesh, &d, comm.rank().min(1)).unwrap();
+        HaloExchange::new(&local, comm).map(|_| ()).unwrap_err()
+    })
+    .unwrap();
+    for error in results {
+        assert!(error.to_string().contains("3 ranks"), "{error}");
+    }
 }

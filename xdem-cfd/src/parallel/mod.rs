@@ -10,9 +10,11 @@
 //! partial sums in rank order, so two runs on N ranks give the same bits.
 
 pub mod decompose;
+pub mod halo;
 pub mod local_mesh;
 
 pub use decompose::CellDecomposition;
+pub use halo::HaloExchange;
 pub use local_mesh::{HaloSlot, LocalMesh, ProcessorPatch};
 
 use crate::error::CfdResult;
