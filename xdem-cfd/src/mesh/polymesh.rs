@@ -367,10 +367,47 @@ pub fn read_polymesh(dir: impl AsRef<Path>) -> CfdResult<Mesh> {
 }
 
 fn header(class: &str, object: &str) -> String {
+    header_at(class, object, "constant/polyMesh")
+}
+
+fn header_at(class: &str, object: &str, location: &str) -> String {
     format!(
         "FoamFile\n{{\n    version     2.0;\n    format      ascii;\n    class       {class};\n    \
-         location    \"constant/polyMesh\";\n    object      {object};\n}}\n\n"
+         location    \"{location}\";\n    object      {object};\n}}\n\n"
     )
+}
+
+/// Reads an ASCII OpenFOAM `labelList` file at `path`: `owner`, `cellProcAddressing`,
+/// `constant/cellDecomposition` (the file of `decomposePar`'s `manual` method), …
+///
+/// # Errors
+/// [`CfdError::MeshFile`] naming the file (and line) for a missing, binary or malformed file.
+pub fn read_label_list(path: impl AsRef<Path>) -> CfdResult<Vec<usize>> {
+    let path = path.as_ref();
+    let (text, shown) = read(Path::new(""), &path.to_string_lossy())?;
+    Parser::new(&text, &shown).list(|p| p.integer())
+}
+
+/// Writes `labels` as an ASCII OpenFOAM `labelList` file at `path` (object named after the
+/// file, header `location` e.g. `"constant"`), one label per line.
+///
+/// # Errors
+/// [`CfdError::Output`] naming the file if it cannot be written.
+pub fn write_label_list(path: impl AsRef<Path>, location: &str, labels: &[usize]) -> CfdResult<()> {
+    let path = path.as_ref();
+    let object = path
+        .file_name()
+        .map_or_else(|| "labels".into(), |n| n.to_string_lossy().into_owned());
+    let mut s = header_at("labelList", &object, location);
+    let _ = writeln!(s, "{}\n(", labels.len());
+    for label in labels {
+        let _ = writeln!(s, "{label}");
+    }
+    s.push_str(")\n");
+    std::fs::write(path, s).map_err(|e| CfdError::Output {
+        path: path.display().to_string(),
+        reason: e.to_string(),
+    })
 }
 
 /// Writes `mesh` as an ASCII OpenFOAM `polyMesh` directory (created if missing).

@@ -10,6 +10,7 @@
 //! partial sums in rank order, so two runs on N ranks give the same bits.
 
 pub mod decompose;
+mod decompose_io;
 pub mod halo;
 pub mod local_mesh;
 
