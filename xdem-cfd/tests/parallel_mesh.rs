@@ -428,3 +428,72 @@ fn a_communicator_of_other_ranks_is_refused_on_every_rank() {
         assert!(error.to_string().contains("3 ranks"), "{error}");
     }
 }
+
+/// Writes the sub-domains of `d` as `decomposePar` lays them out: `processor<N>/constant/
+/// polyMesh` with the three addressing files.
+fn write_decomposed(case: &std::path::Path, mesh: &Mesh, d: &CellDecomposition) {
+    use std::fmt::Write as _;
+    use xdem_cfd::mesh::polymesh::{write_label_list, write_polymesh};
+    for rank in 0..d.ranks() {
+        let local = LocalMesh::new(mesh, d, rank).unwrap();
+        let dir = case.join(format!("processor{rank}/constant/polyMesh"));
+        write_polymesh(local.mesh(), &dir).unwrap();
+        let at = "constant/polyMesh";
+        write_label_list(dir.join("cellProcAddressing"), at, local.cell_to_global()).unwrap();
+        write_label_list(dir.join("pointProcAddressing"), at, local.point_to_global()).unwrap();
+        let mut s = format!(
+            "FoamFile {{ class labelList; }}\n{}\n(\n",
+            local.face_to_global().len()
+        );
+        for (&f, &flipped) in local.face_to_global().iter().zip(local.face_flipped()) {
+            let label = f as i64 + 1;
+            let _ = writeln!(s, "{}", if flipped { -label } else { label });
+        }
+        s.push_str(")\n");
+        std::fs::write(dir.join("faceProcAddressing"), s).unwrap();
+    }
+}
+
+#[test]
+fn a_decomposed_case_reads_back_into_the_global_mesh_and_its_decomposition() {
+    let case = std::env::temp_dir().join(format!("meshpart-case-{}", std::process::id()));
+    let periodic = periodic_box();
+    let block = block([5, 4, 3]);
+    let cases = [
+        (
+            &block,
+            CellDecomposition::hierarchical(&block, [3, 1, 1], "yxz").unwrap(),
+        ),
+        (&block, decompositions(&block).pop().unwrap().1),
+        (
+            &periodic,
+            CellDecomposition::simple(&periodic, [1, 2, 2]).unwrap(),
+        ),
+    ];
+    for (mesh, d) in cases {
+        let _ = std::fs::remove_dir_all(&case);
+        write_decomposed(&case, mesh, &d);
+        let (read, decomposition) = xdem_cfd::parallel::read_decomposed_case(&case).unwrap();
+        assert_eq!(decomposition, d);
+        assert_eq!(read.points(), mesh.points());
+        assert_eq!(read.faces(), mesh.faces());
+        assert_eq!(read.owner(), mesh.owner());
+        assert_eq!(read.neighbour(), mesh.neighbour());
+        assert_eq!(read.patches(), mesh.patches());
+        assert_eq!(read.total_volume().to_bits(), mesh.total_volume().to_bits());
+    }
+    // A cell claimed by two processors is named.
+    let cells = case.join("processor1/constant/polyMesh/cellProcAddressing");
+    let mut labels = xdem_cfd::mesh::polymesh::read_label_list(&cells).unwrap();
+    labels[0] = 0;
+    xdem_cfd::mesh::polymesh::write_label_list(&cells, "constant/polyMesh", &labels).unwrap();
+    let error = xdem_cfd::parallel::read_decomposed_case(&case).unwrap_err();
+    assert!(matches!(error, CfdError::MeshFile { .. }));
+    assert!(
+        error.to_string().contains("cell 0 is on two ranks"),
+        "{error}"
+    );
+    std::fs::remove_dir_all(&case).unwrap();
+    let error = xdem_cfd::parallel::read_decomposed_case(&case).unwrap_err();
+    assert!(error.to_string().contains("processor0"), "{error}");
+}

@@ -388,6 +388,21 @@ pub fn read_label_list(path: impl AsRef<Path>) -> CfdResult<Vec<usize>> {
     Parser::new(&text, &shown).list(|p| p.integer())
 }
 
+/// Reads an ASCII OpenFOAM `labelList` file of signed labels at `path`, such as
+/// `faceProcAddressing` (`±(face + 1)`, negative for a face reversed on the processor).
+///
+/// # Errors
+/// [`CfdError::MeshFile`] naming the file (and line) for a missing, binary or malformed file.
+pub fn read_signed_label_list(path: impl AsRef<Path>) -> CfdResult<Vec<i64>> {
+    let path = path.as_ref();
+    let (text, shown) = read(Path::new(""), &path.to_string_lossy())?;
+    Parser::new(&text, &shown).list(|p| {
+        let w = p.word()?;
+        w.parse()
+            .map_err(|_| p.error(format!("expected an integer, found `{w}`")))
+    })
+}
+
 /// Writes `labels` as an ASCII OpenFOAM `labelList` file at `path` (object named after the
 /// file, header `location` e.g. `"constant"`), one label per line.
 ///

@@ -13,10 +13,12 @@ pub mod decompose;
 mod decompose_io;
 pub mod halo;
 pub mod local_mesh;
+pub mod reconstruct;
 
 pub use decompose::CellDecomposition;
 pub use halo::HaloExchange;
 pub use local_mesh::{HaloSlot, LocalMesh, ProcessorPatch};
+pub use reconstruct::read_decomposed_case;
 
 use crate::error::CfdResult;
 use xdem_core::Real;
