@@ -4,7 +4,7 @@
 //! list the same faces in the same order, and the halo names the right cells.
 
 use xdem_cfd::CfdError;
-use xdem_cfd::mesh::{BoxMesh, CyclicTransform, Mesh, PatchKind};
+use xdem_cfd::mesh::{BoxMesh, CyclicTransform, CylinderSector, Mesh, PatchKind};
 use xdem_cfd::parallel::{CellDecomposition, HaloExchange, HaloUpdate, LocalMesh};
 use xdem_core::CoreError;
 use xdem_core::Vec3;
@@ -250,6 +250,92 @@ fn one_rank_is_the_global_mesh_itself() {
     assert!(same3(m.non_orth_correction(), mesh.non_orth_correction()));
 }
 
+/// Checks the cyclic couplings of every sub-domain against the global ones, to the bit;
+/// returns the number of cyclic patches.
+fn check_cyclic_couplings(mesh: &Mesh, locals: &[LocalMesh]) -> usize {
+    let cyclic: Vec<usize> = (0..mesh.patches().len())
+        .filter(|&p| mesh.cyclic(p).is_some())
+        .collect();
+    for &p in &cyclic {
+        let global = mesh.cyclic(p).unwrap();
+        for local in locals {
+            let m = local.mesh();
+            let coupling = m.cyclic(p).unwrap();
+            assert_eq!(coupling.weights.len(), m.patches()[p].size);
+            assert_eq!(coupling.rotation, global.rotation);
+            for (i, f) in m.patches()[p].faces().enumerate() {
+                let k = local.face_to_global()[f] - mesh.patches()[p].start;
+                assert_eq!(coupling.weights[i].to_bits(), global.weights[k].to_bits());
+                assert_eq!(
+                    coupling.delta_coeffs[i].to_bits(),
+                    global.delta_coeffs[k].to_bits()
+                );
+                assert_eq!(bits(&coupling.delta[i]), bits(&global.delta[k]));
+                let far = local.cell_to_global()[coupling.neighbour_cells[i]];
+                assert_eq!(far, global.neighbour_cells[k]);
+            }
+        }
+    }
+    cyclic.len()
+}
+
+#[test]
+fn a_cylinder_sector_with_rotational_cyclics_decomposed_along_its_axis() {
+    // Non-orthogonal O-grid cells, an inlet patch, rotational cyclic sides.
+    let mesh = CylinderSector::paper_geometry_1().build().unwrap();
+    let layered = |ranks: usize| {
+        CellDecomposition::from_regions(&mesh, ranks, |_, x| {
+            ((x.z / 0.300 * ranks as f64) as usize).min(ranks - 1)
+        })
+        .unwrap()
+    };
+    let all = [
+        (
+            "hierarchical z 2",
+            CellDecomposition::hierarchical(&mesh, [1, 1, 2], "zxy").unwrap(),
+        ),
+        (
+            "simple z 3",
+            CellDecomposition::simple(&mesh, [1, 1, 3]).unwrap(),
+        ),
+        ("regions z 4", layered(4)),
+    ];
+    assert!(mesh.non_orth_correction().iter().any(|k| k.norm() > 1e-3));
+    for (what, d) in all {
+        let locals = check(&mesh, &d, what);
+        assert_eq!(check_cyclic_couplings(&mesh, &locals), 2);
+        let results = LocalRanks::run(d.ranks(), |comm| {
+            let local = &locals[comm.rank()];
+            let exchange = HaloExchange::new(local, comm).unwrap();
+            let owned: Vec<f64> = local
+                .cell_to_global()
+                .iter()
+                .map(|&c| value(&mesh, c))
+                .collect();
+            let mut halo = vec![0.0; local.halo_len()];
+            exchange.update(&owned, &mut halo).unwrap();
+            local
+                .halo()
+                .iter()
+                .zip(&halo)
+                .all(|(slot, h)| h.to_bits() == value(&mesh, slot.global_cell).to_bits())
+        })
+        .unwrap();
+        assert!(results.into_iter().all(|ok| ok), "{what}");
+    }
+    // Cut across the angle: the two cyclic sides end on different ranks.
+    let d = CellDecomposition::simple(&mesh, [2, 1, 1]).unwrap();
+    // Every rank sees the same error (it depends on the global mesh only): none waits.
+    let errors: Vec<String> = (0..2)
+        .map(|r| LocalMesh::new(&mesh, &d, r).unwrap_err())
+        .map(|e| {
+            assert!(matches!(e, CfdError::InvalidCyclic { .. }), "{e}");
+            e.to_string()
+        })
+        .collect();
+    assert_eq!(errors[0], errors[1]);
+}
+
 /// A box periodic in x (patches `left`/`right`), walls elsewhere.
 fn periodic_box() -> Mesh {
     let cyclic = |partner: &str, dx: f64| PatchKind::Cyclic {
@@ -272,20 +358,7 @@ fn cyclic_pairs_on_one_rank_keep_their_coupling_and_split_pairs_are_refused() {
     // Cut along y: every left face and its right partner stay together.
     let d = CellDecomposition::simple(&mesh, [1, 2, 1]).unwrap();
     let locals = check(&mesh, &d, "periodic, cut along y");
-    let left = mesh.patch_index("left").unwrap();
-    let global = mesh.cyclic(left).unwrap();
-    for local in &locals {
-        let m = local.mesh();
-        let coupling = m.cyclic(left).unwrap();
-        assert_eq!(coupling.weights.len(), m.patches()[left].size);
-        for (i, f) in m.patches()[left].faces().enumerate() {
-            let k = local.face_to_global()[f] - mesh.patches()[left].start;
-            assert_eq!(coupling.weights[i].to_bits(), global.weights[k].to_bits());
-            assert_eq!(bits(&coupling.delta[i]), bits(&global.delta[k]));
-            let far = local.cell_to_global()[coupling.neighbour_cells[i]];
-            assert_eq!(far, global.neighbour_cells[k]);
-        }
-    }
+    assert_eq!(check_cyclic_couplings(&mesh, &locals), 2);
     // Cut along x: the pairs end on ranks 0 and 1.
     let d = CellDecomposition::simple(&mesh, [2, 1, 1]).unwrap();
     match LocalMesh::new(&mesh, &d, 1).unwrap_err() {

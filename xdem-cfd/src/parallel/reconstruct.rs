@@ -117,7 +117,7 @@ pub fn read_decomposed_case(case: impl AsRef<Path>) -> CfdResult<(Mesh, CellDeco
     // before a corrupted label can size an array.
     let total = |f: fn(&Part) -> usize| parts.iter().map(f).sum::<usize>();
     let bound = |count: Option<usize>, limit: usize, part: &Part, file: &str| {
-        let n = count.map_or(0, |m| m + 1);
+        let n = count.map_or(0, |m| m.saturating_add(1));
         if n > limit {
             Err(bad(
                 &part.dir.join(file),
