@@ -570,3 +570,17 @@ fn a_decomposed_case_reads_back_into_the_global_mesh_and_its_decomposition() {
     let error = xdem_cfd::parallel::read_decomposed_case(&case).unwrap_err();
     assert!(error.to_string().contains("processor0"), "{error}");
 }
+
+#[test]
+fn the_serial_communicator_exchanges_nothing() {
+    let mesh = block([3, 2, 2]);
+    let d = CellDecomposition::simple(&mesh, [1, 1, 1]).unwrap();
+    let local = LocalMesh::new(&mesh, &d, 0).unwrap();
+    let exchange = HaloExchange::new(&local, &xdem_core::comm::SingleRank).unwrap();
+    let mut halo: Vec<f64> = Vec::new();
+    exchange
+        .update(&vec![1.0; mesh.n_cells()], &mut halo)
+        .unwrap();
+    let error = exchange.update(&[1.0], &mut halo).unwrap_err();
+    assert!(error.to_string().contains("expected 12, got 1"), "{error}");
+}
