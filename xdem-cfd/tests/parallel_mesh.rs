@@ -511,6 +511,27 @@ fn write_decomposed(case: &std::path::Path, mesh: &Mesh, d: &CellDecomposition) 
         let local = LocalMesh::new(mesh, d, rank).unwrap();
         let dir = case.join(format!("processor{rank}/constant/polyMesh"));
         write_polymesh(local.mesh(), &dir).unwrap();
+        // Processor patches as decomposePar writes them.
+        let boundary = dir.join("boundary");
+        let mut text = std::fs::read_to_string(&boundary).unwrap();
+        for patch in local.processor_patches() {
+            let name = format!("procBoundary{rank}to{}", patch.neighbour_rank);
+            text = text.replace(
+                &format!("{name}\n    {{\n        type            patch;"),
+                &format!(
+                    "{name}\n    {{\n        type            processor;\n        inGroups        \
+                     List<word> 1(processor);\n        matchTolerance  0.0001;\n        \
+                     transform       unknown;\n        myProcNo        {rank};\n        \
+                     neighbProcNo    {};",
+                    patch.neighbour_rank
+                ),
+            );
+        }
+        assert_eq!(
+            text.matches("type            processor;").count(),
+            local.processor_patches().len()
+        );
+        std::fs::write(&boundary, text).unwrap();
         let at = "constant/polyMesh";
         write_label_list(dir.join("cellProcAddressing"), at, local.cell_to_global()).unwrap();
         write_label_list(dir.join("pointProcAddressing"), at, local.point_to_global()).unwrap();
