@@ -40,6 +40,12 @@ fn decompositions(mesh: &Mesh) -> Vec<(String, CellDecomposition)> {
             CellDecomposition::hierarchical(mesh, counts, order).unwrap(),
         ));
     }
+    for ranks in [3, 4] {
+        all.push((
+            format!("bisection {ranks}"),
+            CellDecomposition::bisection(mesh, ranks).unwrap(),
+        ));
+    }
     // Scattered owners: many small processor patches, cells with several neighbour ranks.
     let owners = (0..mesh.n_cells()).map(|c| (c * 7 + c / 5) % 4).collect();
     all.push((

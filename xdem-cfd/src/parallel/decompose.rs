@@ -144,6 +144,24 @@ impl CellDecomposition {
         Self::from_owners(mesh, owners, ranks)
     }
 
+    /// Recursive coordinate bisection of the cell centres, for any number of ranks: the cells
+    /// are cut along the longest side of their bounding box so that each half gets a share of
+    /// the cells proportional to its share of the ranks (`⌊ranks/2⌋` to the lower side), and
+    /// each half is cut again the same way. Counts differ by at most one per cut level.
+    ///
+    /// # Errors
+    /// [`CfdError::InvalidDecomposition`] for zero ranks or more ranks than cells.
+    pub fn bisection(mesh: &Mesh, ranks: usize) -> CfdResult<Self> {
+        if ranks == 0 {
+            return Err(refuse(0, "a run needs at least one rank".into()));
+        }
+        check_rank_count(ranks, mesh.n_cells())?;
+        let mut owners = vec![0usize; mesh.n_cells()];
+        let mut cells: Vec<usize> = (0..mesh.n_cells()).collect();
+        bisect(&mut cells, mesh.cell_centres(), 0, ranks, &mut owners);
+        Self::from_owners(mesh, owners, ranks)
+    }
+
     /// OpenFOAM's `manual` method: `owners[c]` is the rank of cell `c`.
     ///
     /// # Errors
@@ -257,6 +275,32 @@ impl CellDecomposition {
     }
 }
 
+/// Gives `cells` (at least `ranks` of them) to ranks `first..first + ranks` by recursive
+/// bisection along the longest side of their centres' bounding box.
+fn bisect(cells: &mut [usize], centres: &[Vec3], first: usize, ranks: usize, owners: &mut [usize]) {
+    if ranks == 1 {
+        for &c in cells.iter() {
+            owners[c] = first;
+        }
+        return;
+    }
+    let mut lo = Vec3::repeat(Real::INFINITY);
+    let mut hi = Vec3::repeat(Real::NEG_INFINITY);
+    for &c in cells.iter() {
+        lo = lo.inf(&centres[c]);
+        hi = hi.sup(&centres[c]);
+    }
+    let extent = hi - lo;
+    let axis = (1..3).fold(0, |best, a| if extent[a] > extent[best] { a } else { best });
+    sort_along(cells, centres, axis);
+    let lower = ranks / 2;
+    // ⌊n·lower/ranks⌋ ≥ lower and n − that ≥ ranks − lower, as n ≥ ranks.
+    let split = (cells.len() as u128 * lower as u128 / ranks as u128) as usize;
+    let (a, b) = cells.split_at_mut(split);
+    bisect(a, centres, first, lower, owners);
+    bisect(b, centres, first + lower, ranks - lower, owners);
+}
+
 /// Refuses more ranks than cells (some rank would own none).
 fn check_rank_count(ranks: usize, cells: usize) -> CfdResult<()> {
     if ranks > cells {
@@ -316,6 +360,26 @@ mod tests {
             let again = CellDecomposition::hierarchical(&mesh, [2, 1, 2], order).unwrap();
             assert_eq!(d, again);
         }
+    }
+
+    #[test]
+    fn bisection_balances_any_number_of_ranks() {
+        let mesh = crate::mesh::CylinderSector::paper_geometry_1()
+            .build()
+            .unwrap();
+        for ranks in [1, 2, 3, 5, 7] {
+            let d = CellDecomposition::bisection(&mesh, ranks).unwrap();
+            let counts = d.cell_counts();
+            let (min, max) = (counts.iter().min().unwrap(), counts.iter().max().unwrap());
+            assert!(max - min <= 2, "{ranks}: {counts:?}");
+            assert_eq!(d, CellDecomposition::bisection(&mesh, ranks).unwrap());
+        }
+        // A long box is cut across its length first.
+        let mesh = cube([8, 2, 1]);
+        let d = CellDecomposition::bisection(&mesh, 2).unwrap();
+        assert_eq!(d.processor_faces(), 2);
+        let (_, why) = reason(CellDecomposition::bisection(&mesh, 17).unwrap_err());
+        assert!(why.contains("17 ranks"), "{why}");
     }
 
     #[test]
