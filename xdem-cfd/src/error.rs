@@ -111,8 +111,7 @@ pub enum CfdError {
         reason: String,
     },
     /// A decomposition of the mesh over ranks is impossible or inconsistent (no ranks, more
-    /// ranks than cells, an owner outside the ranks, a rank without cells, a cyclic pair split
-    /// over ranks).
+    /// ranks than cells, an owner outside the ranks, a rank without cells).
     #[error("decomposition into {ranks} ranks: {reason}")]
     InvalidDecomposition {
         /// Ranks asked for.

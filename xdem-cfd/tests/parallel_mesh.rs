@@ -92,6 +92,26 @@ fn check(global: &Mesh, decomposition: &CellDecomposition, what: &str) -> Vec<Lo
                 bits(&mesh.face_centres()[l]),
                 bits(&global.face_centres()[g])
             );
+            let through = local
+                .processor_patches()
+                .iter()
+                .find(|p| p.faces().contains(&l))
+                .and_then(|p| p.through);
+            if let Some(p) = through {
+                // A cyclic face cut by the decomposition: the coupled geometry across it.
+                let coupling = global.cyclic(p).unwrap();
+                let i = g - global.patches()[p].start;
+                assert!(!flipped);
+                assert_eq!(bits(&mesh.face_areas()[l]), bits(&global.face_areas()[g]));
+                assert_eq!(mesh.weights()[l].to_bits(), coupling.weights[i].to_bits());
+                assert_eq!(
+                    mesh.non_orth_delta_coeffs()[l].to_bits(),
+                    coupling.delta_coeffs[i].to_bits()
+                );
+                assert_eq!(local.cell_to_global()[mesh.owner()[l]], global.owner()[g]);
+                boundary[g] += 1;
+                continue;
+            }
             assert_eq!(
                 bits(&mesh.face_areas()[l]),
                 bits(&(sign * global.face_areas()[g]))
@@ -148,27 +168,55 @@ fn check(global: &Mesh, decomposition: &CellDecomposition, what: &str) -> Vec<Lo
                 }
             }
         }
-        // Processor patches pair up face by face.
+        // Processor patches pair up face by face, in the same order on both sides.
         let mut slot = 0;
         for patch in local.processor_patches() {
-            let name = &mesh.patches()[patch.patch].name;
-            assert_eq!(
-                name,
-                &format!("procBoundary{}to{}", local.rank(), patch.neighbour_rank)
-            );
             assert_eq!(patch.halo_start, slot);
             slot += patch.size;
-            let other = &locals[patch.neighbour_rank];
-            let back = other
+        }
+        for r in local.neighbour_ranks() {
+            let other = &locals[r];
+            let mine: Vec<_> = local
                 .processor_patches()
                 .iter()
-                .find(|p| p.neighbour_rank == local.rank())
-                .unwrap();
-            let mine = &local.face_to_global()[patch.faces()];
-            assert_eq!(mine, &other.face_to_global()[back.faces()], "{what}");
-            assert!(mine.windows(2).all(|w| w[0] < w[1]));
-            for (a, b) in patch.faces().zip(back.faces()) {
-                assert_ne!(local.face_flipped()[a], other.face_flipped()[b]);
+                .filter(|p| p.neighbour_rank == r)
+                .collect();
+            let back: Vec<_> = other
+                .processor_patches()
+                .iter()
+                .filter(|p| p.neighbour_rank == local.rank())
+                .collect();
+            assert_eq!(mine.len(), back.len(), "{what}");
+            for (patch, back) in mine.into_iter().zip(back) {
+                let name = &mesh.patches()[patch.patch].name;
+                let expected = format!("procBoundary{}to{r}", local.rank());
+                let ours = &local.face_to_global()[patch.faces()];
+                let theirs = &other.face_to_global()[back.faces()];
+                match patch.through {
+                    None => {
+                        assert_eq!(name, &expected);
+                        assert_eq!(ours, theirs, "{what}");
+                        assert!(ours.windows(2).all(|w| w[0] < w[1]));
+                        for (a, b) in patch.faces().zip(back.faces()) {
+                            assert_ne!(local.face_flipped()[a], other.face_flipped()[b]);
+                        }
+                    }
+                    Some(p) => {
+                        let cyclic = &global.patches()[p];
+                        assert_eq!(name, &format!("{expected}through{}", cyclic.name));
+                        let partner = global.patches()[back.through.unwrap()].clone();
+                        let PatchKind::Cyclic {
+                            neighbour_patch, ..
+                        } = &cyclic.kind
+                        else {
+                            panic!("{what}: `{}` is not cyclic", cyclic.name)
+                        };
+                        assert_eq!(neighbour_patch, &partner.name);
+                        let ours: Vec<usize> = ours.iter().map(|f| f - cyclic.start).collect();
+                        let theirs: Vec<usize> = theirs.iter().map(|f| f - partner.start).collect();
+                        assert_eq!(ours, theirs, "{what}");
+                    }
+                }
             }
         }
         assert_eq!(slot, local.halo_len());
@@ -182,14 +230,30 @@ fn check(global: &Mesh, decomposition: &CellDecomposition, what: &str) -> Vec<Lo
             assert_eq!(h.face, patch.start + (s - patch.halo_start));
             assert_eq!(mesh.owner()[h.face], h.own_cell);
             let g = local.face_to_global()[h.face];
-            let across = if local.face_flipped()[h.face] {
-                global.owner()[g]
-            } else {
-                global.neighbour()[g]
+            let (across, centre) = match patch.through {
+                Some(p) => {
+                    let i = g - global.patches()[p].start;
+                    let across = global.cyclic(p).unwrap().neighbour_cells[i];
+                    let PatchKind::Cyclic { transform, .. } = &global.patches()[p].kind else {
+                        panic!("not cyclic")
+                    };
+                    assert_eq!(h.rotation.is_some(), !global.cyclic(p).unwrap().is_identity);
+                    let centre = transform.apply_to_point(global.cell_centres()[across]);
+                    (across, centre)
+                }
+                None => {
+                    let across = if local.face_flipped()[h.face] {
+                        global.owner()[g]
+                    } else {
+                        global.neighbour()[g]
+                    };
+                    assert!(h.rotation.is_none());
+                    (across, global.cell_centres()[across])
+                }
             };
             assert_eq!(h.global_cell, across);
             assert_eq!(locals[h.rank].cell_to_global()[h.remote_cell], across);
-            assert_eq!(bits(&h.centre), bits(&global.cell_centres()[across]));
+            assert_eq!(bits(&h.centre), bits(&centre));
             assert_eq!(h.volume.to_bits(), global.cell_volumes()[across].to_bits());
         }
     }
@@ -285,8 +349,48 @@ fn check_cyclic_couplings(mesh: &Mesh, locals: &[LocalMesh]) -> usize {
     cyclic.len()
 }
 
+/// Runs the scalar and vector halo exchanges of `locals` and checks every slot: the owner's
+/// value, vectors rotated across a rotational cyclic; returns the largest distance between a
+/// halo cell centre seen from this side and the far centre as exchanged (zero for a field
+/// that turns with the mesh, as positions about the rotation axis do).
+fn exchange_checks(mesh: &Mesh, locals: &[LocalMesh], what: &str) -> f64 {
+    let results = LocalRanks::run(locals.len(), |comm| {
+        let local = &locals[comm.rank()];
+        let exchange = HaloExchange::new(local, comm).unwrap();
+        let cells = local.cell_to_global();
+        let owned: Vec<f64> = cells.iter().map(|&c| value(mesh, c)).collect();
+        let mut halo = vec![0.0; local.halo_len()];
+        exchange.update(&owned, &mut halo).unwrap();
+        for (slot, h) in local.halo().iter().zip(&halo) {
+            assert_eq!(
+                h.to_bits(),
+                value(mesh, slot.global_cell).to_bits(),
+                "{what}"
+            );
+        }
+        let owned: Vec<Vec3> = cells.iter().map(|&c| mesh.cell_centres()[c]).collect();
+        let mut halo = vec![Vec3::zeros(); local.halo_len()];
+        exchange.update_vectors(&owned, &mut halo).unwrap();
+        let mut worst: f64 = 0.0;
+        for (slot, h) in local.halo().iter().zip(&halo) {
+            let far = mesh.cell_centres()[slot.global_cell];
+            assert_eq!(
+                bits(h),
+                bits(&slot.rotation.map_or(far, |r| r * far)),
+                "{what}"
+            );
+            if slot.rotation.is_some() {
+                worst = worst.max((h - slot.centre).norm());
+            }
+        }
+        worst
+    })
+    .unwrap();
+    results.into_iter().fold(0.0, f64::max)
+}
+
 #[test]
-fn a_cylinder_sector_with_rotational_cyclics_decomposed_along_its_axis() {
+fn a_cylinder_sector_with_rotational_cyclics_decomposed_every_way() {
     // Non-orthogonal O-grid cells, an inlet patch, rotational cyclic sides.
     let mesh = CylinderSector::paper_geometry_1().build().unwrap();
     let layered = |ranks: usize| {
@@ -295,51 +399,49 @@ fn a_cylinder_sector_with_rotational_cyclics_decomposed_along_its_axis() {
         })
         .unwrap()
     };
+    assert!(mesh.non_orth_correction().iter().any(|k| k.norm() > 1e-3));
+    // Along the axis the cyclic pairs stay on one rank; across the angle (x, y, bisection)
+    // they are cut and become processorCyclic patches.
     let all = [
         (
             "hierarchical z 2",
             CellDecomposition::hierarchical(&mesh, [1, 1, 2], "zxy").unwrap(),
+            false,
         ),
         (
             "simple z 3",
             CellDecomposition::simple(&mesh, [1, 1, 3]).unwrap(),
+            false,
         ),
-        ("regions z 4", layered(4)),
+        ("regions z 4", layered(4), false),
+        (
+            "simple x 2",
+            CellDecomposition::simple(&mesh, [2, 1, 1]).unwrap(),
+            true,
+        ),
+        (
+            "simple xy 4",
+            CellDecomposition::simple(&mesh, [2, 2, 1]).unwrap(),
+            true,
+        ),
+        (
+            "bisection 3",
+            CellDecomposition::bisection(&mesh, 3).unwrap(),
+            true,
+        ),
     ];
-    assert!(mesh.non_orth_correction().iter().any(|k| k.norm() > 1e-3));
-    for (what, d) in all {
+    for (what, d, cut) in all {
         let locals = check(&mesh, &d, what);
         assert_eq!(check_cyclic_couplings(&mesh, &locals), 2);
-        let results = LocalRanks::run(d.ranks(), |comm| {
-            let local = &locals[comm.rank()];
-            let exchange = HaloExchange::new(local, comm).unwrap();
-            let owned: Vec<f64> = local
-                .cell_to_global()
-                .iter()
-                .map(|&c| value(&mesh, c))
-                .collect();
-            let mut halo = vec![0.0; local.halo_len()];
-            exchange.update(&owned, &mut halo).unwrap();
-            local
-                .halo()
-                .iter()
-                .zip(&halo)
-                .all(|(slot, h)| h.to_bits() == value(&mesh, slot.global_cell).to_bits())
-        })
-        .unwrap();
-        assert!(results.into_iter().all(|ok| ok), "{what}");
+        let through = locals
+            .iter()
+            .flat_map(|l| l.processor_patches())
+            .filter(|p| p.through.is_some())
+            .count();
+        assert_eq!(through > 0, cut, "{what}");
+        let turned = exchange_checks(&mesh, &locals, what);
+        assert!(turned < 1e-15, "{what}: {turned}");
     }
-    // Cut across the angle: the two cyclic sides end on different ranks.
-    let d = CellDecomposition::simple(&mesh, [2, 1, 1]).unwrap();
-    // Every rank sees the same error (it depends on the global mesh only): none waits.
-    let errors: Vec<String> = (0..2)
-        .map(|r| LocalMesh::new(&mesh, &d, r).unwrap_err())
-        .map(|e| {
-            assert!(matches!(e, CfdError::InvalidCyclic { .. }), "{e}");
-            e.to_string()
-        })
-        .collect();
-    assert_eq!(errors[0], errors[1]);
 }
 
 /// A box periodic in x (patches `left`/`right`), walls elsewhere.
@@ -359,24 +461,56 @@ fn periodic_box() -> Mesh {
 }
 
 #[test]
-fn cyclic_pairs_on_one_rank_keep_their_coupling_and_split_pairs_are_refused() {
+fn periodic_pairs_keep_their_coupling_on_one_rank_and_across_two() {
     let mesh = periodic_box();
     // Cut along y: every left face and its right partner stay together.
     let d = CellDecomposition::simple(&mesh, [1, 2, 1]).unwrap();
     let locals = check(&mesh, &d, "periodic, cut along y");
     assert_eq!(check_cyclic_couplings(&mesh, &locals), 2);
-    // Cut along x: the pairs end on ranks 0 and 1.
-    let d = CellDecomposition::simple(&mesh, [2, 1, 1]).unwrap();
-    match LocalMesh::new(&mesh, &d, 1).unwrap_err() {
-        CfdError::InvalidCyclic { patch, reason } => {
-            assert_eq!(patch, "left");
-            assert!(
-                reason.contains("rank 0") && reason.contains("rank 1"),
-                "{reason}"
-            );
-        }
-        other => panic!("unexpected {other}"),
+    exchange_checks(&mesh, &locals, "periodic, cut along y");
+    // Cut along x: the pairs end on ranks 0 and 1, coupled through processorCyclic patches.
+    for counts in [[2, 1, 1], [4, 1, 1], [2, 2, 1]] {
+        let what = format!("periodic {counts:?}");
+        let d = CellDecomposition::simple(&mesh, counts).unwrap();
+        let locals = check(&mesh, &d, &what);
+        let names: Vec<&str> = locals[0]
+            .processor_patches()
+            .iter()
+            .map(|p| locals[0].mesh().patches()[p.patch].name.as_str())
+            .collect();
+        assert!(names.contains(&"procBoundary0to1"), "{names:?}");
+        let last = counts[0] - 1;
+        assert!(
+            names.contains(&format!("procBoundary0to{last}throughleft").as_str()),
+            "{names:?}"
+        );
+        exchange_checks(&mesh, &locals, &what);
     }
+    // A checkerboard: each rank holds part of both sides, so each has two processorCyclic
+    // patches to the other, which pair up crosswise (left here with right there).
+    let d =
+        CellDecomposition::from_regions(&mesh, 2, |_, x| usize::from((x.x < 0.5) != (x.y < 0.5)))
+            .unwrap();
+    let locals = check(&mesh, &d, "periodic checkerboard");
+    for local in &locals {
+        let through: Vec<Option<usize>> = local
+            .processor_patches()
+            .iter()
+            .map(|p| p.through)
+            .collect();
+        assert_eq!(through.len(), 3, "{through:?}");
+    }
+    exchange_checks(&mesh, &locals, "periodic checkerboard");
+    // Two ranks, each holding one side: the two processorCyclic patches pair up crosswise.
+    let d = CellDecomposition::simple(&mesh, [2, 1, 1]).unwrap();
+    let rank1 = LocalMesh::new(&mesh, &d, 1).unwrap();
+    let names: Vec<&str> = rank1
+        .mesh()
+        .patches()
+        .iter()
+        .map(|p| p.name.as_str())
+        .collect();
+    assert!(names.contains(&"procBoundary1to0throughright"), "{names:?}");
 }
 
 #[test]
@@ -431,7 +565,8 @@ fn the_halo_exchange_brings_the_owners_values_on_two_to_four_ranks() {
             let mut halo = vec![Vec3::repeat(f64::NAN); local.halo_len()];
             exchange.update_vectors(&owned, &mut halo)?;
             for (h, slot) in halo.iter().zip(local.halo()) {
-                assert_eq!(bits(h), bits(&slot.centre));
+                let far = mesh.cell_centres()[slot.global_cell];
+                assert_eq!(bits(h), bits(&slot.rotation.map_or(far, |r| r * far)));
             }
             Ok(())
         })
@@ -521,20 +656,28 @@ fn write_decomposed(case: &std::path::Path, mesh: &Mesh, d: &CellDecomposition) 
         let boundary = dir.join("boundary");
         let mut text = std::fs::read_to_string(&boundary).unwrap();
         for patch in local.processor_patches() {
-            let name = format!("procBoundary{rank}to{}", patch.neighbour_rank);
+            let name = &local.mesh().patches()[patch.patch].name;
+            let (kind, refer) = match patch.through {
+                Some(p) => (
+                    "processorCyclic",
+                    format!("\n        referPatch      {};", mesh.patches()[p].name),
+                ),
+                None => ("processor", String::new()),
+            };
             text = text.replace(
                 &format!("{name}\n    {{\n        type            patch;"),
                 &format!(
-                    "{name}\n    {{\n        type            processor;\n        inGroups        \
-                     List<word> 1(processor);\n        matchTolerance  0.0001;\n        \
+                    "{name}\n    {{\n        type            {kind};\n        inGroups        \
+                     List<word> 1({kind});\n        matchTolerance  0.0001;\n        \
                      transform       unknown;\n        myProcNo        {rank};\n        \
-                     neighbProcNo    {};",
+                     neighbProcNo    {};{refer}",
                     patch.neighbour_rank
                 ),
             );
         }
+
         assert_eq!(
-            text.matches("type            processor;").count(),
+            text.matches("type            processor").count(),
             local.processor_patches().len()
         );
         std::fs::write(&boundary, text).unwrap();
@@ -568,6 +711,10 @@ fn a_decomposed_case_reads_back_into_the_global_mesh_and_its_decomposition() {
         (
             &periodic,
             CellDecomposition::simple(&periodic, [1, 2, 2]).unwrap(),
+        ),
+        (
+            &periodic,
+            CellDecomposition::simple(&periodic, [2, 2, 1]).unwrap(),
         ),
     ];
     for (mesh, d) in cases {

@@ -10,7 +10,7 @@ use super::{HaloUpdate, LocalMesh};
 use crate::error::{CfdError, CfdResult};
 use std::ops::Range;
 use xdem_core::comm::{CommError, Communicator};
-use xdem_core::{CoreError, Real, Vec3};
+use xdem_core::{CoreError, Mat3, Real, Vec3};
 
 /// What this rank exchanges with one neighbour rank.
 #[derive(Debug, Clone)]
@@ -28,6 +28,8 @@ struct Neighbour {
 pub struct HaloExchange<'c, C: Communicator + ?Sized> {
     comm: &'c C,
     neighbours: Vec<Neighbour>,
+    /// Slots across a rotational cyclic, with the rotation of their vectors.
+    rotations: Vec<(usize, Mat3)>,
     n_owned: usize,
     halo_len: usize,
 }
@@ -79,25 +81,39 @@ impl<'c, C: Communicator + ?Sized> HaloExchange<'c, C> {
         };
         agree(comm, check)?;
         let owner = local.mesh().owner();
-        let neighbours = local
-            .processor_patches()
+        // One message per neighbour rank: its patches are consecutive, and so are their slots.
+        let mut neighbours: Vec<Neighbour> = Vec::new();
+        for p in local.processor_patches() {
+            match neighbours.last_mut() {
+                Some(n) if n.rank == p.neighbour_rank => {
+                    n.send.extend(p.faces().map(|f| owner[f]));
+                    n.slots.end = p.slots().end;
+                }
+                _ => neighbours.push(Neighbour {
+                    rank: p.neighbour_rank,
+                    send: p.faces().map(|f| owner[f]).collect(),
+                    slots: p.slots(),
+                }),
+            }
+        }
+        let rotations = local
+            .halo()
             .iter()
-            .map(|p| Neighbour {
-                rank: p.neighbour_rank,
-                send: p.faces().map(|f| owner[f]).collect(),
-                slots: p.slots(),
-            })
+            .enumerate()
+            .filter_map(|(s, slot)| slot.rotation.map(|r| (s, r)))
             .collect();
         Ok(HaloExchange {
             comm,
             neighbours,
+            rotations,
             n_owned: local.n_owned(),
             halo_len: local.halo_len(),
         })
     }
 
     /// [`HaloUpdate::update`] for a vector field: `halo[s]` ← the owning rank's value of the
-    /// cell behind halo slot `s` (no transformation: processor faces are not cyclic).
+    /// cell behind halo slot `s`, rotated to this side across a rotational cyclic cut by the
+    /// decomposition ([`super::HaloSlot::rotation`]).
     ///
     /// # Errors
     /// As [`HaloUpdate::update`].
@@ -112,7 +128,11 @@ impl<'c, C: Communicator + ?Sized> HaloExchange<'c, C> {
                 }
             },
             |slot, values| halo[slot] = Vec3::new(values[0], values[1], values[2]),
-        )
+        )?;
+        for &(slot, rotation) in &self.rotations {
+            halo[slot] = rotation * halo[slot];
+        }
+        Ok(())
     }
 
     /// Checks the lengths on every rank, then sends `width` values per face packed by `pack`

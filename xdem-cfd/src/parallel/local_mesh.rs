@@ -8,9 +8,11 @@
 //! - local cells: the rank's cells in ascending global order;
 //! - local faces: the internal faces between own cells, then the faces of every global patch
 //!   (all patches are kept, empty ones too, as `decomposePar` does), then the processor
-//!   patches `procBoundary<me>to<nbr>` by ascending neighbour rank; within each group in
-//!   ascending global face order, so the two sides of a processor patch list the same faces in
-//!   the same order;
+//!   patches by ascending neighbour rank: `procBoundary<me>to<nbr>` for the internal faces
+//!   shared with that rank, in ascending global face order, then one
+//!   `procBoundary<me>to<nbr>through<patch>` (OpenFOAM's `processorCyclic`) per cyclic pair
+//!   cut by the decomposition, faces in the order of the cyclic patch, pairs in the order of
+//!   the lower rank's patches — so the two sides list the same couplings in the same order;
 //! - a processor face is oriented out of the own cell: where the own cell is the global face's
 //!   neighbour the point loop is reversed (first point kept) and the face is *flipped*;
 //! - halo slot `s` is processor face `s` (slots by neighbour rank, then face order).
@@ -18,13 +20,16 @@
 //! Geometry is the global mesh's to the bit: cell centres and volumes, face centres and
 //! areas (negated where flipped), and on processor faces the global internal face's weight,
 //! delta coefficients and non-orthogonal correction (which use the halo cell's centre),
-//! `1 − w` and `−k` where flipped.
+//! `1 − w` and `−k` where flipped. On a processorCyclic face the weight and `1/(n·d)` are
+//! the global cyclic coupling's ([`crate::mesh::CyclicCoupling`]), `d` the vector to the far
+//! cell's centre transformed to this side, and the halo slot carries the rotation that brings
+//! the far cell's vectors here.
 
 use super::CellDecomposition;
 use crate::error::{CfdError, CfdResult};
-use crate::mesh::{InheritedGeometry, Mesh, Patch, PatchKind};
+use crate::mesh::{CyclicCoupling, InheritedGeometry, Mesh, Patch, PatchKind};
 use std::collections::BTreeMap;
-use xdem_core::{Real, Vec3};
+use xdem_core::{Mat3, Real, Vec3};
 
 /// The faces one rank shares with one neighbour rank (OpenFOAM's `processorPolyPatch`).
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -40,6 +45,10 @@ pub struct ProcessorPatch {
     pub size: usize,
     /// First halo slot of the patch.
     pub halo_start: usize,
+    /// For faces of a cyclic pair cut by the decomposition (OpenFOAM's `processorCyclic`,
+    /// named `procBoundary<me>to<nbr>through<patch>`): the global cyclic patch they belong to
+    /// on this side. `None` for faces internal to the global mesh.
+    pub through: Option<usize>,
 }
 
 impl ProcessorPatch {
@@ -71,6 +80,9 @@ pub struct HaloSlot {
     pub centre: Vec3,
     /// The cell's volume (m³).
     pub volume: Real,
+    /// For a slot across a rotational cyclic cut by the decomposition: the rotation that brings
+    /// the far cell's vectors to this side (applied by the halo exchange); `None` otherwise.
+    pub rotation: Option<Mat3>,
 }
 
 /// One rank's part of a decomposed mesh: a [`Mesh`] of its own cells plus the maps to the
@@ -93,20 +105,31 @@ pub struct LocalMesh {
 struct Pick {
     face: usize,
     flipped: bool,
+    /// For a cyclic face whose partner is on another rank: (global patch, face in the patch).
+    cyclic: Option<(usize, usize)>,
+}
+
+impl Pick {
+    fn plain(face: usize, flipped: bool) -> Self {
+        Pick {
+            face,
+            flipped,
+            cyclic: None,
+        }
+    }
 }
 
 impl LocalMesh {
     /// The sub-domain of rank `rank` of `global` decomposed by `decomposition`. Every rank can
     /// build every other rank's sub-domain (no communication).
     ///
-    /// A cyclic pair must stay face by face on one rank (OpenFOAM's `processorCyclic`, a cyclic
-    /// pair cut by the decomposition, is not supported).
+    /// A cyclic face whose partner face is on another rank becomes a processorCyclic face
+    /// (a processor face across the cyclic coupling); cyclic faces whose partner is here stay
+    /// in their cyclic patch.
     ///
     /// # Errors
     /// [`xdem_core::CoreError::LengthMismatch`] if `decomposition` is not of `global`'s cells;
-    /// [`CfdError::InvalidDecomposition`] for `rank` not below the ranks;
-    /// [`CfdError::InvalidCyclic`] naming a cyclic patch whose face `i` and its partner face
-    /// are on different ranks.
+    /// [`CfdError::InvalidDecomposition`] for `rank` not below the ranks.
     pub fn new(global: &Mesh, decomposition: &CellDecomposition, rank: usize) -> CfdResult<Self> {
         let ranks = decomposition.ranks();
         if decomposition.n_cells() != global.n_cells() {
@@ -124,7 +147,6 @@ impl LocalMesh {
             });
         }
         let owners = decomposition.owners();
-        check_cyclic_pairs(global, owners)?;
         let mut local_index = vec![0usize; global.n_cells()];
         for r in 0..ranks {
             for (i, &c) in decomposition.cells_of(r).iter().enumerate() {
@@ -134,24 +156,49 @@ impl LocalMesh {
         let mine = |c: usize| owners[c] == rank;
         let g_owner = global.owner();
         let g_neighbour = global.neighbour();
+        let g_patches = global.patches();
+        let partner_of: Vec<Option<usize>> = g_patches
+            .iter()
+            .map(|p| match &p.kind {
+                PatchKind::Cyclic {
+                    neighbour_patch, ..
+                } => global.patch_index(neighbour_patch),
+                _ => None,
+            })
+            .collect();
 
         let mut picks = Vec::new();
         for (f, (&o, &n)) in g_owner.iter().zip(g_neighbour).enumerate() {
             if mine(o) && mine(n) {
-                picks.push(Pick {
-                    face: f,
-                    flipped: false,
-                });
+                picks.push(Pick::plain(f, false));
             }
         }
         let n_internal = picks.len();
-        let mut patches = Vec::with_capacity(global.patches().len());
-        for patch in global.patches() {
+        // Processor faces per neighbour rank: the shared internal faces, then the cyclic faces
+        // whose partner is there, per cyclic pair keyed by the patch on the lower rank (so both
+        // sides list the pairs in the same order).
+        let mut shared: BTreeMap<usize, Vec<Pick>> = BTreeMap::new();
+        let mut through: BTreeMap<(usize, usize), Vec<Pick>> = BTreeMap::new();
+        let mut patches = Vec::with_capacity(g_patches.len());
+        for (p, patch) in g_patches.iter().enumerate() {
             let start = picks.len();
-            picks.extend(patch.faces().filter(|&f| mine(g_owner[f])).map(|f| Pick {
-                face: f,
-                flipped: false,
-            }));
+            for (i, f) in patch.faces().enumerate() {
+                if !mine(g_owner[f]) {
+                    continue;
+                }
+                let across = partner_of[p].map(|q| (q, owners[g_owner[g_patches[q].start + i]]));
+                match across {
+                    Some((q, r)) if r != rank => {
+                        let key = if rank < r { p } else { q };
+                        through.entry((r, key)).or_default().push(Pick {
+                            face: f,
+                            flipped: false,
+                            cyclic: Some((p, i)),
+                        });
+                    }
+                    _ => picks.push(Pick::plain(f, false)),
+                }
+            }
             patches.push(Patch {
                 name: patch.name.clone(),
                 kind: patch.kind.clone(),
@@ -159,23 +206,32 @@ impl LocalMesh {
                 size: picks.len() - start,
             });
         }
-        let mut shared: BTreeMap<usize, Vec<Pick>> = BTreeMap::new();
         for (f, (&o, &n)) in g_owner.iter().zip(g_neighbour).enumerate() {
             match (mine(o), mine(n)) {
-                (true, false) => shared.entry(owners[n]).or_default().push(Pick {
-                    face: f,
-                    flipped: false,
-                }),
-                (false, true) => shared.entry(owners[o]).or_default().push(Pick {
-                    face: f,
-                    flipped: true,
-                }),
+                (true, false) => shared
+                    .entry(owners[n])
+                    .or_default()
+                    .push(Pick::plain(f, false)),
+                (false, true) => shared
+                    .entry(owners[o])
+                    .or_default()
+                    .push(Pick::plain(f, true)),
                 _ => {}
             }
         }
-        let mut processor_patches = Vec::with_capacity(shared.len());
+        let mut groups: Vec<(usize, Option<usize>, Vec<Pick>)> = Vec::new();
+        for (r, list) in shared {
+            groups.push((r, None, list));
+        }
+        for ((r, _), list) in through {
+            let p = list[0].cyclic.map(|(p, _)| p);
+            groups.push((r, p, list));
+        }
+        // By neighbour rank; the plain patch first, the cyclic ones in key order (stable sort).
+        groups.sort_by_key(|(r, p, _)| (*r, p.is_some()));
+        let mut processor_patches = Vec::with_capacity(groups.len());
         let mut halo = Vec::new();
-        for (neighbour_rank, list) in shared {
+        for (neighbour_rank, cyclic, list) in groups {
             let start = picks.len();
             processor_patches.push(ProcessorPatch {
                 neighbour_rank,
@@ -183,18 +239,43 @@ impl LocalMesh {
                 start,
                 size: list.len(),
                 halo_start: halo.len(),
+                through: cyclic,
             });
+            let name = match cyclic {
+                None => format!("procBoundary{rank}to{neighbour_rank}"),
+                Some(p) => format!(
+                    "procBoundary{rank}to{neighbour_rank}through{}",
+                    g_patches[p].name
+                ),
+            };
             patches.push(Patch {
-                name: format!("procBoundary{rank}to{neighbour_rank}"),
+                name,
                 kind: PatchKind::Patch,
                 start,
                 size: list.len(),
             });
             for (k, pick) in list.iter().enumerate() {
-                let (own, other) = if pick.flipped {
-                    (g_neighbour[pick.face], g_owner[pick.face])
-                } else {
-                    (g_owner[pick.face], g_neighbour[pick.face])
+                let (own, other, centre, rotation) = match pick.cyclic {
+                    Some((p, i)) => {
+                        let coupling = cyclic_coupling(global, p)?;
+                        let far = coupling.neighbour_cells[i];
+                        let centre = match &g_patches[p].kind {
+                            PatchKind::Cyclic { transform, .. } => {
+                                transform.apply_to_point(global.cell_centres()[far])
+                            }
+                            _ => global.cell_centres()[far],
+                        };
+                        let rotation = (!coupling.is_identity).then_some(coupling.rotation);
+                        (g_owner[pick.face], far, centre, rotation)
+                    }
+                    None => {
+                        let (own, other) = if pick.flipped {
+                            (g_neighbour[pick.face], g_owner[pick.face])
+                        } else {
+                            (g_owner[pick.face], g_neighbour[pick.face])
+                        };
+                        (own, other, global.cell_centres()[other], None)
+                    }
                 };
                 halo.push(HaloSlot {
                     rank: neighbour_rank,
@@ -202,8 +283,9 @@ impl LocalMesh {
                     remote_cell: local_index[other],
                     own_cell: local_index[own],
                     face: start + k,
-                    centre: global.cell_centres()[other],
+                    centre,
                     volume: global.cell_volumes()[other],
+                    rotation,
                 });
             }
             picks.extend(list);
@@ -249,7 +331,7 @@ impl LocalMesh {
             neighbour,
             patches,
         )?;
-        mesh.inherit_geometry(inherited(global, &picks, &cells))?;
+        mesh.inherit_geometry(inherited(global, &picks, &cells)?)?;
         Ok(LocalMesh {
             rank,
             ranks,
@@ -330,40 +412,18 @@ impl LocalMesh {
     }
 }
 
-/// Refuses a cyclic pair whose face `i` and partner face `i` are owned by different ranks.
-fn check_cyclic_pairs(global: &Mesh, owners: &[usize]) -> CfdResult<()> {
-    for patch in global.patches() {
-        let PatchKind::Cyclic {
-            neighbour_patch, ..
-        } = &patch.kind
-        else {
-            continue;
-        };
-        let Some(partner) = global.patch_index(neighbour_patch) else {
-            continue; // Mesh::new has refused this already.
-        };
-        let partner = &global.patches()[partner];
-        for i in 0..patch.size.min(partner.size) {
-            let here = owners[global.owner()[patch.start + i]];
-            let there = owners[global.owner()[partner.start + i]];
-            if here != there {
-                return Err(CfdError::InvalidCyclic {
-                    patch: patch.name.clone(),
-                    reason: format!(
-                        "face {i} is on rank {here} but its partner on `{}` on rank {there}: a \
-                         cyclic pair cut by the decomposition (processorCyclic) is not \
-                         supported; decompose so that both sides stay on one rank",
-                        partner.name
-                    ),
-                });
-            }
-        }
-    }
-    Ok(())
+/// The coupling of global cyclic patch `patch` (always there: the mesh built it).
+fn cyclic_coupling(global: &Mesh, patch: usize) -> CfdResult<&CyclicCoupling> {
+    global.cyclic(patch).ok_or_else(|| CfdError::InvalidCyclic {
+        patch: global.patches()[patch].name.clone(),
+        reason: "no coupling geometry".into(),
+    })
 }
 
-/// The global geometry of the picked faces and the given cells, turned where flipped.
-fn inherited(global: &Mesh, picks: &[Pick], cells: &[usize]) -> InheritedGeometry {
+/// The global geometry of the picked faces and the given cells, turned where flipped; on a
+/// cyclic face cut by the decomposition, the coupled geometry across it (as on an internal
+/// face, with the far cell's centre transformed to this side).
+fn inherited(global: &Mesh, picks: &[Pick], cells: &[usize]) -> CfdResult<InheritedGeometry> {
     let mut g = InheritedGeometry {
         cell_centres: cells.iter().map(|&c| global.cell_centres()[c]).collect(),
         cell_volumes: cells.iter().map(|&c| global.cell_volumes()[c]).collect(),
@@ -372,9 +432,21 @@ fn inherited(global: &Mesh, picks: &[Pick], cells: &[usize]) -> InheritedGeometr
     for pick in picks {
         let f = pick.face;
         let sign = if pick.flipped { -1.0 } else { 1.0 };
-        let weight = global.weights()[f];
         g.face_centres.push(global.face_centres()[f]);
         g.face_areas.push(sign * global.face_areas()[f]);
+        if let Some((patch, i)) = pick.cyclic {
+            let coupling = cyclic_coupling(global, patch)?;
+            let d = coupling.delta[i];
+            let normal = global.face_areas()[f] / global.face_area_magnitudes()[f];
+            // As the cyclic coupling and the internal faces compute them.
+            let limited = normal.dot(&d).max(0.05 * d.norm());
+            g.weights.push(coupling.weights[i]);
+            g.delta_coeffs.push(1.0 / d.norm());
+            g.non_orth_delta_coeffs.push(1.0 / limited);
+            g.non_orth_correction.push(normal - d / limited);
+            continue;
+        }
+        let weight = global.weights()[f];
         g.weights
             .push(if pick.flipped { 1.0 - weight } else { weight });
         g.delta_coeffs.push(global.delta_coeffs()[f]);
@@ -383,5 +455,5 @@ fn inherited(global: &Mesh, picks: &[Pick], cells: &[usize]) -> InheritedGeometr
         g.non_orth_correction
             .push(sign * global.non_orth_correction()[f]);
     }
-    g
+    Ok(g)
 }

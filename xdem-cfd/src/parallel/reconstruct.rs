@@ -3,9 +3,10 @@
 //! `pointProcAddressing`, put back together (as `reconstructParMesh` does) into the global
 //! [`Mesh`] and the [`CellDecomposition`] that cut it.
 //!
-//! Processor patches are recognised by their name (`procBoundary<me>to<nbr>`, as
-//! `decomposePar` writes them); a processor patch through a cyclic (`processorCyclic`, named
-//! `…through<cyclic>`) is refused.
+//! Processor patches are recognised by their name, as `decomposePar` writes them:
+//! `procBoundary<me>to<nbr>` for faces internal to the global mesh, and
+//! `procBoundary<me>to<nbr>through<cyclic>` (`processorCyclic`) for the faces of a cyclic patch
+//! whose partner faces are on another processor. Those faces go back into `<cyclic>`.
 
 use super::CellDecomposition;
 use crate::error::{CfdError, CfdResult};
@@ -16,6 +17,9 @@ use xdem_core::Vec3;
 
 /// Name prefix of the processor patches `decomposePar` writes.
 const PROCESSOR_PREFIX: &str = "procBoundary";
+/// What joins a processorCyclic patch's name to its cyclic patch's
+/// (`procBoundary0to1throughleft`).
+const THROUGH: &str = "through";
 
 /// One processor's sub-domain as read.
 struct Part {
@@ -85,7 +89,8 @@ fn set(slot: &mut Option<usize>, value: usize, path: &Path, what: String) -> Cfd
 /// # Errors
 /// [`CfdError::MeshFile`] naming the file for a missing `processor0`, an unreadable processor
 /// mesh or addressing file, addressing that does not cover the global mesh exactly once, a
-/// processor whose patches differ from `processor0`'s, or a `processorCyclic` patch; then as
+/// processor whose patches differ from `processor0`'s, or a `processorCyclic` patch through
+/// an unknown patch; then as
 /// [`Mesh::new`] and [`CellDecomposition::from_owners`].
 pub fn read_decomposed_case(case: impl AsRef<Path>) -> CfdResult<(Mesh, CellDecomposition)> {
     let case = case.as_ref();
@@ -218,21 +223,28 @@ pub fn read_decomposed_case(case: impl AsRef<Path>) -> CfdResult<(Mesh, CellDeco
                             format!("face {local} is in no patch"),
                         )
                     })?;
-                if patch.name.starts_with(PROCESSOR_PREFIX) {
-                    if patch.name.contains("through") {
-                        return Err(bad(
-                            &part.dir.join("boundary"),
-                            format!(
-                                "patch `{}` is a processorCyclic, which is not supported",
-                                patch.name
-                            ),
-                        ));
+                // A processorCyclic face is a face of the cyclic patch it is named after.
+                let global_name = match patch.name.find(THROUGH) {
+                    Some(at) if patch.name.starts_with(PROCESSOR_PREFIX) => {
+                        Some(&patch.name[at + THROUGH.len()..])
                     }
-                } else {
+                    _ if patch.name.starts_with(PROCESSOR_PREFIX) => None,
+                    _ => Some(patch.name.as_str()),
+                };
+                if let Some(global_name) = global_name {
                     let index = global_patches
                         .iter()
-                        .position(|(n, _)| *n == patch.name)
-                        .unwrap_or(0);
+                        .position(|(n, _)| n == global_name)
+                        .ok_or_else(|| {
+                            bad(
+                                &part.dir.join("boundary"),
+                                format!(
+                                    "patch `{}` refers to `{global_name}`, not a patch of \
+                                     processor0",
+                                    patch.name
+                                ),
+                            )
+                        })?;
                     set(
                         &mut info.patch,
                         index,
