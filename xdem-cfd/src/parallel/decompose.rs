@@ -1,6 +1,7 @@
 //! Which rank owns which cell: the cell decomposition of a [`Mesh`], as OpenFOAM's
 //! `decomposePar` makes it (`system/decomposeParDict`, methods `simple`, `hierarchical`,
-//! `manual`), plus one method of our own, [`CellDecomposition::from_regions`], that puts a
+//! `manual`), recursive coordinate bisection for any number of ranks
+//! ([`CellDecomposition::bisection`]), and [`CellDecomposition::from_regions`], which puts a
 //! cell on the rank owning the point at its centre (co-location with the DEM's sub-domains,
 //! so that a particle and the cell holding it live on the same rank).
 //!
