@@ -9,7 +9,17 @@
 //! Arithmetic is reproducible for a given number of ranks: every global sum adds the ranks'
 //! partial sums in rank order, so two runs on N ranks give the same bits.
 
+pub mod decompose;
+mod decompose_io;
+pub mod halo;
 pub mod linear;
+pub mod local_mesh;
+pub mod reconstruct;
+
+pub use decompose::CellDecomposition;
+pub use halo::HaloExchange;
+pub use local_mesh::{HaloSlot, LocalMesh, ProcessorPatch};
+pub use reconstruct::read_decomposed_case;
 
 use crate::error::CfdResult;
 use xdem_core::Real;
