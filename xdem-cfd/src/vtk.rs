@@ -275,6 +275,67 @@ fn hexahedron_points(mesh: &Mesh, cell: usize) -> Option<[usize; 8]> {
     ])
 }
 
+/// The cell data arrays [`write_vtu`] writes: the given fields in order, then `cellVolume`
+/// (m³).
+pub(crate) fn cell_arrays<'a>(
+    mesh: &'a Mesh,
+    fields: &[(&'a str, CellData<'a>)],
+) -> Vec<DataArray<'a>> {
+    let mut arrays = Vec::with_capacity(fields.len() + 1);
+    for (name, data) in fields {
+        arrays.push(match data {
+            CellData::Scalar(v) => DataArray::scalars(name, v),
+            CellData::Vector(v) => DataArray::vectors(Some(name), v),
+        });
+    }
+    arrays.push(DataArray::scalars("cellVolume", mesh.cell_volumes()));
+    arrays
+}
+
+/// The text of a VTK XML parallel file that joins pieces written one per rank: `kind` is the
+/// pieces' dataset type (`UnstructuredGrid` for `.vtu` pieces, giving a `.pvtu` of
+/// `PUnstructuredGrid`; `PolyData` for `.vtp`, giving a `.pvtp`), `point_data` and
+/// `cell_data` the arrays every piece holds (declared by type, name and components, the
+/// active ones marked as in [`active_arrays`]), `pieces` the pieces' file names relative to
+/// the parallel file, in rank order. Points are declared `Float64` triples.
+pub fn parallel_vtk_xml(
+    kind: &str,
+    point_data: &[DataArray<'_>],
+    cell_data: &[DataArray<'_>],
+    pieces: &[String],
+) -> String {
+    use quick_xml::escape::escape;
+    let mut text = format!(
+        "<?xml version=\"1.0\"?>\n<VTKFile type=\"P{kind}\" version=\"1.0\" \
+         byte_order=\"LittleEndian\" header_type=\"UInt64\">\n  <P{kind} GhostLevel=\"0\">\n"
+    );
+    for (element, arrays) in [("PPointData", point_data), ("PCellData", cell_data)] {
+        let _ = write!(text, "    <{element}");
+        for (key, name) in active_arrays(arrays) {
+            let _ = write!(text, " {key}=\"{}\"", escape(name));
+        }
+        text.push_str(">\n");
+        for a in arrays {
+            let _ = writeln!(
+                text,
+                "      <PDataArray type=\"{}\" Name=\"{}\" NumberOfComponents=\"{}\"/>",
+                a.values.type_name(),
+                escape(a.name.unwrap_or("")),
+                a.components
+            );
+        }
+        let _ = writeln!(text, "    </{element}>");
+    }
+    text.push_str(
+        "    <PPoints>\n      <PDataArray type=\"Float64\" NumberOfComponents=\"3\"/>\n    </PPoints>\n",
+    );
+    for piece in pieces {
+        let _ = writeln!(text, "    <Piece Source=\"{}\"/>", escape(piece.as_str()));
+    }
+    let _ = write!(text, "  </P{kind}>\n</VTKFile>\n");
+    text
+}
+
 /// Writes `mesh` and the given cell fields to an XML `.vtu` file at `path`.
 ///
 /// Errors: a field whose length is not the number of cells, a non-hexahedral cell, or an I/O
@@ -310,14 +371,7 @@ pub fn write_vtu(
         connectivity.extend(points.iter().map(|&p| p as u64));
         offsets.push(connectivity.len() as u64);
     }
-    let mut cell_arrays = Vec::with_capacity(fields.len() + 1);
-    for (name, data) in fields {
-        cell_arrays.push(match data {
-            CellData::Scalar(v) => DataArray::scalars(name, v),
-            CellData::Vector(v) => DataArray::vectors(Some(name), v),
-        });
-    }
-    cell_arrays.push(DataArray::scalars("cellVolume", mesh.cell_volumes()));
+    let cell_arrays = cell_arrays(mesh, fields);
     let n_cells = mesh.n_cells();
     let active = active_arrays(&cell_arrays);
     let sections = [

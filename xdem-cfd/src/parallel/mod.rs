@@ -14,11 +14,13 @@ mod decompose_io;
 pub mod halo;
 pub mod linear;
 pub mod local_mesh;
+pub mod output;
 pub mod reconstruct;
 
 pub use decompose::CellDecomposition;
 pub use halo::HaloExchange;
 pub use local_mesh::{HaloSlot, LocalMesh, ProcessorPatch};
+pub use output::{ParallelVtuSeries, write_pvtu};
 pub use reconstruct::read_decomposed_case;
 
 use crate::error::CfdResult;
