@@ -10,9 +10,8 @@
 
 use crate::RunError;
 use crate::vtk::{ParticleFields, SeriesFiles, write_vtp};
-use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
-use xdem_cfd::vtk::active_arrays;
+use xdem_cfd::vtk::parallel_vtk_xml;
 use xdem_core::Real;
 use xdem_core::comm::{CommError, Communicator};
 
@@ -60,34 +59,19 @@ impl ParallelParticleSeries {
         let stem = file.trim_end_matches(".pvtp").to_string();
         let piece = |rank: usize| format!("{stem}_r{rank}.vtp");
         let piece_path = self.files_dir().join(piece(comm.rank()));
-        // This rank's piece, and the list of its arrays (the same on every rank).
+        let pieces: Vec<String> = (0..comm.size()).map(piece).collect();
+        // This rank's piece, and the joining file as this rank sees it (the same on every
+        // rank when the arrays are).
         let written = write_vtp(&piece_path, particles)
             .and_then(|()| particles.arrays(&piece_path))
-            .map(|arrays| {
-                let mut header = String::new();
-                for (key, name) in active_arrays(&arrays) {
-                    let _ = write!(header, " {key}=\"{name}\"");
-                }
-                let declared: Vec<String> = arrays
-                    .iter()
-                    .map(|a| {
-                        format!(
-                            "      <PDataArray type=\"{}\" Name=\"{}\" NumberOfComponents=\"{}\"/>\n",
-                            a.values.type_name(),
-                            a.name.unwrap_or(""),
-                            a.components
-                        )
-                    })
-                    .collect();
-                (header, declared.concat())
-            });
+            .map(|arrays| parallel_vtk_xml("PolyData", &arrays, &[], &pieces));
         comm.agree(written.as_ref().map(|_| ()).map_err(|e| e.to_string()))
             .map_err(|e| comm_error(&path, e))?;
-        let (header, declared) = written?;
+        let text = written?;
         let all = comm
-            .all_gather(declared.as_bytes())
+            .all_gather(text.as_bytes())
             .map_err(|e| comm_error(&path, e))?;
-        if let Some(rank) = all.iter().position(|d| d != declared.as_bytes()) {
+        if let Some(rank) = all.iter().position(|d| d != text.as_bytes()) {
             return Err(RunError::output(
                 &path,
                 format!(
@@ -98,17 +82,6 @@ impl ParallelParticleSeries {
         }
         // Rank 0 joins the pieces and lists the time; the others only count it.
         let joined = if comm.rank() == 0 {
-            let mut text = String::from(
-                "<?xml version=\"1.0\"?>\n<VTKFile type=\"PPolyData\" version=\"1.0\" \
-                 byte_order=\"LittleEndian\" header_type=\"UInt64\">\n  <PPolyData GhostLevel=\"0\">\n",
-            );
-            let _ = writeln!(text, "    <PPointData{header}>");
-            text.push_str(&declared);
-            text.push_str("    </PPointData>\n    <PPoints>\n      <PDataArray type=\"Float64\" NumberOfComponents=\"3\"/>\n    </PPoints>\n");
-            for rank in 0..comm.size() {
-                let _ = writeln!(text, "    <Piece Source=\"{}\"/>", piece(rank));
-            }
-            text.push_str("  </PPolyData>\n</VTKFile>\n");
             crate::files::atomic_write_with(&path, |temporary| {
                 std::fs::write(temporary, &text).map_err(|e| e.to_string())
             })

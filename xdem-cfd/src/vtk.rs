@@ -296,8 +296,9 @@ pub(crate) fn cell_arrays<'a>(
 /// pieces' dataset type (`UnstructuredGrid` for `.vtu` pieces, giving a `.pvtu` of
 /// `PUnstructuredGrid`; `PolyData` for `.vtp`, giving a `.pvtp`), `point_data` and
 /// `cell_data` the arrays every piece holds (declared by type, name and components, the
-/// active ones marked as in [`active_arrays`]), `pieces` the pieces' file names relative to
-/// the parallel file, in rank order. Points are declared `Float64` triples.
+/// active ones marked as in [`active_arrays`]; an element without arrays is left out),
+/// `pieces` the pieces' file names relative to the parallel file, in rank order. Points are
+/// declared `Float64` triples. Names are XML-escaped.
 pub fn parallel_vtk_xml(
     kind: &str,
     point_data: &[DataArray<'_>],
@@ -310,6 +311,9 @@ pub fn parallel_vtk_xml(
          byte_order=\"LittleEndian\" header_type=\"UInt64\">\n  <P{kind} GhostLevel=\"0\">\n"
     );
     for (element, arrays) in [("PPointData", point_data), ("PCellData", cell_data)] {
+        if arrays.is_empty() {
+            continue;
+        }
         let _ = write!(text, "    <{element}");
         for (key, name) in active_arrays(arrays) {
             let _ = write!(text, " {key}=\"{}\"", escape(name));
