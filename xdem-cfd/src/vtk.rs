@@ -525,6 +525,32 @@ mod tests {
     }
 
     #[test]
+    fn the_parallel_file_declares_the_arrays_and_names_the_pieces_escaped() {
+        let (p, u) = ([0.0], [Vec3::zeros()]);
+        let arrays = [
+            DataArray::scalars("p&q", &p),
+            DataArray::vectors(Some("U"), &u),
+        ];
+        let text = parallel_vtk_xml(
+            "UnstructuredGrid",
+            &[],
+            &arrays,
+            &["a_0.vtu".into(), "a_1.vtu".into()],
+        );
+        assert_eq!(
+            text,
+            "<?xml version=\"1.0\"?>\n<VTKFile type=\"PUnstructuredGrid\" version=\"1.0\" \
+             byte_order=\"LittleEndian\" header_type=\"UInt64\">\n  <PUnstructuredGrid \
+             GhostLevel=\"0\">\n    <PCellData Scalars=\"p&amp;q\" Vectors=\"U\">\n      \
+             <PDataArray type=\"Float64\" Name=\"p&amp;q\" NumberOfComponents=\"1\"/>\n      \
+             <PDataArray type=\"Float64\" Name=\"U\" NumberOfComponents=\"3\"/>\n    \
+             </PCellData>\n    <PPoints>\n      <PDataArray type=\"Float64\" \
+             NumberOfComponents=\"3\"/>\n    </PPoints>\n    <Piece Source=\"a_0.vtu\"/>\n    \
+             <Piece Source=\"a_1.vtu\"/>\n  </PUnstructuredGrid>\n</VTKFile>\n"
+        );
+    }
+
+    #[test]
     fn writes_vtu_and_pvd() {
         let mesh = BoxMesh {
             cells: [3, 2, 1],
