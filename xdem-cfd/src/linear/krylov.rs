@@ -465,38 +465,10 @@ pub(super) fn pcg_from(
     )
 }
 
-/// [`pcg`] on a decomposed system: the local block `system` with `coupling`, from the start
-/// [`coupled_start`] evaluated (the operator prepared). Preconditioned on the local block.
+/// The one PCG loop, generic over the coupling (see [`Coupling`]): serial from
+/// [`pcg_from`], decomposed from `parallel::linear` (with the start `coupled_start` evaluated).
 #[allow(clippy::too_many_arguments)]
-pub(crate) fn pcg_coupled<C: Coupling>(
-    system: &LduSystem<'_>,
-    coupling: &mut C,
-    x: &mut [Real],
-    b: &[Real],
-    preconditioner: Preconditioner,
-    target: Real,
-    params: &LinearSolverParams,
-    workspace: &mut SolverWorkspace,
-    field: &str,
-    start: Start,
-) -> CfdResult<(usize, Real)> {
-    pcg_with(
-        system,
-        coupling,
-        x,
-        b,
-        preconditioner,
-        target,
-        params,
-        workspace,
-        field,
-        Some(start),
-    )
-}
-
-/// The one PCG loop, generic over the coupling (see [`Coupling`]).
-#[allow(clippy::too_many_arguments)]
-fn pcg_with<C: Coupling>(
+pub(crate) fn pcg_with<C: Coupling>(
     system: &LduSystem<'_>,
     coupling: &mut C,
     x: &mut [Real],
@@ -643,38 +615,10 @@ pub(super) fn pbicgstab_from(
     )
 }
 
-/// [`pbicgstab`] on a decomposed system: the local block `system` with `coupling`, from the
-/// start [`coupled_start`] evaluated (the operator prepared). Preconditioned on the local block.
+/// The one BiCGStab loop, generic over the coupling (see [`Coupling`]): serial from
+/// [`pbicgstab_from`], decomposed from `parallel::linear`.
 #[allow(clippy::too_many_arguments)]
-pub(crate) fn pbicgstab_coupled<C: Coupling>(
-    system: &LduSystem<'_>,
-    coupling: &mut C,
-    x: &mut [Real],
-    b: &[Real],
-    preconditioner: Preconditioner,
-    target: Real,
-    params: &LinearSolverParams,
-    workspace: &mut SolverWorkspace,
-    field: &str,
-    start: Start,
-) -> CfdResult<(usize, Real)> {
-    pbicgstab_with(
-        system,
-        coupling,
-        x,
-        b,
-        preconditioner,
-        target,
-        params,
-        workspace,
-        field,
-        Some(start),
-    )
-}
-
-/// The one BiCGStab loop, generic over the coupling (see [`Coupling`]).
-#[allow(clippy::too_many_arguments)]
-fn pbicgstab_with<C: Coupling>(
+pub(crate) fn pbicgstab_with<C: Coupling>(
     system: &LduSystem<'_>,
     coupling: &mut C,
     x: &mut [Real],

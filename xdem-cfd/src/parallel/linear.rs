@@ -105,7 +105,7 @@ pub fn solve_decomposed<C: Communicator + ?Sized>(
     }
     let target = params.tolerance.max(params.rel_tol * initial);
     let (iterations, residual) = match params.kind {
-        SolverKind::Cg(preconditioner) => krylov::pcg_coupled(
+        SolverKind::Cg(preconditioner) => krylov::pcg_with(
             &system.local,
             &mut coupling,
             x,
@@ -115,9 +115,9 @@ pub fn solve_decomposed<C: Communicator + ?Sized>(
             params,
             workspace,
             field,
-            start,
+            Some(start),
         )?,
-        _ => krylov::pbicgstab_coupled(
+        _ => krylov::pbicgstab_with(
             &system.local,
             &mut coupling,
             x,
@@ -127,7 +127,7 @@ pub fn solve_decomposed<C: Communicator + ?Sized>(
             params,
             workspace,
             field,
-            start,
+            Some(start),
         )?,
     };
     performance.iterations = iterations;
