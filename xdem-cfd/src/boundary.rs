@@ -34,6 +34,12 @@ pub enum BoundaryCondition<T> {
     Empty,
     /// Periodic coupling to the partner patch (must be on `cyclic` patches).
     Cyclic,
+    /// Processor face of a decomposed mesh (OpenFOAM's `processor`): a coupled face whose
+    /// neighbour cell lives on another rank. Holds that cell's value per face (OpenFOAM's
+    /// `patchNeighbourField`, filled by the halo exchange); the face value is the linear
+    /// interpolate `w φ_P + (1 − w) φ_N`. The serial operators give it no coefficients: the
+    /// coupling is added by [`crate::parallel::assembly`].
+    Processor(Vec<T>),
 }
 
 impl<T: FieldValue> BoundaryCondition<T> {
@@ -49,6 +55,7 @@ impl<T: FieldValue> BoundaryCondition<T> {
             BoundaryCondition::Symmetry => "symmetry",
             BoundaryCondition::Empty => "empty",
             BoundaryCondition::Cyclic => "cyclic",
+            BoundaryCondition::Processor(_) => "processor",
         }
     }
 
@@ -103,7 +110,9 @@ impl<T: FieldValue> BoundaryCondition<T> {
                 let gbc = (face - cell_value) * delta - gic.cmul(cell_value);
                 (vic, vbc, gic, gbc)
             }
-            BoundaryCondition::Empty => (T::zero(), T::zero(), T::zero(), T::zero()),
+            BoundaryCondition::Empty | BoundaryCondition::Processor(_) => {
+                (T::zero(), T::zero(), T::zero(), T::zero())
+            }
             _ => (one, T::zero(), T::zero(), T::zero()),
         }
     }

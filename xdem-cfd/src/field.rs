@@ -118,6 +118,7 @@ impl<T: FieldValue> VolField<T> {
                 (PatchKind::Cyclic { .. }, c) => matches!(c, BoundaryCondition::Cyclic),
                 (_, BoundaryCondition::Empty | BoundaryCondition::Cyclic) => false,
                 (_, BoundaryCondition::FixedValues(v)) => v.len() == patch.size,
+                (_, BoundaryCondition::Processor(v)) => v.len() == patch.size,
                 _ => true,
             };
             if !fits {
@@ -157,6 +158,18 @@ impl<T: FieldValue> VolField<T> {
                     let far = self.values[coupling.neighbour_cells[i]].rotate(&coupling.rotation);
                     self.boundary[p].values[i] = self.values[mesh.owner()[f]] * w + far * (1.0 - w);
                 }
+                continue;
+            }
+            if let BoundaryCondition::Processor(neighbour) = &self.boundary[p].condition {
+                // The internal face's linear interpolate, the neighbour from the halo.
+                let values: Vec<T> = (0..patch.size)
+                    .map(|i| {
+                        let f = patch.start + i;
+                        let w = mesh.weights()[f];
+                        self.values[mesh.owner()[f]] * w + neighbour[i] * (1.0 - w)
+                    })
+                    .collect();
+                self.boundary[p].values = values;
                 continue;
             }
             let patch_field = &mut self.boundary[p];

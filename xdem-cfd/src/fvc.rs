@@ -3,6 +3,7 @@
 //! Boundary faces take the field's boundary values; `empty` patches contribute nothing; cyclic
 //! faces use the (rotated) far cell.
 
+use crate::boundary::BoundaryCondition;
 use crate::field::VolField;
 use crate::mesh::{Mesh, PatchKind};
 use crate::value::FieldValue;
@@ -175,13 +176,13 @@ pub fn limit_grad<T: FieldValue>(mesh: &Mesh, field: &VolField<T>, grad: &mut [T
         if is_empty_patch(mesh, p) {
             continue;
         }
-        for i in 0..patch.size {
-            update(
-                &mut min,
-                &mut max,
-                owner[patch.start + i],
-                field.boundary[p].values[i],
-            );
+        // A processor face bounds by the neighbour cell, as an internal face does.
+        let neighbour = match &field.boundary[p].condition {
+            BoundaryCondition::Processor(n) => n.as_slice(),
+            _ => &field.boundary[p].values,
+        };
+        for (i, &v) in neighbour.iter().enumerate().take(patch.size) {
+            update(&mut min, &mut max, owner[patch.start + i], v);
         }
     }
     let mut limiter = vec![T::splat(1.0); n];
@@ -289,6 +290,11 @@ pub fn sn_grad<T: FieldValue>(mesh: &Mesh, field: &VolField<T>) -> Vec<T> {
     }
     for (p, patch) in mesh.patches().iter().enumerate() {
         let coupling = mesh.cyclic(p);
+        // A processor face: the internal face's gradient, the neighbour from the halo.
+        let processor = match &field.boundary[p].condition {
+            BoundaryCondition::Processor(n) => Some(n.as_slice()),
+            _ => None,
+        };
         for i in 0..patch.size {
             let f = patch.start + i;
             let cell = field.values[owner[f]];
@@ -298,6 +304,9 @@ pub fn sn_grad<T: FieldValue>(mesh: &Mesh, field: &VolField<T>) -> Vec<T> {
                         * c.delta_coeffs[i]
                 }
                 None if is_empty_patch(mesh, p) => T::zero(),
+                None if processor.is_some() => {
+                    (processor.map_or(cell, |n| n[i]) - cell) * mesh.non_orth_delta_coeffs()[f]
+                }
                 None => (field.boundary[p].values[i] - cell) * mesh.delta_coeffs()[f],
             });
         }

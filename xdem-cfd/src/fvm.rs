@@ -100,7 +100,7 @@ pub fn ddt<T: FieldValue>(
     m
 }
 
-fn limiter(scheme: ConvectionScheme, r: Real) -> Real {
+pub(crate) fn limiter(scheme: ConvectionScheme, r: Real) -> Real {
     match scheme {
         ConvectionScheme::Upwind => 0.0,
         ConvectionScheme::Linear => 1.0,
@@ -113,7 +113,7 @@ fn limiter(scheme: ConvectionScheme, r: Real) -> Real {
 /// Face value of a convected quantity: upwind value `psi_u`, downwind value `psi_d`, linear
 /// interpolate `linear`, and the upwind cell's gradient projected on the displacement to the
 /// face (`to_face`) and to the downwind centre (`to_downwind`).
-fn high_order_value<T: FieldValue>(
+pub(crate) fn high_order_value<T: FieldValue>(
     scheme: ConvectionScheme,
     psi_u: T,
     psi_d: T,
@@ -144,7 +144,7 @@ fn high_order_value<T: FieldValue>(
 }
 
 /// Whether the face interpolation reads the upwind cell's gradient.
-fn needs_gradient(interpolation: ConvectionScheme) -> bool {
+pub(crate) fn needs_gradient(interpolation: ConvectionScheme) -> bool {
     !matches!(
         interpolation,
         ConvectionScheme::Upwind | ConvectionScheme::Linear
@@ -153,7 +153,7 @@ fn needs_gradient(interpolation: ConvectionScheme) -> bool {
 
 /// Whether the mesh has a face with a non-orthogonal correction vector (where a corrected
 /// Laplacian needs the field's gradient).
-fn is_non_orthogonal(mesh: &Mesh) -> bool {
+pub(crate) fn is_non_orthogonal(mesh: &Mesh) -> bool {
     mesh.non_orth_correction()
         .iter()
         .any(|k| k.norm_squared() > 1e-20)

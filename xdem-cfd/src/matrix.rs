@@ -6,6 +6,7 @@
 //! cyclic patches, `interface_coeffs` multiplying the (rotated) far cell. Matrices add and
 //! subtract, so `fvm::ddt(…) + fvm::div(…) − fvm::laplacian(…)` reads like the equation.
 
+use crate::boundary::BoundaryCondition;
 use crate::error::CfdResult;
 use crate::field::VolField;
 use crate::linear::{self, LduSystem, LinearSolverParams, SolverPerformance, SolverWorkspace};
@@ -100,6 +101,10 @@ impl<T: FieldValue> FvMatrix<T> {
             .iter_mut()
             .zip(&other.interface_coeffs)
         {
+            // Processor patches get their interface coefficients only where an operator couples.
+            if pa.len() < pb.len() {
+                pa.resize(pb.len(), 0.0);
+            }
             for (a, b) in pa.iter_mut().zip(pb) {
                 *a += sign * b;
             }
@@ -227,7 +232,15 @@ impl<T: FieldValue> FvMatrix<T> {
                         let far = field.values[c.neighbour_cells[i]].rotate(&c.rotation);
                         h[o] -= far * self.interface_coeffs[p][i];
                     }
-                    None => h[o] += self.boundary_coeffs[p][i],
+                    None => {
+                        h[o] += self.boundary_coeffs[p][i];
+                        if let (BoundaryCondition::Processor(n), Some(a)) = (
+                            &field.boundary[p].condition,
+                            self.interface_coeffs[p].get(i),
+                        ) {
+                            h[o] -= n[i] * *a;
+                        }
+                    }
                 }
             }
         }
@@ -281,7 +294,13 @@ impl<T: FieldValue> FvMatrix<T> {
                         own + field.values[c.neighbour_cells[i]].rotate(&c.rotation)
                             * self.interface_coeffs[p][i]
                     }
-                    None => own - self.boundary_coeffs[p][i],
+                    None => match (
+                        &field.boundary[p].condition,
+                        self.interface_coeffs[p].get(i),
+                    ) {
+                        (BoundaryCondition::Processor(n), Some(a)) => own + n[i] * *a,
+                        _ => own - self.boundary_coeffs[p][i],
+                    },
                 });
             }
         }
@@ -315,7 +334,7 @@ impl<T: FieldValue> FvMatrix<T> {
 
     /// The scalar system of component `k`: full diagonal, source and interface entries.
     /// Cross-component parts of a rotational coupling use the current `field` values.
-    fn component_system(&self, mesh: &Mesh, field: &VolField<T>, k: usize) -> ComponentSystem {
+    pub(crate) fn component_system(&self, mesh: &Mesh, field: &VolField<T>, k: usize) -> ComponentSystem {
         let diag = self.full_diag(mesh, k);
         let mut b: Vec<Real> = self.source.iter().map(|s| s.component(k)).collect();
         let mut interfaces = Vec::new();

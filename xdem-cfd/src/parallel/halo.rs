@@ -111,6 +111,21 @@ impl<'c, C: Communicator + ?Sized> HaloExchange<'c, C> {
         })
     }
 
+    /// The communicator the exchange runs on.
+    pub fn comm(&self) -> &'c C {
+        self.comm
+    }
+
+    /// Every rank returns an error if any rank passes one: its own where it has one, else
+    /// [`CfdError::Comm`] naming the failed rank. Collective: call it before a collective that
+    /// a rank could otherwise skip.
+    ///
+    /// # Errors
+    /// As described.
+    pub fn agree(&self, local: CfdResult<()>) -> CfdResult<()> {
+        agree(self.comm, local)
+    }
+
     /// [`HaloUpdate::update`] for a vector field: `halo[s]` ← the owning rank's value of the
     /// cell behind halo slot `s`, rotated to this side across a rotational cyclic cut by the
     /// decomposition ([`super::HaloSlot::rotation`]).

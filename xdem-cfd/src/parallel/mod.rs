@@ -9,8 +9,10 @@
 //! Arithmetic is reproducible for a given number of ranks: every global sum adds the ranks'
 //! partial sums in rank order, so two runs on N ranks give the same bits.
 
+pub mod assembly;
 pub mod decompose;
 mod decompose_io;
+pub mod fields;
 pub mod halo;
 pub mod linear;
 pub mod local_mesh;
