@@ -334,7 +334,12 @@ impl<T: FieldValue> FvMatrix<T> {
 
     /// The scalar system of component `k`: full diagonal, source and interface entries.
     /// Cross-component parts of a rotational coupling use the current `field` values.
-    pub(crate) fn component_system(&self, mesh: &Mesh, field: &VolField<T>, k: usize) -> ComponentSystem {
+    pub(crate) fn component_system(
+        &self,
+        mesh: &Mesh,
+        field: &VolField<T>,
+        k: usize,
+    ) -> ComponentSystem {
         let diag = self.full_diag(mesh, k);
         let mut b: Vec<Real> = self.source.iter().map(|s| s.component(k)).collect();
         let mut interfaces = Vec::new();

@@ -62,9 +62,10 @@ where
     T::Grad: HaloValue,
     C: Communicator + ?Sized,
 {
-    halo.agree(fields::check_field(local, field).and_then(|()| {
-        length("Γ per local face", local.mesh().n_faces(), gamma.len())
-    }))?;
+    halo.agree(
+        fields::check_field(local, field)
+            .and_then(|()| length("Γ per local face", local.mesh().n_faces(), gamma.len())),
+    )?;
     let mesh = local.mesh();
     let mut m = fvm::laplacian(mesh, gamma, field, corrected);
     with_interfaces(local, &mut m);
@@ -99,7 +100,12 @@ where
             correction[f] = c;
         }
     }
-    for pp in local.processor_patches() {
+    // A processorCyclic face stays uncorrected, as the serial cyclic coupling is.
+    for pp in local
+        .processor_patches()
+        .iter()
+        .filter(|p| p.through.is_none())
+    {
         for (s, f) in pp.slots().zip(pp.faces()) {
             let o = owner[f];
             let w = weights[f];
@@ -241,7 +247,11 @@ impl DecomposedMatrix {
     ) -> CfdResult<Self> {
         fields::check_field(local, field)?;
         let mesh = local.mesh();
-        length("matrix diagonal (local cells)", mesh.n_cells(), matrix.diag.len())?;
+        length(
+            "matrix diagonal (local cells)",
+            mesh.n_cells(),
+            matrix.diag.len(),
+        )?;
         length(
             "matrix patches (local patches)",
             mesh.patches().len(),

@@ -1,0 +1,679 @@
+//! The finite-volume operators across processor patches (issue #20): on 1–4 ranks
+//! (`LocalRanks`), decomposed `simple`, `hierarchical` and `bisection` on a graded block
+//! mesh, a periodic box and the non-orthogonal cylinder sector with rotational cyclics, the
+//! explicit operators give on every own cell what the serial mesh gives — to the bit on cells
+//! without a processor face (the same face sums in the same order), to 1e-14 of the largest
+//! face term on the others (their processor faces are summed last) — and the implicit
+//! operators solved with `solve_decomposed` agree with the serial solution within the bound
+//! the solver tolerance gives; one rank gives the serial bits, two runs the same bits.
+
+use xdem_cfd::CfdError;
+use xdem_cfd::boundary::BoundaryCondition;
+use xdem_cfd::field::VolField;
+use xdem_cfd::fvc::{self, GradScheme};
+use xdem_cfd::fvm::{self, ConvectionScheme, DdtScheme, DivScheme};
+use xdem_cfd::linear::{LinearSolverParams, Preconditioner, SolverKind, SolverWorkspace};
+use xdem_cfd::matrix::FvMatrix;
+use xdem_cfd::mesh::{BoxMesh, CyclicTransform, CylinderSector, Mesh, PatchKind};
+use xdem_cfd::parallel::assembly::{self, DecomposedMatrix};
+use xdem_cfd::parallel::fields::{local_field, refresh};
+use xdem_cfd::parallel::{CellDecomposition, HaloExchange, LocalMesh};
+use xdem_core::comm::{Communicator, LocalRanks};
+use xdem_core::{Real, Vec3};
+
+fn block() -> Mesh {
+    BoxMesh {
+        lengths: Vec3::new(1.0, 0.7, 0.4),
+        grading: [1.7, 0.6, 1.3],
+        cells: [7, 5, 3],
+        ..BoxMesh::default()
+    }
+    .build()
+    .unwrap()
+}
+
+fn periodic_box() -> Mesh {
+    let cyclic = |partner: &str, dx: f64| PatchKind::Cyclic {
+        neighbour_patch: partner.into(),
+        transform: CyclicTransform::Translation(Vec3::new(dx, 0.0, 0.0)),
+    };
+    let mut b = BoxMesh {
+        cells: [6, 4, 2],
+        grading: [1.0, 1.4, 1.0],
+        ..BoxMesh::default()
+    };
+    b.sides[0] = ("left".into(), cyclic("right", -1.0));
+    b.sides[1] = ("right".into(), cyclic("left", 1.0));
+    b.build().unwrap()
+}
+
+fn cylinder() -> Mesh {
+    CylinderSector::paper_geometry_1().build().unwrap()
+}
+
+fn decompositions(mesh: &Mesh) -> Vec<(String, CellDecomposition)> {
+    vec![
+        (
+            "simple 1".into(),
+            CellDecomposition::simple(mesh, [1, 1, 1]).unwrap(),
+        ),
+        (
+            "simple x 2".into(),
+            CellDecomposition::simple(mesh, [2, 1, 1]).unwrap(),
+        ),
+        (
+            "simple y 2".into(),
+            CellDecomposition::simple(mesh, [1, 2, 1]).unwrap(),
+        ),
+        (
+            "hierarchical 3 zyx".into(),
+            CellDecomposition::hierarchical(mesh, [3, 1, 1], "zyx").unwrap(),
+        ),
+        (
+            "simple xy 4".into(),
+            CellDecomposition::simple(mesh, [2, 2, 1]).unwrap(),
+        ),
+        (
+            "bisection 3".into(),
+            CellDecomposition::bisection(mesh, 3).unwrap(),
+        ),
+        (
+            "bisection 4".into(),
+            CellDecomposition::bisection(mesh, 4).unwrap(),
+        ),
+    ]
+}
+
+/// Mixed conditions: the first plain patch a fixed value, the second a fixed gradient, the
+/// others zero gradient (cyclic, empty and symmetry patches keep their own).
+fn conditions(mesh: &Mesh) -> Vec<(String, BoundaryCondition<Real>)> {
+    let mut out = Vec::new();
+    for patch in mesh.patches() {
+        if matches!(
+            patch.kind,
+            PatchKind::Cyclic { .. } | PatchKind::Empty | PatchKind::Symmetry
+        ) {
+            continue;
+        }
+        let c = match out.len() {
+            0 => BoundaryCondition::FixedValue(1.0),
+            1 => BoundaryCondition::FixedGradient(-0.5),
+            _ => BoundaryCondition::ZeroGradient,
+        };
+        out.push((patch.name.clone(), c));
+    }
+    out
+}
+
+fn vector_conditions(mesh: &Mesh) -> Vec<(String, BoundaryCondition<Vec3>)> {
+    let mut out = Vec::new();
+    for patch in mesh.patches() {
+        if matches!(
+            patch.kind,
+            PatchKind::Cyclic { .. } | PatchKind::Empty | PatchKind::Symmetry
+        ) {
+            continue;
+        }
+        let c = match out.len() {
+            0 => BoundaryCondition::FixedValue(Vec3::new(0.4, -0.1, 0.2)),
+            _ => BoundaryCondition::ZeroGradient,
+        };
+        out.push((patch.name.clone(), c));
+    }
+    out
+}
+
+fn refs<T: Clone>(c: &[(String, BoundaryCondition<T>)]) -> Vec<(&str, BoundaryCondition<T>)> {
+    c.iter().map(|(n, b)| (n.as_str(), b.clone())).collect()
+}
+
+/// A rough scalar (the index jitter makes the limiter act).
+fn scalar(x: &Vec3, cell: usize) -> Real {
+    (3.0 * x.x).sin() + x.x * x.y - 0.5 * x.z * x.z + 0.05 * ((cell * 7) % 5) as Real
+}
+
+fn vector(x: &Vec3, cell: usize) -> Vec3 {
+    Vec3::new(
+        x.y + 0.3 * x.z,
+        (2.0 * x.x).cos(),
+        x.x * x.z + 0.01 * (cell % 3) as Real,
+    )
+}
+
+/// Per own cell, in global numbering, and per local face with its global face and flip.
+struct Explicit {
+    cells: Vec<usize>,
+    adjacent: Vec<bool>,
+    /// Cells next to a processorCyclic face.
+    through: Vec<bool>,
+    faces: Vec<(usize, bool)>,
+    interpolate: Vec<Real>,
+    sn_grad: Vec<Real>,
+    grad: Vec<Vec3>,
+    limited: Vec<Vec3>,
+    div: Vec<Real>,
+    flux: Vec<Real>,
+    vector_grad: Vec<xdem_core::Mat3>,
+}
+
+fn explicit(mesh: &Mesh, field: &VolField<Real>, velocity: &VolField<Vec3>) -> Explicit {
+    let flux = fvc::flux(mesh, velocity);
+    Explicit {
+        cells: Vec::new(),
+        adjacent: Vec::new(),
+        through: Vec::new(),
+        faces: Vec::new(),
+        interpolate: fvc::interpolate(mesh, field),
+        sn_grad: fvc::sn_grad(mesh, field),
+        grad: fvc::grad(mesh, field, GradScheme::GaussLinear),
+        limited: fvc::grad(mesh, field, GradScheme::CellLimited),
+        div: fvc::div(mesh, &flux, field),
+        vector_grad: fvc::gauss_grad(mesh, velocity),
+        flux,
+    }
+}
+
+fn serial_fields(mesh: &Mesh) -> (VolField<Real>, VolField<Vec3>) {
+    let mut t = VolField::new("T", mesh, 0.0, refs(&conditions(mesh))).unwrap();
+    let mut u = VolField::new("U", mesh, Vec3::zeros(), refs(&vector_conditions(mesh))).unwrap();
+    for (c, x) in mesh.cell_centres().iter().enumerate() {
+        t.values[c] = scalar(x, c);
+        u.values[c] = vector(x, c);
+    }
+    t.correct_boundary(mesh, None);
+    u.correct_boundary(mesh, None);
+    (t, u)
+}
+
+fn local_fields<C: Communicator + ?Sized>(
+    global: &Mesh,
+    local: &LocalMesh,
+    halo: &HaloExchange<'_, C>,
+) -> (VolField<Real>, VolField<Vec3>) {
+    let mut t = local_field(local, "T", 0.0, refs(&conditions(global))).unwrap();
+    let mut u = local_field(local, "U", Vec3::zeros(), refs(&vector_conditions(global))).unwrap();
+    for (l, &g) in local.cell_to_global().iter().enumerate() {
+        let x = &global.cell_centres()[g];
+        t.values[l] = scalar(x, g);
+        u.values[l] = vector(x, g);
+    }
+    refresh(local, halo, &mut t, None).unwrap();
+    refresh(local, halo, &mut u, None).unwrap();
+    (t, u)
+}
+
+fn decomposed_explicit(global: &Mesh, d: &CellDecomposition) -> Vec<Explicit> {
+    LocalRanks::run(d.ranks(), |comm| {
+        let local = LocalMesh::new(global, d, comm.rank()).unwrap();
+        let halo = HaloExchange::new(&local, comm).unwrap();
+        let (t, u) = local_fields(global, &local, &halo);
+        let mesh = local.mesh();
+        let mut e = explicit(mesh, &t, &u);
+        e.cells = local.cell_to_global().to_vec();
+        e.adjacent = vec![false; mesh.n_cells()];
+        e.through = vec![false; mesh.n_cells()];
+        for pp in local.processor_patches() {
+            for f in pp.faces() {
+                e.adjacent[mesh.owner()[f]] = true;
+                e.through[mesh.owner()[f]] |= pp.through.is_some();
+            }
+        }
+        e.faces = local
+            .face_to_global()
+            .iter()
+            .copied()
+            .zip(local.face_flipped().iter().copied())
+            .collect();
+        e
+    })
+    .unwrap()
+}
+
+/// `a` equals `b` to the bit, or within `tol` where `exact` is false; returns whether bitwise.
+fn same(a: Real, b: Real, exact: bool, tol: Real, what: &str) -> bool {
+    if exact {
+        assert_eq!(a.to_bits(), b.to_bits(), "{what}: {a} vs serial {b}");
+    } else {
+        assert!(
+            (a - b).abs() <= tol,
+            "{what}: {a} vs serial {b} (tolerance {tol})"
+        );
+    }
+    a.to_bits() == b.to_bits()
+}
+
+fn max_abs(v: impl Iterator<Item = Real>) -> Real {
+    v.fold(0.0, |m, x| m.max(x.abs()))
+}
+
+/// Compares every rank's operators with the serial ones. The cell-limited gradient is not
+/// compared next to a processorCyclic face: the serial cyclic bounds by the face value, the
+/// processor face by the neighbour cell, as OpenFOAM's coupled patches do.
+/// Returns how many cells were compared to the bit.
+fn compare_explicit(global: &Mesh, d: &CellDecomposition, what: &str) -> usize {
+    let (t, u) = serial_fields(global);
+    let s = explicit(global, &t, &u);
+    // 1e-14 of the largest face term of each sum.
+    let area_over_volume = max_abs(global.face_area_magnitudes().iter().copied())
+        / global
+            .cell_volumes()
+            .iter()
+            .fold(Real::INFINITY, |m, &v| m.min(v));
+    let t_scale = max_abs(t.values.iter().copied());
+    let u_scale = max_abs(u.values.iter().map(|v| v.amax()));
+    let flux_scale = max_abs(s.flux.iter().copied());
+    let tol_value = 1e-14 * t_scale;
+    let tol_grad = 1e-14 * t_scale * area_over_volume;
+    let tol_flux = 1e-14 * u_scale * max_abs(global.face_area_magnitudes().iter().copied());
+    let tol_div = 1e-14 * t_scale * flux_scale
+        / global
+            .cell_volumes()
+            .iter()
+            .fold(Real::INFINITY, |m, &v| m.min(v));
+    let tol_sn = 1e-14 * t_scale * max_abs(global.non_orth_delta_coeffs().iter().copied());
+    let mut exact_cells = 0;
+    let mut limited_cells = 0;
+    for e in decomposed_explicit(global, d) {
+        limited_cells += e.through.iter().filter(|t| !**t).count();
+        for (l, &g) in e.cells.iter().enumerate() {
+            let exact = !e.adjacent[l];
+            let w = |q: &str| format!("{what}: {q} of cell {g}");
+            for k in 0..3 {
+                same(e.grad[l][k], s.grad[g][k], exact, tol_grad, &w("grad"));
+                if !e.through[l] {
+                    same(
+                        e.limited[l][k],
+                        s.limited[g][k],
+                        exact,
+                        tol_grad,
+                        &w("limited grad"),
+                    );
+                }
+                for j in 0..3 {
+                    let tol = 1e-14 * u_scale * area_over_volume;
+                    same(
+                        e.vector_grad[l][(k, j)],
+                        s.vector_grad[g][(k, j)],
+                        exact,
+                        tol,
+                        &w("grad U"),
+                    );
+                }
+            }
+            same(e.div[l], s.div[g], exact, tol_div, &w("div"));
+            exact_cells += usize::from(exact);
+        }
+        for (f, &(g, flipped)) in e.faces.iter().enumerate() {
+            let sign = if flipped { -1.0 } else { 1.0 };
+            let w = |q: &str| format!("{what}: {q} of face {g}");
+            // Values to the weight's last bit, oriented quantities turned with the face.
+            same(
+                e.interpolate[f],
+                s.interpolate[g],
+                false,
+                tol_value,
+                &w("interpolate"),
+            );
+            same(e.flux[f], sign * s.flux[g], false, tol_flux, &w("flux"));
+            same(
+                e.sn_grad[f],
+                sign * s.sn_grad[g],
+                false,
+                tol_sn,
+                &w("snGrad"),
+            );
+        }
+    }
+    assert!(limited_cells > 0, "{what}: no limited gradient compared");
+    exact_cells
+}
+
+#[test]
+fn explicit_operators_on_every_own_cell_equal_the_serial_ones() {
+    // The angular cuts of the cylinder (x, y, bisection) and the x cuts of the periodic box
+    // make processorCyclic patches.
+    for (name, mesh) in [
+        ("block", block()),
+        ("periodic box", periodic_box()),
+        ("cylinder", cylinder()),
+    ] {
+        let mut exact = 0;
+        for (what, d) in decompositions(&mesh) {
+            exact += compare_explicit(&mesh, &d, &format!("{name}, {what}"));
+        }
+        // Every decomposition but the one-rank one has cells next to processor faces.
+        assert!(
+            exact > mesh.n_cells(),
+            "{name}: {exact} cells compared to the bit"
+        );
+    }
+}
+
+fn solver(kind: SolverKind) -> LinearSolverParams {
+    LinearSolverParams {
+        kind,
+        preconditioner: Preconditioner::Incomplete,
+        tolerance: 1e-12,
+        rel_tol: 0.0,
+        max_iterations: 2000,
+        ..LinearSolverParams::default()
+    }
+}
+
+/// Γ per face and a source per cell, functions of position.
+fn gamma(mesh: &Mesh) -> Vec<Real> {
+    mesh.face_centres()
+        .iter()
+        .map(|x| 1.0 + 0.5 * x.x + 0.2 * x.y)
+        .collect()
+}
+
+fn source(x: &Vec3) -> Real {
+    2.0 + (4.0 * x.y).sin()
+}
+
+/// Steady diffusion `∇·(Γ∇T) + s = 0` with mixed boundaries, three non-orthogonal
+/// correctors, serially.
+fn diffusion_serial(mesh: &Mesh) -> Vec<Real> {
+    let mut t = VolField::new("T", mesh, 0.0, refs(&conditions(mesh))).unwrap();
+    let g = gamma(mesh);
+    let s: Vec<Real> = mesh.cell_centres().iter().map(source).collect();
+    let mut ws = vec![SolverWorkspace::default()];
+    for _ in 0..3 {
+        let m = -(fvm::laplacian(mesh, &g, &t, true) + fvm::su(mesh, &s, &t));
+        m.solve(
+            mesh,
+            &mut t,
+            &solver(SolverKind::Cg(Preconditioner::Incomplete)),
+            &mut ws,
+            None,
+        )
+        .unwrap();
+    }
+    t.values
+}
+
+/// The same on the ranks of `d`; the solution in global numbering.
+fn diffusion_decomposed(global: &Mesh, d: &CellDecomposition) -> Vec<Real> {
+    let parts = LocalRanks::run(d.ranks(), |comm| {
+        let local = LocalMesh::new(global, d, comm.rank()).unwrap();
+        let halo = HaloExchange::new(&local, comm).unwrap();
+        let mesh = local.mesh();
+        let mut t = local_field(&local, "T", 0.0, refs(&conditions(global))).unwrap();
+        let g = gamma(mesh);
+        let s: Vec<Real> = mesh.cell_centres().iter().map(source).collect();
+        let mut ws = SolverWorkspace::default();
+        for _ in 0..3 {
+            let m = -(assembly::laplacian(&local, &halo, &g, &t, true).unwrap()
+                + fvm::su(mesh, &s, &t));
+            let params = solver(SolverKind::Cg(Preconditioner::Incomplete));
+            assembly::solve(&m, &local, &halo, &mut t, &params, &mut ws, None).unwrap();
+        }
+        (local.cell_to_global().to_vec(), t.values)
+    })
+    .unwrap();
+    gather(global.n_cells(), parts)
+}
+
+fn gather(n: usize, parts: Vec<(Vec<usize>, Vec<Real>)>) -> Vec<Real> {
+    let mut out = vec![Real::NAN; n];
+    for (cells, values) in parts {
+        for (g, v) in cells.into_iter().zip(values) {
+            out[g] = v;
+        }
+    }
+    out
+}
+
+/// The bound on a decomposed solution: both solves stop at a normalised residual below
+/// τ = 1e-12 (the global one on N ranks); the difference of two such solutions is below
+/// cond(A)·2τ relative, and the condition numbers of these small diffusion-dominated
+/// matrices stay below 1e4, so 2e-8 of the solution's magnitude bounds it.
+fn assert_agrees(parallel: &[Real], serial: &[Real], what: &str) {
+    let scale = max_abs(serial.iter().copied());
+    let worst = max_abs(parallel.iter().zip(serial).map(|(a, b)| a - b));
+    assert!(
+        worst <= 2e-8 * scale,
+        "{what}: {worst} (solution up to {scale})"
+    );
+}
+
+fn bits(v: &[Real]) -> Vec<u64> {
+    v.iter().map(|x| x.to_bits()).collect()
+}
+
+#[test]
+fn steady_diffusion_with_mixed_boundaries_solved_on_n_ranks_agrees_with_serial() {
+    for mesh in [block(), periodic_box(), cylinder()] {
+        let serial = diffusion_serial(&mesh);
+        for (what, d) in decompositions(&mesh) {
+            let parallel = diffusion_decomposed(&mesh, &d);
+            if d.ranks() == 1 {
+                assert_eq!(
+                    bits(&parallel),
+                    bits(&serial),
+                    "{what}: one rank = serial bits"
+                );
+            } else {
+                assert_agrees(&parallel, &serial, &what);
+            }
+        }
+    }
+}
+
+/// The flux of a uniform velocity (m³/s per face; out of the own cell on processor faces).
+fn uniform_flux(mesh: &Mesh, u: &VolField<Vec3>) -> Vec<Real> {
+    fvc::flux(mesh, u)
+}
+
+fn velocity_conditions(mesh: &Mesh) -> Vec<(String, BoundaryCondition<Vec3>)> {
+    mesh.patches()
+        .iter()
+        .filter(|p| !matches!(p.kind, PatchKind::Cyclic { .. } | PatchKind::Empty))
+        .map(|p| (p.name.clone(), BoundaryCondition::FixedValue(velocity())))
+        .collect()
+}
+
+fn velocity() -> Vec3 {
+    Vec3::new(1.0, 0.3, -0.1)
+}
+
+const STEPS: usize = 3;
+const DT: Real = 0.05;
+
+fn scheme(interpolation: ConvectionScheme) -> DivScheme {
+    DivScheme {
+        interpolation,
+        bounded: false,
+        gradient: GradScheme::GaussLinear,
+    }
+}
+
+/// `ddt(T) + div(φ, T) − laplacian(D, T) = 0`, a few implicit Euler steps, serially.
+fn transport_serial(mesh: &Mesh, interpolation: ConvectionScheme) -> Vec<Real> {
+    let mut u = VolField::new("U", mesh, velocity(), refs(&velocity_conditions(mesh))).unwrap();
+    u.correct_boundary(mesh, None);
+    let phi = uniform_flux(mesh, &u);
+    let mut t = VolField::new("T", mesh, 0.0, refs(&conditions(mesh))).unwrap();
+    for (c, x) in mesh.cell_centres().iter().enumerate() {
+        t.values[c] = scalar(x, c);
+    }
+    t.correct_boundary(mesh, Some(&phi));
+    let diffusivity = vec![0.02; mesh.n_faces()];
+    let ones = vec![1.0; mesh.n_cells()];
+    let mut ws = vec![SolverWorkspace::default()];
+    for _ in 0..STEPS {
+        t.store_old_time();
+        let m: FvMatrix<Real> = fvm::ddt(mesh, DdtScheme::Euler, &ones, &t, DT)
+            + fvm::div(mesh, &phi, &t, scheme(interpolation))
+            - fvm::laplacian(mesh, &diffusivity, &t, true);
+        m.solve(
+            mesh,
+            &mut t,
+            &solver(SolverKind::BiCgStab),
+            &mut ws,
+            Some(&phi),
+        )
+        .unwrap();
+    }
+    t.values
+}
+
+fn transport_decomposed(
+    global: &Mesh,
+    d: &CellDecomposition,
+    interpolation: ConvectionScheme,
+) -> Vec<Real> {
+    let parts = LocalRanks::run(d.ranks(), |comm| {
+        let local = LocalMesh::new(global, d, comm.rank()).unwrap();
+        let halo = HaloExchange::new(&local, comm).unwrap();
+        let mesh = local.mesh();
+        let mut u =
+            local_field(&local, "U", velocity(), refs(&velocity_conditions(global))).unwrap();
+        refresh(&local, &halo, &mut u, None).unwrap();
+        let phi = uniform_flux(mesh, &u);
+        let mut t = local_field(&local, "T", 0.0, refs(&conditions(global))).unwrap();
+        for (l, &g) in local.cell_to_global().iter().enumerate() {
+            t.values[l] = scalar(&global.cell_centres()[g], g);
+        }
+        refresh(&local, &halo, &mut t, Some(&phi)).unwrap();
+        let diffusivity = vec![0.02; mesh.n_faces()];
+        let ones = vec![1.0; mesh.n_cells()];
+        let mut ws = SolverWorkspace::default();
+        for _ in 0..STEPS {
+            t.store_old_time();
+            let m = fvm::ddt(mesh, DdtScheme::Euler, &ones, &t, DT)
+                + assembly::div(&local, &halo, &phi, &t, scheme(interpolation)).unwrap()
+                - assembly::laplacian(&local, &halo, &diffusivity, &t, true).unwrap();
+            let params = solver(SolverKind::BiCgStab);
+            assembly::solve(&m, &local, &halo, &mut t, &params, &mut ws, Some(&phi)).unwrap();
+        }
+        (local.cell_to_global().to_vec(), t.values)
+    })
+    .unwrap();
+    gather(global.n_cells(), parts)
+}
+
+#[test]
+fn unsteady_convection_diffusion_on_n_ranks_agrees_with_serial() {
+    let schemes = [
+        ConvectionScheme::Upwind,
+        ConvectionScheme::LinearUpwind,
+        ConvectionScheme::LimitedLinear(1.0),
+        ConvectionScheme::VanLeer,
+    ];
+    for mesh in [block(), cylinder()] {
+        for interpolation in schemes {
+            let serial = transport_serial(&mesh, interpolation);
+            for (what, d) in decompositions(&mesh) {
+                let what = format!("{interpolation:?}, {what}");
+                let parallel = transport_decomposed(&mesh, &d, interpolation);
+                if d.ranks() == 1 {
+                    assert_eq!(bits(&parallel), bits(&serial), "{what}: one rank = serial");
+                } else {
+                    assert_agrees(&parallel, &serial, &what);
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn two_runs_on_n_ranks_give_the_same_bits() {
+    let mesh = cylinder();
+    for ranks in [2, 3, 4] {
+        let d = CellDecomposition::bisection(&mesh, ranks).unwrap();
+        let scheme = ConvectionScheme::LimitedLinear(1.0);
+        assert_eq!(
+            bits(&transport_decomposed(&mesh, &d, scheme)),
+            bits(&transport_decomposed(&mesh, &d, scheme)),
+            "bisection {ranks}"
+        );
+        assert_eq!(
+            bits(&diffusion_decomposed(&mesh, &d)),
+            bits(&diffusion_decomposed(&mesh, &d)),
+            "bisection {ranks}"
+        );
+    }
+}
+
+/// The processor interfaces of a decomposed Laplacian pair up: each coefficient equals its
+/// partner's on the neighbouring rank (symmetric, as CG needs), and their count is the halo's.
+#[test]
+fn processor_interfaces_of_a_laplacian_pair_up_across_ranks() {
+    let mesh = block();
+    let d = CellDecomposition::bisection(&mesh, 3).unwrap();
+    let parts = LocalRanks::run(3, |comm| {
+        let local = LocalMesh::new(&mesh, &d, comm.rank()).unwrap();
+        let halo = HaloExchange::new(&local, comm).unwrap();
+        let t = local_field(&local, "T", 0.0, refs(&conditions(&mesh))).unwrap();
+        let g = gamma(local.mesh());
+        let m = assembly::laplacian(&local, &halo, &g, &t, false).unwrap();
+        let a = DecomposedMatrix::new(&m, &local, &t).unwrap();
+        assert_eq!(a.processor.len(), local.halo_len());
+        a.processor
+            .iter()
+            .map(|&(row, slot, c)| {
+                let own = local.cell_to_global()[row];
+                (own, local.halo()[slot].global_cell, c)
+            })
+            .collect::<Vec<_>>()
+    })
+    .unwrap();
+    let all: Vec<(usize, usize, Real)> = parts.into_iter().flatten().collect();
+    assert!(!all.is_empty());
+    for &(a, b, c) in &all {
+        let partner = all.iter().find(|&&(x, y, _)| x == b && y == a);
+        assert_eq!(partner.map(|p| p.2.to_bits()), Some(c.to_bits()), "{a}–{b}");
+    }
+}
+
+#[test]
+fn a_condition_on_a_processor_patch_is_refused_naming_it() {
+    let mesh = block();
+    let d = CellDecomposition::simple(&mesh, [2, 1, 1]).unwrap();
+    let local = LocalMesh::new(&mesh, &d, 0).unwrap();
+    let given = conditions(&mesh);
+    let mut c = refs(&given);
+    c.push(("procBoundary0to1", BoundaryCondition::ZeroGradient));
+    let error = local_field(&local, "T", 0.0, c).unwrap_err();
+    assert!(
+        matches!(error, CfdError::IncompatibleBoundaryCondition { ref patch, .. } if patch == "procBoundary0to1"),
+        "{error:?}"
+    );
+    assert!(error.to_string().contains("procBoundary0to1"), "{error}");
+}
+
+/// A field without its processor conditions (built on the mesh alone) fails the refresh on
+/// every rank instead of leaving the others waiting: its rank names the patch, the others the
+/// rank.
+#[test]
+fn refreshing_a_field_without_processor_conditions_fails_every_rank() {
+    let mesh = block();
+    let d = CellDecomposition::simple(&mesh, [2, 1, 1]).unwrap();
+    let outcomes = LocalRanks::run(2, |comm| {
+        let local = LocalMesh::new(&mesh, &d, comm.rank()).unwrap();
+        let halo = HaloExchange::new(&local, comm).unwrap();
+        let given = conditions(&mesh);
+        let mut c = refs(&given);
+        if comm.rank() == 1 {
+            c.push(("procBoundary1to0", BoundaryCondition::ZeroGradient));
+            let mut t = VolField::new("T", local.mesh(), 0.0, c).unwrap();
+            refresh(&local, &halo, &mut t, None)
+        } else {
+            let mut t = local_field(&local, "T", 0.0, c).unwrap();
+            refresh(&local, &halo, &mut t, None)
+        }
+    })
+    .unwrap();
+    let mine = outcomes[1].clone().unwrap_err();
+    assert!(
+        matches!(mine, CfdError::IncompatibleBoundaryCondition { ref patch, ref condition, .. }
+            if patch == "procBoundary1to0" && condition == "zeroGradient"),
+        "{mine:?}"
+    );
+    assert!(mine.to_string().contains("procBoundary1to0"), "{mine}");
+    let other = outcomes[0].clone().unwrap_err();
+    assert!(matches!(other, CfdError::Comm(_)), "{other:?}");
+    assert!(other.to_string().contains("rank 1"), "{other}");
+}
