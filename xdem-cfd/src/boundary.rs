@@ -35,11 +35,17 @@ pub enum BoundaryCondition<T> {
     /// Periodic coupling to the partner patch (must be on `cyclic` patches).
     Cyclic,
     /// Processor face of a decomposed mesh (OpenFOAM's `processor`): a coupled face whose
-    /// neighbour cell lives on another rank. Holds that cell's value per face (OpenFOAM's
-    /// `patchNeighbourField`, filled by the halo exchange); the face value is the linear
-    /// interpolate `w φ_P + (1 − w) φ_N`. The serial operators give it no coefficients: the
-    /// coupling is added by [`crate::parallel::assembly`].
-    Processor(Vec<T>),
+    /// neighbour cell lives on another rank. The face value is the linear interpolate
+    /// `w φ_P + w_N φ_N`. The serial operators give it no coefficients: the coupling is added
+    /// by [`crate::parallel::assembly`].
+    Processor {
+        /// The neighbour cell's value per face (OpenFOAM's `patchNeighbourField`, filled by
+        /// the halo exchange).
+        neighbour: Vec<T>,
+        /// The neighbour cell's interpolation weight per face (`1 − w` as the global mesh
+        /// computes it).
+        weights: Vec<Real>,
+    },
 }
 
 impl<T: FieldValue> BoundaryCondition<T> {
@@ -55,7 +61,7 @@ impl<T: FieldValue> BoundaryCondition<T> {
             BoundaryCondition::Symmetry => "symmetry",
             BoundaryCondition::Empty => "empty",
             BoundaryCondition::Cyclic => "cyclic",
-            BoundaryCondition::Processor(_) => "processor",
+            BoundaryCondition::Processor { .. } => "processor",
         }
     }
 
@@ -110,7 +116,7 @@ impl<T: FieldValue> BoundaryCondition<T> {
                 let gbc = (face - cell_value) * delta - gic.cmul(cell_value);
                 (vic, vbc, gic, gbc)
             }
-            BoundaryCondition::Empty | BoundaryCondition::Processor(_) => {
+            BoundaryCondition::Empty | BoundaryCondition::Processor { .. } => {
                 (T::zero(), T::zero(), T::zero(), T::zero())
             }
             _ => (one, T::zero(), T::zero(), T::zero()),

@@ -118,7 +118,12 @@ impl<T: FieldValue> VolField<T> {
                 (PatchKind::Cyclic { .. }, c) => matches!(c, BoundaryCondition::Cyclic),
                 (_, BoundaryCondition::Empty | BoundaryCondition::Cyclic) => false,
                 (_, BoundaryCondition::FixedValues(v)) => v.len() == patch.size,
-                (_, BoundaryCondition::Processor(v)) => v.len() == patch.size,
+                (
+                    _,
+                    BoundaryCondition::Processor {
+                        neighbour, weights, ..
+                    },
+                ) => neighbour.len() == patch.size && weights.len() == patch.size,
                 _ => true,
             };
             if !fits {
@@ -160,13 +165,13 @@ impl<T: FieldValue> VolField<T> {
                 }
                 continue;
             }
-            if let BoundaryCondition::Processor(neighbour) = &self.boundary[p].condition {
+            if let BoundaryCondition::Processor { neighbour, weights } = &self.boundary[p].condition
+            {
                 // The internal face's linear interpolate, the neighbour from the halo.
                 let values: Vec<T> = (0..patch.size)
                     .map(|i| {
                         let f = patch.start + i;
-                        let w = mesh.weights()[f];
-                        self.values[mesh.owner()[f]] * w + neighbour[i] * (1.0 - w)
+                        self.values[mesh.owner()[f]] * mesh.weights()[f] + neighbour[i] * weights[i]
                     })
                     .collect();
                 self.boundary[p].values = values;

@@ -178,7 +178,7 @@ pub fn limit_grad<T: FieldValue>(mesh: &Mesh, field: &VolField<T>, grad: &mut [T
         }
         // A processor face bounds by the neighbour cell, as an internal face does.
         let neighbour = match &field.boundary[p].condition {
-            BoundaryCondition::Processor(n) => n.as_slice(),
+            BoundaryCondition::Processor { neighbour: n, .. } => n.as_slice(),
             _ => &field.boundary[p].values,
         };
         for (i, &v) in neighbour.iter().enumerate().take(patch.size) {
@@ -292,7 +292,7 @@ pub fn sn_grad<T: FieldValue>(mesh: &Mesh, field: &VolField<T>) -> Vec<T> {
         let coupling = mesh.cyclic(p);
         // A processor face: the internal face's gradient, the neighbour from the halo.
         let processor = match &field.boundary[p].condition {
-            BoundaryCondition::Processor(n) => Some(n.as_slice()),
+            BoundaryCondition::Processor { neighbour: n, .. } => Some(n.as_slice()),
             _ => None,
         };
         for i in 0..patch.size {

@@ -234,7 +234,7 @@ impl<T: FieldValue> FvMatrix<T> {
                     }
                     None => {
                         h[o] += self.boundary_coeffs[p][i];
-                        if let (BoundaryCondition::Processor(n), Some(a)) = (
+                        if let (BoundaryCondition::Processor { neighbour: n, .. }, Some(a)) = (
                             &field.boundary[p].condition,
                             self.interface_coeffs[p].get(i),
                         ) {
@@ -298,7 +298,9 @@ impl<T: FieldValue> FvMatrix<T> {
                         &field.boundary[p].condition,
                         self.interface_coeffs[p].get(i),
                     ) {
-                        (BoundaryCondition::Processor(n), Some(a)) => own + n[i] * *a,
+                        (BoundaryCondition::Processor { neighbour: n, .. }, Some(a)) => {
+                            own + n[i] * *a
+                        }
                         _ => own - self.boundary_coeffs[p][i],
                     },
                 });

@@ -262,15 +262,12 @@ fn compare_explicit(global: &Mesh, d: &CellDecomposition, what: &str) -> usize {
     let t_scale = max_abs(t.values.iter().copied());
     let u_scale = max_abs(u.values.iter().map(|v| v.amax()));
     let flux_scale = max_abs(s.flux.iter().copied());
-    let tol_value = 1e-14 * t_scale;
     let tol_grad = 1e-14 * t_scale * area_over_volume;
-    let tol_flux = 1e-14 * u_scale * max_abs(global.face_area_magnitudes().iter().copied());
     let tol_div = 1e-14 * t_scale * flux_scale
         / global
             .cell_volumes()
             .iter()
             .fold(Real::INFINITY, |m, &v| m.min(v));
-    let tol_sn = 1e-14 * t_scale * max_abs(global.non_orth_delta_coeffs().iter().copied());
     let mut exact_cells = 0;
     let mut limited_cells = 0;
     for e in decomposed_explicit(global, d) {
@@ -306,22 +303,16 @@ fn compare_explicit(global: &Mesh, d: &CellDecomposition, what: &str) -> usize {
         for (f, &(g, flipped)) in e.faces.iter().enumerate() {
             let sign = if flipped { -1.0 } else { 1.0 };
             let w = |q: &str| format!("{what}: {q} of face {g}");
-            // Values to the weight's last bit, oriented quantities turned with the face.
+            // To the bit on every face, oriented quantities turned with the face.
             same(
                 e.interpolate[f],
                 s.interpolate[g],
-                false,
-                tol_value,
+                true,
+                0.0,
                 &w("interpolate"),
             );
-            same(e.flux[f], sign * s.flux[g], false, tol_flux, &w("flux"));
-            same(
-                e.sn_grad[f],
-                sign * s.sn_grad[g],
-                false,
-                tol_sn,
-                &w("snGrad"),
-            );
+            same(e.flux[f], sign * s.flux[g], true, 0.0, &w("flux"));
+            same(e.sn_grad[f], sign * s.sn_grad[g], true, 0.0, &w("snGrad"));
         }
     }
     assert!(limited_cells > 0, "{what}: no limited gradient compared");
@@ -676,4 +667,124 @@ fn refreshing_a_field_without_processor_conditions_fails_every_rank() {
     let other = outcomes[0].clone().unwrap_err();
     assert!(matches!(other, CfdError::Comm(_)), "{other:?}");
     assert!(other.to_string().contains("rank 1"), "{other}");
+}
+
+/// Per own cell (global numbering): full diagonal per component and source of a matrix, and
+/// per processor face not across a cyclic: (global face, flipped, interface coefficient).
+type Rows<T> = (Vec<usize>, Vec<[Real; 3]>, Vec<T>, Vec<(usize, bool, Real)>);
+
+fn convection_diffusion<T>(
+    mesh: &Mesh,
+    flux: &[Real],
+    field: &VolField<T>,
+    interpolation: ConvectionScheme,
+) -> FvMatrix<T>
+where
+    T: xdem_cfd::value::FieldValue,
+{
+    let gamma = gamma(mesh);
+    fvm::div(mesh, flux, field, scheme(interpolation)) - fvm::laplacian(mesh, &gamma, field, true)
+}
+
+/// The matrices of `div(φ, ψ) − laplacian(Γ, ψ)` (corrected) for the scalar `T` and the
+/// vector `U` equal the serial ones row by row: diagonal and source to 1e-14 of their largest
+/// value (sums in another face order next to processor faces), the internal and processor
+/// coefficients to the bit.
+#[test]
+fn decomposed_matrices_equal_the_serial_rows() {
+    for mesh in [block(), cylinder()] {
+        let (t, u) = serial_fields(&mesh);
+        let phi = fvc::flux(&mesh, &u);
+        for interpolation in [ConvectionScheme::LinearUpwind, ConvectionScheme::VanLeer] {
+            let st = convection_diffusion(&mesh, &phi, &t, interpolation);
+            let su = convection_diffusion(&mesh, &phi, &u, interpolation);
+            for (what, d) in decompositions(&mesh) {
+                let what = format!("{interpolation:?}, {what}");
+                let parts = LocalRanks::run(d.ranks(), |comm| {
+                    let local = LocalMesh::new(&mesh, &d, comm.rank()).unwrap();
+                    let halo = HaloExchange::new(&local, comm).unwrap();
+                    let (lt, lu) = local_fields(&mesh, &local, &halo);
+                    let lm = local.mesh();
+                    let phi = fvc::flux(lm, &lu);
+                    let g = gamma(lm);
+                    let mt = assembly::div(&local, &halo, &phi, &lt, scheme(interpolation))
+                        .unwrap()
+                        - assembly::laplacian(&local, &halo, &g, &lt, true).unwrap();
+                    let mu = assembly::div(&local, &halo, &phi, &lu, scheme(interpolation))
+                        .unwrap()
+                        - assembly::laplacian(&local, &halo, &g, &lu, true).unwrap();
+                    let rows = |m: &FvMatrix<Real>| {
+                        let d0 = m.full_diag(lm, 0);
+                        let mut coupled = Vec::new();
+                        for pp in local
+                            .processor_patches()
+                            .iter()
+                            .filter(|p| p.through.is_none())
+                        {
+                            for (i, f) in pp.faces().enumerate() {
+                                coupled.push((
+                                    local.face_to_global()[f],
+                                    local.face_flipped()[f],
+                                    m.interface_coeffs[pp.patch][i],
+                                ));
+                            }
+                        }
+                        (d0.iter().map(|&x| [x; 3]).collect::<Vec<_>>(), coupled)
+                    };
+                    let (dt, ct) = rows(&mt);
+                    let du: Vec<[Real; 3]> = {
+                        let d: Vec<Vec<Real>> = (0..3).map(|k| mu.full_diag(lm, k)).collect();
+                        (0..lm.n_cells())
+                            .map(|c| [d[0][c], d[1][c], d[2][c]])
+                            .collect()
+                    };
+                    let cells = local.cell_to_global().to_vec();
+                    let internal: Vec<(usize, Real, Real)> = (0..lm.n_internal_faces())
+                        .map(|f| (local.face_to_global()[f], mt.upper[f], mt.lower[f]))
+                        .collect();
+                    (
+                        (cells.clone(), dt, mt.source.clone(), ct),
+                        (cells, du, mu.source.clone(), Vec::new()),
+                        internal,
+                    )
+                })
+                .unwrap();
+                let scale_t = max_abs(st.source.iter().copied());
+                let scale_u = max_abs(su.source.iter().map(|v| v.amax()));
+                let diag_t = st.full_diag(&mesh, 0);
+                let diag_u: Vec<Vec<Real>> = (0..3).map(|k| su.full_diag(&mesh, k)).collect();
+                let scale_d = max_abs(diag_t.iter().copied());
+                for ((rt, ru, internal), _) in parts.into_iter().zip(0..) {
+                    let (cells, dt, srct, coupled): Rows<Real> = rt;
+                    for (l, &g) in cells.iter().enumerate() {
+                        let w = format!("{what}: T row of cell {g}");
+                        same(dt[l][0], diag_t[g], false, 1e-14 * scale_d, &w);
+                        same(srct[l], st.source[g], false, 1e-14 * scale_t, &w);
+                    }
+                    for (g, flipped, a) in coupled {
+                        let serial = if flipped { st.lower[g] } else { st.upper[g] };
+                        same(
+                            a,
+                            serial,
+                            true,
+                            0.0,
+                            &format!("{what}: T coupling of face {g}"),
+                        );
+                    }
+                    for (g, upper, lower) in internal {
+                        same(upper, st.upper[g], true, 0.0, &format!("{what}: upper {g}"));
+                        same(lower, st.lower[g], true, 0.0, &format!("{what}: lower {g}"));
+                    }
+                    let (cells, du, srcu, _): Rows<Vec3> = ru;
+                    for (l, &g) in cells.iter().enumerate() {
+                        let w = format!("{what}: U row of cell {g}");
+                        for k in 0..3 {
+                            same(du[l][k], diag_u[k][g], false, 1e-14 * scale_d, &w);
+                            same(srcu[l][k], su.source[g][k], false, 1e-14 * scale_u, &w);
+                        }
+                    }
+                }
+            }
+        }
+    }
 }

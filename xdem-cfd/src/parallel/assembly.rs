@@ -108,8 +108,7 @@ where
     {
         for (s, f) in pp.slots().zip(pp.faces()) {
             let o = owner[f];
-            let w = weights[f];
-            let face_grad = grad[o] * w + halo_grad[s] * (1.0 - w);
+            let face_grad = grad[o] * weights[f] + halo_grad[s] * local.halo()[s].weight;
             let k = mesh.non_orth_correction()[f] * (gamma[f] * magnitudes[f]);
             let c = T::grad_dot(&k, &face_grad);
             m.source[o] -= c;
@@ -168,8 +167,7 @@ where
                 continue;
             }
             let far = neighbours[s];
-            let w = weights[f];
-            let linear = field.values[o] * w + far * (1.0 - w);
+            let linear = field.values[o] * weights[f] + far * local.halo()[s].weight;
             let (own_centre, far_centre) = (centres[o], local.halo()[s].centre);
             let face_centre = mesh.face_centres()[f];
             let (psi_u, psi_d, to_face, to_downwind) = if phi >= 0.0 {

@@ -125,7 +125,10 @@ pub fn local_field<T: FieldValue>(
     for pp in local.processor_patches() {
         all.push((
             patches[pp.patch].name.as_str(),
-            BoundaryCondition::Processor(vec![initial; pp.size]),
+            BoundaryCondition::Processor {
+                neighbour: vec![initial; pp.size],
+                weights: local.halo()[pp.slots()].iter().map(|s| s.weight).collect(),
+            },
         ));
     }
     VolField::new(name, local.mesh(), initial, all)
@@ -152,7 +155,11 @@ fn processor_values<'f, T: FieldValue>(
 ) -> CfdResult<&'f [T]> {
     let size = local.mesh().patches()[patch].size;
     match field.boundary.get(patch).map(|b| &b.condition) {
-        Some(BoundaryCondition::Processor(n)) if n.len() == size => Ok(n),
+        Some(BoundaryCondition::Processor { neighbour, weights })
+            if neighbour.len() == size && weights.len() == size =>
+        {
+            Ok(neighbour)
+        }
         other => Err(CfdError::IncompatibleBoundaryCondition {
             field: field.name.clone(),
             patch: local.mesh().patches()[patch].name.clone(),
@@ -182,8 +189,11 @@ pub fn refresh<T: FieldValue + HaloValue, C: Communicator + ?Sized>(
     let mut values = vec![T::halo_zero(); local.halo_len()];
     T::exchange(halo, local, &field.values, &mut values)?;
     for pp in local.processor_patches() {
-        field.boundary[pp.patch].condition =
-            BoundaryCondition::Processor(values[pp.slots()].to_vec());
+        if let BoundaryCondition::Processor { neighbour, .. } =
+            &mut field.boundary[pp.patch].condition
+        {
+            neighbour.copy_from_slice(&values[pp.slots()]);
+        }
     }
     field.correct_boundary(local.mesh(), face_flux);
     Ok(())

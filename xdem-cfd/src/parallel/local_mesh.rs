@@ -80,6 +80,10 @@ pub struct HaloSlot {
     pub centre: Vec3,
     /// The cell's volume (m³).
     pub volume: Real,
+    /// The cell's interpolation weight on the face, `1 − w` of the face's weight `w` as the
+    /// global mesh computes it (on a flipped face the global face's own weight), so that
+    /// `w φ_P + w_N φ_N` is the global face value to the bit.
+    pub weight: Real,
     /// For a slot across a rotational cyclic cut by the decomposition: the rotation that brings
     /// the far cell's vectors to this side (applied by the halo exchange); `None` otherwise.
     pub rotation: Option<Mat3>,
@@ -255,7 +259,7 @@ impl LocalMesh {
                 size: list.len(),
             });
             for (k, pick) in list.iter().enumerate() {
-                let (own, other, centre, rotation) = match pick.cyclic {
+                let (own, other, centre, rotation, weight) = match pick.cyclic {
                     Some((p, i)) => {
                         let coupling = cyclic_coupling(global, p)?;
                         let far = coupling.neighbour_cells[i];
@@ -266,7 +270,8 @@ impl LocalMesh {
                             _ => global.cell_centres()[far],
                         };
                         let rotation = (!coupling.is_identity).then_some(coupling.rotation);
-                        (g_owner[pick.face], far, centre, rotation)
+                        let weight = 1.0 - coupling.weights[i];
+                        (g_owner[pick.face], far, centre, rotation, weight)
                     }
                     None => {
                         let (own, other) = if pick.flipped {
@@ -274,7 +279,9 @@ impl LocalMesh {
                         } else {
                             (g_owner[pick.face], g_neighbour[pick.face])
                         };
-                        (own, other, global.cell_centres()[other], None)
+                        let w = global.weights()[pick.face];
+                        let weight = if pick.flipped { w } else { 1.0 - w };
+                        (own, other, global.cell_centres()[other], None, weight)
                     }
                 };
                 halo.push(HaloSlot {
@@ -285,6 +292,7 @@ impl LocalMesh {
                     face: start + k,
                     centre,
                     volume: global.cell_volumes()[other],
+                    weight,
                     rotation,
                 });
             }
