@@ -788,3 +788,80 @@ fn decomposed_matrices_equal_the_serial_rows() {
         }
     }
 }
+
+/// `ddt(U) + div(φ, U) − laplacian(ν, U) = 0` for a vector, a few implicit steps, serially
+/// and on the ranks of `d` (`None`), in global numbering.
+fn vector_transport(global: &Mesh, d: Option<&CellDecomposition>) -> Vec<Vec3> {
+    let div_scheme = scheme(ConvectionScheme::LinearUpwind);
+    let params = solver(SolverKind::BiCgStab);
+    let Some(d) = d else {
+        let mesh = global;
+        let mut w = VolField::new("W", mesh, velocity(), refs(&velocity_conditions(mesh))).unwrap();
+        w.correct_boundary(mesh, None);
+        let phi = fvc::flux(mesh, &w);
+        let (_, mut u) = serial_fields(mesh);
+        let nu = gamma(mesh);
+        let ones = vec![1.0; mesh.n_cells()];
+        let mut ws: Vec<SolverWorkspace> = (0..3).map(|_| SolverWorkspace::default()).collect();
+        for _ in 0..STEPS {
+            u.store_old_time();
+            let m = fvm::ddt(mesh, DdtScheme::Euler, &ones, &u, DT)
+                + fvm::div(mesh, &phi, &u, div_scheme)
+                - fvm::laplacian(mesh, &nu, &u, true);
+            m.solve(mesh, &mut u, &params, &mut ws, Some(&phi)).unwrap();
+        }
+        return u.values;
+    };
+    let parts = LocalRanks::run(d.ranks(), |comm| {
+        let local = LocalMesh::new(global, d, comm.rank()).unwrap();
+        let halo = HaloExchange::new(&local, comm).unwrap();
+        let mesh = local.mesh();
+        let mut w =
+            local_field(&local, "W", velocity(), refs(&velocity_conditions(global))).unwrap();
+        refresh(&local, &halo, &mut w, None).unwrap();
+        let phi = fvc::flux(mesh, &w);
+        let (_, mut u) = local_fields(global, &local, &halo);
+        let nu = gamma(mesh);
+        let ones = vec![1.0; mesh.n_cells()];
+        let mut ws: Vec<SolverWorkspace> = (0..3).map(|_| SolverWorkspace::default()).collect();
+        for _ in 0..STEPS {
+            u.store_old_time();
+            let m = fvm::ddt(mesh, DdtScheme::Euler, &ones, &u, DT)
+                + assembly::div(&local, &halo, &phi, &u, div_scheme).unwrap()
+                - assembly::laplacian(&local, &halo, &nu, &u, true).unwrap();
+            assembly::solve_vector(&m, &local, &halo, &mut u, &params, &mut ws, Some(&phi))
+                .unwrap();
+        }
+        (local.cell_to_global().to_vec(), u.values)
+    })
+    .unwrap();
+    let mut out = vec![Vec3::repeat(Real::NAN); global.n_cells()];
+    for (cells, values) in parts {
+        for (g, v) in cells.into_iter().zip(values) {
+            out[g] = v;
+        }
+    }
+    out
+}
+
+/// Rotational processorCyclic patches (the cylinder cut across its angle) turn the halo's
+/// vectors; the decomposed vector solve agrees with the serial one within the bound of
+/// [`assert_agrees`], and gives its bits on one rank.
+#[test]
+fn vector_convection_diffusion_on_n_ranks_agrees_with_serial() {
+    for mesh in [block(), cylinder()] {
+        let serial = vector_transport(&mesh, None);
+        for (what, d) in decompositions(&mesh) {
+            let parallel = vector_transport(&mesh, Some(&d));
+            for k in 0..3 {
+                let p: Vec<Real> = parallel.iter().map(|v| v[k]).collect();
+                let s: Vec<Real> = serial.iter().map(|v| v[k]).collect();
+                if d.ranks() == 1 {
+                    assert_eq!(bits(&p), bits(&s), "{what}: one rank = serial bits");
+                } else {
+                    assert_agrees(&p, &s, &format!("{what}, component {k}"));
+                }
+            }
+        }
+    }
+}

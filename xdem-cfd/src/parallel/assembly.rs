@@ -18,14 +18,14 @@ use super::fields::{self, HaloValue};
 use super::linear::{DecomposedSystem, solve_decomposed};
 use super::{HaloExchange, LocalMesh};
 use crate::error::CfdResult;
-use crate::field::{VolField, VolScalarField};
+use crate::field::{VolField, VolScalarField, VolVectorField};
 use crate::fvc::{self, GradScheme};
 use crate::fvm::{self, ConvectionScheme, DivScheme};
 use crate::linear::{LduSystem, LinearSolverParams, SolverPerformance, SolverWorkspace};
 use crate::matrix::FvMatrix;
 use crate::value::FieldValue;
-use xdem_core::Real;
 use xdem_core::comm::Communicator;
+use xdem_core::{Real, Vec3};
 
 /// Gives every processor patch of `m` its interface coefficients (zero).
 fn with_interfaces<T: FieldValue>(local: &LocalMesh, m: &mut FvMatrix<T>) {
@@ -337,4 +337,111 @@ pub fn solve<C: Communicator + ?Sized>(
 /// halo cell's centre and is not decomposed (its processor faces act as boundary faces).
 pub fn decomposes_grad(scheme: GradScheme) -> bool {
     !matches!(scheme, GradScheme::LeastSquares)
+}
+
+/// Solves the vector `matrix` for `field` on every rank, component by component
+/// ([`FvMatrix::solve`] decomposed): each component's [`DecomposedSystem`] with its processor
+/// interfaces; across a rotational processorCyclic the coefficient times the rotation's
+/// diagonal entry is implicit and the part of the rotation that mixes components is lagged
+/// (the halo values before this solve), as the serial cyclic does. A direction is solved
+/// where it is on every rank's sub-domain (not normal to the `empty` faces). The components
+/// are solved one after the other (`workspaces[k]`, or the last one), then the halo and
+/// boundary values refreshed. Collective.
+///
+/// # Errors
+/// As [`solve`]; [`xdem_core::CoreError::LengthMismatch`] for no workspace.
+pub fn solve_vector<C: Communicator + ?Sized>(
+    matrix: &FvMatrix<Vec3>,
+    local: &LocalMesh,
+    halo: &HaloExchange<'_, C>,
+    field: &mut VolVectorField,
+    params: &LinearSolverParams,
+    workspaces: &mut [SolverWorkspace],
+    face_flux: Option<&[Real]>,
+) -> CfdResult<Vec<SolverPerformance>> {
+    let mesh = local.mesh();
+    let check = fields::check_field(local, field)
+        .and_then(|()| {
+            length(
+                "matrix diagonal (local cells)",
+                mesh.n_cells(),
+                matrix.diag.len(),
+            )
+        })
+        .and_then(|()| {
+            length(
+                "matrix patches (local patches)",
+                mesh.patches().len(),
+                matrix.interface_coeffs.len(),
+            )
+        })
+        .and_then(|()| {
+            if workspaces.is_empty() {
+                length(&format!("solver workspaces of `{}`", matrix.field), 3, 0)
+            } else {
+                Ok(())
+            }
+        });
+    halo.agree(check)?;
+    let mine = mesh.solution_directions();
+    let all = halo.comm().all_gather(&mine.map(u8::from))?;
+    let active: Vec<usize> = (0..3)
+        .filter(|&k| all.iter().all(|d| d.get(k) == Some(&1)))
+        .collect();
+    let far = fields::halo_values(local, field)?;
+    let owner = mesh.owner();
+    let last = workspaces.len() - 1;
+    let mut solved = Vec::with_capacity(active.len());
+    for &k in &active {
+        let (diag, mut source, cyclic) = matrix.component_system(mesh, field, k);
+        let mut processor = Vec::with_capacity(local.halo_len());
+        for pp in local.processor_patches() {
+            let coefficients = &matrix.interface_coeffs[pp.patch];
+            for (i, (s, f)) in pp.slots().zip(pp.faces()).enumerate() {
+                let a = coefficients.get(i).copied().unwrap_or(0.0);
+                let o = owner[f];
+                match local.halo()[s].rotation {
+                    None => processor.push((o, s, a)),
+                    Some(r) => {
+                        processor.push((o, s, a * r[(k, k)]));
+                        // The halo holds R u_far; the component solved is u_far's own.
+                        let unrotated = r.transpose() * far[s];
+                        let cross: Real = (0..3)
+                            .filter(|&j| j != k)
+                            .map(|j| r[(k, j)] * unrotated[j])
+                            .sum();
+                        source[o] -= a * cross;
+                    }
+                }
+            }
+        }
+        let assembled = DecomposedMatrix {
+            diag,
+            source,
+            upper: matrix.upper.clone(),
+            lower: matrix.lower.clone(),
+            cyclic,
+            processor,
+        };
+        let mut x: Vec<Real> = field.values.iter().map(|v| v[k]).collect();
+        let performance = solve_decomposed(
+            &assembled.system(local, halo),
+            halo.comm(),
+            &mut x,
+            &assembled.source,
+            params,
+            &mut workspaces[k.min(last)],
+            &format!("{}{}", matrix.field, ["x", "y", "z"][k]),
+        )?;
+        solved.push((k, x, performance));
+    }
+    let mut performances = Vec::with_capacity(solved.len());
+    for (k, x, performance) in solved {
+        for (value, xc) in field.values.iter_mut().zip(&x) {
+            value[k] = *xc;
+        }
+        performances.push(performance);
+    }
+    fields::refresh(local, halo, field, face_flux)?;
+    Ok(performances)
 }
