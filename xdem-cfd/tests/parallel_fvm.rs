@@ -742,20 +742,41 @@ fn decomposed_matrices_equal_the_serial_rows() {
                     let internal: Vec<(usize, Real, Real)> = (0..lm.n_internal_faces())
                         .map(|f| (local.face_to_global()[f], mt.upper[f], mt.lower[f]))
                         .collect();
+                    // H and the face flux evaluated with the field (what PISO reads).
+                    let h = mt.h(lm, &lt);
+                    let face_flux: Vec<(usize, bool, Real)> = mt
+                        .flux(lm, &lt)
+                        .into_iter()
+                        .enumerate()
+                        .map(|(f, v)| (local.face_to_global()[f], local.face_flipped()[f], v))
+                        .collect();
                     (
                         (cells.clone(), dt, mt.source.clone(), ct),
                         (cells, du, mu.source.clone(), Vec::new()),
-                        internal,
+                        (internal, h, face_flux),
                     )
                 })
                 .unwrap();
+                let serial_h = st.h(&mesh, &t);
+                let serial_flux = st.flux(&mesh, &t);
+                let scale_h = max_abs(serial_h.iter().copied());
+                let scale_flux = max_abs(serial_flux.iter().copied());
                 let scale_t = max_abs(st.source.iter().copied());
                 let scale_u = max_abs(su.source.iter().map(|v| v.amax()));
                 let diag_t = st.full_diag(&mesh, 0);
                 let diag_u: Vec<Vec<Real>> = (0..3).map(|k| su.full_diag(&mesh, k)).collect();
                 let scale_d = max_abs(diag_t.iter().copied());
-                for ((rt, ru, internal), _) in parts.into_iter().zip(0..) {
+                for (rt, ru, (internal, h, face_flux)) in parts {
                     let (cells, dt, srct, coupled): Rows<Real> = rt;
+                    for (l, &g) in cells.iter().enumerate() {
+                        let w = format!("{what}: H of cell {g}");
+                        same(h[l], serial_h[g], false, 1e-14 * scale_h, &w);
+                    }
+                    for (g, flipped, v) in face_flux {
+                        let sign = if flipped { -1.0 } else { 1.0 };
+                        let w = format!("{what}: matrix flux of face {g}");
+                        same(v, sign * serial_flux[g], false, 1e-14 * scale_flux, &w);
+                    }
                     for (l, &g) in cells.iter().enumerate() {
                         let w = format!("{what}: T row of cell {g}");
                         same(dt[l][0], diag_t[g], false, 1e-14 * scale_d, &w);
