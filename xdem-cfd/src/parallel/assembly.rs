@@ -67,7 +67,9 @@ where
             .and_then(|()| length("Γ per local face", local.mesh().n_faces(), gamma.len())),
     )?;
     let mesh = local.mesh();
-    let mut m = fvm::laplacian(mesh, gamma, field, corrected);
+    // Uncorrected here: the correction below computes the gradient once for both the own
+    // faces (the serial loop, so the same bits) and the processor faces.
+    let mut m = fvm::laplacian(mesh, gamma, field, false);
     with_interfaces(local, &mut m);
     let magnitudes = mesh.face_area_magnitudes();
     for pp in local.processor_patches() {
@@ -83,22 +85,18 @@ where
     let grad = fvc::gauss_grad(mesh, field);
     let halo_grad = fields::exchange(local, halo, &grad)?;
     let (owner, neighbour, weights) = (mesh.owner(), mesh.neighbour(), mesh.weights());
-    let mut correction = m
-        .face_flux_correction
-        .take()
-        .unwrap_or_else(|| vec![T::zero(); mesh.n_faces()]);
-    if !fvm::is_non_orthogonal(mesh) {
-        // This sub-domain alone looked orthogonal; the global mesh corrects its faces too.
-        for f in 0..mesh.n_internal_faces() {
-            let (o, n) = (owner[f], neighbour[f]);
-            let w = weights[f];
-            let face_grad = grad[o] * w + grad[n] * (1.0 - w);
-            let k = mesh.non_orth_correction()[f] * (gamma[f] * magnitudes[f]);
-            let c = T::grad_dot(&k, &face_grad);
-            m.source[o] -= c;
-            m.source[n] += c;
-            correction[f] = c;
-        }
+    let mut correction = vec![T::zero(); mesh.n_faces()];
+    // As `fvm::laplacian` corrects the internal faces (also where this sub-domain alone looks
+    // orthogonal: the global mesh corrects its faces too).
+    for f in 0..mesh.n_internal_faces() {
+        let (o, n) = (owner[f], neighbour[f]);
+        let w = weights[f];
+        let face_grad = grad[o] * w + grad[n] * (1.0 - w);
+        let k = mesh.non_orth_correction()[f] * (gamma[f] * magnitudes[f]);
+        let c = T::grad_dot(&k, &face_grad);
+        m.source[o] -= c;
+        m.source[n] += c;
+        correction[f] = c;
     }
     // A processorCyclic face stays uncorrected, as the serial cyclic coupling is.
     for pp in local
