@@ -742,8 +742,12 @@ fn decomposed_matrices_equal_the_serial_rows() {
                     let internal: Vec<(usize, Real, Real)> = (0..lm.n_internal_faces())
                         .map(|f| (local.face_to_global()[f], mt.upper[f], mt.lower[f]))
                         .collect();
-                    // H and the face flux evaluated with the field (what PISO reads).
+                    // H and the face flux evaluated with the field (what PISO reads), and
+                    // the under-relaxed diagonal and source.
                     let h = mt.h(lm, &lt);
+                    let mut relaxed = mt.clone();
+                    relaxed.relax(lm, &lt, 0.7);
+                    let relaxed = (relaxed.full_diag(lm, 0), relaxed.source);
                     let face_flux: Vec<(usize, bool, Real)> = mt
                         .flux(lm, &lt)
                         .into_iter()
@@ -753,10 +757,14 @@ fn decomposed_matrices_equal_the_serial_rows() {
                     (
                         (cells.clone(), dt, mt.source.clone(), ct),
                         (cells, du, mu.source.clone(), Vec::new()),
-                        (internal, h, face_flux),
+                        (internal, h, face_flux, relaxed),
                     )
                 })
                 .unwrap();
+                let mut serial_relaxed = st.clone();
+                serial_relaxed.relax(&mesh, &t, 0.7);
+                let relaxed_diag = serial_relaxed.full_diag(&mesh, 0);
+                let scale_r = max_abs(serial_relaxed.source.iter().copied());
                 let serial_h = st.h(&mesh, &t);
                 let serial_flux = st.flux(&mesh, &t);
                 let scale_h = max_abs(serial_h.iter().copied());
@@ -766,8 +774,13 @@ fn decomposed_matrices_equal_the_serial_rows() {
                 let diag_t = st.full_diag(&mesh, 0);
                 let diag_u: Vec<Vec<Real>> = (0..3).map(|k| su.full_diag(&mesh, k)).collect();
                 let scale_d = max_abs(diag_t.iter().copied());
-                for (rt, ru, (internal, h, face_flux)) in parts {
+                for (rt, ru, (internal, h, face_flux, (rd, rs))) in parts {
                     let (cells, dt, srct, coupled): Rows<Real> = rt;
+                    for (l, &g) in cells.iter().enumerate() {
+                        let w = format!("{what}: relaxed row of cell {g}");
+                        same(rd[l], relaxed_diag[g], false, 1e-14 * scale_d, &w);
+                        same(rs[l], serial_relaxed.source[g], false, 1e-14 * scale_r, &w);
+                    }
                     for (l, &g) in cells.iter().enumerate() {
                         let w = format!("{what}: H of cell {g}");
                         same(h[l], serial_h[g], false, 1e-14 * scale_h, &w);
@@ -884,5 +897,41 @@ fn vector_convection_diffusion_on_n_ranks_agrees_with_serial() {
                 }
             }
         }
+    }
+}
+
+/// A Γ of the wrong length on one rank fails the decomposed Laplacian on every rank (before
+/// the halo gradients are exchanged): that rank names the length, the others the rank.
+#[test]
+fn a_bad_gamma_on_one_rank_fails_every_rank() {
+    let mesh = cylinder();
+    let d = CellDecomposition::bisection(&mesh, 3).unwrap();
+    let outcomes = LocalRanks::run(3, |comm| {
+        let local = LocalMesh::new(&mesh, &d, comm.rank()).unwrap();
+        let halo = HaloExchange::new(&local, comm).unwrap();
+        let t = local_field(&local, "T", 0.0, refs(&conditions(&mesh))).unwrap();
+        let mut g = gamma(local.mesh());
+        if comm.rank() == 2 {
+            g.pop();
+        }
+        assembly::laplacian(&local, &halo, &g, &t, true).map(|_| ())
+    })
+    .unwrap();
+    let mine = outcomes[2].clone().unwrap_err();
+    assert!(
+        matches!(
+            mine,
+            CfdError::Core(xdem_core::CoreError::LengthMismatch { .. })
+        ),
+        "{mine:?}"
+    );
+    assert!(
+        mine.to_string().contains("Γ per local face of `T`"),
+        "{mine}"
+    );
+    for other in &outcomes[..2] {
+        let error = other.clone().unwrap_err();
+        assert!(matches!(error, CfdError::Comm(_)), "{error:?}");
+        assert!(error.to_string().contains("rank 2"), "{error}");
     }
 }

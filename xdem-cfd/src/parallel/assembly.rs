@@ -62,10 +62,13 @@ where
     T::Grad: HaloValue,
     C: Communicator + ?Sized,
 {
-    halo.agree(
-        fields::check_field(local, field)
-            .and_then(|()| length("Γ per local face", local.mesh().n_faces(), gamma.len())),
-    )?;
+    halo.agree(fields::check_field(local, field).and_then(|()| {
+        length(
+            &format!("Γ per local face of `{}`", field.name),
+            local.mesh().n_faces(),
+            gamma.len(),
+        )
+    }))?;
     let mesh = local.mesh();
     // Uncorrected here: the correction below computes the gradient once for both the own
     // faces (the serial loop, so the same bits) and the processor faces.
@@ -137,10 +140,13 @@ where
     T::Grad: HaloValue,
     C: Communicator + ?Sized,
 {
-    halo.agree(
-        fields::check_field(local, field)
-            .and_then(|()| length("flux per local face", local.mesh().n_faces(), flux.len())),
-    )?;
+    halo.agree(fields::check_field(local, field).and_then(|()| {
+        length(
+            &format!("flux per local face for `{}`", field.name),
+            local.mesh().n_faces(),
+            flux.len(),
+        )
+    }))?;
     let mesh = local.mesh();
     let mut m = fvm::div(mesh, flux, field, scheme);
     with_interfaces(local, &mut m);
