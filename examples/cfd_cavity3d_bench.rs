@@ -25,7 +25,7 @@
 //! residual checked every sweep: what the OpenFOAM case uses); same tolerances.
 //!
 //! The GAMG controls are options too, as in OpenFOAM's `fvSolution`: `--gamg-merge-passes`,
-//! `--gamg-sweeps` (pre and post), `--gamg-coarsest-cells` and `--gamg-k-cycle` (the K-cycle
+//! `--gamg-sweeps` (pre and post; `--gamg-pre-sweeps` sets the first alone), `--gamg-coarsest-cells` and `--gamg-k-cycle` (the K-cycle
 //! instead of the V-cycle). `--dt` sets the time step (default 0.01 s, the case's); a size
 //! series at a fixed Courant number scales it with the cell size, Δt = 0.01 s · 40 / N.
 //!
@@ -111,6 +111,9 @@ struct Cli {
     /// GAMG: Gauss–Seidel sweeps before and after each coarse correction
     #[arg(long, default_value_t = GamgParams::default().pre_sweeps)]
     gamg_sweeps: usize,
+    /// GAMG: sweeps before the coarse correction, if not `--gamg-sweeps`
+    #[arg(long)]
+    gamg_pre_sweeps: Option<usize>,
     /// GAMG: the K-cycle instead of the V-cycle
     #[arg(long)]
     gamg_k_cycle: bool,
@@ -129,11 +132,12 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         gamg_sweeps,
         gamg_coarsest_cells,
         gamg_k_cycle,
+        gamg_pre_sweeps,
         dt,
     } = clap::Parser::parse();
     let gamg = GamgParams {
         merge_passes: gamg_merge_passes,
-        pre_sweeps: gamg_sweeps,
+        pre_sweeps: gamg_pre_sweeps.unwrap_or(gamg_sweeps),
         post_sweeps: gamg_sweeps,
         coarsest_cells: gamg_coarsest_cells,
         cycle: if gamg_k_cycle { Cycle::K } else { Cycle::V },

@@ -894,18 +894,23 @@ fn k_cycle(
         coarsest_solve(level, dense, b, x);
         return;
     }
-    if pre == 0 {
-        x.iter_mut().for_each(|v| *v = 0.0);
-    }
-    for sweep in 0..pre {
-        level.a.forward_sweep(x, b, sweep == 0);
-    }
     let mut rc = std::mem::take(&mut coarser[0].b);
     let mut ec = std::mem::take(&mut coarser[0].x);
     rc.iter_mut().for_each(|v| *v = 0.0);
-    level
-        .a
-        .residual_restrict(x, b, &mut level.r, &level.agg, &mut rc);
+    if pre == 0 {
+        // From zero the residual is `b` itself: restrict it without a product.
+        x.iter_mut().for_each(|v| *v = 0.0);
+        for (&bi, &c) in b.iter().zip(level.agg.iter()) {
+            rc[c] += bi;
+        }
+    } else {
+        for sweep in 0..pre {
+            level.a.forward_sweep(x, b, sweep == 0);
+        }
+        level
+            .a
+            .residual_restrict(x, b, &mut level.r, &level.agg, &mut rc);
+    }
     k_coarse_correction(coarser, dense, &rc, &mut ec, pre, post);
     for (xi, &c) in x.iter_mut().zip(level.agg.iter()) {
         *xi += ec[c];
