@@ -119,6 +119,15 @@ pub enum CfdError {
         /// What is wrong, naming the value.
         reason: String,
     },
+    /// A feature of a solver that does not run on a decomposed mesh yet, asked for on more
+    /// than one rank.
+    #[error("{feature} does not run on a decomposed mesh yet (asked for on {ranks} ranks)")]
+    NotDecomposed {
+        /// The feature (e.g. "k–ε turbulence").
+        feature: String,
+        /// Number of ranks of the decomposition.
+        ranks: usize,
+    },
     /// A field that a solver needs was not given.
     #[error("missing field `{0}`")]
     MissingField(String),

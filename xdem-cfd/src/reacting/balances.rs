@@ -2,9 +2,11 @@
 //! Eq. 18), formed after the solves from the state before and after and the boundary and source
 //! terms the equations recorded; and the continuity error of the equation of state.
 
+use super::domain::GasDomain;
 use super::ledger::{Balance, ConservationReport, EnergyBalance};
 use super::resistance::PorousResistance;
 use super::solver::PorousReactingSolver;
+use crate::error::CfdResult;
 use crate::field::VolScalarField;
 use crate::fluid::Exchange;
 use crate::matrix::FvMatrix;
@@ -25,13 +27,17 @@ pub(super) struct StepBalanceTerms {
     pub(super) pressure_work: Real,
 }
 
-impl<R: PorousResistance> PorousReactingSolver<R> {
-    /// Outflow through the non-coupled patches of the flux of an operator (per face), summed.
+impl<R: PorousResistance, D: GasDomain> PorousReactingSolver<R, D> {
+    /// Outflow through the non-coupled patches of the flux of an operator (per face), summed
+    /// (this rank's part when decomposed).
     pub(super) fn boundary_sum(&self, face_values: &[Real]) -> Real {
         let mesh = &*self.mesh;
         let mut total = 0.0;
         for (p, patch) in mesh.patches().iter().enumerate() {
-            if mesh.cyclic(p).is_some() || matches!(patch.kind, PatchKind::Empty) {
+            if mesh.cyclic(p).is_some()
+                || matches!(patch.kind, PatchKind::Empty)
+                || self.domain.is_processor(p)
+            {
                 continue;
             }
             for f in patch.faces() {
@@ -51,7 +57,10 @@ impl<R: PorousResistance> PorousReactingSolver<R> {
         let mesh = &*self.mesh;
         let mut total = 0.0;
         for (p, patch) in mesh.patches().iter().enumerate() {
-            if mesh.cyclic(p).is_some() || matches!(patch.kind, PatchKind::Empty) {
+            if mesh.cyclic(p).is_some()
+                || matches!(patch.kind, PatchKind::Empty)
+                || self.domain.is_processor(p)
+            {
                 continue;
             }
             for i in 0..patch.size {
@@ -67,7 +76,7 @@ impl<R: PorousResistance> PorousReactingSolver<R> {
         dt: Real,
         ledger: &StepBalanceTerms,
         exchange: &Exchange,
-    ) -> ConservationReport {
+    ) -> CfdResult<ConservationReport> {
         let mesh = &*self.mesh;
         let n = mesh.n_cells();
         let volumes = mesh.cell_volumes();
@@ -125,19 +134,50 @@ impl<R: PorousResistance> PorousReactingSolver<R> {
             species_enthalpy: ledger.species_enthalpy,
             pressure_work: ledger.pressure_work,
         };
-        ConservationReport {
+        let report = ConservationReport {
             dt,
             mass,
             species,
             elements,
             energy,
             species_bounding: ledger.species_bounding.clone(),
+        };
+        if self.domain.decomposed().is_none() {
+            return Ok(report);
         }
+        self.global_report(report)
+    }
+
+    /// The domain's report from this rank's: every balance term summed over the ranks in rank
+    /// order (one message).
+    fn global_report(&self, mut report: ConservationReport) -> CfdResult<ConservationReport> {
+        fn terms(b: &mut Balance) -> [&mut Real; 4] {
+            [&mut b.before, &mut b.after, &mut b.outflow, &mut b.sources]
+        }
+        let mut parts: Vec<&mut Real> = Vec::new();
+        parts.extend(terms(&mut report.mass));
+        for b in &mut report.species {
+            parts.extend(terms(b));
+        }
+        for (_, b) in &mut report.elements {
+            parts.extend(terms(b));
+        }
+        let energy = &mut report.energy;
+        parts.extend(terms(&mut energy.enthalpy));
+        parts.push(&mut energy.heat_source);
+        parts.push(&mut energy.species_enthalpy);
+        parts.push(&mut energy.pressure_work);
+        parts.extend(report.species_bounding.iter_mut());
+        let totals = self.domain.sums(parts.iter().map(|v| **v).collect())?;
+        for (part, total) in parts.into_iter().zip(totals) {
+            *part = total;
+        }
+        Ok(report)
     }
 
     /// Σ|ρ − p ψ| / Σ ρ: how far the continuity density is from the equation of state at the
     /// end of the step (rhoPimpleFoam's continuity error).
-    pub(super) fn continuity_error(&self) -> Real {
+    pub(super) fn continuity_error(&self) -> CfdResult<Real> {
         let n = self.mesh.n_cells();
         let mut difference = 0.0;
         let mut total = 0.0;
@@ -147,6 +187,10 @@ impl<R: PorousResistance> PorousReactingSolver<R> {
             difference += (self.state.density[c] - eos).abs();
             total += self.state.density[c];
         }
-        difference / total
+        if self.domain.decomposed().is_none() {
+            return Ok(difference / total);
+        }
+        let totals = self.domain.sums(vec![difference, total])?;
+        Ok(totals[0] / totals[1])
     }
 }

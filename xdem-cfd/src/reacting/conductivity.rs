@@ -8,6 +8,7 @@
 //! flow direction: the pseudo-homogeneous bed conductivity, which already counts the
 //! conduction through the solid, put into the gas equation.
 
+use super::domain::GasDomain;
 use super::resistance::PorousResistance;
 use super::solver::PorousReactingSolver;
 use crate::error::CfdResult;
@@ -231,7 +232,7 @@ fn face_diffusivities(mesh: &Mesh, cells: &[CellTensor], turbulent: &[Real]) -> 
     out
 }
 
-impl<R: PorousResistance> PorousReactingSolver<R> {
+impl<R: PorousResistance, D: GasDomain> PorousReactingSolver<R, D> {
     /// `(λ_ax, λ_rad)` (W/(m·K)) per cell of the conduction in force: `(ε λ_f, ε λ_f)` with
     /// [`BedConductivity::Molecular`], else [`PackedBedConductivity::principal`] at the
     /// cell's porosity, gas conductivity and superficial heat-capacity flux `ε ρ |u| c_p`

@@ -4,6 +4,7 @@
 
 use super::balances::StepBalanceTerms;
 use super::conductivity::BedConductivity;
+use super::domain::GasDomain;
 use super::resistance::PorousResistance;
 use super::solver::PorousReactingSolver;
 use crate::error::CfdResult;
@@ -11,7 +12,7 @@ use crate::fluid::Exchange;
 use crate::fvm;
 use xdem_core::Real;
 
-impl<R: PorousResistance> PorousReactingSolver<R> {
+impl<R: PorousResistance, D: GasDomain> PorousReactingSolver<R, D> {
     /// Enthalpy (Eq. 18) with pressure work, particle heat and the enthalpy of the species
     /// sources; conduction by `ε λ_f/c_p` or by the packed bed's `n·Λ·n/c_p`
     /// (`params.bed_conductivity`).
@@ -27,9 +28,8 @@ impl<R: PorousResistance> PorousReactingSolver<R> {
         let mesh = &*self.mesh;
         let n = mesh.n_cells();
         let volumes = mesh.cell_volumes();
-        self.state
-            .enthalpy
-            .correct_boundary(mesh, Some(&self.state.flux));
+        self.domain
+            .refresh(mesh, &mut self.state.enthalpy, Some(&self.state.flux))?;
         let gas_mass = &self.work.gas_mass_per_volume;
         let packed_bed = match &self.params.bed_conductivity {
             BedConductivity::PackedBed(model) => Some(*model),
@@ -47,7 +47,7 @@ impl<R: PorousResistance> PorousReactingSolver<R> {
                             + mu_t.map_or(0.0, |m| m[c]) / prandtl_t)
                 })
                 .collect();
-            self.interpolate_cells(&cells)
+            self.interpolate_cells(&cells)?
         } else {
             vec![0.0; mesh.n_faces()]
         };
@@ -80,7 +80,7 @@ impl<R: PorousResistance> PorousReactingSolver<R> {
         ledger.species_enthalpy = integrate(&species_enthalpy);
         ledger.pressure_work = integrate(&work);
         let field = &self.state.enthalpy;
-        let (convection, conduction) = fvm::div_and_laplacian(
+        let (convection, conduction) = self.domain.div_and_laplacian(
             mesh,
             &self.state.flux,
             &gamma,
@@ -88,7 +88,7 @@ impl<R: PorousResistance> PorousReactingSolver<R> {
             self.params.scalar_convection,
             self.params.non_orthogonal_correction,
             None,
-        );
+        )?;
         let mut eqn = (fvm::ddt_conservative(
             mesh,
             gas_mass,
@@ -138,7 +138,8 @@ impl<R: PorousResistance> PorousReactingSolver<R> {
         if !final_outer {
             eqn.relax(mesh, field, self.params.relaxation_scalars);
         }
-        let performance = eqn.solve(
+        let performance = self.domain.solve_scalar(
+            &eqn,
             mesh,
             &mut self.state.enthalpy,
             &self.params.scalar_solver,
@@ -146,7 +147,7 @@ impl<R: PorousResistance> PorousReactingSolver<R> {
             Some(&self.state.flux),
         )?;
         residuals.push(("h".into(), performance[0].initial_residual));
-        self.state.enthalpy.check_finite()?;
+        self.domain.agree(self.state.enthalpy.check_finite())?;
         if let Some((implicit, explicit)) = &bed_linearisation {
             let bed_heat: Vec<Real> = (0..n)
                 .map(|c| explicit[c] - implicit[c] * self.state.enthalpy.values[c])

@@ -3,6 +3,7 @@
 //! follow the state (mass-flow and superficial-velocity inlets' velocity, fixed-temperature
 //! walls' enthalpy).
 
+use super::domain::GasDomain;
 use super::params::GasBoundary;
 use super::resistance::PorousResistance;
 use super::solver::{MAX_SPECIES, PorousReactingSolver, check_positive_at, invalid_at};
@@ -12,21 +13,25 @@ use crate::error::CfdResult;
 use crate::mesh::PatchKind;
 use xdem_core::{GasMixture, Location, Real, Vec3, validate};
 
-impl<R: PorousResistance> PorousReactingSolver<R> {
+impl<R: PorousResistance, D: GasDomain> PorousReactingSolver<R, D> {
     /// Linear interpolation of a cell quantity to faces; boundary faces take the owner value,
     /// cyclic faces interpolate with the far cell.
-    pub(super) fn interpolate_cells(&self, values: &[Real]) -> Vec<Real> {
-        super::turbulence::interpolate_cells(&self.mesh, values)
+    /// Collective when decomposed (processor faces take the halo cell).
+    pub(super) fn interpolate_cells(&self, values: &[Real]) -> CfdResult<Vec<Real>> {
+        self.domain.interpolate_cells(&self.mesh, values)
     }
 
     /// ε_f ρ per face (kg of gas per m³ of bed): interpolated inside, and on non-coupled
     /// patches ε of the owner times the equation-of-state density at the patch's pressure, temperature and composition.
-    pub(super) fn face_gas_mass_per_volume(&self) -> Vec<Real> {
+    pub(super) fn face_gas_mass_per_volume(&self) -> CfdResult<Vec<Real>> {
         let mesh = &*self.mesh;
-        let mut faces = self.interpolate_cells(&self.work.gas_mass_per_volume);
+        let mut faces = self.interpolate_cells(&self.work.gas_mass_per_volume)?;
         let ns = self.mixture.len();
         for (p, patch) in mesh.patches().iter().enumerate() {
-            if mesh.cyclic(p).is_some() || matches!(patch.kind, PatchKind::Empty) {
+            if mesh.cyclic(p).is_some()
+                || matches!(patch.kind, PatchKind::Empty)
+                || self.domain.is_processor(p)
+            {
                 continue;
             }
             let fixed_t = self.boundaries[p]
@@ -49,7 +54,7 @@ impl<R: PorousResistance> PorousReactingSolver<R> {
                 faces[f] = self.state.porosity[o] * p_face / (r * t);
             }
         }
-        faces
+        Ok(faces)
     }
 
     /// Changes the mass flow (kg/s) of the mass-flow inlet `patch` for the steps that follow:
@@ -94,7 +99,7 @@ impl<R: PorousResistance> PorousReactingSolver<R> {
 
     /// Mass-flow inlets: the face velocity that carries the patch's mass flow uniformly per
     /// area along the inward normal, for the current density and porosity.
-    pub(super) fn update_mass_flow_inlets(&mut self) {
+    pub(super) fn update_mass_flow_inlets(&mut self) -> CfdResult<()> {
         self.update_superficial_inlets();
         let mesh = &*self.mesh;
         let needs = self
@@ -102,9 +107,9 @@ impl<R: PorousResistance> PorousReactingSolver<R> {
             .iter()
             .any(|b| matches!(b, Some(GasBoundary::MassFlowInlet { .. })));
         if !needs {
-            return;
+            return Ok(());
         }
-        let face_gas_mass = self.face_gas_mass_per_volume();
+        let face_gas_mass = self.face_gas_mass_per_volume()?;
         for (p, patch) in mesh.patches().iter().enumerate() {
             let Some(GasBoundary::MassFlowInlet { mass_flow, .. }) = &self.boundaries[p] else {
                 continue;
@@ -121,6 +126,7 @@ impl<R: PorousResistance> PorousReactingSolver<R> {
             self.turbulence.set_inlet_velocity(p, &values);
             self.state.velocity.boundary[p].condition = BoundaryCondition::FixedValues(values);
         }
+        Ok(())
     }
 
     /// Superficial-velocity inlets: the face velocity `u_s/ε` of the adjacent cell's porosity.

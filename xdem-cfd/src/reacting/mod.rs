@@ -20,11 +20,14 @@
 //! - [`conductivity`]: the packed bed's effective conductivity for the enthalpy equation
 //!   (Zehner–Schlünder's stagnant λ₀ with axial and radial thermal dispersion), an option of
 //!   `params.bed_conductivity`;
+//! - [`domain`]: where the gas is solved ([`GasDomain`]): the whole mesh ([`SerialGas`]) or
+//!   one rank's sub-domain on a communicator ([`DecomposedGas`]);
 //! - [`ledger`]: the per-step conservation report (gas mass, elements C, H, O, N, Ar, energy).
 
 mod balances;
 pub mod bed;
 pub mod conductivity;
+pub mod domain;
 mod energy;
 mod gas_boundaries;
 mod k_epsilon;
@@ -41,6 +44,7 @@ pub mod turbulence;
 
 pub use bed::StaticBedHeat;
 pub use conductivity::{BedConductivity, PackedBedConductivity, ThermalDispersion};
+pub use domain::{DecomposedGas, GasDomain, SerialGas};
 pub use ledger::{Balance, ConservationReport, EnergyBalance};
 pub use params::{
     ConstantGas, DEFAULT_SUB_STEP_RETRIES, GasBoundary, InitialGas, MAX_SUB_STEP_RETRIES,

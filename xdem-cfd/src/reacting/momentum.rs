@@ -1,6 +1,7 @@
 //! The momentum equation (paper Eq. 17) with the porous resistance of Eqs 20–21: the matrix of
 //! the interstitial velocity and its optional predictor solve; rhoPimpleFoam's `UEqn.H`.
 
+use super::domain::GasDomain;
 use super::resistance::PorousResistance;
 use super::solver::PorousReactingSolver;
 use crate::error::CfdResult;
@@ -11,7 +12,7 @@ use crate::matrix::FvMatrix;
 use crate::mesh::PatchKind;
 use xdem_core::{Real, Vec3};
 
-impl<R: PorousResistance> PorousReactingSolver<R> {
+impl<R: PorousResistance, D: GasDomain> PorousReactingSolver<R, D> {
     /// The momentum matrix of Eq. 17 without the pressure gradient (the pressure correction
     /// takes its A and H), after the optional predictor solve with `−ε ∇p`.
     pub(super) fn momentum_equation(
@@ -26,7 +27,7 @@ impl<R: PorousResistance> PorousReactingSolver<R> {
         let params = &self.params;
         let gas_mass = &self.work.gas_mass_per_volume;
         let gas_mass_old = &self.state.gas_mass_per_volume_old;
-        let eps_mu_faces = self.momentum_diffusivity();
+        let eps_mu_faces = self.momentum_diffusivity()?;
         let mut implicit = vec![0.0; n];
         if params.porous_resistance {
             for c in 0..n {
@@ -46,7 +47,7 @@ impl<R: PorousResistance> PorousReactingSolver<R> {
         // ∇u (Gauss linear) once, for the convection, the Laplacian's correction and the
         // transpose part of the stress.
         let grad_u = fvc::gauss_grad(mesh, &self.state.velocity);
-        let (convection, diffusion) = fvm::div_and_laplacian(
+        let (convection, diffusion) = self.domain.div_and_laplacian(
             mesh,
             &self.state.flux,
             &eps_mu_faces,
@@ -54,13 +55,13 @@ impl<R: PorousResistance> PorousReactingSolver<R> {
             params.momentum_convection,
             params.non_orthogonal_correction,
             Some(&grad_u),
-        );
+        )?;
         let mut u_eqn =
             fvm::ddt_conservative(mesh, gas_mass, gas_mass_old, &self.state.velocity, dt)
                 + convection
                 - diffusion
                 + fvm::sp(mesh, &implicit, &self.state.velocity);
-        let transpose = self.viscous_transpose(&eps_mu_faces, &grad_u);
+        let transpose = self.viscous_transpose(&eps_mu_faces, &grad_u)?;
         for (s, t) in u_eqn.source.iter_mut().zip(&transpose) {
             *s += *t;
         }
@@ -75,7 +76,8 @@ impl<R: PorousResistance> PorousReactingSolver<R> {
                 .map(|c| -self.state.pressure_gradient[c] * self.state.porosity[c])
                 .collect();
             let predictor = u_eqn.clone().equals_field(mesh, &pressure_force);
-            let performance = predictor.solve(
+            let performance = self.domain.solve_vector(
+                &predictor,
                 mesh,
                 &mut self.state.velocity,
                 &params.u_solver,
@@ -85,13 +87,13 @@ impl<R: PorousResistance> PorousReactingSolver<R> {
             for p in performance {
                 residuals.push((p.field, p.initial_residual));
             }
-            self.state.velocity.check_finite()?;
+            self.domain.agree(self.state.velocity.check_finite())?;
         }
         Ok(u_eqn)
     }
 
     /// ε (μ + μ_t) per face: interpolated inside; on walls with the wall-function viscosity.
-    fn momentum_diffusivity(&self) -> Vec<Real> {
+    fn momentum_diffusivity(&self) -> CfdResult<Vec<Real>> {
         let mesh = &*self.mesh;
         let n = mesh.n_cells();
         let mu_t = self.turbulence.eddy_viscosity();
@@ -100,7 +102,7 @@ impl<R: PorousResistance> PorousReactingSolver<R> {
                 self.state.porosity[c] * (self.state.viscosity[c] + mu_t.map_or(0.0, |m| m[c]))
             })
             .collect();
-        let mut faces = self.interpolate_cells(&cells);
+        let mut faces = self.interpolate_cells(&cells)?;
         if let Some(mu_t_wall) = self.turbulence.wall_viscosity() {
             for (p, patch) in mesh.patches().iter().enumerate() {
                 if !self.is_wall(p) {
@@ -112,7 +114,7 @@ impl<R: PorousResistance> PorousReactingSolver<R> {
                 }
             }
         }
-        faces
+        Ok(faces)
     }
 
     /// The explicit part of `∇·(ε τ)` beyond the Laplacian, volume-integrated per cell:
@@ -120,9 +122,11 @@ impl<R: PorousResistance> PorousReactingSolver<R> {
     /// `fvc::div((rho*nuEff)*dev2(T(grad(U))))`). Face gradients: linear interpolation inside
     /// and across cyclic faces (the far gradient rotated), the owner gradient with its normal
     /// part replaced by the face-normal difference on the other patches. `grad`: the
-    /// Gauss-linear ∇u per cell.
-    fn viscous_transpose(&self, gamma: &[Real], grad: &[xdem_core::Mat3]) -> Vec<Vec3> {
+    /// Gauss-linear ∇u per cell. Processor faces interpolate with the halo cell's gradient
+    /// (exchanged here, collective), as internal faces.
+    fn viscous_transpose(&self, gamma: &[Real], grad: &[xdem_core::Mat3]) -> CfdResult<Vec<Vec3>> {
         let mesh = &*self.mesh;
+        let far_grad = self.domain.halo(grad)?;
         let mut out = vec![Vec3::zeros(); mesh.n_cells()];
         // With g_ij = ∂u_j/∂x_i, (∇uᵀ)·S has components Σ_i S_i ∂u_i/∂x_j = (g S)_j.
         let term = |g: &xdem_core::Mat3, s: &Vec3, gamma: Real| -> Vec3 {
@@ -138,6 +142,9 @@ impl<R: PorousResistance> PorousReactingSolver<R> {
         }
         for (p, patch) in mesh.patches().iter().enumerate() {
             if matches!(patch.kind, PatchKind::Empty) {
+                continue;
+            }
+            if self.domain.is_processor(p) {
                 continue;
             }
             let coupling = mesh.cyclic(p);
@@ -161,6 +168,14 @@ impl<R: PorousResistance> PorousReactingSolver<R> {
                 out[o] += term(&g, &mesh.face_areas()[f], gamma[f]);
             }
         }
-        out
+        if let Some(local) = self.domain.decomposed() {
+            // The global internal face's interpolate: `w ∇u_P + w_N ∇u_N`.
+            for (s, slot) in local.halo().iter().enumerate() {
+                let (f, o) = (slot.face, slot.own_cell);
+                let g = grad[o] * weights[f] + far_grad[s] * slot.weight;
+                out[o] += term(&g, &mesh.face_areas()[f], gamma[f]);
+            }
+        }
+        Ok(out)
     }
 }

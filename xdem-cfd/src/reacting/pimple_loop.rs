@@ -4,10 +4,12 @@
 //! balances after. Sub-steps under Courant control.
 
 use super::balances::StepBalanceTerms;
+use super::domain::GasDomain;
+use super::domain::not_decomposed;
 use super::ledger::ConservationReport;
 use super::params::TimeStepControl;
 use super::resistance::PorousResistance;
-use super::solver::{PorousReactingSolver, invalid_at};
+use super::solver::{PorousReactingSolver, check_decomposable, invalid_at};
 use crate::boundary::BoundaryCondition;
 use crate::error::{CfdError, CfdResult};
 use crate::field::VolScalarField;
@@ -19,7 +21,7 @@ use xdem_core::{CoreError, Location, Real, validate};
 /// Largest growth factor of one sub-step over the previous one under Courant control.
 pub(super) const MAX_STEP_GROWTH: Real = 1.2;
 
-impl<R: PorousResistance> PorousReactingSolver<R> {
+impl<R: PorousResistance, D: GasDomain> PorousReactingSolver<R, D> {
     /// ε_f at the start and at the end of an advance of `dt`: the end value from the exchange
     /// (or the fixed zone); the start value from ε − Δt ∂ε/∂t if the rate is given, else the
     /// value of the previous step, else (rate dropped) the end value.
@@ -98,10 +100,9 @@ impl<R: PorousResistance> PorousReactingSolver<R> {
         for outer in 0..n_outer {
             let final_outer = outer + 1 == n_outer;
             let mut residuals = Vec::new();
-            self.update_mass_flow_inlets();
-            self.state
-                .velocity
-                .correct_boundary(&self.mesh, Some(&self.state.flux));
+            self.update_mass_flow_inlets()?;
+            self.domain
+                .refresh(&self.mesh, &mut self.state.velocity, Some(&self.state.flux))?;
             let u_eqn = self.momentum_equation(dt, exchange, final_outer, &mut residuals)?;
             for corrector in 0..self.params.n_correctors {
                 let final_solve = final_outer && corrector + 1 == self.params.n_correctors;
@@ -112,7 +113,8 @@ impl<R: PorousResistance> PorousReactingSolver<R> {
             }
             self.solve_species(dt, exchange, final_outer, &mut ledger, &mut residuals)?;
             self.solve_enthalpy(dt, exchange, final_outer, &mut ledger, &mut residuals)?;
-            self.update_thermo()?;
+            let thermo = self.update_thermo();
+            self.domain.agree(thermo)?;
             if final_outer {
                 self.solve_turbulence(dt, &mut residuals)?;
             }
@@ -148,16 +150,16 @@ impl<R: PorousResistance> PorousReactingSolver<R> {
         self.state
             .porosity_previous
             .clone_from(&self.state.porosity);
-        let step_report = self.balances(dt, &ledger, exchange);
+        let step_report = self.balances(dt, &ledger, exchange)?;
         self.report.chain(&step_report);
         report.time = self.state.time;
-        report.continuity_error = self.continuity_error();
-        report.max_courant = self.max_courant(dt);
+        report.continuity_error = self.continuity_error()?;
+        report.max_courant = self.max_courant(dt)?;
         Ok(report)
     }
 
-    /// Largest cell Courant number `0.5 Σ_f |φ_f| Δt / (ε ρ V)`.
-    fn max_courant(&self, dt: Real) -> Real {
+    /// Largest cell Courant number `0.5 Σ_f |φ_f| Δt / (ε ρ V)` (over all ranks).
+    fn max_courant(&self, dt: Real) -> CfdResult<Real> {
         let mesh = &*self.mesh;
         let mut outflow = vec![0.0; mesh.n_cells()];
         for f in 0..mesh.n_faces() {
@@ -166,16 +168,17 @@ impl<R: PorousResistance> PorousReactingSolver<R> {
                 outflow[mesh.neighbour()[f]] += self.state.flux[f].abs();
             }
         }
-        (0..mesh.n_cells())
+        let courant = (0..mesh.n_cells())
             .map(|c| {
                 0.5 * outflow[c] * dt / (self.work.gas_mass_per_volume[c] * mesh.cell_volumes()[c])
             })
-            .fold(0.0, Real::max)
+            .fold(0.0, Real::max);
+        self.domain.max(courant)
     }
 
     /// Courant number `0.5 u Σ_f |S_f| Δt / V` if the fastest speed of the current velocity
-    /// field (cells and boundary faces) were everywhere.
-    fn speed_courant(&self, dt: Real) -> Real {
+    /// field (cells and boundary faces, of all ranks) were everywhere.
+    fn speed_courant(&self, dt: Real) -> CfdResult<Real> {
         let mesh = &*self.mesh;
         let boundary_speed = self
             .state
@@ -192,6 +195,7 @@ impl<R: PorousResistance> PorousReactingSolver<R> {
             .iter()
             .map(|u| u.norm())
             .fold(boundary_speed, Real::max);
+        let speed = self.domain.max(speed)?;
         let mut area = vec![0.0; mesh.n_cells()];
         for f in 0..mesh.n_faces() {
             area[mesh.owner()[f]] += mesh.face_area_magnitudes()[f];
@@ -199,9 +203,10 @@ impl<R: PorousResistance> PorousReactingSolver<R> {
                 area[mesh.neighbour()[f]] += mesh.face_area_magnitudes()[f];
             }
         }
-        (0..mesh.n_cells())
+        let courant = (0..mesh.n_cells())
             .map(|c| 0.5 * speed * area[c] * dt / mesh.cell_volumes()[c])
-            .fold(0.0, Real::max)
+            .fold(0.0, Real::max);
+        self.domain.max(courant)
     }
 
     /// The static bed's solid temperature after a step of `dt` (s) with conduction: the
@@ -221,7 +226,7 @@ impl<R: PorousResistance> PorousReactingSolver<R> {
         let mut field = VolScalarField::new("bed temperature", mesh, 0.0, conditions)?;
         field.values.clone_from(&bed.temperature);
         field.correct_boundary(mesh, None);
-        let gamma = self.interpolate_cells(&bed.conductivity);
+        let gamma = self.interpolate_cells(&bed.conductivity)?;
         let mut equation =
             fvm::laplacian(mesh, &gamma, &field, self.params.non_orthogonal_correction);
         let volumes = mesh.cell_volumes();
@@ -250,7 +255,7 @@ impl<R: PorousResistance> PorousReactingSolver<R> {
     /// [`TimeStepControl::Fixed`] (unless `recovering` from a failed sub-step), else equal
     /// sub-steps that keep the Courant limit and grow at most [`MAX_STEP_GROWTH`]× over the
     /// last sub-step.
-    fn next_sub_step(&self, remaining: Real, recovering: bool) -> Real {
+    fn next_sub_step(&self, remaining: Real, recovering: bool) -> CfdResult<Real> {
         let mut limit = match self.params.time_step {
             TimeStepControl::Fixed => remaining,
             TimeStepControl::Courant { max_courant } => {
@@ -258,12 +263,12 @@ impl<R: PorousResistance> PorousReactingSolver<R> {
                 // sub-step (the flow may speed up within a step, as OpenFOAM's adjustTimeStep
                 // also assumes); equal sub-steps fill the rest.
                 let at_remaining = match self.state.last_step {
-                    Some(_) => self.max_courant(remaining),
+                    Some(_) => self.max_courant(remaining)?,
                     // First step: the flow may still be at rest inside; assume the fastest
                     // speed on any face or cell everywhere.
                     None => self
-                        .max_courant(remaining)
-                        .max(self.speed_courant(remaining)),
+                        .max_courant(remaining)?
+                        .max(self.speed_courant(remaining)?),
                 };
                 if at_remaining > max_courant {
                     remaining * max_courant / at_remaining
@@ -280,10 +285,55 @@ impl<R: PorousResistance> PorousReactingSolver<R> {
             limit = limit.min(MAX_STEP_GROWTH * last);
         }
         if limit >= remaining {
-            return remaining;
+            return Ok(remaining);
         }
         let sub_steps = (remaining / limit * (1.0 - 1e-12)).ceil().max(1.0);
-        remaining / sub_steps
+        Ok(remaining / sub_steps)
+    }
+
+    /// On more than one rank: the controls, the attachments and the exchange use only what runs
+    /// decomposed (see [`PorousReactingSolver::decomposed`]), else
+    /// [`CfdError::NotDecomposed`] naming the first feature that does not.
+    fn check_decomposed_advance(&self, exchange: &Exchange) -> CfdResult<()> {
+        let Some(local) = self.domain.decomposed() else {
+            return Ok(());
+        };
+        let ranks = local.ranks();
+        check_decomposable(&self.domain, &self.params, &self.mixture, &[])?;
+        if self.custom_turbulence {
+            return Err(not_decomposed("a user's turbulence model", ranks));
+        }
+        if self.state.bed.is_some() {
+            return Err(not_decomposed("a static bed", ranks));
+        }
+        let fields = [
+            (
+                "gas_volume_fraction",
+                exchange.gas_volume_fraction.is_empty(),
+            ),
+            (
+                "gas_volume_fraction_rate",
+                exchange.gas_volume_fraction_rate.is_empty(),
+            ),
+            ("momentum_implicit", exchange.momentum_implicit.is_empty()),
+            ("momentum_explicit", exchange.momentum_explicit.is_empty()),
+            ("heat_source", exchange.heat_source.is_empty()),
+            ("heat_implicit", exchange.heat_implicit.is_empty()),
+            (
+                "species_mass_source",
+                exchange.species_mass_source.is_empty(),
+            ),
+            ("species_implicit", exchange.species_implicit.is_empty()),
+        ];
+        for (name, empty) in fields {
+            if !empty {
+                return Err(not_decomposed(
+                    &format!("the particle exchange (`{name}`)"),
+                    ranks,
+                ));
+            }
+        }
+        Ok(())
     }
 
     /// Checks the exchange against the mesh and the mixture, naming the field and the cell.
@@ -318,7 +368,7 @@ impl<R: PorousResistance> PorousReactingSolver<R> {
     }
 }
 
-impl<R: PorousResistance> FluidSolver for PorousReactingSolver<R> {
+impl<R: PorousResistance, D: GasDomain> FluidSolver for PorousReactingSolver<R, D> {
     fn mesh(&self) -> &Mesh {
         &self.mesh
     }
@@ -327,9 +377,15 @@ impl<R: PorousResistance> FluidSolver for PorousReactingSolver<R> {
     /// sub-steps as the Courant limit requires. Honours every [`Exchange`] field.
     fn advance(&mut self, dt: Real, exchange: &Exchange) -> Result<SolveReport, CfdError> {
         validate::positive("dt", dt)?;
-        self.validate_exchange(exchange)?;
+        let checked = self
+            .validate_exchange(exchange)
+            .and_then(|()| self.check_decomposed_advance(exchange));
+        self.domain.agree(checked)?;
         self.report = ConservationReport::default();
-        let (porosity_end, porosity_start) = self.porosity_for_step(dt, exchange)?;
+        let porosity = self.porosity_for_step(dt, exchange);
+        self.domain
+            .agree(porosity.as_ref().map(|_| ()).map_err(Clone::clone))?;
+        let (porosity_end, porosity_start) = porosity?;
         // The state the particles saw: the semi-implicit exchange is linearised about it over
         // all sub-steps.
         self.work.advance_heat_withheld.clear();
@@ -353,7 +409,7 @@ impl<R: PorousResistance> FluidSolver for PorousReactingSolver<R> {
         let mut courant = 0.0 as Real;
         let mut rejected = 0;
         while remaining > 1e-12 * dt {
-            let mut step = self.next_sub_step(remaining, rejected > 0);
+            let mut step = self.next_sub_step(remaining, rejected > 0)?;
             // The state to go back to if the sub-step fails (none when retries are off or the
             // turbulence model cannot take a snapshot).
             let saved = if self.params.sub_step_retries > 0 {

@@ -9,6 +9,7 @@
 pub mod checkpoint;
 
 use super::bed::StaticBedHeat;
+use super::domain::{DecomposedGas, GasDomain, SerialGas, not_decomposed};
 use super::gas_boundaries::check_boundary;
 use super::k_epsilon::StandardKEpsilon;
 use super::ledger::ConservationReport;
@@ -26,7 +27,9 @@ use crate::field::{VolScalarField, VolVectorField};
 use crate::fvc;
 use crate::linear::SolverWorkspace;
 use crate::mesh::{Mesh, PatchKind};
+use crate::parallel::LocalMesh;
 use std::sync::Arc;
+use xdem_core::comm::Communicator;
 use xdem_core::{CoreError, GasMixture, Location, Real, Species, Vec3, validate};
 
 /// Largest number of species a mixture can hold (stack buffers per cell).
@@ -76,8 +79,11 @@ pub(super) const MAX_SPECIES: usize = Species::COUNT;
 /// as `T* + (h − h*)/c_p`), the species mass sources (one vector per species in mixture order)
 /// with theirs (`ṁ_i − G (Y_i − Y_i⁰)`; the closing species follows from 1 − Σ Y_i).
 #[derive(Debug)]
-pub struct PorousReactingSolver<R: PorousResistance = ErgunResistance> {
+pub struct PorousReactingSolver<R: PorousResistance = ErgunResistance, D: GasDomain = SerialGas> {
     pub(super) mesh: Arc<Mesh>,
+    /// Where the gas is solved: the whole mesh or one rank's sub-domain (then `mesh` is the
+    /// sub-domain's).
+    pub(super) domain: D,
     pub(super) mixture: GasMixture,
     /// Controls (may be changed between steps).
     pub params: PorousReactingParams,
@@ -240,6 +246,70 @@ impl<R: PorousResistance> PorousReactingSolver<R> {
         params: PorousReactingParams,
         resistance: R,
     ) -> CfdResult<Self> {
+        Self::build(
+            mesh, SerialGas, mixture, initial, boundaries, params, resistance,
+        )
+    }
+}
+
+impl<'c, C: Communicator + ?Sized> PorousReactingSolver<ErgunResistance, DecomposedGas<'c, C>> {
+    /// The solver of one rank's sub-domain `local` of a decomposed mesh, with Ergun's
+    /// resistance for particles of diameter `particle_diameter` (m): every rank of `comm`
+    /// builds its own with the same arguments (the global patches' `boundaries`, the same
+    /// `params`) and then calls every method that changes the state, and
+    /// [`FluidSolver::advance`](crate::fluid::FluidSolver::advance), together. Cell and face
+    /// data (the state, the fluxes, [`PorousReactingSolver::cell_field`]) are the sub-domain's
+    /// in local order ([`LocalMesh::cell_to_global`]); reports, residuals, Courant numbers and
+    /// the conservation ledger are the whole domain's, the same on every rank. On one rank it
+    /// is the serial solver to the bit.
+    ///
+    /// What does not run decomposed yet is refused on more than one rank, naming the feature
+    /// ([`CfdError::NotDecomposed`]): k–ε and user turbulence models, more than one species,
+    /// porous zones, static beds, the packed-bed conductivity, mass-flow inlets, the
+    /// least-squares pressure gradient, and particle exchange terms.
+    ///
+    /// # Errors
+    /// As [`PorousReactingSolver::new`]; as [`DecomposedGas::new`] for a communicator not of
+    /// `local`'s ranks; [`CfdError::NotDecomposed`]. Every rank gets the error.
+    #[allow(clippy::too_many_arguments)]
+    pub fn decomposed(
+        local: LocalMesh,
+        comm: &'c C,
+        mixture: GasMixture,
+        initial: InitialGas,
+        boundaries: Vec<(&str, GasBoundary)>,
+        params: PorousReactingParams,
+        particle_diameter: Real,
+    ) -> CfdResult<Self> {
+        let domain = DecomposedGas::new(local, comm)?;
+        let check = validate::positive("particle_diameter", particle_diameter)
+            .map_err(CfdError::from)
+            .and_then(|_| check_decomposable(&domain, &params, &mixture, &boundaries));
+        domain.agree(check)?;
+        let mesh = Arc::new(domain.local().mesh().clone());
+        Self::build(
+            mesh,
+            domain,
+            mixture,
+            initial,
+            boundaries,
+            params,
+            ErgunResistance { particle_diameter },
+        )
+    }
+}
+
+impl<R: PorousResistance, D: GasDomain> PorousReactingSolver<R, D> {
+    /// The solver on `mesh` (the domain's) with the gas solved where `domain` says.
+    fn build(
+        mesh: Arc<Mesh>,
+        domain: D,
+        mixture: GasMixture,
+        initial: InitialGas,
+        boundaries: Vec<(&str, GasBoundary)>,
+        params: PorousReactingParams,
+        resistance: R,
+    ) -> CfdResult<Self> {
         validate_params(&params)?;
         let initial_location = Location::Other("initial gas state".into());
         check_positive_at("pressure", initial.pressure, initial_location.clone())?;
@@ -267,7 +337,7 @@ impl<R: PorousResistance> PorousReactingSolver<R> {
             }
         }
         let mut per_patch = Vec::with_capacity(mesh.patches().len());
-        for patch in mesh.patches() {
+        for (index, patch) in mesh.patches().iter().enumerate() {
             let given = boundaries
                 .iter()
                 .find(|(n, _)| *n == patch.name)
@@ -275,7 +345,7 @@ impl<R: PorousResistance> PorousReactingSolver<R> {
             let coupled = matches!(
                 patch.kind,
                 PatchKind::Cyclic { .. } | PatchKind::Empty | PatchKind::Symmetry
-            );
+            ) || domain.is_processor(index);
             if given.is_none() && !coupled {
                 return Err(CfdError::MissingBoundaryCondition {
                     field: "gas".into(),
@@ -351,12 +421,12 @@ impl<R: PorousResistance> PorousReactingSolver<R> {
                 conditions.push((name, y));
             }
         }
-        let velocity = VolVectorField::new("U", &mesh, initial.velocity, u_conditions)?;
-        let pressure = VolScalarField::new("p", &mesh, initial.pressure, p_conditions)?;
-        let enthalpy = VolScalarField::new("h", &mesh, initial_enthalpy, h_conditions)?;
+        let velocity = domain.field("U", &mesh, initial.velocity, u_conditions)?;
+        let pressure = domain.field("p", &mesh, initial.pressure, p_conditions)?;
+        let enthalpy = domain.field("h", &mesh, initial_enthalpy, h_conditions)?;
         let mut mass_fractions = Vec::with_capacity(n_species);
         for (i, conditions) in y_conditions.into_iter().enumerate() {
-            mass_fractions.push(VolScalarField::new(
+            mass_fractions.push(domain.field(
                 mixture.species()[i].name(),
                 &mesh,
                 initial.mass_fractions[i],
@@ -407,6 +477,7 @@ impl<R: PorousResistance> PorousReactingSolver<R> {
         };
         let mut solver = PorousReactingSolver {
             mesh,
+            domain,
             mixture,
             params,
             resistance,
@@ -425,7 +496,8 @@ impl<R: PorousResistance> PorousReactingSolver<R> {
     /// Recomputes everything derived from the primary fields (thermo, density from the
     /// equation of state, boundary values, face fluxes, ∇p) after the state was replaced.
     fn reinitialise(&mut self) -> CfdResult<()> {
-        self.update_thermo()?;
+        let thermo = self.update_thermo();
+        self.domain.agree(thermo)?;
         let state = &mut self.state;
         for c in 0..self.mesh.n_cells() {
             state.density[c] =
@@ -433,11 +505,13 @@ impl<R: PorousResistance> PorousReactingSolver<R> {
         }
         self.work.form_gas_mass_per_volume(&self.state);
         self.update_enthalpy_boundaries();
-        self.state.enthalpy.correct_boundary(&self.mesh, None);
-        self.update_mass_flow_inlets();
-        self.state.velocity.correct_boundary(&self.mesh, None);
-        let face_gas_mass = self.face_gas_mass_per_volume();
-        let mesh = &*self.mesh;
+        let (mesh, domain) = (&*self.mesh, &self.domain);
+        domain.refresh(mesh, &mut self.state.enthalpy, None)?;
+        self.update_mass_flow_inlets()?;
+        let (mesh, domain) = (&*self.mesh, &self.domain);
+        domain.refresh(mesh, &mut self.state.velocity, None)?;
+        let face_gas_mass = self.face_gas_mass_per_volume()?;
+        let (mesh, domain) = (&*self.mesh, &self.domain);
         let state = &mut self.state;
         let u_flux = fvc::flux(mesh, &state.velocity);
         for f in 0..mesh.n_faces() {
@@ -445,12 +519,12 @@ impl<R: PorousResistance> PorousReactingSolver<R> {
         }
         state.flux_old.clone_from(&state.flux);
         let flux = &state.flux;
-        state.velocity.correct_boundary(mesh, Some(flux));
-        state.pressure.correct_boundary(mesh, Some(flux));
+        domain.refresh(mesh, &mut state.velocity, Some(flux))?;
+        domain.refresh(mesh, &mut state.pressure, Some(flux))?;
         for y in &mut state.mass_fractions {
-            y.correct_boundary(mesh, Some(flux));
+            domain.refresh(mesh, y, Some(flux))?;
         }
-        state.enthalpy.correct_boundary(mesh, Some(flux));
+        domain.refresh(mesh, &mut state.enthalpy, Some(flux))?;
         state.pressure_gradient = fvc::grad(mesh, &state.pressure, self.params.pressure_gradient);
         self.turbulence.correct_boundaries(mesh, flux);
         self.update_eddy_viscosity();
@@ -488,6 +562,12 @@ impl<R: PorousResistance> PorousReactingSolver<R> {
     /// # Errors
     /// A value outside (0, 1], naming the cell; a length mismatch.
     pub fn set_porosity(&mut self, porosity: &[Real]) -> CfdResult<()> {
+        if let Some(local) = self.domain.decomposed() {
+            return Err(not_decomposed(
+                "a porous zone (set_porosity)",
+                local.ranks(),
+            ));
+        }
         self.check_len("porosity", porosity.len())?;
         check_porosity(porosity)?;
         self.state.base_porosity.copy_from_slice(porosity);
@@ -502,6 +582,9 @@ impl<R: PorousResistance> PorousReactingSolver<R> {
     /// # Errors
     /// Invalid bed data, naming the cell.
     pub fn set_static_bed(&mut self, bed: Option<StaticBedHeat>) -> CfdResult<()> {
+        if let (Some(local), Some(_)) = (self.domain.decomposed(), &bed) {
+            return Err(not_decomposed("a static bed", local.ranks()));
+        }
         if let Some(b) = &bed {
             b.validate(self.mesh.n_cells())?;
             self.state.bed_temperature_old.clone_from(&b.temperature);
@@ -612,6 +695,9 @@ impl<R: PorousResistance> PorousReactingSolver<R> {
         mut self,
         model: impl TurbulenceClosure + 'static,
     ) -> CfdResult<Self> {
+        if let Some(local) = self.domain.decomposed() {
+            return Err(not_decomposed("a user's turbulence model", local.ranks()));
+        }
         self.turbulence = Box::new(model);
         self.custom_turbulence = true;
         self.turbulence
@@ -769,6 +855,44 @@ pub(super) fn turbulent_flow<'a>(
         gas_mass_per_volume,
         gas_mass_per_volume_old: &state.gas_mass_per_volume_old,
     }
+}
+
+/// The features a decomposed solver runs (see [`PorousReactingSolver::decomposed`]): on more
+/// than one rank, the first one asked for that does not, as [`CfdError::NotDecomposed`].
+pub(super) fn check_decomposable(
+    domain: &impl GasDomain,
+    params: &PorousReactingParams,
+    mixture: &GasMixture,
+    boundaries: &[(&str, GasBoundary)],
+) -> CfdResult<()> {
+    let Some(local) = domain.decomposed() else {
+        return Ok(());
+    };
+    let ranks = local.ranks();
+    if matches!(params.turbulence, TurbulenceModel::KEpsilon(_)) {
+        return Err(not_decomposed("k–ε turbulence", ranks));
+    }
+    if mixture.len() > 1 {
+        return Err(not_decomposed(
+            &format!("species transport (a mixture of {} species)", mixture.len()),
+            ranks,
+        ));
+    }
+    if let super::conductivity::BedConductivity::PackedBed(_) = params.bed_conductivity {
+        return Err(not_decomposed("the packed-bed conductivity", ranks));
+    }
+    if matches!(params.pressure_gradient, fvc::GradScheme::LeastSquares) {
+        return Err(not_decomposed("the least-squares pressure gradient", ranks));
+    }
+    for (name, boundary) in boundaries {
+        if matches!(boundary, GasBoundary::MassFlowInlet { .. }) {
+            return Err(not_decomposed(
+                &format!("the mass-flow inlet `{name}`"),
+                ranks,
+            ));
+        }
+    }
+    Ok(())
 }
 
 fn check_porosity(porosity: &[Real]) -> CfdResult<()> {

@@ -2,6 +2,7 @@
 //! composition as 1 − Σ Y_i, each solved fraction bounded at zero; rhoPimpleFoam's `YEqn.H`.
 
 use super::balances::StepBalanceTerms;
+use super::domain::GasDomain;
 use super::resistance::PorousResistance;
 use super::solver::PorousReactingSolver;
 use crate::error::CfdResult;
@@ -10,7 +11,7 @@ use crate::fvc;
 use crate::fvm;
 use xdem_core::Real;
 
-impl<R: PorousResistance> PorousReactingSolver<R> {
+impl<R: PorousResistance, D: GasDomain> PorousReactingSolver<R, D> {
     /// Species transport (Eq. 19) for all but the last species; the last takes 1 − Σ Y_i.
     pub(super) fn solve_species(
         &mut self,
@@ -46,7 +47,7 @@ impl<R: PorousResistance> PorousReactingSolver<R> {
                             + self.state.porosity[c] * mu_t.map_or(0.0, |m| m[c]) / schmidt_t
                     })
                     .collect();
-                self.interpolate_cells(&cells)
+                self.interpolate_cells(&cells)?
             } else {
                 vec![0.0; mesh.n_faces()]
             };

@@ -3,6 +3,7 @@
 //! (Wilke), conductivity λ, heat capacity c_p and diffusivities D_i (Eqs 17–19), per cell;
 //! rhoPimpleFoam's `thermo.correct()`.
 
+use super::domain::GasDomain;
 use super::params::ConstantGas;
 use super::resistance::PorousResistance;
 use super::solver::{MAX_SPECIES, PorousReactingSolver, check_positive_at};
@@ -46,7 +47,7 @@ pub(super) fn gas_constant_of(
     }
 }
 
-impl<R: PorousResistance> PorousReactingSolver<R> {
+impl<R: PorousResistance, D: GasDomain> PorousReactingSolver<R, D> {
     /// The mass fractions of cell `c`, into the first `mixture.len()` slots of `y`.
     pub(super) fn composition(&self, c: usize, y: &mut [Real; MAX_SPECIES]) {
         for (i, field) in self.state.mass_fractions.iter().enumerate() {
