@@ -1,0 +1,353 @@
+//! The porous reacting PIMPLE solver on a decomposed mesh (issue #20): the 3-D lid-driven
+//! cavity of `examples/cfd_cavity3d_bench.rs` (small, laminar, constant properties) on 1–4
+//! `LocalRanks`, decomposed `simple` and `bisection`. One rank gives the serial bits; more
+//! ranks the serial solution within the linear solvers' tolerance, the same bits on every
+//! repetition, and the same reports (residuals, Courant number, ledger) on every rank. What
+//! does not run decomposed yet is refused on every rank, naming the feature.
+
+use std::sync::Arc;
+use xdem_cfd::CfdError;
+use xdem_cfd::fluid::{Exchange, FluidSolver, SolveReport};
+use xdem_cfd::fvc::GradScheme;
+use xdem_cfd::fvm::{ConvectionScheme, DivScheme};
+use xdem_cfd::linear::{LinearSolverParams, Preconditioner, SolverKind};
+use xdem_cfd::mesh::block::BoxMesh;
+use xdem_cfd::mesh::{Mesh, PatchKind};
+use xdem_cfd::parallel::{CellDecomposition, LocalMesh};
+use xdem_cfd::reacting::{
+    ConstantGas, GasBoundary, InitialGas, KEpsilonParams, PorousReactingParams,
+    PorousReactingSolver, TurbulenceModel,
+};
+use xdem_core::comm::{Communicator, LocalRanks};
+use xdem_core::{GasMixture, Real, Species, Vec3};
+
+const SIDE: Real = 0.1;
+const STEPS: usize = 5;
+const DT: Real = 0.008;
+
+fn cavity(n: usize) -> Mesh {
+    let wall = || ("fixedWalls".to_string(), PatchKind::Wall);
+    BoxMesh {
+        origin: Vec3::zeros(),
+        lengths: Vec3::new(SIDE, SIDE, SIDE),
+        cells: [n, n, n],
+        grading: [1.0; 3],
+        sides: [
+            wall(),
+            wall(),
+            wall(),
+            ("movingWall".to_string(), PatchKind::Wall),
+            wall(),
+            wall(),
+        ],
+    }
+    .build()
+    .unwrap()
+}
+
+fn params() -> PorousReactingParams {
+    let scheme = DivScheme {
+        interpolation: ConvectionScheme::LimitedLinear(1.0),
+        bounded: false,
+        gradient: GradScheme::GaussLinear,
+    };
+    // Tight tolerances: the decomposed solves differ from the serial ones by round-off in the
+    // order of the sums, so the solutions agree to about the tolerance.
+    let p_solver = LinearSolverParams {
+        kind: SolverKind::Cg(Preconditioner::Incomplete),
+        tolerance: 1e-10,
+        rel_tol: 0.0,
+        ..LinearSolverParams::default()
+    };
+    let transport = LinearSolverParams {
+        kind: SolverKind::BiCgStab,
+        preconditioner: Preconditioner::Incomplete,
+        tolerance: 1e-13,
+        rel_tol: 0.0,
+        ..LinearSolverParams::default()
+    };
+    PorousReactingParams {
+        momentum_convection: scheme,
+        scalar_convection: scheme,
+        n_outer_correctors: 2,
+        n_correctors: 2,
+        momentum_predictor: true,
+        u_solver: transport,
+        p_solver,
+        p_final_solver: p_solver,
+        scalar_solver: transport,
+        porous_resistance: false,
+        non_orthogonal_correction: false,
+        species_diffusion: false,
+        constant_properties: Some(ConstantGas {
+            molar_mass: 28.9e-3,
+            heat_capacity: 1007.0,
+            viscosity: 1.84e-5,
+            prandtl: 0.7,
+        }),
+        turbulence: TurbulenceModel::Laminar,
+        ..PorousReactingParams::default()
+    }
+}
+
+fn initial() -> InitialGas {
+    InitialGas {
+        pressure: 1.0e5,
+        temperature: 300.0,
+        velocity: Vec3::zeros(),
+        mass_fractions: vec![1.0],
+    }
+}
+
+fn boundaries() -> Vec<(&'static str, GasBoundary)> {
+    vec![
+        (
+            "movingWall",
+            GasBoundary::MovingWall {
+                velocity: Vec3::new(1.0, 0.0, 0.0),
+                temperature: Some(320.0),
+            },
+        ),
+        ("fixedWalls", GasBoundary::Wall { temperature: None }),
+    ]
+}
+
+fn mixture() -> GasMixture {
+    GasMixture::new(&[Species::N2]).unwrap()
+}
+
+/// The cell fields compared: U, p, T per global cell, and the reports of every step.
+#[derive(Debug, Clone, PartialEq)]
+struct Run {
+    velocity: Vec<Vec3>,
+    pressure: Vec<Real>,
+    temperature: Vec<Real>,
+    reports: Vec<String>,
+}
+
+fn summary(report: &SolveReport, solver_mass: Real) -> String {
+    format!(
+        "{:?} Co {:e} cont {:e} outer {} mass {:e}",
+        report.residuals,
+        report.max_courant,
+        report.continuity_error,
+        report.outer_iterations,
+        solver_mass
+    )
+}
+
+fn serial(global: &Arc<Mesh>, params: PorousReactingParams) -> Run {
+    let mut solver = PorousReactingSolver::new(
+        Arc::clone(global),
+        mixture(),
+        initial(),
+        boundaries(),
+        params,
+        1.0,
+    )
+    .unwrap();
+    let mut reports = Vec::new();
+    for _ in 0..STEPS {
+        let report = solver.advance(DT, &Exchange::default()).unwrap();
+        reports.push(summary(&report, solver.conservation().mass.after));
+    }
+    let state = solver.state();
+    Run {
+        velocity: state.velocity.to_vec(),
+        pressure: state.pressure.to_vec(),
+        temperature: state.temperature.to_vec(),
+        reports,
+    }
+}
+
+/// The run on the ranks of `decomposition`: fields gathered to global order, and every rank's
+/// reports (which must agree).
+fn decomposed(
+    global: &Mesh,
+    decomposition: &CellDecomposition,
+    params: PorousReactingParams,
+) -> Run {
+    let parts = LocalRanks::run(decomposition.ranks(), |comm| {
+        let local = LocalMesh::new(global, decomposition, comm.rank()).unwrap();
+        let cells = local.cell_to_global()[..local.n_owned()].to_vec();
+        let mut solver = PorousReactingSolver::decomposed(
+            local,
+            comm,
+            mixture(),
+            initial(),
+            boundaries(),
+            params.clone(),
+            1.0,
+        )
+        .unwrap();
+        let mut reports = Vec::new();
+        for _ in 0..STEPS {
+            let report = solver.advance(DT, &Exchange::default()).unwrap();
+            reports.push(summary(&report, solver.conservation().mass.after));
+        }
+        let state = solver.state();
+        (
+            cells,
+            state.velocity.to_vec(),
+            state.pressure.to_vec(),
+            state.temperature.to_vec(),
+            reports,
+        )
+    })
+    .unwrap();
+    let n = global.n_cells();
+    let mut run = Run {
+        velocity: vec![Vec3::zeros(); n],
+        pressure: vec![0.0; n],
+        temperature: vec![0.0; n],
+        reports: parts[0].4.clone(),
+    };
+    for (cells, u, p, t, reports) in &parts {
+        assert_eq!(reports, &run.reports, "every rank reports the same");
+        for (i, &c) in cells.iter().enumerate() {
+            run.velocity[c] = u[i];
+            run.pressure[c] = p[i];
+            run.temperature[c] = t[i];
+        }
+    }
+    run
+}
+
+fn decompositions(global: &Mesh) -> Vec<(String, CellDecomposition)> {
+    vec![
+        (
+            "simple 2x1x1".into(),
+            CellDecomposition::simple(global, [2, 1, 1]).unwrap(),
+        ),
+        (
+            "simple 1x3x1".into(),
+            CellDecomposition::simple(global, [1, 3, 1]).unwrap(),
+        ),
+        (
+            "bisection 3".into(),
+            CellDecomposition::bisection(global, 3).unwrap(),
+        ),
+        (
+            "bisection 4".into(),
+            CellDecomposition::bisection(global, 4).unwrap(),
+        ),
+    ]
+}
+
+#[test]
+fn one_rank_is_the_serial_solver_to_the_bit() {
+    let global = Arc::new(cavity(8));
+    let reference = serial(&global, params());
+    let d = CellDecomposition::simple(&global, [1, 1, 1]).unwrap();
+    assert_eq!(decomposed(&global, &d, params()), reference);
+}
+
+#[test]
+fn cavity_on_two_to_four_ranks_is_the_serial_solution() {
+    let global = Arc::new(cavity(8));
+    let reference = serial(&global, params());
+    let u_max = reference
+        .velocity
+        .iter()
+        .map(|u| u.norm())
+        .fold(0.0, Real::max);
+    assert!(u_max > 2e-3, "the lid drives the flow: max |U| = {u_max}");
+    let dp = reference
+        .pressure
+        .iter()
+        .fold(0.0 as Real, |m, p| m.max((p - 1e5).abs()));
+    for (name, d) in decompositions(&global) {
+        let run = decomposed(&global, &d, params());
+        let worst = (0..global.n_cells())
+            .map(|c| (run.velocity[c] - reference.velocity[c]).norm())
+            .fold(0.0, Real::max);
+        let worst_p = (0..global.n_cells())
+            .map(|c| (run.pressure[c] - reference.pressure[c]).abs())
+            .fold(0.0, Real::max);
+        eprintln!(
+            "{name}: max |ΔU| = {worst:e} m/s (max |U| {u_max:e}), max |Δp| = {worst_p:e} Pa (max |p − p₀| {dp:e})"
+        );
+        assert_ne!(
+            run.velocity, reference.velocity,
+            "{name}: the ranks really couple"
+        );
+        for c in 0..global.n_cells() {
+            let du = (run.velocity[c] - reference.velocity[c]).norm();
+            assert!(du < 2e-9, "{name}: cell {c}: |ΔU| = {du:e} m/s");
+            let dpc = (run.pressure[c] - reference.pressure[c]).abs();
+            assert!(dpc < 2e-6, "{name}: cell {c}: |Δp| = {dpc:e} Pa");
+            let dt = (run.temperature[c] - reference.temperature[c]).abs();
+            assert!(dt < 1e-8, "{name}: cell {c}: |ΔT| = {dt:e} K");
+        }
+        // Reproducible: the same bits on every repetition.
+        assert_eq!(decomposed(&global, &d, params()), run, "{name}: repeated");
+    }
+}
+
+#[test]
+fn k_epsilon_on_several_ranks_is_refused_on_every_rank() {
+    let global = cavity(4);
+    let d = CellDecomposition::simple(&global, [2, 1, 1]).unwrap();
+    let mut p = params();
+    p.turbulence = TurbulenceModel::KEpsilon(KEpsilonParams::default());
+    let errors = LocalRanks::run(2, |comm| {
+        let local = LocalMesh::new(&global, &d, comm.rank()).unwrap();
+        PorousReactingSolver::decomposed(
+            local,
+            comm,
+            mixture(),
+            initial(),
+            boundaries(),
+            p.clone(),
+            1.0,
+        )
+        .err()
+    })
+    .unwrap();
+    for error in errors {
+        let error = error.expect("k–ε is refused");
+        assert!(
+            matches!(&error, CfdError::NotDecomposed { feature, ranks: 2 } if feature.contains("k–ε")),
+            "{error}"
+        );
+        assert!(error.to_string().contains("k–ε turbulence"), "{error}");
+    }
+}
+
+#[test]
+fn particle_exchange_on_several_ranks_is_refused_on_every_rank() {
+    let global = cavity(4);
+    let d = CellDecomposition::simple(&global, [2, 1, 1]).unwrap();
+    let errors = LocalRanks::run(2, |comm| {
+        let local = LocalMesh::new(&global, &d, comm.rank()).unwrap();
+        let n = local.n_owned();
+        let mut solver = PorousReactingSolver::decomposed(
+            local,
+            comm,
+            mixture(),
+            initial(),
+            boundaries(),
+            params(),
+            1.0,
+        )
+        .unwrap();
+        // Only rank 1 brings a heat source: rank 0 must fail too, not wait.
+        let exchange = Exchange {
+            heat_source: if comm.rank() == 1 {
+                vec![1.0; n]
+            } else {
+                Vec::new()
+            },
+            ..Exchange::default()
+        };
+        solver.advance(DT, &exchange).err()
+    })
+    .unwrap();
+    let own = errors[1].as_ref().expect("rank 1 refuses");
+    assert!(
+        matches!(own, CfdError::NotDecomposed { feature, .. } if feature.contains("heat_source")),
+        "{own}"
+    );
+    let other = errors[0].as_ref().expect("rank 0 fails too");
+    assert!(other.to_string().contains("heat_source"), "{other}");
+}
