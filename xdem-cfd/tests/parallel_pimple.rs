@@ -242,8 +242,49 @@ fn one_rank_is_the_serial_solver_to_the_bit() {
     assert_eq!(decomposed(&global, &d, params()), reference);
 }
 
+/// With k–ε: the ϵ equation's wall cells are fixed by a penalty of 10¹⁰ × the diagonal, which
+/// dominates the normalised residual of its solve, so the other cells' ϵ is only as accurate
+/// as 10¹⁰ × the tolerance; the scalars are solved to 1e-16 (at 1e-13 the decomposed and
+/// serial U differ by 2e-6 m/s, at 1e-16 by 2e-8: the difference is the solves' tolerance).
+fn k_epsilon() -> PorousReactingParams {
+    let base = params();
+    let transport = LinearSolverParams {
+        tolerance: 1e-16,
+        ..base.scalar_solver
+    };
+    PorousReactingParams {
+        u_solver: transport,
+        scalar_solver: transport,
+        turbulence: TurbulenceModel::KEpsilon(KEpsilonParams {
+            initial_k: 0.00325,
+            initial_epsilon: 0.000765,
+            ..KEpsilonParams::default()
+        }),
+        ..base
+    }
+}
+
+#[test]
+fn one_rank_with_k_epsilon_is_the_serial_solver_to_the_bit() {
+    let global = Arc::new(cavity(8));
+    let reference = serial(&global, k_epsilon());
+    let d = CellDecomposition::simple(&global, [1, 1, 1]).unwrap();
+    assert_eq!(decomposed(&global, &d, k_epsilon()), reference);
+}
+
 #[test]
 fn cavity_on_two_to_four_ranks_is_the_serial_solution() {
+    agrees_with_serial(params, [2e-9, 2e-6, 1e-8]);
+}
+
+#[test]
+fn k_epsilon_cavity_on_two_to_four_ranks_is_the_serial_solution() {
+    agrees_with_serial(k_epsilon, [2e-7, 2e-5, 1e-4]);
+}
+
+/// The decompositions against the serial run: |ΔU| (m/s), |Δp| (Pa), |ΔT| (K) below `bounds`
+/// in every cell.
+fn agrees_with_serial(params: impl Fn() -> PorousReactingParams, bounds: [Real; 3]) {
     let global = Arc::new(cavity(8));
     let reference = serial(&global, params());
     let u_max = reference
@@ -264,8 +305,12 @@ fn cavity_on_two_to_four_ranks_is_the_serial_solution() {
         let worst_p = (0..global.n_cells())
             .map(|c| (run.pressure[c] - reference.pressure[c]).abs())
             .fold(0.0, Real::max);
+        let worst_t = (0..global.n_cells())
+            .map(|c| (run.temperature[c] - reference.temperature[c]).abs())
+            .fold(0.0, Real::max);
         eprintln!(
-            "{name}: max |ΔU| = {worst:e} m/s (max |U| {u_max:e}), max |Δp| = {worst_p:e} Pa (max |p − p₀| {dp:e})"
+            "{name}: max |ΔU| = {worst:e} m/s (max |U| {u_max:e}), max |Δp| = {worst_p:e} Pa \
+             (max |p − p₀| {dp:e}), max |ΔT| = {worst_t:e} K"
         );
         assert_ne!(
             run.velocity, reference.velocity,
@@ -273,11 +318,11 @@ fn cavity_on_two_to_four_ranks_is_the_serial_solution() {
         );
         for c in 0..global.n_cells() {
             let du = (run.velocity[c] - reference.velocity[c]).norm();
-            assert!(du < 2e-9, "{name}: cell {c}: |ΔU| = {du:e} m/s");
+            assert!(du < bounds[0], "{name}: cell {c}: |ΔU| = {du:e} m/s");
             let dpc = (run.pressure[c] - reference.pressure[c]).abs();
-            assert!(dpc < 2e-6, "{name}: cell {c}: |Δp| = {dpc:e} Pa");
+            assert!(dpc < bounds[1], "{name}: cell {c}: |Δp| = {dpc:e} Pa");
             let dt = (run.temperature[c] - reference.temperature[c]).abs();
-            assert!(dt < 1e-8, "{name}: cell {c}: |ΔT| = {dt:e} K");
+            assert!(dt < bounds[2], "{name}: cell {c}: |ΔT| = {dt:e} K");
         }
         // Reproducible: the same bits on every repetition.
         assert_eq!(decomposed(&global, &d, params()), run, "{name}: repeated");
@@ -285,32 +330,33 @@ fn cavity_on_two_to_four_ranks_is_the_serial_solution() {
 }
 
 #[test]
-fn k_epsilon_on_several_ranks_is_refused_on_every_rank() {
+fn species_on_several_ranks_are_refused_on_every_rank() {
     let global = cavity(4);
     let d = CellDecomposition::simple(&global, [2, 1, 1]).unwrap();
-    let mut p = params();
-    p.turbulence = TurbulenceModel::KEpsilon(KEpsilonParams::default());
     let errors = LocalRanks::run(2, |comm| {
         let local = LocalMesh::new(&global, &d, comm.rank()).unwrap();
         PorousReactingSolver::decomposed(
             local,
             comm,
-            mixture(),
-            initial(),
+            GasMixture::new(&[Species::O2, Species::N2]).unwrap(),
+            InitialGas {
+                mass_fractions: vec![0.23, 0.77],
+                ..initial()
+            },
             boundaries(),
-            p.clone(),
+            params(),
             1.0,
         )
         .err()
     })
     .unwrap();
     for error in errors {
-        let error = error.expect("k–ε is refused");
+        let error = error.expect("two species are refused");
         assert!(
-            matches!(&error, CfdError::NotDecomposed { feature, ranks: 2 } if feature.contains("k–ε")),
+            matches!(&error, CfdError::NotDecomposed { feature, ranks: 2 } if feature.contains("2 species")),
             "{error}"
         );
-        assert!(error.to_string().contains("k–ε turbulence"), "{error}");
+        assert!(error.to_string().contains("species transport"), "{error}");
     }
 }
 

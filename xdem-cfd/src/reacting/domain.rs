@@ -169,6 +169,134 @@ pub trait GasDomain: std::fmt::Debug {
     fn halo<V: HaloValue>(&self, owned: &[V]) -> CfdResult<Vec<V>>;
 }
 
+/// The scalar transport operations of a [`GasDomain`] as an object (what a turbulence model
+/// reads through [`super::TurbulentFlow::domain`]): every [`GasDomain`] is one, with the same
+/// meaning and the same collectives.
+pub trait TransportDomain: std::fmt::Debug {
+    /// [`GasDomain::decomposed`].
+    fn sub_domain(&self) -> Option<&LocalMesh>;
+
+    /// [`GasDomain::field`] of a scalar.
+    ///
+    /// # Errors
+    /// As [`VolField::new`].
+    fn scalar_field(
+        &self,
+        name: &str,
+        mesh: &Mesh,
+        initial: Real,
+        conditions: Vec<(&str, BoundaryCondition<Real>)>,
+    ) -> CfdResult<VolScalarField>;
+
+    /// [`GasDomain::refresh`] of a scalar. Collective.
+    ///
+    /// # Errors
+    /// As [`GasDomain::refresh`].
+    fn refresh_scalar(
+        &self,
+        mesh: &Mesh,
+        field: &mut VolScalarField,
+        face_flux: Option<&[Real]>,
+    ) -> CfdResult<()>;
+
+    /// [`GasDomain::interpolate_cells`]. Collective.
+    ///
+    /// # Errors
+    /// As [`GasDomain::interpolate_cells`].
+    fn interpolate(&self, mesh: &Mesh, values: &[Real]) -> CfdResult<Vec<Real>>;
+
+    /// [`GasDomain::div_and_laplacian`] of a scalar. Collective.
+    ///
+    /// # Errors
+    /// As [`GasDomain::div_and_laplacian`].
+    fn scalar_div_and_laplacian(
+        &self,
+        mesh: &Mesh,
+        flux: &[Real],
+        gamma: &[Real],
+        field: &VolScalarField,
+        scheme: DivScheme,
+        corrected: bool,
+    ) -> CfdResult<(FvMatrix<Real>, FvMatrix<Real>)>;
+
+    /// [`GasDomain::solve_scalar`]. Collective.
+    ///
+    /// # Errors
+    /// As [`GasDomain::solve_scalar`].
+    fn solve(
+        &self,
+        matrix: &FvMatrix<Real>,
+        mesh: &Mesh,
+        field: &mut VolScalarField,
+        params: &LinearSolverParams,
+        workspaces: &mut [SolverWorkspace],
+        face_flux: Option<&[Real]>,
+    ) -> CfdResult<Vec<SolverPerformance>>;
+
+    /// [`GasDomain::agree`]. Collective.
+    ///
+    /// # Errors
+    /// As [`GasDomain::agree`].
+    fn agree_all(&self, local: CfdResult<()>) -> CfdResult<()>;
+}
+
+impl<D: GasDomain> TransportDomain for D {
+    fn sub_domain(&self) -> Option<&LocalMesh> {
+        self.decomposed()
+    }
+
+    fn scalar_field(
+        &self,
+        name: &str,
+        mesh: &Mesh,
+        initial: Real,
+        conditions: Vec<(&str, BoundaryCondition<Real>)>,
+    ) -> CfdResult<VolScalarField> {
+        self.field(name, mesh, initial, conditions)
+    }
+
+    fn refresh_scalar(
+        &self,
+        mesh: &Mesh,
+        field: &mut VolScalarField,
+        face_flux: Option<&[Real]>,
+    ) -> CfdResult<()> {
+        self.refresh(mesh, field, face_flux)
+    }
+
+    fn interpolate(&self, mesh: &Mesh, values: &[Real]) -> CfdResult<Vec<Real>> {
+        self.interpolate_cells(mesh, values)
+    }
+
+    fn scalar_div_and_laplacian(
+        &self,
+        mesh: &Mesh,
+        flux: &[Real],
+        gamma: &[Real],
+        field: &VolScalarField,
+        scheme: DivScheme,
+        corrected: bool,
+    ) -> CfdResult<(FvMatrix<Real>, FvMatrix<Real>)> {
+        self.div_and_laplacian(mesh, flux, gamma, field, scheme, corrected, None)
+    }
+
+    fn solve(
+        &self,
+        matrix: &FvMatrix<Real>,
+        mesh: &Mesh,
+        field: &mut VolScalarField,
+        params: &LinearSolverParams,
+        workspaces: &mut [SolverWorkspace],
+        face_flux: Option<&[Real]>,
+    ) -> CfdResult<Vec<SolverPerformance>> {
+        self.solve_scalar(matrix, mesh, field, params, workspaces, face_flux)
+    }
+
+    fn agree_all(&self, local: CfdResult<()>) -> CfdResult<()> {
+        self.agree(local)
+    }
+}
+
 /// The whole mesh on one process: the serial solver.
 #[derive(Debug, Clone, Copy, Default)]
 pub struct SerialGas;

@@ -3,6 +3,7 @@
 //! diffusivities of Eqs 17–19); rhoPimpleFoam's `turbulence->correct()`. The model is
 //! [`StandardKEpsilon`], one [`TurbulenceClosure`].
 
+use super::domain::{SerialGas, TransportDomain};
 use super::params::GasBoundary;
 use super::turbulence::{
     KEpsilonParams, TransportControls, TurbulenceClosure, TurbulenceSnapshot, TurbulenceState,
@@ -51,6 +52,17 @@ impl StandardKEpsilon {
         mesh: &Mesh,
         boundaries: &[Option<GasBoundary>],
     ) -> CfdResult<Self> {
+        Self::on_domain(params, mesh, boundaries, &SerialGas)
+    }
+
+    /// [`StandardKEpsilon::new`] on `domain`'s mesh `mesh` (its fields with processor
+    /// conditions when decomposed).
+    pub(super) fn on_domain(
+        params: KEpsilonParams,
+        mesh: &Mesh,
+        boundaries: &[Option<GasBoundary>],
+        domain: &dyn TransportDomain,
+    ) -> CfdResult<Self> {
         let tp = params;
         tp.validate()?;
         if boundaries.len() != mesh.patches().len() {
@@ -87,8 +99,13 @@ impl StandardKEpsilon {
             epsilon_conditions.push((patch.name.as_str(), e));
         }
         let fields = TurbulenceFields {
-            k: VolScalarField::new("k", mesh, tp.initial_k, k_conditions)?,
-            epsilon: VolScalarField::new("epsilon", mesh, tp.initial_epsilon, epsilon_conditions)?,
+            k: domain.scalar_field("k", mesh, tp.initial_k, k_conditions)?,
+            epsilon: domain.scalar_field(
+                "epsilon",
+                mesh,
+                tp.initial_epsilon,
+                epsilon_conditions,
+            )?,
             mu_t: vec![0.0; mesh.n_cells()],
             mu_t_wall: vec![0.0; mesh.n_faces()],
         };
@@ -146,6 +163,13 @@ impl TurbulenceClosure for StandardKEpsilon {
     fn correct_boundaries(&mut self, mesh: &Mesh, flux: &[Real]) {
         self.fields.k.correct_boundary(mesh, Some(flux));
         self.fields.epsilon.correct_boundary(mesh, Some(flux));
+    }
+
+    fn refresh_boundaries(&mut self, flow: &TurbulentFlow<'_>) -> CfdResult<()> {
+        let (mesh, flux) = (flow.mesh, Some(flow.flux));
+        flow.domain.refresh_scalar(mesh, &mut self.fields.k, flux)?;
+        flow.domain
+            .refresh_scalar(mesh, &mut self.fields.epsilon, flux)
     }
 
     /// μ_t = ρ C_μ k²/ϵ per cell and the wall-function μ_t,w per wall face.
@@ -250,14 +274,14 @@ impl TurbulenceClosure for StandardKEpsilon {
             }
         }
         let gas_mass = flow.gas_mass_per_volume;
-        let diffusivity = |sigma: Real| -> Vec<Real> {
+        let diffusivity = |sigma: Real| -> CfdResult<Vec<Real>> {
             let cells: Vec<Real> = (0..n)
                 .map(|c| flow.porosity[c] * (flow.viscosity[c] + mu_t[c] / sigma))
                 .collect();
-            flow.interpolate_cells(&cells)
+            flow.interpolate(&cells)
         };
-        let gamma_epsilon = diffusivity(tp.sigma_epsilon);
-        let gamma_k = diffusivity(tp.sigma_k);
+        let gamma_epsilon = diffusivity(tp.sigma_epsilon)?;
+        let gamma_k = diffusivity(tp.sigma_k)?;
 
         // ϵ equation.
         let epsilon_now: &[Real] = &epsilon_field.values;
@@ -276,15 +300,14 @@ impl TurbulenceClosure for StandardKEpsilon {
         }
         let scheme = controls.convection;
         let corrected = controls.non_orthogonal_correction;
-        let (convection, diffusion) = fvm::div_and_laplacian(
+        let (convection, diffusion) = flow.domain.scalar_div_and_laplacian(
             mesh,
             flow.flux,
             &gamma_epsilon,
             epsilon_field,
             scheme,
             corrected,
-            None,
-        );
+        )?;
         let mut eqn = (fvm::ddt_conservative(
             mesh,
             gas_mass,
@@ -303,7 +326,8 @@ impl TurbulenceClosure for StandardKEpsilon {
                 eqn.source[c] += penalty * wall_epsilon[c];
             }
         }
-        let performance = eqn.solve(
+        let performance = flow.domain.solve(
+            &eqn,
             mesh,
             epsilon_field,
             controls.solver,
@@ -312,7 +336,7 @@ impl TurbulenceClosure for StandardKEpsilon {
         )?;
         residuals.push(("epsilon".into(), performance[0].initial_residual));
         bound(mesh, epsilon_field, EPSILON_MIN);
-        epsilon_field.check_finite()?;
+        flow.domain.agree_all(epsilon_field.check_finite())?;
 
         // k equation (ϵ/k from the new ϵ, implicit in k).
         for c in 0..n {
@@ -325,15 +349,17 @@ impl TurbulenceClosure for StandardKEpsilon {
                 explicit[c] -= compression * k_now[c];
             }
         }
-        let (convection, diffusion) =
-            fvm::div_and_laplacian(mesh, flow.flux, &gamma_k, k_field, scheme, corrected, None);
+        let (convection, diffusion) = flow
+            .domain
+            .scalar_div_and_laplacian(mesh, flow.flux, &gamma_k, k_field, scheme, corrected)?;
         let eqn =
             (fvm::ddt_conservative(mesh, gas_mass, flow.gas_mass_per_volume_old, k_field, dt)
                 + convection
                 - diffusion
                 + fvm::sp(mesh, &implicit, k_field))
             .equals_field(mesh, &explicit);
-        let performance = eqn.solve(
+        let performance = flow.domain.solve(
+            &eqn,
             mesh,
             k_field,
             controls.solver,
@@ -342,9 +368,10 @@ impl TurbulenceClosure for StandardKEpsilon {
         )?;
         residuals.push(("k".into(), performance[0].initial_residual));
         bound(mesh, k_field, K_MIN);
-        k_field.check_finite()?;
-        k_field.correct_boundary(mesh, Some(flow.flux));
-        epsilon_field.correct_boundary(mesh, Some(flow.flux));
+        flow.domain.agree_all(k_field.check_finite())?;
+        flow.domain.refresh_scalar(mesh, k_field, Some(flow.flux))?;
+        flow.domain
+            .refresh_scalar(mesh, epsilon_field, Some(flow.flux))?;
         self.update_viscosity(flow);
         Ok(())
     }
@@ -473,6 +500,7 @@ mod tests {
             flux: &flux,
             gas_mass_per_volume: &ones,
             gas_mass_per_volume_old: &ones,
+            domain: &SerialGas,
         };
         model.update_viscosity(&flow);
         let solver = LinearSolverParams {

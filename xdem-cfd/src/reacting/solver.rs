@@ -9,7 +9,7 @@
 pub mod checkpoint;
 
 use super::bed::StaticBedHeat;
-use super::domain::{DecomposedGas, GasDomain, SerialGas, not_decomposed};
+use super::domain::{DecomposedGas, GasDomain, SerialGas, TransportDomain, not_decomposed};
 use super::gas_boundaries::check_boundary;
 use super::k_epsilon::StandardKEpsilon;
 use super::ledger::ConservationReport;
@@ -264,7 +264,7 @@ impl<'c, C: Communicator + ?Sized> PorousReactingSolver<ErgunResistance, Decompo
     /// is the serial solver to the bit.
     ///
     /// What does not run decomposed yet is refused on more than one rank, naming the feature
-    /// ([`CfdError::NotDecomposed`]): k–ε and user turbulence models, more than one species,
+    /// ([`CfdError::NotDecomposed`]): user turbulence models, more than one species,
     /// porous zones, static beds, the packed-bed conductivity, mass-flow inlets, the
     /// least-squares pressure gradient, and particle exchange terms.
     ///
@@ -433,7 +433,7 @@ impl<R: PorousResistance, D: GasDomain> PorousReactingSolver<R, D> {
                 conditions,
             )?);
         }
-        let turbulence = builtin_turbulence(params.turbulence, &mesh, &per_patch)?;
+        let turbulence = builtin_turbulence(params.turbulence, &mesh, &per_patch, &domain)?;
         let n = mesh.n_cells();
         let species_names = mixture
             .species()
@@ -526,7 +526,15 @@ impl<R: PorousResistance, D: GasDomain> PorousReactingSolver<R, D> {
         }
         domain.refresh(mesh, &mut state.enthalpy, Some(flux))?;
         state.pressure_gradient = fvc::grad(mesh, &state.pressure, self.params.pressure_gradient);
-        self.turbulence.correct_boundaries(mesh, flux);
+        let walls = self.wall_patches();
+        let flow = turbulent_flow(
+            &self.mesh,
+            &walls,
+            &self.state,
+            &self.work.gas_mass_per_volume,
+            &self.domain,
+        );
+        self.turbulence.refresh_boundaries(&flow)?;
         self.update_eddy_viscosity();
         Ok(())
     }
@@ -753,6 +761,7 @@ impl<R: PorousResistance, D: GasDomain> PorousReactingSolver<R, D> {
             &walls,
             &self.state,
             &self.work.gas_mass_per_volume,
+            &self.domain,
         );
         self.turbulence.update_viscosity(&flow);
     }
@@ -770,6 +779,7 @@ impl<R: PorousResistance, D: GasDomain> PorousReactingSolver<R, D> {
             &walls,
             &self.state,
             &self.work.gas_mass_per_volume,
+            &self.domain,
         );
         let controls = TransportControls {
             convection: self.params.scalar_convection,
@@ -824,15 +834,18 @@ impl<R: PorousResistance, D: GasDomain> PorousReactingSolver<R, D> {
 }
 
 /// The built-in closure `model` names, on `mesh` with the gas conditions `boundaries` (one per
-/// patch).
+/// patch) of `domain`.
 pub(super) fn builtin_turbulence(
     model: TurbulenceModel,
     mesh: &Mesh,
     boundaries: &[Option<GasBoundary>],
+    domain: &dyn TransportDomain,
 ) -> CfdResult<Box<dyn TurbulenceClosure>> {
     Ok(match model {
         TurbulenceModel::Laminar => Box::new(LaminarClosure),
-        TurbulenceModel::KEpsilon(tp) => Box::new(StandardKEpsilon::new(tp, mesh, boundaries)?),
+        TurbulenceModel::KEpsilon(tp) => {
+            Box::new(StandardKEpsilon::on_domain(tp, mesh, boundaries, domain)?)
+        }
     })
 }
 
@@ -843,6 +856,7 @@ pub(super) fn turbulent_flow<'a>(
     walls: &'a [bool],
     state: &'a GasState,
     gas_mass_per_volume: &'a [Real],
+    domain: &'a dyn TransportDomain,
 ) -> TurbulentFlow<'a> {
     TurbulentFlow {
         mesh,
@@ -854,6 +868,7 @@ pub(super) fn turbulent_flow<'a>(
         flux: &state.flux,
         gas_mass_per_volume,
         gas_mass_per_volume_old: &state.gas_mass_per_volume_old,
+        domain,
     }
 }
 
@@ -869,9 +884,6 @@ pub(super) fn check_decomposable(
         return Ok(());
     };
     let ranks = local.ranks();
-    if matches!(params.turbulence, TurbulenceModel::KEpsilon(_)) {
-        return Err(not_decomposed("k–ε turbulence", ranks));
-    }
     if mixture.len() > 1 {
         return Err(not_decomposed(
             &format!("species transport (a mixture of {} species)", mixture.len()),

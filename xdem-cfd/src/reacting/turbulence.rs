@@ -17,6 +17,7 @@
 //! viscosity is `μ_t,w = μ (κ y⁺/ln(E y⁺) − 1)` for `y⁺ = C_μ^¼ √k y/ν` above the laminar
 //! sublayer edge `y⁺_lam` (`y⁺_lam = ln(E y⁺_lam)/κ`, 11.53), zero below.
 
+use super::domain::TransportDomain;
 pub use super::k_epsilon::StandardKEpsilon;
 use crate::error::CfdResult;
 use crate::field::{VolScalarField, VolVectorField};
@@ -167,14 +168,28 @@ pub struct TurbulentFlow<'a> {
     pub gas_mass_per_volume: &'a [Real],
     /// ε_f⁰ ρ⁰ per cell at the old time level of the current step (kg/m³).
     pub gas_mass_per_volume_old: &'a [Real],
+    /// Where the gas is solved: the whole mesh, or one rank's sub-domain whose halo refresh,
+    /// operators, solves and reductions are collective (every rank calls them together).
+    pub domain: &'a dyn TransportDomain,
 }
 
 impl TurbulentFlow<'_> {
     /// Linear interpolation of a cell quantity to the faces, as the solver interpolates its
     /// diffusivities: boundary faces take the owner value, cyclic faces interpolate with the far
     /// cell. One value per face, in the quantity's units.
+    /// On a decomposed mesh processor faces take the owner value here; use
+    /// [`TurbulentFlow::interpolate`] there.
     pub fn interpolate_cells(&self, values: &[Real]) -> Vec<Real> {
         interpolate_cells(self.mesh, values)
+    }
+
+    /// [`TurbulentFlow::interpolate_cells`] on the domain: processor faces of a decomposed mesh
+    /// interpolate with the halo cell (the global face value). Collective.
+    ///
+    /// # Errors
+    /// [`crate::CfdError::Comm`] if the halo exchange fails.
+    pub fn interpolate(&self, values: &[Real]) -> CfdResult<Vec<Real>> {
+        self.domain.interpolate(self.mesh, values)
     }
 }
 
@@ -237,7 +252,14 @@ fn face_average_bounded(mesh: &Mesh, field: &VolScalarField, minimum: Real, cell
                     let w = c.weights[i];
                     w * bounded(mesh.owner()[f]) + (1.0 - w) * bounded(c.neighbour_cells[i])
                 }
-                None => field.boundary[p].values[i].max(minimum),
+                // A processor face: the global internal face's interpolate, as above.
+                None => match &field.boundary[p].condition {
+                    crate::boundary::BoundaryCondition::Processor { neighbour, weights } => {
+                        mesh.weights()[f] * bounded(mesh.owner()[f])
+                            + weights[i] * neighbour[i].max(minimum)
+                    }
+                    _ => field.boundary[p].values[i].max(minimum),
+                },
             }
         };
         let magnitude = mesh.face_area_magnitudes()[f];
@@ -405,6 +427,17 @@ pub trait TurbulenceClosure: std::fmt::Debug + Send + Sync {
     /// Re-evaluates the boundary values of the transported fields with face fluxes `flux`
     /// (kg/s).
     fn correct_boundaries(&mut self, mesh: &Mesh, flux: &[Real]);
+
+    /// [`TurbulenceClosure::correct_boundaries`] with the gas `flow` (its mesh and fluxes): on
+    /// a decomposed mesh a model refreshes its fields' halos here (collective). The default
+    /// calls `correct_boundaries(flow.mesh, flow.flux)`.
+    ///
+    /// # Errors
+    /// [`crate::CfdError::Comm`] if a halo exchange fails.
+    fn refresh_boundaries(&mut self, flow: &TurbulentFlow<'_>) -> CfdResult<()> {
+        self.correct_boundaries(flow.mesh, flow.flux);
+        Ok(())
+    }
 
     /// Recomputes μ_t (and μ_t,w) from the model's fields and the gas `flow`.
     fn update_viscosity(&mut self, flow: &TurbulentFlow<'_>);

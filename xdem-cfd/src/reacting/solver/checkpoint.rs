@@ -13,6 +13,7 @@
 use super::PorousReactingSolver;
 use crate::field::{VolScalarField, VolVectorField};
 use crate::reacting::bed::StaticBedHeat;
+use crate::reacting::domain::SerialGas;
 use crate::reacting::params::{GasBoundary, PorousReactingParams};
 use crate::reacting::resistance::PorousResistance;
 use crate::reacting::solver::builtin_turbulence;
@@ -195,9 +196,13 @@ impl<R: PorousResistance> PorousReactingSolver<R> {
                 .map_err(inconsistent)?;
             None
         } else {
-            let mut model =
-                builtin_turbulence(saved.params.turbulence, &self.mesh, &saved.boundaries)
-                    .map_err(|e| inconsistent(e.to_string()))?;
+            let mut model = builtin_turbulence(
+                saved.params.turbulence,
+                &self.mesh,
+                &saved.boundaries,
+                &SerialGas,
+            )
+            .map_err(|e| inconsistent(e.to_string()))?;
             model
                 .restore_state(&self.mesh, saved.turbulence)
                 .map_err(inconsistent)?;
