@@ -116,74 +116,118 @@ fn mixture() -> GasMixture {
     GasMixture::new(&[Species::N2]).unwrap()
 }
 
-/// The cell fields compared: U, p, T per global cell, and the reports of every step.
+/// A case: the gas, its initial state and boundaries, the controls, and an optional porous
+/// zone (ε per global cell).
+#[derive(Clone)]
+struct Case {
+    mixture: GasMixture,
+    initial: InitialGas,
+    boundaries: Vec<(&'static str, GasBoundary)>,
+    params: PorousReactingParams,
+    porosity: Option<Vec<Real>>,
+}
+
+fn cavity_case(params: PorousReactingParams) -> Case {
+    Case {
+        mixture: mixture(),
+        initial: initial(),
+        boundaries: boundaries(),
+        params,
+        porosity: None,
+    }
+}
+
+/// The cell fields compared: U, p, T and the first mass fraction per global cell, and the
+/// reports of every step.
 #[derive(Debug, Clone, PartialEq)]
 struct Run {
     velocity: Vec<Vec3>,
     pressure: Vec<Real>,
     temperature: Vec<Real>,
+    first_species: Vec<Real>,
     reports: Vec<String>,
 }
 
-fn summary(report: &SolveReport, solver_mass: Real) -> String {
+fn summary(report: &SolveReport, ledger: &xdem_cfd::reacting::ConservationReport) -> String {
     format!(
-        "{:?} Co {:e} cont {:e} outer {} mass {:e}",
+        "{:?} Co {:e} cont {:e} outer {} ledger {:?}",
         report.residuals,
         report.max_courant,
         report.continuity_error,
         report.outer_iterations,
-        solver_mass
+        ledger
     )
 }
 
-fn serial(global: &Arc<Mesh>, params: PorousReactingParams) -> Run {
+fn serial(global: &Arc<Mesh>, case: &Case) -> Run {
     let mut solver = PorousReactingSolver::new(
         Arc::clone(global),
-        mixture(),
-        initial(),
-        boundaries(),
-        params,
-        1.0,
+        case.mixture.clone(),
+        case.initial.clone(),
+        case.boundaries.clone(),
+        case.params.clone(),
+        1e-3,
     )
     .unwrap();
+    if let Some(porosity) = &case.porosity {
+        solver.set_porosity(porosity).unwrap();
+    }
     let mut reports = Vec::new();
     for _ in 0..STEPS {
         let report = solver.advance(DT, &Exchange::default()).unwrap();
-        reports.push(summary(&report, solver.conservation().mass.after));
+        reports.push(summary(&report, solver.conservation()));
     }
     let state = solver.state();
     Run {
         velocity: state.velocity.to_vec(),
         pressure: state.pressure.to_vec(),
         temperature: state.temperature.to_vec(),
+        first_species: solver.cell_field_values(0),
         reports,
+    }
+}
+
+/// The first species' mass fraction per cell.
+trait FirstSpecies {
+    fn cell_field_values(&self, i: usize) -> Vec<Real>;
+}
+
+impl<R: xdem_cfd::reacting::PorousResistance, D: xdem_cfd::reacting::GasDomain> FirstSpecies
+    for PorousReactingSolver<R, D>
+{
+    fn cell_field_values(&self, i: usize) -> Vec<Real> {
+        let name = self.mixture().species()[i].name();
+        match self.cell_field(name).unwrap() {
+            xdem_cfd::vtk::CellData::Scalar(values) => values.to_vec(),
+            _ => panic!("a mass fraction is a scalar"),
+        }
     }
 }
 
 /// The run on the ranks of `decomposition`: fields gathered to global order, and every rank's
 /// reports (which must agree).
-fn decomposed(
-    global: &Mesh,
-    decomposition: &CellDecomposition,
-    params: PorousReactingParams,
-) -> Run {
+fn decomposed(global: &Mesh, decomposition: &CellDecomposition, case: &Case) -> Run {
     let parts = LocalRanks::run(decomposition.ranks(), |comm| {
         let local = LocalMesh::new(global, decomposition, comm.rank()).unwrap();
         let cells = local.cell_to_global()[..local.n_owned()].to_vec();
         let mut solver = PorousReactingSolver::decomposed(
             local,
             comm,
-            mixture(),
-            initial(),
-            boundaries(),
-            params.clone(),
-            1.0,
+            case.mixture.clone(),
+            case.initial.clone(),
+            case.boundaries.clone(),
+            case.params.clone(),
+            1e-3,
         )
         .unwrap();
+        if let Some(porosity) = &case.porosity {
+            let mine: Vec<Real> = cells.iter().map(|&c| porosity[c]).collect();
+            solver.set_porosity(&mine).unwrap();
+        }
         let mut reports = Vec::new();
         for _ in 0..STEPS {
             let report = solver.advance(DT, &Exchange::default()).unwrap();
-            reports.push(summary(&report, solver.conservation().mass.after));
+            reports.push(summary(&report, solver.conservation()));
         }
         let state = solver.state();
         (
@@ -191,6 +235,7 @@ fn decomposed(
             state.velocity.to_vec(),
             state.pressure.to_vec(),
             state.temperature.to_vec(),
+            solver.cell_field_values(0),
             reports,
         )
     })
@@ -200,14 +245,16 @@ fn decomposed(
         velocity: vec![Vec3::zeros(); n],
         pressure: vec![0.0; n],
         temperature: vec![0.0; n],
-        reports: parts[0].4.clone(),
+        first_species: vec![0.0; n],
+        reports: parts[0].5.clone(),
     };
-    for (cells, u, p, t, reports) in &parts {
+    for (cells, u, p, t, y, reports) in &parts {
         assert_eq!(reports, &run.reports, "every rank reports the same");
         for (i, &c) in cells.iter().enumerate() {
             run.velocity[c] = u[i];
             run.pressure[c] = p[i];
             run.temperature[c] = t[i];
+            run.first_species[c] = y[i];
         }
     }
     run
@@ -237,9 +284,10 @@ fn decompositions(global: &Mesh) -> Vec<(String, CellDecomposition)> {
 #[test]
 fn one_rank_is_the_serial_solver_to_the_bit() {
     let global = Arc::new(cavity(8));
-    let reference = serial(&global, params());
+    let case = cavity_case(params());
+    let reference = serial(&global, &case);
     let d = CellDecomposition::simple(&global, [1, 1, 1]).unwrap();
-    assert_eq!(decomposed(&global, &d, params()), reference);
+    assert_eq!(decomposed(&global, &d, &case), reference);
 }
 
 /// With k–ε: the ϵ equation's wall cells are fixed by a penalty of 10¹⁰ × the diagonal, which
@@ -267,50 +315,120 @@ fn k_epsilon() -> PorousReactingParams {
 #[test]
 fn one_rank_with_k_epsilon_is_the_serial_solver_to_the_bit() {
     let global = Arc::new(cavity(8));
-    let reference = serial(&global, k_epsilon());
+    let case = cavity_case(k_epsilon());
+    let reference = serial(&global, &case);
     let d = CellDecomposition::simple(&global, [1, 1, 1]).unwrap();
-    assert_eq!(decomposed(&global, &d, k_epsilon()), reference);
+    assert_eq!(decomposed(&global, &d, &case), reference);
 }
 
 #[test]
 fn cavity_on_two_to_four_ranks_is_the_serial_solution() {
-    agrees_with_serial(params, [2e-9, 2e-6, 1e-8]);
+    agrees_with_serial(&cavity(8), &cavity_case(params()), [2e-9, 2e-6, 1e-8, 0.0]);
 }
 
 #[test]
 fn k_epsilon_cavity_on_two_to_four_ranks_is_the_serial_solution() {
-    agrees_with_serial(k_epsilon, [2e-7, 2e-5, 1e-4]);
+    agrees_with_serial(
+        &cavity(8),
+        &cavity_case(k_epsilon()),
+        [2e-7, 2e-5, 1e-4, 0.0],
+    );
 }
 
-/// The decompositions against the serial run: |ΔU| (m/s), |Δp| (Pa), |ΔT| (K) below `bounds`
-/// in every cell.
-fn agrees_with_serial(params: impl Fn() -> PorousReactingParams, bounds: [Real; 3]) {
-    let global = Arc::new(cavity(8));
-    let reference = serial(&global, params());
+/// A porous channel: air enters at 350 K with half its mass O₂, leaves at 1 bar; the middle
+/// third of the channel is a packed zone (ε = 0.4, Ergun's resistance for 1 mm particles).
+fn channel() -> (Mesh, Case) {
+    let wall = || ("walls".to_string(), PatchKind::Wall);
+    let mesh = BoxMesh {
+        origin: Vec3::zeros(),
+        lengths: Vec3::new(0.3, 0.05, 0.05),
+        cells: [12, 4, 4],
+        grading: [1.0; 3],
+        sides: [
+            ("inlet".to_string(), PatchKind::Patch),
+            ("outlet".to_string(), PatchKind::Patch),
+            wall(),
+            wall(),
+            wall(),
+            wall(),
+        ],
+    }
+    .build()
+    .unwrap();
+    let porosity = mesh
+        .cell_centres()
+        .iter()
+        .map(|x| if x.x > 0.1 && x.x < 0.2 { 0.4 } else { 1.0 })
+        .collect();
+    let case = Case {
+        mixture: GasMixture::new(&[Species::O2, Species::N2]).unwrap(),
+        initial: InitialGas {
+            mass_fractions: vec![0.23, 0.77],
+            ..initial()
+        },
+        boundaries: vec![
+            (
+                "inlet",
+                GasBoundary::VelocityInlet {
+                    velocity: Vec3::new(0.5, 0.0, 0.0),
+                    temperature: 350.0,
+                    mass_fractions: vec![0.5, 0.5],
+                },
+            ),
+            ("outlet", GasBoundary::PressureOutlet { pressure: 1.0e5 }),
+            ("walls", GasBoundary::Wall { temperature: None }),
+        ],
+        params: PorousReactingParams {
+            porous_resistance: true,
+            species_diffusion: true,
+            constant_properties: None,
+            ..params()
+        },
+        porosity: Some(porosity),
+    };
+    (mesh, case)
+}
+
+#[test]
+fn porous_channel_with_species_on_two_to_four_ranks_is_the_serial_solution() {
+    let (mesh, case) = channel();
+    agrees_with_serial(&mesh, &case, [1e-8, 1e-5, 1e-7, 1e-9]);
+}
+
+#[test]
+fn porous_channel_on_one_rank_is_the_serial_solver_to_the_bit() {
+    let (mesh, case) = channel();
+    let global = Arc::new(mesh);
+    let reference = serial(&global, &case);
+    let d = CellDecomposition::simple(&global, [1, 1, 1]).unwrap();
+    assert_eq!(decomposed(&global, &d, &case), reference);
+}
+
+/// The decompositions against the serial run: |ΔU| (m/s), |Δp| (Pa), |ΔT| (K), |ΔY| of the
+/// first species below `bounds` in every cell (the last bound 0: the species stay uniform).
+fn agrees_with_serial(global: &Mesh, case: &Case, bounds: [Real; 4]) {
+    let global = Arc::new(global.clone());
+    let reference = serial(&global, case);
     let u_max = reference
         .velocity
         .iter()
         .map(|u| u.norm())
         .fold(0.0, Real::max);
-    assert!(u_max > 2e-3, "the lid drives the flow: max |U| = {u_max}");
+    assert!(u_max > 2e-3, "the flow moves: max |U| = {u_max}");
     let dp = reference
         .pressure
         .iter()
         .fold(0.0 as Real, |m, p| m.max((p - 1e5).abs()));
+    let max = |f: &dyn Fn(usize) -> Real| (0..global.n_cells()).map(f).fold(0.0, Real::max);
     for (name, d) in decompositions(&global) {
-        let run = decomposed(&global, &d, params());
-        let worst = (0..global.n_cells())
-            .map(|c| (run.velocity[c] - reference.velocity[c]).norm())
-            .fold(0.0, Real::max);
-        let worst_p = (0..global.n_cells())
-            .map(|c| (run.pressure[c] - reference.pressure[c]).abs())
-            .fold(0.0, Real::max);
-        let worst_t = (0..global.n_cells())
-            .map(|c| (run.temperature[c] - reference.temperature[c]).abs())
-            .fold(0.0, Real::max);
+        let run = decomposed(&global, &d, case);
+        let worst = max(&|c| (run.velocity[c] - reference.velocity[c]).norm());
+        let worst_p = max(&|c| (run.pressure[c] - reference.pressure[c]).abs());
+        let worst_t = max(&|c| (run.temperature[c] - reference.temperature[c]).abs());
+        let worst_y = max(&|c| (run.first_species[c] - reference.first_species[c]).abs());
         eprintln!(
             "{name}: max |ΔU| = {worst:e} m/s (max |U| {u_max:e}), max |Δp| = {worst_p:e} Pa \
-             (max |p − p₀| {dp:e}), max |ΔT| = {worst_t:e} K"
+             (max |p − p₀| {dp:e}), max |ΔT| = {worst_t:e} K, max |ΔY| = {worst_y:e}"
         );
         assert_ne!(
             run.velocity, reference.velocity,
@@ -323,14 +441,16 @@ fn agrees_with_serial(params: impl Fn() -> PorousReactingParams, bounds: [Real; 
             assert!(dpc < bounds[1], "{name}: cell {c}: |Δp| = {dpc:e} Pa");
             let dt = (run.temperature[c] - reference.temperature[c]).abs();
             assert!(dt < bounds[2], "{name}: cell {c}: |ΔT| = {dt:e} K");
+            let dy = (run.first_species[c] - reference.first_species[c]).abs();
+            assert!(dy <= bounds[3], "{name}: cell {c}: |ΔY| = {dy:e}");
         }
         // Reproducible: the same bits on every repetition.
-        assert_eq!(decomposed(&global, &d, params()), run, "{name}: repeated");
+        assert_eq!(decomposed(&global, &d, case), run, "{name}: repeated");
     }
 }
 
 #[test]
-fn species_on_several_ranks_are_refused_on_every_rank() {
+fn a_mass_flow_inlet_on_several_ranks_is_refused_on_every_rank() {
     let global = cavity(4);
     let d = CellDecomposition::simple(&global, [2, 1, 1]).unwrap();
     let errors = LocalRanks::run(2, |comm| {
@@ -338,12 +458,19 @@ fn species_on_several_ranks_are_refused_on_every_rank() {
         PorousReactingSolver::decomposed(
             local,
             comm,
-            GasMixture::new(&[Species::O2, Species::N2]).unwrap(),
-            InitialGas {
-                mass_fractions: vec![0.23, 0.77],
-                ..initial()
-            },
-            boundaries(),
+            mixture(),
+            initial(),
+            vec![
+                (
+                    "movingWall",
+                    GasBoundary::MassFlowInlet {
+                        mass_flow: 1e-3,
+                        temperature: 300.0,
+                        mass_fractions: vec![1.0],
+                    },
+                ),
+                ("fixedWalls", GasBoundary::Wall { temperature: None }),
+            ],
             params(),
             1.0,
         )
@@ -351,12 +478,12 @@ fn species_on_several_ranks_are_refused_on_every_rank() {
     })
     .unwrap();
     for error in errors {
-        let error = error.expect("two species are refused");
+        let error = error.expect("a mass-flow inlet is refused");
         assert!(
-            matches!(&error, CfdError::NotDecomposed { feature, ranks: 2 } if feature.contains("2 species")),
+            matches!(&error, CfdError::NotDecomposed { feature, ranks: 2 } if feature.contains("movingWall")),
             "{error}"
         );
-        assert!(error.to_string().contains("species transport"), "{error}");
+        assert!(error.to_string().contains("mass-flow inlet"), "{error}");
     }
 }
 

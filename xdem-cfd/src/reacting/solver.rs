@@ -264,8 +264,7 @@ impl<'c, C: Communicator + ?Sized> PorousReactingSolver<ErgunResistance, Decompo
     /// is the serial solver to the bit.
     ///
     /// What does not run decomposed yet is refused on more than one rank, naming the feature
-    /// ([`CfdError::NotDecomposed`]): user turbulence models, more than one species,
-    /// porous zones, static beds, the packed-bed conductivity, mass-flow inlets, the
+    /// ([`CfdError::NotDecomposed`]): user turbulence models, static beds, the packed-bed conductivity, mass-flow inlets, the
     /// least-squares pressure gradient, and particle exchange terms.
     ///
     /// # Errors
@@ -284,7 +283,7 @@ impl<'c, C: Communicator + ?Sized> PorousReactingSolver<ErgunResistance, Decompo
         let domain = DecomposedGas::new(local, comm)?;
         let check = validate::positive("particle_diameter", particle_diameter)
             .map_err(CfdError::from)
-            .and_then(|_| check_decomposable(&domain, &params, &mixture, &boundaries));
+            .and_then(|_| check_decomposable(&domain, &params, &boundaries));
         domain.agree(check)?;
         let mesh = Arc::new(domain.local().mesh().clone());
         Self::build(
@@ -570,14 +569,10 @@ impl<R: PorousResistance, D: GasDomain> PorousReactingSolver<R, D> {
     /// # Errors
     /// A value outside (0, 1], naming the cell; a length mismatch.
     pub fn set_porosity(&mut self, porosity: &[Real]) -> CfdResult<()> {
-        if let Some(local) = self.domain.decomposed() {
-            return Err(not_decomposed(
-                "a porous zone (set_porosity)",
-                local.ranks(),
-            ));
-        }
-        self.check_len("porosity", porosity.len())?;
-        check_porosity(porosity)?;
+        let checked = self
+            .check_len("porosity", porosity.len())
+            .and_then(|()| check_porosity(porosity));
+        self.domain.agree(checked)?;
         self.state.base_porosity.copy_from_slice(porosity);
         self.state.porosity.copy_from_slice(porosity);
         self.state.porosity_previous.copy_from_slice(porosity);
@@ -877,19 +872,12 @@ pub(super) fn turbulent_flow<'a>(
 pub(super) fn check_decomposable(
     domain: &impl GasDomain,
     params: &PorousReactingParams,
-    mixture: &GasMixture,
     boundaries: &[(&str, GasBoundary)],
 ) -> CfdResult<()> {
     let Some(local) = domain.decomposed() else {
         return Ok(());
     };
     let ranks = local.ranks();
-    if mixture.len() > 1 {
-        return Err(not_decomposed(
-            &format!("species transport (a mixture of {} species)", mixture.len()),
-            ranks,
-        ));
-    }
     if let super::conductivity::BedConductivity::PackedBed(_) = params.bed_conductivity {
         return Err(not_decomposed("the packed-bed conductivity", ranks));
     }

@@ -36,6 +36,7 @@ impl<R: PorousResistance, D: GasDomain> PorousReactingSolver<R, D> {
             return Ok(());
         }
         let gas_mass = &self.work.gas_mass_per_volume;
+        let decomposed = self.domain.decomposed().is_some();
         let mut diffusive_outflow_of_solved = 0.0;
         for i in 0..ns - 1 {
             let gamma = if self.params.species_diffusion {
@@ -52,7 +53,7 @@ impl<R: PorousResistance, D: GasDomain> PorousReactingSolver<R, D> {
                 vec![0.0; mesh.n_faces()]
             };
             let field = &self.state.mass_fractions[i];
-            let (convection, diffusion) = fvm::div_and_laplacian(
+            let (convection, diffusion) = self.domain.div_and_laplacian(
                 mesh,
                 &self.state.flux,
                 &gamma,
@@ -60,7 +61,7 @@ impl<R: PorousResistance, D: GasDomain> PorousReactingSolver<R, D> {
                 self.params.scalar_convection,
                 self.params.non_orthogonal_correction,
                 None,
-            );
+            )?;
             let mut eqn = fvm::ddt_conservative(
                 mesh,
                 gas_mass,
@@ -84,7 +85,8 @@ impl<R: PorousResistance, D: GasDomain> PorousReactingSolver<R, D> {
             if !final_outer {
                 eqn.relax(mesh, field, self.params.relaxation_scalars);
             }
-            let performance = eqn.solve(
+            let performance = self.domain.solve_scalar(
+                &eqn,
                 mesh,
                 &mut self.state.mass_fractions[i],
                 &self.params.scalar_solver,
@@ -95,11 +97,17 @@ impl<R: PorousResistance, D: GasDomain> PorousReactingSolver<R, D> {
                 performance[0].field.clone(),
                 performance[0].initial_residual,
             ));
-            self.state.mass_fractions[i].check_finite()?;
+            self.domain
+                .agree(self.state.mass_fractions[i].check_finite())?;
             let bounded =
                 bound_at_zero(&mut self.state.mass_fractions[i].values, gas_mass, volumes);
-            if bounded != 0.0 {
-                self.state.mass_fractions[i].correct_boundary(mesh, Some(&self.state.flux));
+            // Decomposed, every rank refreshes (the halo exchange is collective).
+            if bounded != 0.0 || decomposed {
+                self.domain.refresh(
+                    mesh,
+                    &mut self.state.mass_fractions[i],
+                    Some(&self.state.flux),
+                )?;
             }
             ledger.species_bounding[i] = bounded;
             let field = &self.state.mass_fractions[i];
@@ -131,15 +139,23 @@ impl<R: PorousResistance, D: GasDomain> PorousReactingSolver<R, D> {
                 self.state.mass_fractions[last].values[c] = unbounded;
             }
         }
-        if overshoot {
+        if overshoot || decomposed {
             for i in 0..last {
-                self.state.mass_fractions[i].correct_boundary(mesh, Some(&self.state.flux));
+                self.domain.refresh(
+                    mesh,
+                    &mut self.state.mass_fractions[i],
+                    Some(&self.state.flux),
+                )?;
             }
         }
         // What the others gained by their bounding, the carrier (1 − Σ) lost.
         let others_bounding: Real = ledger.species_bounding[..last].iter().sum();
         ledger.species_bounding[last] = -others_bounding;
-        self.state.mass_fractions[last].correct_boundary(mesh, Some(&self.state.flux));
+        self.domain.refresh(
+            mesh,
+            &mut self.state.mass_fractions[last],
+            Some(&self.state.flux),
+        )?;
         let face_values = fvc::interpolate(mesh, &self.state.mass_fractions[last]);
         let convective: Vec<Real> = (0..mesh.n_faces())
             .map(|f| self.state.flux[f] * face_values[f])
