@@ -125,6 +125,8 @@ struct Case {
     boundaries: Vec<(&'static str, GasBoundary)>,
     params: PorousReactingParams,
     porosity: Option<Vec<Real>>,
+    /// The particles' exchange of the given global cells, in their order.
+    exchange: Option<fn(&Mesh, &[usize]) -> Exchange>,
 }
 
 fn cavity_case(params: PorousReactingParams) -> Case {
@@ -134,6 +136,7 @@ fn cavity_case(params: PorousReactingParams) -> Case {
         boundaries: boundaries(),
         params,
         porosity: None,
+        exchange: None,
     }
 }
 
@@ -172,9 +175,13 @@ fn serial(global: &Arc<Mesh>, case: &Case) -> Run {
     if let Some(porosity) = &case.porosity {
         solver.set_porosity(porosity).unwrap();
     }
+    let all: Vec<usize> = (0..global.n_cells()).collect();
+    let exchange = case
+        .exchange
+        .map_or_else(Exchange::default, |f| f(global, &all));
     let mut reports = Vec::new();
     for _ in 0..STEPS {
-        let report = solver.advance(DT, &Exchange::default()).unwrap();
+        let report = solver.advance(DT, &exchange).unwrap();
         reports.push(summary(&report, solver.conservation()));
     }
     let state = solver.state();
@@ -224,9 +231,12 @@ fn decomposed(global: &Mesh, decomposition: &CellDecomposition, case: &Case) -> 
             let mine: Vec<Real> = cells.iter().map(|&c| porosity[c]).collect();
             solver.set_porosity(&mine).unwrap();
         }
+        let exchange = case
+            .exchange
+            .map_or_else(Exchange::default, |f| f(global, &cells));
         let mut reports = Vec::new();
         for _ in 0..STEPS {
-            let report = solver.advance(DT, &Exchange::default()).unwrap();
+            let report = solver.advance(DT, &exchange).unwrap();
             reports.push(summary(&report, solver.conservation()));
         }
         let state = solver.state();
@@ -385,13 +395,52 @@ fn channel() -> (Mesh, Case) {
             ..params()
         },
         porosity: Some(porosity),
+        exchange: None,
     };
     (mesh, case)
+}
+
+/// A bed of particles in the channel's middle third, as the coupling hands it over: ε, ∂ε/∂t,
+/// drag, a force, heat with its implicit part, O₂ consumed (and N₂ released) with film
+/// transfer, per cell from its centre.
+fn particle_exchange(mesh: &Mesh, cells: &[usize]) -> Exchange {
+    let centres = mesh.cell_centres();
+    let bed = |c: usize| {
+        let x = centres[c].x;
+        if x > 0.1 && x < 0.2 {
+            (1.0 + (30.0 * x).sin() * centres[c].y * 10.0) * 0.5
+        } else {
+            0.0
+        }
+    };
+    let per =
+        |f: &dyn Fn(Real) -> Real| -> Vec<Real> { cells.iter().map(|&c| f(bed(c))).collect() };
+    Exchange {
+        gas_volume_fraction: per(&|b| 1.0 - 0.6 * b),
+        gas_volume_fraction_rate: per(&|b| -0.01 * b),
+        momentum_implicit: per(&|b| 50.0 * b),
+        momentum_explicit: cells
+            .iter()
+            .map(|&c| Vec3::new(0.0, 2.0 * bed(c), -bed(c)))
+            .collect(),
+        heat_source: per(&|b| 2.0e5 * b),
+        heat_implicit: per(&|b| 500.0 * b),
+        species_mass_source: vec![per(&|b| -0.02 * b), per(&|b| 0.01 * b)],
+        species_implicit: per(&|b| 0.05 * b),
+    }
 }
 
 #[test]
 fn porous_channel_with_species_on_two_to_four_ranks_is_the_serial_solution() {
     let (mesh, case) = channel();
+    agrees_with_serial(&mesh, &case, [1e-8, 1e-5, 1e-7, 1e-9]);
+}
+
+#[test]
+fn channel_with_particle_exchange_on_two_to_four_ranks_is_the_serial_solution() {
+    let (mesh, mut case) = channel();
+    case.porosity = None;
+    case.exchange = Some(particle_exchange);
     agrees_with_serial(&mesh, &case, [1e-8, 1e-5, 1e-7, 1e-9]);
 }
 
@@ -488,7 +537,7 @@ fn a_mass_flow_inlet_on_several_ranks_is_refused_on_every_rank() {
 }
 
 #[test]
-fn particle_exchange_on_several_ranks_is_refused_on_every_rank() {
+fn a_bad_exchange_on_one_rank_fails_every_rank() {
     let global = cavity(4);
     let d = CellDecomposition::simple(&global, [2, 1, 1]).unwrap();
     let errors = LocalRanks::run(2, |comm| {
@@ -504,23 +553,22 @@ fn particle_exchange_on_several_ranks_is_refused_on_every_rank() {
             1.0,
         )
         .unwrap();
-        // Only rank 1 brings a heat source: rank 0 must fail too, not wait.
+        // Only rank 1 brings a non-finite heat source: rank 0 must fail too, not wait.
+        let mut heat = vec![1.0; n];
+        if comm.rank() == 1 {
+            heat[3] = Real::NAN;
+        }
         let exchange = Exchange {
-            heat_source: if comm.rank() == 1 {
-                vec![1.0; n]
-            } else {
-                Vec::new()
-            },
+            heat_source: heat,
             ..Exchange::default()
         };
         solver.advance(DT, &exchange).err()
     })
     .unwrap();
     let own = errors[1].as_ref().expect("rank 1 refuses");
-    assert!(
-        matches!(own, CfdError::NotDecomposed { feature, .. } if feature.contains("heat_source")),
-        "{own}"
-    );
+    assert!(matches!(own, CfdError::Core(_)), "{own:?}");
+    assert!(own.to_string().contains("heat_source"), "{own}");
     let other = errors[0].as_ref().expect("rank 0 fails too");
+    assert!(matches!(other, CfdError::Comm(_)), "{other:?}");
     assert!(other.to_string().contains("heat_source"), "{other}");
 }

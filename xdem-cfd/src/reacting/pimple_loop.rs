@@ -291,10 +291,10 @@ impl<R: PorousResistance, D: GasDomain> PorousReactingSolver<R, D> {
         Ok(remaining / sub_steps)
     }
 
-    /// On more than one rank: the controls, the attachments and the exchange use only what runs
-    /// decomposed (see [`PorousReactingSolver::decomposed`]), else
-    /// [`CfdError::NotDecomposed`] naming the first feature that does not.
-    fn check_decomposed_advance(&self, exchange: &Exchange) -> CfdResult<()> {
+    /// On more than one rank: the controls and the attachments use only what runs decomposed
+    /// (see [`PorousReactingSolver::decomposed`]), else [`CfdError::NotDecomposed`] naming the
+    /// first feature that does not. The exchange is per own cell and runs decomposed.
+    fn check_decomposed_advance(&self) -> CfdResult<()> {
         let Some(local) = self.domain.decomposed() else {
             return Ok(());
         };
@@ -305,33 +305,6 @@ impl<R: PorousResistance, D: GasDomain> PorousReactingSolver<R, D> {
         }
         if self.state.bed.is_some() {
             return Err(not_decomposed("a static bed", ranks));
-        }
-        let fields = [
-            (
-                "gas_volume_fraction",
-                exchange.gas_volume_fraction.is_empty(),
-            ),
-            (
-                "gas_volume_fraction_rate",
-                exchange.gas_volume_fraction_rate.is_empty(),
-            ),
-            ("momentum_implicit", exchange.momentum_implicit.is_empty()),
-            ("momentum_explicit", exchange.momentum_explicit.is_empty()),
-            ("heat_source", exchange.heat_source.is_empty()),
-            ("heat_implicit", exchange.heat_implicit.is_empty()),
-            (
-                "species_mass_source",
-                exchange.species_mass_source.is_empty(),
-            ),
-            ("species_implicit", exchange.species_implicit.is_empty()),
-        ];
-        for (name, empty) in fields {
-            if !empty {
-                return Err(not_decomposed(
-                    &format!("the particle exchange (`{name}`)"),
-                    ranks,
-                ));
-            }
         }
         Ok(())
     }
@@ -379,7 +352,7 @@ impl<R: PorousResistance, D: GasDomain> FluidSolver for PorousReactingSolver<R, 
         validate::positive("dt", dt)?;
         let checked = self
             .validate_exchange(exchange)
-            .and_then(|()| self.check_decomposed_advance(exchange));
+            .and_then(|()| self.check_decomposed_advance());
         self.domain.agree(checked)?;
         self.report = ConservationReport::default();
         let porosity = self.porosity_for_step(dt, exchange);

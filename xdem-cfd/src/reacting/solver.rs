@@ -264,8 +264,9 @@ impl<'c, C: Communicator + ?Sized> PorousReactingSolver<ErgunResistance, Decompo
     /// is the serial solver to the bit.
     ///
     /// What does not run decomposed yet is refused on more than one rank, naming the feature
-    /// ([`CfdError::NotDecomposed`]): user turbulence models, static beds, the packed-bed conductivity, mass-flow inlets, the
-    /// least-squares pressure gradient, and particle exchange terms.
+    /// ([`CfdError::NotDecomposed`]): user turbulence models, static beds, the packed-bed
+    /// conductivity, mass-flow inlets and the least-squares pressure gradient. The
+    /// [`Exchange`](crate::fluid::Exchange) of an advance holds this rank's own cells.
     ///
     /// # Errors
     /// As [`PorousReactingSolver::new`]; as [`DecomposedGas::new`] for a communicator not of
