@@ -148,6 +148,8 @@ struct Run {
     pressure: Vec<Real>,
     temperature: Vec<Real>,
     first_species: Vec<Real>,
+    /// Per step: the gas mass and enthalpy in the domain after it (kg, J), from the ledger.
+    ledger: Vec<[Real; 2]>,
     reports: Vec<String>,
 }
 
@@ -180,9 +182,11 @@ fn serial(global: &Arc<Mesh>, case: &Case) -> Run {
         .exchange
         .map_or_else(Exchange::default, |f| f(global, &all));
     let mut reports = Vec::new();
+    let mut ledger = Vec::new();
     for _ in 0..STEPS {
         let report = solver.advance(DT, &exchange).unwrap();
         reports.push(summary(&report, solver.conservation()));
+        ledger.push(after(solver.conservation()));
     }
     let state = solver.state();
     Run {
@@ -190,8 +194,13 @@ fn serial(global: &Arc<Mesh>, case: &Case) -> Run {
         pressure: state.pressure.to_vec(),
         temperature: state.temperature.to_vec(),
         first_species: solver.cell_field_values(0),
+        ledger,
         reports,
     }
+}
+
+fn after(ledger: &xdem_cfd::reacting::ConservationReport) -> [Real; 2] {
+    [ledger.mass.after, ledger.energy.enthalpy.after]
 }
 
 /// The first species' mass fraction per cell.
@@ -235,9 +244,11 @@ fn decomposed(global: &Mesh, decomposition: &CellDecomposition, case: &Case) -> 
             .exchange
             .map_or_else(Exchange::default, |f| f(global, &cells));
         let mut reports = Vec::new();
+        let mut ledger = Vec::new();
         for _ in 0..STEPS {
             let report = solver.advance(DT, &exchange).unwrap();
             reports.push(summary(&report, solver.conservation()));
+            ledger.push(after(solver.conservation()));
         }
         let state = solver.state();
         (
@@ -246,6 +257,7 @@ fn decomposed(global: &Mesh, decomposition: &CellDecomposition, case: &Case) -> 
             state.pressure.to_vec(),
             state.temperature.to_vec(),
             solver.cell_field_values(0),
+            ledger,
             reports,
         )
     })
@@ -256,9 +268,11 @@ fn decomposed(global: &Mesh, decomposition: &CellDecomposition, case: &Case) -> 
         pressure: vec![0.0; n],
         temperature: vec![0.0; n],
         first_species: vec![0.0; n],
-        reports: parts[0].5.clone(),
+        ledger: parts[0].5.clone(),
+        reports: parts[0].6.clone(),
     };
-    for (cells, u, p, t, y, reports) in &parts {
+    for (cells, u, p, t, y, ledger, reports) in &parts {
+        assert_eq!(ledger, &run.ledger, "every rank's ledger is the domain's");
         assert_eq!(reports, &run.reports, "every rank reports the same");
         for (i, &c) in cells.iter().enumerate() {
             run.velocity[c] = u[i];
@@ -445,6 +459,20 @@ fn channel_with_particle_exchange_on_two_to_four_ranks_is_the_serial_solution() 
 }
 
 #[test]
+fn mass_flow_inlet_on_two_to_four_ranks_is_the_serial_solution() {
+    let (mesh, mut case) = channel();
+    case.boundaries[0] = (
+        "inlet",
+        GasBoundary::MassFlowInlet {
+            mass_flow: 1.2e-3,
+            temperature: 350.0,
+            mass_fractions: vec![0.5, 0.5],
+        },
+    );
+    agrees_with_serial(&mesh, &case, [1e-8, 1e-5, 1e-7, 1e-9]);
+}
+
+#[test]
 fn porous_channel_on_one_rank_is_the_serial_solver_to_the_bit() {
     let (mesh, case) = channel();
     let global = Arc::new(mesh);
@@ -493,13 +521,22 @@ fn agrees_with_serial(global: &Mesh, case: &Case, bounds: [Real; 4]) {
             let dy = (run.first_species[c] - reference.first_species[c]).abs();
             assert!(dy <= bounds[3], "{name}: cell {c}: |ΔY| = {dy:e}");
         }
+        for (step, (a, b)) in run.ledger.iter().zip(&reference.ledger).enumerate() {
+            for k in 0..2 {
+                let relative = (a[k] - b[k]).abs() / b[k].abs();
+                assert!(
+                    relative < 1e-8,
+                    "{name}: step {step}: ledger {a:?} vs {b:?}"
+                );
+            }
+        }
         // Reproducible: the same bits on every repetition.
         assert_eq!(decomposed(&global, &d, case), run, "{name}: repeated");
     }
 }
 
 #[test]
-fn a_mass_flow_inlet_on_several_ranks_is_refused_on_every_rank() {
+fn a_least_squares_pressure_gradient_on_several_ranks_is_refused_on_every_rank() {
     let global = cavity(4);
     let d = CellDecomposition::simple(&global, [2, 1, 1]).unwrap();
     let errors = LocalRanks::run(2, |comm| {
@@ -509,30 +546,23 @@ fn a_mass_flow_inlet_on_several_ranks_is_refused_on_every_rank() {
             comm,
             mixture(),
             initial(),
-            vec![
-                (
-                    "movingWall",
-                    GasBoundary::MassFlowInlet {
-                        mass_flow: 1e-3,
-                        temperature: 300.0,
-                        mass_fractions: vec![1.0],
-                    },
-                ),
-                ("fixedWalls", GasBoundary::Wall { temperature: None }),
-            ],
-            params(),
+            boundaries(),
+            PorousReactingParams {
+                pressure_gradient: GradScheme::LeastSquares,
+                ..params()
+            },
             1.0,
         )
         .err()
     })
     .unwrap();
     for error in errors {
-        let error = error.expect("a mass-flow inlet is refused");
+        let error = error.expect("least squares is refused");
         assert!(
-            matches!(&error, CfdError::NotDecomposed { feature, ranks: 2 } if feature.contains("movingWall")),
+            matches!(&error, CfdError::NotDecomposed { feature, ranks: 2 } if feature.contains("least-squares")),
             "{error}"
         );
-        assert!(error.to_string().contains("mass-flow inlet"), "{error}");
+        assert!(error.to_string().contains("2 ranks"), "{error}");
     }
 }
 

@@ -110,11 +110,12 @@ impl<R: PorousResistance, D: GasDomain> PorousReactingSolver<R, D> {
             return Ok(());
         }
         let face_gas_mass = self.face_gas_mass_per_volume()?;
+        let areas = self.mass_flow_inlet_areas()?;
         for (p, patch) in mesh.patches().iter().enumerate() {
             let Some(GasBoundary::MassFlowInlet { mass_flow, .. }) = &self.boundaries[p] else {
                 continue;
             };
-            let area: Real = patch.faces().map(|f| mesh.face_area_magnitudes()[f]).sum();
+            let area = areas[p];
             let mass_flux_per_area = mass_flow / area;
             let values: Vec<Vec3> = patch
                 .faces()
@@ -148,17 +149,47 @@ impl<R: PorousResistance, D: GasDomain> PorousReactingSolver<R, D> {
 
     /// Mass-flow inlets: sets the mass flux of each of their faces (kg/s, outward positive) in
     /// `flux` to the patch's mass flow spread uniformly per area.
-    pub(super) fn fix_mass_flow_inlet_fluxes(&self, flux: &mut [Real]) {
+    pub(super) fn fix_mass_flow_inlet_fluxes(&self, flux: &mut [Real]) -> CfdResult<()> {
         let mesh = &*self.mesh;
+        let needs = self
+            .boundaries
+            .iter()
+            .any(|b| matches!(b, Some(GasBoundary::MassFlowInlet { .. })));
+        if !needs {
+            return Ok(());
+        }
+        let areas = self.mass_flow_inlet_areas()?;
         for (p, patch) in mesh.patches().iter().enumerate() {
             let Some(GasBoundary::MassFlowInlet { mass_flow, .. }) = &self.boundaries[p] else {
                 continue;
             };
-            let area: Real = patch.faces().map(|f| mesh.face_area_magnitudes()[f]).sum();
             for f in patch.faces() {
-                flux[f] = -mass_flow * mesh.face_area_magnitudes()[f] / area;
+                flux[f] = -mass_flow * mesh.face_area_magnitudes()[f] / areas[p];
             }
         }
+        Ok(())
+    }
+
+    /// Per patch, the area (m²) of a mass-flow inlet over the whole domain (0 for the other
+    /// patches): decomposed, the ranks' parts summed in rank order. Collective.
+    fn mass_flow_inlet_areas(&self) -> CfdResult<Vec<Real>> {
+        let mesh = &*self.mesh;
+        // The global patches come first on every rank (the processor patches after them).
+        let areas: Vec<Real> = mesh
+            .patches()
+            .iter()
+            .enumerate()
+            .filter(|(p, _)| !self.domain.is_processor(*p))
+            .map(|(p, patch)| match &self.boundaries[p] {
+                Some(GasBoundary::MassFlowInlet { .. }) => {
+                    patch.faces().map(|f| mesh.face_area_magnitudes()[f]).sum()
+                }
+                _ => 0.0,
+            })
+            .collect();
+        let mut areas = self.domain.sums(areas)?;
+        areas.resize(mesh.patches().len(), 0.0);
+        Ok(areas)
     }
 
     /// Fixed-temperature walls: h on the face at the wall temperature and the face composition.

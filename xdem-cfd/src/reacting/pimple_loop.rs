@@ -299,7 +299,7 @@ impl<R: PorousResistance, D: GasDomain> PorousReactingSolver<R, D> {
             return Ok(());
         };
         let ranks = local.ranks();
-        check_decomposable(&self.domain, &self.params, &[])?;
+        check_decomposable(&self.domain, &self.params)?;
         if self.custom_turbulence {
             return Err(not_decomposed("a user's turbulence model", ranks));
         }

@@ -43,7 +43,7 @@ impl<R: PorousResistance, D: GasDomain> PorousReactingSolver<R, D> {
         // A mass-flow inlet fixes the face mass flux itself, not the velocity: the density at
         // the face follows the pressure iterate, and u ρ(p) would deliver ρ(p)/ρ(p_start) of
         // the flow the inlet prescribes.
-        self.fix_mass_flow_inlet_fluxes(&mut phi_hby_a);
+        self.fix_mass_flow_inlet_fluxes(&mut phi_hby_a)?;
         let gamma_cells: Vec<Real> = (0..n)
             .map(|c| self.work.gas_mass_per_volume[c] * self.state.porosity[c] * r_au[c])
             .collect();

@@ -265,7 +265,7 @@ impl<'c, C: Communicator + ?Sized> PorousReactingSolver<ErgunResistance, Decompo
     ///
     /// What does not run decomposed yet is refused on more than one rank, naming the feature
     /// ([`CfdError::NotDecomposed`]): user turbulence models, static beds, the packed-bed
-    /// conductivity, mass-flow inlets and the least-squares pressure gradient. The
+    /// conductivity and the least-squares pressure gradient. The
     /// [`Exchange`](crate::fluid::Exchange) of an advance holds this rank's own cells.
     ///
     /// # Errors
@@ -284,7 +284,7 @@ impl<'c, C: Communicator + ?Sized> PorousReactingSolver<ErgunResistance, Decompo
         let domain = DecomposedGas::new(local, comm)?;
         let check = validate::positive("particle_diameter", particle_diameter)
             .map_err(CfdError::from)
-            .and_then(|_| check_decomposable(&domain, &params, &boundaries));
+            .and_then(|_| check_decomposable(&domain, &params));
         domain.agree(check)?;
         let mesh = Arc::new(domain.local().mesh().clone());
         Self::build(
@@ -873,7 +873,6 @@ pub(super) fn turbulent_flow<'a>(
 pub(super) fn check_decomposable(
     domain: &impl GasDomain,
     params: &PorousReactingParams,
-    boundaries: &[(&str, GasBoundary)],
 ) -> CfdResult<()> {
     let Some(local) = domain.decomposed() else {
         return Ok(());
@@ -884,14 +883,6 @@ pub(super) fn check_decomposable(
     }
     if matches!(params.pressure_gradient, fvc::GradScheme::LeastSquares) {
         return Err(not_decomposed("the least-squares pressure gradient", ranks));
-    }
-    for (name, boundary) in boundaries {
-        if matches!(boundary, GasBoundary::MassFlowInlet { .. }) {
-            return Err(not_decomposed(
-                &format!("the mass-flow inlet `{name}`"),
-                ranks,
-            ));
-        }
     }
     Ok(())
 }
