@@ -16,7 +16,7 @@ use xdem_cfd::mesh::{Mesh, PatchKind};
 use xdem_cfd::parallel::{CellDecomposition, LocalMesh};
 use xdem_cfd::reacting::{
     ConstantGas, GasBoundary, InitialGas, KEpsilonParams, PorousReactingParams,
-    PorousReactingSolver, TurbulenceModel,
+    PorousReactingSolver, StaticBedHeat, TurbulenceModel,
 };
 use xdem_core::comm::{Communicator, LocalRanks};
 use xdem_core::{GasMixture, Real, Species, Vec3};
@@ -127,6 +127,8 @@ struct Case {
     porosity: Option<Vec<Real>>,
     /// The particles' exchange of the given global cells, in their order.
     exchange: Option<fn(&Mesh, &[usize]) -> Exchange>,
+    /// A static bed of the given global cells, in their order.
+    bed: Option<fn(&Mesh, &[usize]) -> StaticBedHeat>,
 }
 
 fn cavity_case(params: PorousReactingParams) -> Case {
@@ -137,6 +139,7 @@ fn cavity_case(params: PorousReactingParams) -> Case {
         params,
         porosity: None,
         exchange: None,
+        bed: None,
     }
 }
 
@@ -178,6 +181,9 @@ fn serial(global: &Arc<Mesh>, case: &Case) -> Run {
         solver.set_porosity(porosity).unwrap();
     }
     let all: Vec<usize> = (0..global.n_cells()).collect();
+    if let Some(bed) = case.bed {
+        solver.set_static_bed(Some(bed(global, &all))).unwrap();
+    }
     let exchange = case
         .exchange
         .map_or_else(Exchange::default, |f| f(global, &all));
@@ -239,6 +245,9 @@ fn decomposed(global: &Mesh, decomposition: &CellDecomposition, case: &Case) -> 
         if let Some(porosity) = &case.porosity {
             let mine: Vec<Real> = cells.iter().map(|&c| porosity[c]).collect();
             solver.set_porosity(&mine).unwrap();
+        }
+        if let Some(bed) = case.bed {
+            solver.set_static_bed(Some(bed(global, &cells))).unwrap();
         }
         let exchange = case
             .exchange
@@ -410,6 +419,7 @@ fn channel() -> (Mesh, Case) {
         },
         porosity: Some(porosity),
         exchange: None,
+        bed: None,
     };
     (mesh, case)
 }
@@ -470,6 +480,33 @@ fn mass_flow_inlet_on_two_to_four_ranks_is_the_serial_solution() {
         },
     );
     agrees_with_serial(&mesh, &case, [1e-8, 1e-5, 1e-7, 1e-9]);
+}
+
+/// A hot conducting bed (500–700 K along the channel) in the porous zone's cells; outside it a
+/// thin solid that barely exchanges.
+fn hot_bed(mesh: &Mesh, cells: &[usize]) -> StaticBedHeat {
+    let centres = mesh.cell_centres();
+    let inside = |c: usize| centres[c].x > 0.1 && centres[c].x < 0.2;
+    StaticBedHeat {
+        heat_transfer: cells
+            .iter()
+            .map(|&c| if inside(c) { 5.0e4 } else { 1.0 })
+            .collect(),
+        heat_capacity: cells.iter().map(|_| 1.5e6).collect(),
+        temperature: cells
+            .iter()
+            .map(|&c| 500.0 + 200.0 * centres[c].x / 0.3)
+            .collect(),
+        conductivity: cells.iter().map(|&c| 2.0 + 10.0 * centres[c].y).collect(),
+    }
+}
+
+#[test]
+fn channel_with_a_conducting_static_bed_on_two_to_four_ranks_is_the_serial_solution() {
+    let (mesh, mut case) = channel();
+    case.bed = Some(hot_bed);
+    // Faster and hotter than without the bed (2.5 m/s, up to 600 K): the same relative bounds.
+    agrees_with_serial(&mesh, &case, [1e-7, 1e-5, 1e-5, 1e-9]);
 }
 
 #[test]

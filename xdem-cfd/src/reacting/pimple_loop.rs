@@ -12,9 +12,7 @@ use super::resistance::PorousResistance;
 use super::solver::{PorousReactingSolver, check_decomposable, invalid_at};
 use crate::boundary::BoundaryCondition;
 use crate::error::{CfdError, CfdResult};
-use crate::field::VolScalarField;
 use crate::fluid::{Exchange, FluidSolver, GasView, MassFractions, SolveReport};
-use crate::fvm;
 use crate::mesh::{Mesh, PatchKind};
 use xdem_core::{CoreError, Location, Real, validate};
 
@@ -211,7 +209,8 @@ impl<R: PorousResistance, D: GasDomain> PorousReactingSolver<R, D> {
 
     /// The static bed's solid temperature after a step of `dt` (s) with conduction: the
     /// implicit solve of `C_s (T_s − T_s⁰)/Δt − ∇·(λ_s ∇T_s) = h_eff (T_f − T_s⁰)`, adiabatic
-    /// at every boundary patch (see [`super::bed::StaticBedHeat`]).
+    /// at every boundary patch (see [`super::bed::StaticBedHeat`]); coupled across processor
+    /// patches when decomposed.
     fn solve_bed_conduction(&mut self, dt: Real) -> CfdResult<()> {
         let Some(bed) = &self.state.bed else {
             return Ok(());
@@ -220,15 +219,22 @@ impl<R: PorousResistance, D: GasDomain> PorousReactingSolver<R, D> {
         let conditions: Vec<(&str, BoundaryCondition<Real>)> = mesh
             .patches()
             .iter()
-            .filter(|p| matches!(p.kind, PatchKind::Patch | PatchKind::Wall))
-            .map(|p| (p.name.as_str(), BoundaryCondition::ZeroGradient))
+            .enumerate()
+            .filter(|(i, p)| {
+                matches!(p.kind, PatchKind::Patch | PatchKind::Wall)
+                    && !self.domain.is_processor(*i)
+            })
+            .map(|(_, p)| (p.name.as_str(), BoundaryCondition::ZeroGradient))
             .collect();
-        let mut field = VolScalarField::new("bed temperature", mesh, 0.0, conditions)?;
+        let mut field = self
+            .domain
+            .field("bed temperature", mesh, 0.0, conditions)?;
         field.values.clone_from(&bed.temperature);
-        field.correct_boundary(mesh, None);
+        self.domain.refresh(mesh, &mut field, None)?;
         let gamma = self.interpolate_cells(&bed.conductivity)?;
         let mut equation =
-            fvm::laplacian(mesh, &gamma, &field, self.params.non_orthogonal_correction);
+            self.domain
+                .laplacian(mesh, &gamma, &field, self.params.non_orthogonal_correction)?;
         let volumes = mesh.cell_volumes();
         for c in 0..mesh.n_cells() {
             let capacity_rate = bed.heat_capacity[c] / dt;
@@ -237,14 +243,15 @@ impl<R: PorousResistance, D: GasDomain> PorousReactingSolver<R, D> {
             equation.diag[c] -= capacity_rate * volumes[c];
             equation.source[c] -= (capacity_rate * old + exchange) * volumes[c];
         }
-        equation.solve(
+        self.domain.solve_scalar(
+            &equation,
             mesh,
             &mut field,
             &self.params.scalar_solver,
             &mut self.work.scalar_workspace,
             None,
         )?;
-        field.check_finite()?;
+        self.domain.agree(field.check_finite())?;
         if let Some(bed) = &mut self.state.bed {
             bed.temperature = field.values;
         }
@@ -302,9 +309,6 @@ impl<R: PorousResistance, D: GasDomain> PorousReactingSolver<R, D> {
         check_decomposable(&self.domain, &self.params)?;
         if self.custom_turbulence {
             return Err(not_decomposed("a user's turbulence model", ranks));
-        }
-        if self.state.bed.is_some() {
-            return Err(not_decomposed("a static bed", ranks));
         }
         Ok(())
     }

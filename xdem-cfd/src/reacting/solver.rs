@@ -264,8 +264,8 @@ impl<'c, C: Communicator + ?Sized> PorousReactingSolver<ErgunResistance, Decompo
     /// is the serial solver to the bit.
     ///
     /// What does not run decomposed yet is refused on more than one rank, naming the feature
-    /// ([`CfdError::NotDecomposed`]): user turbulence models, static beds, the packed-bed
-    /// conductivity and the least-squares pressure gradient. The
+    /// ([`CfdError::NotDecomposed`]): user turbulence models, the packed-bed conductivity and
+    /// the least-squares pressure gradient. The
     /// [`Exchange`](crate::fluid::Exchange) of an advance holds this rank's own cells.
     ///
     /// # Errors
@@ -586,9 +586,6 @@ impl<R: PorousResistance, D: GasDomain> PorousReactingSolver<R, D> {
     /// # Errors
     /// Invalid bed data, naming the cell.
     pub fn set_static_bed(&mut self, bed: Option<StaticBedHeat>) -> CfdResult<()> {
-        if let (Some(local), Some(_)) = (self.domain.decomposed(), &bed) {
-            return Err(not_decomposed("a static bed", local.ranks()));
-        }
         if let Some(b) = &bed {
             b.validate(self.mesh.n_cells())?;
             self.state.bed_temperature_old.clone_from(&b.temperature);
