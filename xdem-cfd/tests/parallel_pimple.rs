@@ -16,7 +16,7 @@ use xdem_cfd::mesh::{Mesh, PatchKind};
 use xdem_cfd::parallel::{CellDecomposition, LocalMesh};
 use xdem_cfd::reacting::{
     ConstantGas, GasBoundary, InitialGas, KEpsilonParams, PorousReactingParams,
-    PorousReactingSolver, StaticBedHeat, TurbulenceModel,
+    PorousReactingSolver, StaticBedHeat, TimeStepControl, TurbulenceModel,
 };
 use xdem_core::comm::{Communicator, LocalRanks};
 use xdem_core::{GasMixture, Real, Species, Vec3};
@@ -153,6 +153,8 @@ struct Run {
     first_species: Vec<Real>,
     /// Per step: the gas mass and enthalpy in the domain after it (kg, J), from the ledger.
     ledger: Vec<[Real; 2]>,
+    /// (Sub-)steps taken.
+    steps: u64,
     reports: Vec<String>,
 }
 
@@ -201,6 +203,7 @@ fn serial(global: &Arc<Mesh>, case: &Case) -> Run {
         temperature: state.temperature.to_vec(),
         first_species: solver.cell_field_values(0),
         ledger,
+        steps: solver.steps(),
         reports,
     }
 }
@@ -267,6 +270,7 @@ fn decomposed(global: &Mesh, decomposition: &CellDecomposition, case: &Case) -> 
             state.temperature.to_vec(),
             solver.cell_field_values(0),
             ledger,
+            solver.steps(),
             reports,
         )
     })
@@ -278,9 +282,11 @@ fn decomposed(global: &Mesh, decomposition: &CellDecomposition, case: &Case) -> 
         temperature: vec![0.0; n],
         first_species: vec![0.0; n],
         ledger: parts[0].5.clone(),
-        reports: parts[0].6.clone(),
+        steps: parts[0].6,
+        reports: parts[0].7.clone(),
     };
-    for (cells, u, p, t, y, ledger, reports) in &parts {
+    for (cells, u, p, t, y, ledger, steps, reports) in &parts {
+        assert_eq!(*steps, run.steps, "every rank takes the same sub-steps");
         assert_eq!(ledger, &run.ledger, "every rank's ledger is the domain's");
         assert_eq!(reports, &run.reports, "every rank reports the same");
         for (i, &c) in cells.iter().enumerate() {
@@ -510,6 +516,17 @@ fn channel_with_a_conducting_static_bed_on_two_to_four_ranks_is_the_serial_solut
 }
 
 #[test]
+fn courant_sub_steps_on_two_to_four_ranks_are_the_serial_ones() {
+    let (mesh, mut case) = channel();
+    case.params.time_step = TimeStepControl::Courant { max_courant: 0.3 };
+    // The reports (compared across ranks and, through the fields, with serial) carry the
+    // sub-step decisions; the flow at 0.5 m/s needs several per step of 8 ms at 0.3.
+    agrees_with_serial(&mesh, &case, [1e-8, 1e-5, 1e-7, 1e-9]);
+    let steps = serial(&Arc::new(mesh), &case).steps;
+    assert!(steps > STEPS as u64, "sub-steps taken: {steps}");
+}
+
+#[test]
 fn porous_channel_on_one_rank_is_the_serial_solver_to_the_bit() {
     let (mesh, case) = channel();
     let global = Arc::new(mesh);
@@ -544,6 +561,7 @@ fn agrees_with_serial(global: &Mesh, case: &Case, bounds: [Real; 4]) {
             "{name}: max |ΔU| = {worst:e} m/s (max |U| {u_max:e}), max |Δp| = {worst_p:e} Pa \
              (max |p − p₀| {dp:e}), max |ΔT| = {worst_t:e} K, max |ΔY| = {worst_y:e}"
         );
+        assert_eq!(run.steps, reference.steps, "{name}: the serial sub-steps");
         assert_ne!(
             run.velocity, reference.velocity,
             "{name}: the ranks really couple"

@@ -44,7 +44,7 @@ pub mod turbulence;
 
 pub use bed::StaticBedHeat;
 pub use conductivity::{BedConductivity, PackedBedConductivity, ThermalDispersion};
-pub use domain::{DecomposedGas, GasDomain, SerialGas};
+pub use domain::{DecomposedGas, GasDomain, SerialGas, TransportDomain};
 pub use ledger::{Balance, ConservationReport, EnergyBalance};
 pub use params::{
     ConstantGas, DEFAULT_SUB_STEP_RETRIES, GasBoundary, InitialGas, MAX_SUB_STEP_RETRIES,

@@ -669,7 +669,8 @@ impl<R: PorousResistance, D: GasDomain> PorousReactingSolver<R, D> {
         &self.report
     }
 
-    /// Gas mass Σ ε ρ V in the domain (kg).
+    /// Gas mass Σ ε ρ V in the domain (kg); decomposed, of this rank's own cells (the whole
+    /// domain's is [`PorousReactingSolver::conservation`]'s `mass.after`).
     pub fn total_mass(&self) -> Real {
         let v = self.mesh.cell_volumes();
         (0..self.mesh.n_cells())
