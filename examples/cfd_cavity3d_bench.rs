@@ -29,6 +29,13 @@
 //! instead of the V-cycle). `--dt` sets the time step (default 0.01 s, the case's); a size
 //! series at a fixed Courant number scales it with the cell size, Δt = 0.01 s · 40 / N.
 //!
+//! **On MPI ranks** (built with the umbrella crate's feature `mpi`): `mpirun -np N
+//! target/release/examples/cfd_cavity3d_bench 40` splits the mesh by recursive bisection into N
+//! sub-domains and runs the decomposed solver (`PorousReactingSolver::decomposed`); rank 0
+//! prints the steps, gathers the centre line and prints the same last lines (`ranks=N`; its
+//! process's CPU time, as OpenFOAM's `-parallel` `ExecutionTime` is the master's). Compare with
+//! `openfoam-cavity3d.sh WORKDIR 40 N`.
+//!
 //! Run: `cargo run --release --example cfd_cavity3d_bench [N] [CSV] [--p-solver pcg|gamg|gamg-pcg] [--scalar-solver bicgstab|smooth]`
 //! (defaults 40, `output/cfd_cavity3d_centreline.csv`, `pcg` and `bicgstab`).
 
@@ -40,12 +47,16 @@ use xdem_cfd::fvm::{ConvectionScheme, DivScheme};
 use xdem_cfd::linear::gamg::{Cycle, GamgParams};
 use xdem_cfd::linear::smooth::Smoother;
 use xdem_cfd::linear::{LinearSolverParams, Preconditioner, SolverKind};
-use xdem_cfd::mesh::PatchKind;
 use xdem_cfd::mesh::block::BoxMesh;
+use xdem_cfd::mesh::{Mesh, PatchKind};
+#[cfg(feature = "mpi")]
+use xdem_cfd::parallel::{CellDecomposition, LocalMesh};
 use xdem_cfd::reacting::{
-    ConstantGas, GasBoundary, InitialGas, KEpsilonParams, PorousReactingParams,
-    PorousReactingSolver, TurbulenceModel,
+    ConstantGas, ErgunResistance, GasBoundary, GasDomain, InitialGas, KEpsilonParams,
+    PorousReactingParams, PorousReactingSolver, TurbulenceModel,
 };
+#[cfg(feature = "mpi")]
+use xdem_core::comm::{Communicator, decode, encode};
 use xdem_core::{GasMixture, Species, Vec3};
 
 const SIDE: f64 = 0.1;
@@ -217,54 +228,113 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         }),
         ..PorousReactingParams::default()
     };
-    let mut solver = PorousReactingSolver::new(
-        Arc::clone(&mesh),
-        GasMixture::new(&[Species::N2])?,
-        InitialGas {
-            pressure: 1.0e5,
-            temperature: 300.0,
-            velocity: Vec3::zeros(),
-            mass_fractions: vec![1.0],
-        },
-        vec![
-            (
-                "movingWall",
-                GasBoundary::MovingWall {
-                    velocity: Vec3::new(1.0, 0.0, 0.0),
-                    temperature: None,
-                },
-            ),
-            ("fixedWalls", GasBoundary::Wall { temperature: None }),
-        ],
-        params,
-        1.0,
-    )?;
+    let mixture = GasMixture::new(&[Species::N2])?;
+    let initial = InitialGas {
+        pressure: 1.0e5,
+        temperature: 300.0,
+        velocity: Vec3::zeros(),
+        mass_fractions: vec![1.0],
+    };
+    let boundaries = vec![
+        (
+            "movingWall",
+            GasBoundary::MovingWall {
+                velocity: Vec3::new(1.0, 0.0, 0.0),
+                temperature: None,
+            },
+        ),
+        ("fixedWalls", GasBoundary::Wall { temperature: None }),
+    ];
+    #[cfg(feature = "mpi")]
+    {
+        let comm = xdem::mpi::MpiCommunicator::initialize()?;
+        if comm.size() > 1 {
+            let decomposition = CellDecomposition::bisection(&mesh, comm.size())?;
+            let local = LocalMesh::new(&mesh, &decomposition, comm.rank())?;
+            let cells = local.cell_to_global()[..local.n_owned()].to_vec();
+            let mut solver = PorousReactingSolver::decomposed(
+                local, &comm, mixture, initial, boundaries, params, 1.0,
+            )?;
+            let leader = comm.rank() == 0;
+            let timing = stepping(&mut solver, dt, leader)?;
+            // The centre line from every rank's own cells, gathered on rank 0.
+            let mine: Vec<(usize, f64)> = cells
+                .iter()
+                .zip(solver.state().velocity.iter())
+                .map(|(&c, u)| (c, u.x))
+                .collect();
+            let all = comm.all_gather(&encode(&mine, comm.rank())?)?;
+            if leader {
+                let mut u = vec![0.0; mesh.n_cells()];
+                for (rank, bytes) in all.iter().enumerate() {
+                    for (c, ux) in decode::<Vec<(usize, f64)>>(bytes, rank)? {
+                        u[c] = ux;
+                    }
+                }
+                write_centre_line(&mesh, n, &u, &csv)?;
+                report(&mesh, &csv, timing, &format!("ranks={}", comm.size()));
+            }
+            return Ok(());
+        }
+    }
+    let mut solver =
+        PorousReactingSolver::new(Arc::clone(&mesh), mixture, initial, boundaries, params, 1.0)?;
+    let timing = stepping(&mut solver, dt, true)?;
+    let u: Vec<f64> = solver.state().velocity.iter().map(|u| u.x).collect();
+    write_centre_line(&mesh, n, &u, &csv)?;
+    report(
+        &mesh,
+        &csv,
+        timing,
+        &format!("threads={}", rayon::current_num_threads()),
+    );
+    Ok(())
+}
+
+/// Runs the 20 steps (printing a line per step when `print`); returns the wall time of the
+/// loop and the process's CPU time at its end, s.
+fn stepping<D: GasDomain>(
+    solver: &mut PorousReactingSolver<ErgunResistance, D>,
+    dt: f64,
+    print: bool,
+) -> Result<(f64, f64), Box<dyn std::error::Error>> {
     let exchange = Exchange::default();
     let start = Instant::now();
     let mut p_iterations = 0;
     for step in 0..STEPS {
         let report = solver.advance(dt, &exchange)?;
         let total = solver.pressure_solver_iterations();
-        println!(
-            "step {:>2}: t = {:.2} s, Co = {:.3}, continuity {:.2e}, residuals {}, p iterations {}",
-            step + 1,
-            report.time,
-            report.max_courant,
-            report.continuity_error,
-            report
-                .residuals
-                .iter()
-                .map(|(name, r)| format!("{name} {r:.2e}"))
-                .collect::<Vec<_>>()
-                .join(", "),
-            total - p_iterations
-        );
+        if print {
+            println!(
+                "step {:>2}: t = {:.2} s, Co = {:.3}, continuity {:.2e}, residuals {}, p iterations {}",
+                step + 1,
+                report.time,
+                report.max_courant,
+                report.continuity_error,
+                report
+                    .residuals
+                    .iter()
+                    .map(|(name, r)| format!("{name} {r:.2e}"))
+                    .collect::<Vec<_>>()
+                    .join(", "),
+                total - p_iterations
+            );
+        }
         p_iterations = total;
     }
     let wall = start.elapsed().as_secs_f64();
     let cpu = process_cpu_seconds().ok_or("cannot read /proc/self/stat for the CPU time")?;
+    Ok((wall, cpu))
+}
 
-    // Centre line x = z = 0.05 m: average of the four cells around it per layer in y.
+/// Writes the centre line x = z = 0.05 m of `u_x` (per global cell): the average of the four
+/// cells around it per layer in y.
+fn write_centre_line(
+    mesh: &Mesh,
+    n: usize,
+    u_x: &[f64],
+    csv: &str,
+) -> Result<(), Box<dyn std::error::Error>> {
     let centres = mesh.cell_centres();
     let h = SIDE / n as f64;
     let mut profile: Vec<(f64, f64, usize)> = Vec::new();
@@ -272,7 +342,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         // Even N: the four cells touching the line; odd N: the one column on it.
         let reach = if n % 2 == 0 { 0.51 * h } else { 0.01 * h };
         if (centre.x - 0.5 * SIDE).abs() < reach && (centre.z - 0.5 * SIDE).abs() < reach {
-            let u = solver.state().velocity[c].x;
+            let u = u_x[c];
             match profile
                 .iter_mut()
                 .find(|(y, _, _)| (y - centre.y).abs() < 1e-9)
@@ -286,23 +356,26 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         }
     }
     profile.sort_by(|a, b| a.0.total_cmp(&b.0));
-    if let Some(parent) = std::path::Path::new(&csv).parent() {
+    if let Some(parent) = std::path::Path::new(csv).parent() {
         std::fs::create_dir_all(parent)?;
     }
     let mut text = String::from("y,u\n");
     for (y, sum, count) in &profile {
         text.push_str(&format!("{y:.6},{:.8}\n", sum / *count as f64));
     }
-    std::fs::write(&csv, text)?;
+    std::fs::write(csv, text)?;
+    Ok(())
+}
+
+/// The last lines: the case, the loop's wall time per step and the CPU time per step.
+fn report(mesh: &Mesh, csv: &str, (wall, cpu): (f64, f64), parallelism: &str) {
     println!(
         "cells={} steps={STEPS} centre-line profile: {csv}",
         mesh.n_cells()
     );
     println!(
-        "threads={} wall_seconds_per_step={:.4} (stepping loop only)",
-        rayon::current_num_threads(),
+        "{parallelism} wall_seconds_per_step={:.4} (stepping loop only)",
         wall / STEPS as f64
     );
     println!("seconds_per_step={:.4}", cpu / STEPS as f64);
-    Ok(())
 }
