@@ -527,6 +527,20 @@ fn courant_sub_steps_on_two_to_four_ranks_are_the_serial_ones() {
 }
 
 #[test]
+fn packed_bed_conductivity_on_two_to_four_ranks_is_the_serial_solution() {
+    let (mesh, mut case) = channel();
+    case.params.bed_conductivity =
+        xdem_cfd::reacting::BedConductivity::PackedBed(xdem_cfd::reacting::PackedBedConductivity {
+            solid_conductivity: 1.0,
+            particle_diameter: 1e-3,
+            dispersion: Some(xdem_cfd::reacting::ThermalDispersion::default()),
+        });
+    // The hot bed heats the gas, so the conduction tensor matters.
+    case.bed = Some(hot_bed);
+    agrees_with_serial(&mesh, &case, [1e-7, 1e-5, 1e-5, 1e-9]);
+}
+
+#[test]
 fn porous_channel_on_one_rank_is_the_serial_solver_to_the_bit() {
     let (mesh, case) = channel();
     let global = Arc::new(mesh);

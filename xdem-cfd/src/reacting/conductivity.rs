@@ -255,8 +255,12 @@ impl<R: PorousResistance, D: GasDomain> PorousReactingSolver<R, D> {
     }
 
     /// Face diffusivities of the enthalpy Laplacian for the packed-bed model `model`:
-    /// `n·Λ·n/c_p + ε μ_t/Pr_t` per face (kg/(m·s)).
-    pub(super) fn packed_bed_diffusivities(&self, model: &PackedBedConductivity) -> Vec<Real> {
+    /// `n·Λ·n/c_p + ε μ_t/Pr_t` per face (kg/(m·s)). Decomposed, processor faces interpolate
+    /// with the halo cell's tensor (exchanged here; collective).
+    pub(super) fn packed_bed_diffusivities(
+        &self,
+        model: &PackedBedConductivity,
+    ) -> CfdResult<Vec<Real>> {
         let s = &self.state;
         let n = self.mesh.n_cells();
         let prandtl_t = self.turbulence.prandtl_turbulent();
@@ -284,7 +288,29 @@ impl<R: PorousResistance, D: GasDomain> PorousReactingSolver<R, D> {
         let turbulent: Vec<Real> = (0..n)
             .map(|c| s.porosity[c] * mu_t.map_or(0.0, |m| m[c]) / prandtl_t)
             .collect();
-        face_diffusivities(&self.mesh, &cells, &turbulent)
+        let mut faces = face_diffusivities(&self.mesh, &cells, &turbulent);
+        if let Some(local) = self.domain.decomposed() {
+            let mesh = &*self.mesh;
+            let axial: Vec<Real> = cells.iter().map(|t| t.axial).collect();
+            let radial: Vec<Real> = cells.iter().map(|t| t.radial).collect();
+            let direction: Vec<Vec3> = cells.iter().map(|t| t.direction).collect();
+            let (axial, radial) = (self.domain.halo(&axial)?, self.domain.halo(&radial)?);
+            let direction = self.domain.halo(&direction)?;
+            let turbulent_far = self.domain.halo(&turbulent)?;
+            for (s, slot) in local.halo().iter().enumerate() {
+                let (f, o) = (slot.face, slot.own_cell);
+                let normal = mesh.face_areas()[f] / mesh.face_area_magnitudes()[f];
+                let far = CellTensor {
+                    axial: axial[s],
+                    radial: radial[s],
+                    direction: direction[s],
+                };
+                let own = cells[o].project(&normal) + turbulent[o];
+                faces[f] = mesh.weights()[f] * own
+                    + slot.weight * (far.project(&normal) + turbulent_far[s]);
+            }
+        }
+        Ok(faces)
     }
 }
 

@@ -36,7 +36,7 @@ impl<R: PorousResistance, D: GasDomain> PorousReactingSolver<R, D> {
             BedConductivity::Molecular => None,
         };
         let gamma = if let (true, Some(model)) = (self.params.heat_conduction, &packed_bed) {
-            self.packed_bed_diffusivities(model)
+            self.packed_bed_diffusivities(model)?
         } else if self.params.heat_conduction {
             let prandtl_t = self.turbulence.prandtl_turbulent();
             let mu_t = self.turbulence.eddy_viscosity();

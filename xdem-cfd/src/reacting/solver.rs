@@ -264,8 +264,8 @@ impl<'c, C: Communicator + ?Sized> PorousReactingSolver<ErgunResistance, Decompo
     /// is the serial solver to the bit.
     ///
     /// What does not run decomposed yet is refused on more than one rank, naming the feature
-    /// ([`CfdError::NotDecomposed`]): user turbulence models, the packed-bed conductivity and
-    /// the least-squares pressure gradient. The
+    /// ([`CfdError::NotDecomposed`]): user turbulence models and the least-squares pressure
+    /// gradient. The
     /// [`Exchange`](crate::fluid::Exchange) of an advance holds this rank's own cells.
     ///
     /// # Errors
@@ -876,9 +876,6 @@ pub(super) fn check_decomposable(
         return Ok(());
     };
     let ranks = local.ranks();
-    if let super::conductivity::BedConductivity::PackedBed(_) = params.bed_conductivity {
-        return Err(not_decomposed("the packed-bed conductivity", ranks));
-    }
     if matches!(params.pressure_gradient, fvc::GradScheme::LeastSquares) {
         return Err(not_decomposed("the least-squares pressure gradient", ranks));
     }
