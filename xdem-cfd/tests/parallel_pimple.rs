@@ -671,3 +671,39 @@ fn a_bad_exchange_on_one_rank_fails_every_rank() {
     assert!(matches!(other, CfdError::Comm(_)), "{other:?}");
     assert!(other.to_string().contains("heat_source"), "{other}");
 }
+
+#[test]
+fn a_failing_sub_step_is_retried_and_refused_on_every_rank_alike() {
+    let global = cavity(6);
+    let d = CellDecomposition::bisection(&global, 3).unwrap();
+    // Two pressure iterations cannot reach 1e-14: every attempt fails, on every rank.
+    let mut p = params();
+    p.p_solver.tolerance = 1e-14;
+    p.p_solver.max_iterations = 2;
+    p.p_final_solver = p.p_solver;
+    p.sub_step_retries = 2;
+    let errors = LocalRanks::run(d.ranks(), |comm| {
+        let local = LocalMesh::new(&global, &d, comm.rank()).unwrap();
+        let mut solver = PorousReactingSolver::decomposed(
+            local,
+            comm,
+            mixture(),
+            initial(),
+            boundaries(),
+            p.clone(),
+            1.0,
+        )
+        .unwrap();
+        let error = solver.advance(DT, &Exchange::default()).unwrap_err();
+        (
+            error.to_string(),
+            matches!(error, CfdError::SubStepFailed { attempts: 3, .. }),
+        )
+    })
+    .unwrap();
+    for (message, retried) in &errors {
+        assert!(retried, "{message}");
+        assert!(message.contains("failed 3 times"), "{message}");
+        assert_eq!(message, &errors[0].0, "every rank fails alike");
+    }
+}
