@@ -527,6 +527,20 @@ fn courant_sub_steps_on_two_to_four_ranks_are_the_serial_ones() {
 }
 
 #[test]
+fn packed_bed_conductivity_on_two_to_four_ranks_is_the_serial_solution() {
+    let (mesh, mut case) = channel();
+    case.params.bed_conductivity =
+        xdem_cfd::reacting::BedConductivity::PackedBed(xdem_cfd::reacting::PackedBedConductivity {
+            solid_conductivity: 1.0,
+            particle_diameter: 1e-3,
+            dispersion: Some(xdem_cfd::reacting::ThermalDispersion::default()),
+        });
+    // The hot bed heats the gas, so the conduction tensor matters.
+    case.bed = Some(hot_bed);
+    agrees_with_serial(&mesh, &case, [1e-7, 1e-5, 1e-5, 1e-9]);
+}
+
+#[test]
 fn porous_channel_on_one_rank_is_the_serial_solver_to_the_bit() {
     let (mesh, case) = channel();
     let global = Arc::new(mesh);
@@ -656,4 +670,40 @@ fn a_bad_exchange_on_one_rank_fails_every_rank() {
     let other = errors[0].as_ref().expect("rank 0 fails too");
     assert!(matches!(other, CfdError::Comm(_)), "{other:?}");
     assert!(other.to_string().contains("heat_source"), "{other}");
+}
+
+#[test]
+fn a_failing_sub_step_is_retried_and_refused_on_every_rank_alike() {
+    let global = cavity(6);
+    let d = CellDecomposition::bisection(&global, 3).unwrap();
+    // Two pressure iterations cannot reach 1e-14: every attempt fails, on every rank.
+    let mut p = params();
+    p.p_solver.tolerance = 1e-14;
+    p.p_solver.max_iterations = 2;
+    p.p_final_solver = p.p_solver;
+    p.sub_step_retries = 2;
+    let errors = LocalRanks::run(d.ranks(), |comm| {
+        let local = LocalMesh::new(&global, &d, comm.rank()).unwrap();
+        let mut solver = PorousReactingSolver::decomposed(
+            local,
+            comm,
+            mixture(),
+            initial(),
+            boundaries(),
+            p.clone(),
+            1.0,
+        )
+        .unwrap();
+        let error = solver.advance(DT, &Exchange::default()).unwrap_err();
+        (
+            error.to_string(),
+            matches!(error, CfdError::SubStepFailed { attempts: 3, .. }),
+        )
+    })
+    .unwrap();
+    for (message, retried) in &errors {
+        assert!(retried, "{message}");
+        assert!(message.contains("failed 3 times"), "{message}");
+        assert_eq!(message, &errors[0].0, "every rank fails alike");
+    }
 }
