@@ -16,7 +16,7 @@
 //! #       M::History: serde::Serialize + serde::de::DeserializeOwned,
 //! #       D: xdem_coupling::DragLaw, H: xdem_coupling::HeatTransferCorrelation,
 //! #       K: xdem_conversion::ReactionKinetics + serde::Serialize + serde::de::DeserializeOwned,
-//! #       F: xdem_cfd::fluid::FluidSolver + Sync {
+//! #       F: xdem_cfd::fluid::FluidSolver {
 //! let mut checkpoint = xdem_core::checkpoint::Checkpoint::new();
 //! world.dem.save_checkpoint(&mut checkpoint)?;
 //! world.conversion.save_checkpoint(&world.conversion_states, &mut checkpoint)?;
@@ -118,7 +118,7 @@ where
     D: DragLaw,
     H: HeatTransferCorrelation,
     K: ReactionKinetics,
-    F: FluidSolver + Sync,
+    F: FluidSolver,
 {
     /// Writes the coupling's own state into `checkpoint` as section [`COUPLING_SECTION`] (the
     /// parts' sections are written by their owners, see the module docs) and records the
@@ -179,7 +179,15 @@ where
                 reason: "the DEM particles or the mesh differ from the checkpoint's".into(),
             });
         }
-        let mut world = Self::assemble(dem, fluid, models, conversion_states, saved.params, parts)?;
+        let mut world = Self::assemble(
+            dem,
+            fluid,
+            models,
+            conversion_states,
+            saved.params,
+            parts,
+            crate::domain::SerialCoupling,
+        )?;
         world.time = saved.time;
         world.restore_coupling_state(
             saved.fixed_pairs,

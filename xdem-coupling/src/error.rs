@@ -123,6 +123,22 @@ pub enum CouplingError {
     /// A checkpoint section could not be read.
     #[error("checkpoint: {0}")]
     Checkpoint(String),
+    /// A coupled world on several ranks cannot do this yet (issue #20): the feature is named.
+    #[error("not available on a decomposed coupled world yet: {feature}")]
+    NotDecomposed {
+        /// What was asked for.
+        feature: String,
+    },
+    /// The decomposition of a coupled world does not fit its parts (the gas's sub-domain, the
+    /// communicator).
+    #[error("decomposition: {reason}")]
+    Decomposition {
+        /// What does not fit.
+        reason: String,
+    },
+    /// The communication between ranks failed, or another rank failed (its message).
+    #[error("communication: {0}")]
+    Comm(#[from] xdem_core::comm::CommError),
     /// A root could not be bracketed (the residual never changed sign).
     #[error("could not bracket the root for {quantity}: residual keeps its sign up to {upper}")]
     NoBracket {

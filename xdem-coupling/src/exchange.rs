@@ -94,6 +94,40 @@ pub fn assemble_exchange(
     species: Option<&SpeciesMap>,
     gas_volume_fraction_rate: Vec<Real>,
 ) -> Result<(Exchange, ExchangeTotals), CouplingError> {
+    check_exchange_lengths(mesh, field, rotations, gas_velocity, particles)?;
+    let mut sums = ExchangeSums::new(
+        mesh.n_cells(),
+        particles.iter().any(|x| x.heat_conductance != 0.0),
+        species.is_some() && particles.iter().any(|x| x.mass_conductance != 0.0),
+        species.map_or(0, |m| m.gas_index.len()),
+    );
+    // Fixed particle order: the sums do not depend on the thread count.
+    for (p, x) in particles.iter().enumerate() {
+        let x = sums.add_particle(&rotations[p], x);
+        for (c, w) in field.weights_of(p) {
+            sums.add(c, w, &x, gas_velocity);
+        }
+    }
+    Ok(sums.finish(
+        mesh.cell_volumes(),
+        gas_velocity,
+        field,
+        species,
+        gas_volume_fraction_rate,
+    ))
+}
+
+/// The slices of an exchange assembly are one per particle and one per cell.
+///
+/// # Errors
+/// [`xdem_core::CoreError::LengthMismatch`] naming the first that is not.
+pub(crate) fn check_exchange_lengths(
+    mesh: &Mesh,
+    field: &VoidFractionField,
+    rotations: &[Mat3],
+    gas_velocity: &[Vec3],
+    particles: &[ParticleExchange],
+) -> Result<(), CouplingError> {
     let n = mesh.n_cells();
     let np = particles.len();
     for (name, len, expected) in [
@@ -115,81 +149,129 @@ pub fn assemble_exchange(
             .into());
         }
     }
-    let volumes = mesh.cell_volumes();
-    let mut beta = vec![0.0; n];
-    let mut explicit = vec![Vec3::zeros(); n];
-    let mut heat = vec![0.0; n];
-    // Empty unless some particle hands over a conductance (the explicit exchange).
-    let cells_if = |any: bool| vec![0.0; if any { n } else { 0 }];
-    let mut heat_conductance = cells_if(particles.iter().any(|x| x.heat_conductance != 0.0));
-    let mut mass_conductance =
-        cells_if(species.is_some() && particles.iter().any(|x| x.mass_conductance != 0.0));
-    let n_species = species.map_or(0, |m| m.gas_index.len());
-    let mut species_source = vec![vec![0.0; n]; n_species];
-    let mut totals = ExchangeTotals::default();
-    // Fixed particle order: the sums do not depend on the thread count.
-    for (p, x) in particles.iter().enumerate() {
-        // Into the cell frame.
-        let force = rotations[p].transpose() * x.drag_force;
-        totals.force_on_particles += force;
-        totals.heat_from_particles += x.heat_to_gas;
-        for i in 0..n_species {
-            totals.species_from_particles[i] += x.species_to_gas[i];
-        }
-        for (c, w) in field.weights_of(p) {
-            beta[c] += w * x.drag_coefficient;
-            explicit[c] += w * (x.drag_coefficient * gas_velocity[c] - force);
-            heat[c] += w * x.heat_to_gas;
-            if let Some(g) = heat_conductance.get_mut(c) {
-                *g += w * x.heat_conductance;
-            }
-            if let Some(g) = mass_conductance.get_mut(c) {
-                *g += w * x.mass_conductance;
-            }
-            for (source, flow) in species_source.iter_mut().zip(&x.species_to_gas) {
-                source[c] += w * flow;
-            }
+    Ok(())
+}
+
+/// The exchange's per-cell sums while the particles are added (before the division by the
+/// cell volumes), and the particles' side of the totals.
+pub(crate) struct ExchangeSums {
+    beta: Vec<Real>,
+    explicit: Vec<Vec3>,
+    heat: Vec<Real>,
+    /// Empty unless some particle hands over a conductance (the explicit exchange).
+    heat_conductance: Vec<Real>,
+    mass_conductance: Vec<Real>,
+    species_source: Vec<Vec<Real>>,
+    totals: ExchangeTotals,
+}
+
+impl ExchangeSums {
+    /// Zero sums on `n` cells, with the conductances' columns when some particle (of any rank)
+    /// has one, and `n_species` gas species.
+    pub fn new(n: usize, heat_conductance: bool, mass_conductance: bool, n_species: usize) -> Self {
+        let cells_if = |any: bool| vec![0.0; if any { n } else { 0 }];
+        Self {
+            beta: vec![0.0; n],
+            explicit: vec![Vec3::zeros(); n],
+            heat: vec![0.0; n],
+            heat_conductance: cells_if(heat_conductance),
+            mass_conductance: cells_if(mass_conductance),
+            species_source: vec![vec![0.0; n]; n_species],
+            totals: ExchangeTotals::default(),
         }
     }
-    for c in 0..n {
-        let inv = 1.0 / volumes[c];
-        beta[c] *= inv;
-        explicit[c] *= inv;
-        heat[c] *= inv;
-        for g in [&mut heat_conductance, &mut mass_conductance] {
-            if let Some(g) = g.get_mut(c) {
-                *g *= inv;
+
+    /// Counts particle `x` in the particles' totals; returns it with its drag force in the
+    /// cell frame (`rotation`: cell → particle frame), as [`ExchangeSums::add`] takes it.
+    pub fn add_particle(&mut self, rotation: &Mat3, x: &ParticleExchange) -> ParticleExchange {
+        let force = rotation.transpose() * x.drag_force;
+        self.totals.force_on_particles += force;
+        self.totals.heat_from_particles += x.heat_to_gas;
+        for i in 0..self.species_source.len() {
+            self.totals.species_from_particles[i] += x.species_to_gas[i];
+        }
+        ParticleExchange {
+            drag_force: force,
+            ..*x
+        }
+    }
+
+    /// Adds the fraction `w` of particle `x` (drag force in the cell frame) to cell `c`.
+    pub fn add(&mut self, c: usize, w: Real, x: &ParticleExchange, gas_velocity: &[Vec3]) {
+        self.beta[c] += w * x.drag_coefficient;
+        self.explicit[c] += w * (x.drag_coefficient * gas_velocity[c] - x.drag_force);
+        self.heat[c] += w * x.heat_to_gas;
+        if let Some(g) = self.heat_conductance.get_mut(c) {
+            *g += w * x.heat_conductance;
+        }
+        if let Some(g) = self.mass_conductance.get_mut(c) {
+            *g += w * x.mass_conductance;
+        }
+        for (source, flow) in self.species_source.iter_mut().zip(&x.species_to_gas) {
+            source[c] += w * flow;
+        }
+    }
+
+    /// Divides by the cell volumes and hands over the [`Exchange`] (species in the gas
+    /// solver's order) with the totals (the gas's side over these cells).
+    pub fn finish(
+        self,
+        volumes: &[Real],
+        gas_velocity: &[Vec3],
+        field: &VoidFractionField,
+        species: Option<&SpeciesMap>,
+        gas_volume_fraction_rate: Vec<Real>,
+    ) -> (Exchange, ExchangeTotals) {
+        let Self {
+            mut beta,
+            mut explicit,
+            mut heat,
+            mut heat_conductance,
+            mut mass_conductance,
+            mut species_source,
+            mut totals,
+        } = self;
+        for c in 0..volumes.len() {
+            let inv = 1.0 / volumes[c];
+            beta[c] *= inv;
+            explicit[c] *= inv;
+            heat[c] *= inv;
+            for g in [&mut heat_conductance, &mut mass_conductance] {
+                if let Some(g) = g.get_mut(c) {
+                    *g *= inv;
+                }
+            }
+            for s in species_source.iter_mut() {
+                s[c] *= inv;
+            }
+            totals.force_on_gas += volumes[c] * (explicit[c] - beta[c] * gas_velocity[c]);
+            totals.heat_to_gas += volumes[c] * heat[c];
+            for (i, s) in species_source.iter().enumerate() {
+                totals.species_to_gas[i] += volumes[c] * s[c];
             }
         }
-        for s in species_source.iter_mut() {
-            s[c] *= inv;
+        // Species sources in the gas solver's order.
+        let n_species = species_source.len();
+        let mut by_gas = vec![Vec::new(); n_species];
+        if let Some(map) = species {
+            for (i, s) in species_source.into_iter().enumerate() {
+                by_gas[map.gas_index[i]] = s;
+            }
         }
-        totals.force_on_gas += volumes[c] * (explicit[c] - beta[c] * gas_velocity[c]);
-        totals.heat_to_gas += volumes[c] * heat[c];
-        for (i, s) in species_source.iter().enumerate() {
-            totals.species_to_gas[i] += volumes[c] * s[c];
-        }
+        (
+            Exchange {
+                gas_volume_fraction: field.gas_volume_fraction.clone(),
+                gas_volume_fraction_rate,
+                momentum_implicit: beta,
+                momentum_explicit: explicit,
+                heat_source: heat,
+                heat_implicit: heat_conductance,
+                species_mass_source: by_gas,
+                species_implicit: mass_conductance,
+            },
+            totals,
+        )
     }
-    // Species sources in the gas solver's order.
-    let mut by_gas = vec![Vec::new(); n_species];
-    if let Some(map) = species {
-        for (i, s) in species_source.into_iter().enumerate() {
-            by_gas[map.gas_index[i]] = s;
-        }
-    }
-    Ok((
-        Exchange {
-            gas_volume_fraction: field.gas_volume_fraction.clone(),
-            gas_volume_fraction_rate,
-            momentum_implicit: beta,
-            momentum_explicit: explicit,
-            heat_source: heat,
-            heat_implicit: heat_conductance,
-            species_mass_source: by_gas,
-            species_implicit: mass_conductance,
-        },
-        totals,
-    ))
 }
 
 #[cfg(test)]

@@ -18,7 +18,7 @@
 
 use crate::CouplingError;
 use crate::location::Located;
-use xdem_cfd::fluid::FluidSolver;
+use xdem_cfd::fluid::{FluidSolver, GasView};
 use xdem_cfd::mesh::Mesh;
 use xdem_core::{Mat3, Real, Species, Vec3};
 
@@ -177,7 +177,7 @@ impl GasInterpolator {
                 self.inverse[c] * b
             })
             .collect();
-        let fields = scalar_fields(fluid, species);
+        let fields = scalar_fields(&fluid.state(), species);
         self.scalar_gradients = fields
             .iter()
             .map(|phi| {
@@ -206,7 +206,27 @@ impl GasInterpolator {
         species: Option<&SpeciesMap>,
         fixed_composition: &[Real; Species::COUNT],
     ) -> GasSample {
-        let gas = fluid.state();
+        self.sample_view(
+            &fluid.state(),
+            mesh,
+            located,
+            gas_volume_fraction,
+            species,
+            fixed_composition,
+        )
+    }
+
+    /// [`GasInterpolator::sample`] from the gas state `gas` (a solver's [`FluidSolver::state`],
+    /// which can be shared between threads when the solver cannot).
+    pub fn sample_view(
+        &self,
+        gas: &GasView<'_>,
+        mesh: &Mesh,
+        located: &Located,
+        gas_volume_fraction: &[Real],
+        species: Option<&SpeciesMap>,
+        fixed_composition: &[Real; Species::COUNT],
+    ) -> GasSample {
         let c = located.cell;
         let r = &located.rotation;
         let mut mass_fractions = *fixed_composition;
@@ -239,7 +259,7 @@ impl GasInterpolator {
         }
         let corrected = u[c] + self.velocity_gradient[c].transpose() * offset;
         sample.velocity = r * corrected.sup(&lo).inf(&hi);
-        let fields = scalar_fields(fluid, species);
+        let fields = scalar_fields(gas, species);
         let bounded = |k: usize| -> Real {
             let phi = &fields[k];
             let (mut lo, mut hi) = (phi[c], phi[c]);
@@ -270,11 +290,7 @@ impl GasInterpolator {
 }
 
 /// T, p, ρ, μ and the mass fractions (conversion order), borrowed from the solver.
-fn scalar_fields<'a, F: FluidSolver + ?Sized>(
-    fluid: &'a F,
-    species: Option<&SpeciesMap>,
-) -> Vec<&'a [Real]> {
-    let gas = fluid.state();
+fn scalar_fields<'a>(gas: &GasView<'a>, species: Option<&SpeciesMap>) -> Vec<&'a [Real]> {
     let mut fields = vec![gas.temperature, gas.pressure, gas.density, gas.viscosity];
     if let Some(map) = species {
         for &g in &map.gas_index {

@@ -145,6 +145,7 @@
 mod bracketing;
 pub mod checkpoint;
 pub mod contact_heat;
+pub mod domain;
 pub mod drag;
 pub mod error;
 pub mod exchange;
@@ -172,5 +173,5 @@ pub use ledger::StepLedger;
 pub use prescribed_gas::PrescribedGas;
 pub use world::{
     Ambient, CoupledWorld, CoupledWorldBuilder, CouplingModels, CouplingParams, CouplingParts,
-    CouplingReport, InitialConversion, Motion,
+    CouplingReport, DecomposedWorld, InitialConversion, Motion,
 };

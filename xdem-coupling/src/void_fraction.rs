@@ -232,6 +232,60 @@ pub fn compute_void_fraction(
     ids: &[u64],
     located: &[Located],
 ) -> Result<VoidFractionField, CouplingError> {
+    let largest_radius = radii.iter().copied().fold(0.0, Real::max);
+    let splits = split_particles(mesh, locator, params, radii, ids, located, largest_radius)?;
+    let n_cells = mesh.n_cells();
+    let mut solid_volume = vec![0.0; n_cells];
+    let mut weight_offsets = Vec::with_capacity(located.len() + 1);
+    let mut weight_cells = Vec::new();
+    let mut weight_values = Vec::new();
+    weight_offsets.push(0);
+    // Fixed particle order: same bits on any thread count.
+    for (k, split) in splits.into_iter().enumerate() {
+        let vp = sphere_volume(radii[k]);
+        for (c, w) in split {
+            solid_volume[c] += w * vp;
+            weight_cells.push(c);
+            weight_values.push(w);
+        }
+        weight_offsets.push(weight_cells.len());
+    }
+    if params.smoothing_length > 0.0 {
+        let links = SmoothingLinks::of(mesh);
+        smooth_solid_volume(
+            mesh.cell_volumes(),
+            &links,
+            params,
+            &mut solid_volume,
+            &NoHalo,
+        )?;
+    }
+    Ok(clamped_field(
+        mesh.cell_volumes(),
+        params,
+        solid_volume,
+        weight_offsets,
+        weight_cells,
+        weight_values,
+    ))
+}
+
+/// Splits every particle over the cells of `mesh` by `params.method` (a list of (cell,
+/// fraction) per particle, fractions summing to 1, cells ascending), after checking the
+/// lengths and every particle's centre cell against the method's volume ratio (for the
+/// default ratio with smoothing, `largest_radius` is the largest radius of all particles, m).
+///
+/// # Errors
+/// As [`compute_void_fraction`].
+pub(crate) fn split_particles(
+    mesh: &Mesh,
+    locator: &CellLocator,
+    params: &VoidFractionParams,
+    radii: &[Real],
+    ids: &[u64],
+    located: &[Located],
+    largest_radius: Real,
+) -> Result<Vec<Vec<(usize, Real)>>, CouplingError> {
     use rayon::prelude::*;
     params.validate()?;
     let np = located.len();
@@ -248,7 +302,7 @@ pub fn compute_void_fraction(
     let volumes = mesh.cell_volumes();
     let minimum_ratio = params.minimum_cell_to_particle_volume.unwrap_or_else(|| {
         let base = params.method.default_minimum_ratio();
-        let d_ref = radii.iter().copied().fold(0.0, Real::max) * 2.0;
+        let d_ref = largest_radius * 2.0;
         if params.smoothing_length > 0.0 && d_ref > 0.0 {
             base / (1.0 + (params.smoothing_length / d_ref).powi(3))
         } else {
@@ -272,7 +326,7 @@ pub fn compute_void_fraction(
     }
 
     // Split each particle over cells (parallel, each particle writes only its own list).
-    let splits: Vec<Vec<(usize, Real)>> = match params.method {
+    Ok(match params.method {
         VoidFractionMethod::Centre => located.iter().map(|l| vec![(l.cell, 1.0)]).collect(),
         VoidFractionMethod::Divided {
             shells,
@@ -309,33 +363,24 @@ pub fn compute_void_fraction(
                 })
                 .collect()
         }
-    };
+    })
+}
 
-    let n_cells = mesh.n_cells();
-    let mut solid_volume = vec![0.0; n_cells];
-    let mut weight_offsets = Vec::with_capacity(np + 1);
-    let mut weight_cells = Vec::new();
-    let mut weight_values = Vec::new();
-    weight_offsets.push(0);
-    // Fixed particle order: same bits on any thread count.
-    for (k, split) in splits.into_iter().enumerate() {
-        let vp = sphere_volume(radii[k]);
-        for (c, w) in split {
-            solid_volume[c] += w * vp;
-            weight_cells.push(c);
-            weight_values.push(w);
-        }
-        weight_offsets.push(weight_cells.len());
-    }
-
-    if params.smoothing_length > 0.0 {
-        smooth_solid_volume(mesh, params, &mut solid_volume)?;
-    }
-
+/// The field from the (smoothed) solid volume per cell: ε_f = 1 − V_s/V clamped to
+/// `params.minimum_gas_volume_fraction` (the cells where the clamp bit reported), with the
+/// particles' weights.
+pub(crate) fn clamped_field(
+    volumes: &[Real],
+    params: &VoidFractionParams,
+    solid_volume: Vec<Real>,
+    weight_offsets: Vec<usize>,
+    weight_cells: Vec<usize>,
+    weight_values: Vec<Real>,
+) -> VoidFractionField {
     let mut clamped = Vec::new();
     let mut clamped_solid_volume = 0.0;
     let floor = params.minimum_gas_volume_fraction;
-    let gas_volume_fraction = (0..n_cells)
+    let gas_volume_fraction = (0..volumes.len())
         .map(|c| {
             let epsilon = 1.0 - solid_volume[c] / volumes[c];
             if epsilon < floor {
@@ -347,7 +392,7 @@ pub fn compute_void_fraction(
             }
         })
         .collect();
-    Ok(VoidFractionField {
+    VoidFractionField {
         gas_volume_fraction,
         solid_volume,
         clamped,
@@ -355,7 +400,7 @@ pub fn compute_void_fraction(
         weight_offsets,
         weight_cells,
         weight_values,
-    })
+    }
 }
 
 /// Volume of a sphere of radius `r`, m³.
@@ -363,49 +408,100 @@ pub fn sphere_volume(r: Real) -> Real {
     4.0 / 3.0 * std::f64::consts::PI * r * r * r
 }
 
+/// The faces the smoothing moves solid volume across, with D = |S_f| / |d_PN| (m).
+#[derive(Debug, Clone, Default)]
+pub(crate) struct SmoothingLinks {
+    /// (P, N, D) for every internal face and every cyclic face pair (once) of the mesh.
+    pub cells: Vec<(usize, usize, Real)>,
+    /// (P, halo slot, D) for every processor face of a sub-domain (the far cell's value is
+    /// the halo's).
+    pub halo: Vec<(usize, usize, Real)>,
+}
+
+impl SmoothingLinks {
+    /// The links between the cells of `mesh` (no halo).
+    pub fn of(mesh: &Mesh) -> Self {
+        let mut links = Vec::new();
+        for f in 0..mesh.n_internal_faces() {
+            let d = mesh.face_area_magnitudes()[f] * mesh.delta_coeffs()[f];
+            links.push((mesh.owner()[f], mesh.neighbour()[f], d));
+        }
+        for (p, patch) in mesh.patches().iter().enumerate() {
+            let (
+                Some(coupling),
+                xdem_cfd::mesh::PatchKind::Cyclic {
+                    neighbour_patch, ..
+                },
+            ) = (mesh.cyclic(p), &patch.kind)
+            else {
+                continue;
+            };
+            let Some(q) = mesh.patch_index(neighbour_patch) else {
+                continue;
+            };
+            if q < p {
+                continue; // the pair is handled from its lower-index side
+            }
+            for i in 0..patch.size {
+                let f = patch.start + i;
+                let d = mesh.face_area_magnitudes()[f] * coupling.delta_coeffs[i];
+                links.push((mesh.owner()[f], coupling.neighbour_cells[i], d));
+            }
+        }
+        Self {
+            cells: links,
+            halo: Vec::new(),
+        }
+    }
+}
+
+/// What the smoothing needs from the other ranks of a decomposed mesh: the far side of the
+/// processor faces and global minima ([`NoHalo`] on a whole mesh).
+pub(crate) trait SmoothingHalo {
+    /// Number of halo slots.
+    fn halo_len(&self) -> usize;
+    /// The smallest `value` over the ranks.
+    fn global_min(&self, value: Real) -> Result<Real, CouplingError>;
+    /// `halo[s]` ← the owning rank's `owned` value of the cell behind slot `s`.
+    fn update(&self, owned: &[Real], halo: &mut [Real]) -> Result<(), CouplingError>;
+}
+
+/// A whole mesh: no halo, minima are local.
+pub(crate) struct NoHalo;
+
+impl SmoothingHalo for NoHalo {
+    fn halo_len(&self) -> usize {
+        0
+    }
+    fn global_min(&self, value: Real) -> Result<Real, CouplingError> {
+        Ok(value)
+    }
+    fn update(&self, _owned: &[Real], _halo: &mut [Real]) -> Result<(), CouplingError> {
+        Ok(())
+    }
+}
+
 /// Explicit diffusion of the solid fraction α = V_s/V over pseudo time L²/2 (so a point source
 /// spreads with a standard deviation L per axis). Each face moves D (α_P − α_N) dτ of solid
 /// volume from P to N with D = |S_f| / |d_PN| (m), exactly antisymmetric, so the total is
 /// conserved to round-off; dτ ≤ ½ min V_c / Σ_f D_f keeps α non-negative (monotone scheme).
-fn smooth_solid_volume(
-    mesh: &Mesh,
+/// On a sub-domain the processor faces take α_N from the halo, both sides move the same
+/// amount (the same D and the negated difference), and the sweep count is the whole mesh's.
+pub(crate) fn smooth_solid_volume(
+    volumes: &[Real],
+    links: &SmoothingLinks,
     params: &VoidFractionParams,
     solid_volume: &mut [Real],
+    halo: &dyn SmoothingHalo,
 ) -> Result<(), CouplingError> {
-    let n_cells = mesh.n_cells();
-    let volumes = mesh.cell_volumes();
-    // (P, N, D) for every internal face and every cyclic face pair (once).
-    let mut links: Vec<(usize, usize, Real)> = Vec::new();
-    for f in 0..mesh.n_internal_faces() {
-        let d = mesh.face_area_magnitudes()[f] * mesh.delta_coeffs()[f];
-        links.push((mesh.owner()[f], mesh.neighbour()[f], d));
-    }
-    for (p, patch) in mesh.patches().iter().enumerate() {
-        let (
-            Some(coupling),
-            xdem_cfd::mesh::PatchKind::Cyclic {
-                neighbour_patch, ..
-            },
-        ) = (mesh.cyclic(p), &patch.kind)
-        else {
-            continue;
-        };
-        let Some(q) = mesh.patch_index(neighbour_patch) else {
-            continue;
-        };
-        if q < p {
-            continue; // the pair is handled from its lower-index side
-        }
-        for i in 0..patch.size {
-            let f = patch.start + i;
-            let d = mesh.face_area_magnitudes()[f] * coupling.delta_coeffs[i];
-            links.push((mesh.owner()[f], coupling.neighbour_cells[i], d));
-        }
-    }
+    let n_cells = volumes.len();
     let mut conductance_sum = vec![0.0; n_cells];
-    for &(a, b, d) in &links {
+    for &(a, b, d) in &links.cells {
         conductance_sum[a] += d;
         conductance_sum[b] += d;
+    }
+    for &(a, _, d) in &links.halo {
+        conductance_sum[a] += d;
     }
     let mut dtau_max = Real::INFINITY;
     for c in 0..n_cells {
@@ -413,6 +509,7 @@ fn smooth_solid_volume(
             dtau_max = dtau_max.min(0.5 * volumes[c] / conductance_sum[c]);
         }
     }
+    let dtau_max = halo.global_min(dtau_max)?;
     if !dtau_max.is_finite() {
         return Ok(()); // a single cell: nothing to smooth
     }
@@ -431,12 +528,23 @@ fn smooth_solid_volume(
     }
     let dtau = total / sweeps;
     let mut change = vec![0.0; n_cells];
+    let mut fraction = vec![0.0; if halo.halo_len() == 0 { 0 } else { n_cells }];
+    let mut far = vec![0.0; halo.halo_len()];
     for _ in 0..sweeps as usize {
         change.iter_mut().for_each(|x| *x = 0.0);
-        for &(a, b, d) in &links {
+        for &(a, b, d) in &links.cells {
             let moved = d * dtau * (solid_volume[a] / volumes[a] - solid_volume[b] / volumes[b]);
             change[a] -= moved;
             change[b] += moved;
+        }
+        if halo.halo_len() > 0 {
+            for c in 0..n_cells {
+                fraction[c] = solid_volume[c] / volumes[c];
+            }
+        }
+        halo.update(&fraction, &mut far)?;
+        for &(a, s, d) in &links.halo {
+            change[a] -= d * dtau * (fraction[a] - far[s]);
         }
         for c in 0..n_cells {
             solid_volume[c] += change[c];

@@ -56,6 +56,7 @@
 
 use crate::CouplingError;
 use crate::contact_heat::PairHeatParams;
+use crate::domain::{CouplingDomain, DecomposedCoupling, SerialCoupling, agreed};
 use crate::drag::DragLaw;
 use crate::heat_transfer::HeatTransferCorrelation;
 use crate::interpolation::{GasInterpolator, GasSample, InterpolationMethod, SpeciesMap};
@@ -63,13 +64,16 @@ use crate::ledger::StepLedger;
 use crate::location::{CellLocator, Located, LocatorParams};
 use crate::stages::conversion::ConversionStage;
 use crate::stages::{CouplingWorkspace, ParticleGasSource, exchange, motion, sample};
-use crate::void_fraction::{VoidFractionField, VoidFractionParams, compute_void_fraction};
+use crate::void_fraction::{VoidFractionField, VoidFractionParams};
 use std::collections::HashMap;
 use xdem_cfd::fluid::{FluidSolver, SolveReport};
+use xdem_cfd::mesh::Mesh;
+use xdem_cfd::parallel::CellDecomposition;
 use xdem_conversion::{
     ConversionModel, ParticleInit, ParticleOutputs, ParticleStates, ReactionKinetics,
     permute_values,
 };
+use xdem_core::comm::Communicator;
 use xdem_core::{Real, Species, validate};
 use xdem_dynamics::boundary::ImageTable;
 use xdem_dynamics::{ContactModel, DemWorld, ParticleSet, SphereSpec};
@@ -355,14 +359,17 @@ pub struct CouplingModels<D, H, K: ReactionKinetics> {
     pub heat_transfer: H,
 }
 
-/// DEM, conversion and gas coupled (see the module docs). Built with [`CoupledWorld::builder`].
-pub struct CoupledWorld<M, D, H, K, F>
+/// DEM, conversion and gas coupled (see the module docs). Built with [`CoupledWorld::builder`]
+/// (on one whole mesh, [`SerialCoupling`]) or [`CoupledWorldBuilder::build_decomposed`] (one
+/// rank of a decomposed run, [`DecomposedCoupling`]).
+pub struct CoupledWorld<M, D, H, K, F, P = SerialCoupling>
 where
     M: ContactModel,
     D: DragLaw,
     H: HeatTransferCorrelation,
     K: ReactionKinetics,
-    F: FluidSolver + Sync,
+    F: FluidSolver,
+    P: CouplingDomain,
 {
     /// The DEM.
     pub dem: DemWorld<M>,
@@ -409,7 +416,14 @@ where
     workspace: CouplingWorkspace,
     /// Which parts the world has (its mode), fixed when it is built.
     parts: CouplingParts,
+    /// Where the coupling runs: one whole mesh or one rank's sub-domain.
+    domain: P,
 }
+
+/// One rank's part of a coupled world on a decomposed gas
+/// ([`CoupledWorldBuilder::build_decomposed`]), over the communicator `C`.
+pub type DecomposedWorld<'c, M, D, H, K, F, C> =
+    CoupledWorld<M, D, H, K, F, DecomposedCoupling<'c, C>>;
 
 /// Builds a [`CoupledWorld`] so that every DEM particle and its conversion state are the same
 /// particle: same id, same radius, same mass (see [`CoupledWorld::builder`]).
@@ -419,7 +433,7 @@ where
     D: DragLaw,
     H: HeatTransferCorrelation,
     K: ReactionKinetics,
-    F: FluidSolver + Sync,
+    F: FluidSolver,
 {
     dem: DemWorld<M>,
     fluid: F,
@@ -474,7 +488,7 @@ where
     D: DragLaw,
     H: HeatTransferCorrelation,
     K: ReactionKinetics,
-    F: FluidSolver + Sync,
+    F: FluidSolver,
 {
     /// Adds one sphere to the DEM and its conversion state in one call: the state takes the
     /// sphere's id and radius, and the sphere's density must be the state's apparent solid
@@ -651,7 +665,78 @@ where
             self.states,
             self.params,
             self.parts,
+            SerialCoupling,
         )
+    }
+
+    /// Builds this rank's part of a coupled world whose gas is decomposed (issue #20): every
+    /// rank passes the same whole world (the DEM with every particle and their conversion
+    /// states, as every rank of an MPI run that read the same input) and, as `fluid`, the gas
+    /// solver of its own sub-domain of `global` decomposed by `decomposition` (e.g.
+    /// `PorousReactingSolver::decomposed` on `LocalMesh::new(global, decomposition, rank)`).
+    /// The rank keeps the particles whose centre lies in its cells (co-located partitions);
+    /// the parts of a particle in another rank's cells reach that rank
+    /// ([`DecomposedCoupling`]). Collective: every rank calls it.
+    ///
+    /// A decomposed world is, for now, a static bed ([`CoupledWorldBuilder::static_bed`])
+    /// without contact heat between particles and with the cell-value gas sampling; its
+    /// reports and ledger are the whole run's on every rank, its particles, conversion states
+    /// and void fraction this rank's.
+    ///
+    /// # Errors
+    /// On every rank: [`CouplingError::NotDecomposed`] naming a part that does not run
+    /// decomposed yet; [`CouplingError::Decomposition`] if the decomposition is not of
+    /// `global` and `comm`, or `fluid` is not this rank's sub-domain; the errors of
+    /// [`CoupledWorldBuilder::build`] (as [`CouplingError::Comm`] on the ranks where they did
+    /// not arise).
+    pub fn build_decomposed<'c, C: Communicator + ?Sized>(
+        self,
+        global: &Mesh,
+        decomposition: &CellDecomposition,
+        comm: &'c C,
+    ) -> Result<DecomposedWorld<'c, M, D, H, K, F, C>, CouplingError> {
+        let Self {
+            mut dem,
+            fluid,
+            models,
+            mut states,
+            params,
+            parts,
+        } = self;
+        let domain = DecomposedCoupling::new(global, decomposition, comm, params.locator)?;
+        let rank = comm.rank();
+        // Every rank finds the same owners: each sees the whole world.
+        let keep = (|| {
+            domain.supports(parts, &params)?;
+            let local = domain.local().mesh();
+            if fluid.mesh().cell_centres() != local.cell_centres() {
+                return Err(CouplingError::Decomposition {
+                    reason: format!(
+                        "the gas solver of rank {rank} has {} cells, not the {} of its \
+                         sub-domain (build it on LocalMesh::new(global, decomposition, {rank}))",
+                        fluid.mesh().n_cells(),
+                        local.n_cells()
+                    ),
+                });
+            }
+            if parts.conversion {
+                align_states(dem.particles.ids(), &mut states, None)?;
+            }
+            let located = domain.locate_globally(dem.particles.positions(), dem.particles.ids())?;
+            let keep: Vec<bool> = located
+                .iter()
+                .map(|l| domain.owner(l.cell) == Some(rank))
+                .collect();
+            Ok(keep)
+        })();
+        let keep = agreed(&domain, keep)?;
+        if states.len() == keep.len() {
+            for k in (0..keep.len()).rev().filter(|&k| !keep[k]) {
+                states.swap_remove(k);
+            }
+        }
+        dem.retain_particles(&keep)?;
+        CoupledWorld::assemble(dem, fluid, models, states, params, parts, domain)
     }
 }
 
@@ -729,7 +814,7 @@ where
     D: DragLaw,
     H: HeatTransferCorrelation,
     K: ReactionKinetics,
-    F: FluidSolver + Sync,
+    F: FluidSolver,
 {
     /// Starts a coupled world from the DEM world (empty or already filled), the gas and the
     /// models; add particles with [`CoupledWorldBuilder::add_particle`] or make the states of
@@ -751,7 +836,17 @@ where
             parts: CouplingParts::ALL,
         }
     }
+}
 
+impl<M, D, H, K, F, P> CoupledWorld<M, D, H, K, F, P>
+where
+    M: ContactModel,
+    D: DragLaw,
+    H: HeatTransferCorrelation,
+    K: ReactionKinetics,
+    F: FluidSolver,
+    P: CouplingDomain,
+{
     /// Bundles the parts (see [`CoupledWorldBuilder::build`]); `conversion_states` are matched
     /// to the DEM by id and put in its order.
     pub(crate) fn assemble(
@@ -761,24 +856,31 @@ where
         conversion_states: ParticleStates,
         params: CouplingParams,
         parts: CouplingParts,
+        domain: P,
     ) -> Result<Self, CouplingError> {
         let CouplingModels {
             conversion,
             drag,
             heat_transfer,
         } = models;
-        params.validate()?;
-        check_spherical(&dem.particles)?;
-        let species = SpeciesMap::new(fluid.state().species_names, conversion.mixture().species())?;
-        let ambient_mass_fractions = params.ambient.resolve(conversion.mixture().species())?;
         let mut conversion_states = conversion_states;
-        if parts.conversion {
-            align_states(dem.particles.ids(), &mut conversion_states, None)?;
-        }
-        let mesh = fluid.mesh();
-        let locator = CellLocator::new(mesh, params.locator)?;
-        let interpolator = GasInterpolator::new(mesh, params.interpolation);
-        let images = ImageTable::new(dem.params.boundaries)?;
+        // Checks of this rank's parts, agreed before the first collective.
+        let checked = (|| {
+            params.validate()?;
+            domain.supports(parts, &params)?;
+            check_spherical(&dem.particles)?;
+            let species =
+                SpeciesMap::new(fluid.state().species_names, conversion.mixture().species())?;
+            let ambient = params.ambient.resolve(conversion.mixture().species())?;
+            if parts.conversion {
+                align_states(dem.particles.ids(), &mut conversion_states, None)?;
+            }
+            let locator = CellLocator::new(fluid.mesh(), params.locator)?;
+            let images = ImageTable::new(dem.params.boundaries)?;
+            Ok((species, ambient, locator, images))
+        })();
+        let (species, ambient_mass_fractions, locator, images) = agreed(&domain, checked)?;
+        let interpolator = GasInterpolator::new(fluid.mesh(), params.interpolation);
         let conversion_outputs = (0..conversion_states.len())
             .map(|p| conversion.snapshot(&conversion_states, p))
             .collect();
@@ -806,8 +908,10 @@ where
             ambient_mass_fractions,
             workspace: CouplingWorkspace::default(),
             parts,
+            domain,
         };
-        world.relocate(false)?;
+        let located = world.relocate(false);
+        world.domain.agree(located)?;
         world.void_fraction = world.compute_void_fraction()?;
         world
             .interpolator
@@ -821,6 +925,12 @@ where
     /// Which parts the world has (its mode, fixed when it was built).
     pub fn parts(&self) -> CouplingParts {
         self.parts
+    }
+
+    /// Where the coupling runs: [`SerialCoupling`], or this rank's [`DecomposedCoupling`]
+    /// (its sub-domain, the map of its cells to the whole mesh's).
+    pub fn domain(&self) -> &P {
+        &self.domain
     }
 
     /// The current void-fraction field (cells of the gas mesh; particle weights in DEM order).
@@ -914,6 +1024,8 @@ where
         self.prepare_particles()?;
         let moving = self.parts.motion == Motion::Moving;
         let substeps = if moving { self.dem_substeps()? } else { 1 };
+        let supported = self.check_domain_supports();
+        self.domain.agree(supported)?;
 
         // 1. Gas at the particles (start-of-step order, held for the whole step).
         sample::sample_gas(
@@ -927,14 +1039,15 @@ where
         );
 
         // 2. DEM sub-steps; the conversion states follow the DEM's re-sorts.
-        motion::dem_substeps(
+        let moved = motion::dem_substeps(
             &mut self.dem,
             self.parts.motion,
             self.parts.gas.then_some(&self.drag),
             &self.params,
             substeps,
             &mut self.workspace,
-        )?;
+        );
+        self.domain.agree(moved)?;
         self.follow_reorder()?;
         report.dem_substeps = if moving { substeps } else { 0 };
         let sub_dt = dt * (1.0 / substeps as Real);
@@ -947,7 +1060,8 @@ where
         ws.old_fraction
             .extend_from_slice(&self.void_fraction.gas_volume_fraction);
         if moving {
-            self.relocate(true)?;
+            let located = self.relocate(true);
+            self.domain.agree(located)?;
         }
 
         // 4. Conversion.
@@ -974,11 +1088,13 @@ where
                 &deferred,
                 &mut self.workspace,
                 &mut ledger,
-            )?;
+            );
+            let freed = agreed(&self.domain, freed)?;
             shrunk = freed != 0.0;
             report.solid_volume_freed = freed;
         }
-        if moving || shrunk {
+        // On ranks: the void fraction is recomputed together when any rank's particles shrank.
+        if moving || self.domain.any(shrunk)? {
             self.void_fraction = self.compute_void_fraction()?;
         }
 
@@ -986,6 +1102,7 @@ where
         if self.parts.gas {
             let fluid_report = exchange::exchange_with_gas(
                 &mut self.fluid,
+                &mut self.domain,
                 &self.conversion,
                 &self.void_fraction,
                 &self.located,
@@ -1003,11 +1120,11 @@ where
             self.interpolator.update(&self.fluid, self.species.as_ref());
         }
 
-        // 6. Close the ledger.
+        // 6. Close the ledger (on ranks: the sums of all ranks).
         self.time += dt;
         ledger.time = self.time;
         report.clamped_cells = self.void_fraction.clamped.clone();
-        report.ledger = ledger;
+        report.ledger = self.domain.sum_ledger(ledger)?;
         Ok(report)
     }
 
@@ -1016,16 +1133,29 @@ where
     /// states and the deferred heat in the DEM's order (a slice comparison when nothing
     /// changed) and refreshes the conversion outputs if their count changed.
     fn prepare_particles(&mut self) -> Result<(), CouplingError> {
-        check_spherical(&self.dem.particles)?;
         // The parameters are public too.
-        self.ambient_mass_fractions = self
-            .params
-            .ambient
-            .resolve(self.conversion.mixture().species())?;
-        if self.dem.particles.len() != self.located.len() {
-            self.relocate(false)?;
+        let checked = check_spherical(&self.dem.particles).and_then(|()| {
+            self.ambient_mass_fractions = self
+                .params
+                .ambient
+                .resolve(self.conversion.mixture().species())?;
+            Ok(())
+        });
+        self.domain.agree(checked)?;
+        if self
+            .domain
+            .any(self.dem.particles.len() != self.located.len())?
+        {
+            let located = self.relocate(false);
+            self.domain.agree(located)?;
             self.void_fraction = self.compute_void_fraction()?;
         }
+        let aligned = self.align_conversion();
+        self.domain.agree(aligned)
+    }
+
+    /// Puts the conversion states, their outputs and the deferred heat in the DEM's order.
+    fn align_conversion(&mut self) -> Result<(), CouplingError> {
         if self.parts.conversion {
             align_states(
                 self.dem.particles.ids(),
@@ -1055,6 +1185,11 @@ where
             self.deferred_ids.extend_from_slice(ids);
         }
         Ok(())
+    }
+
+    /// What the domain cannot do yet, named (the parameters are public, so checked per step).
+    fn check_domain_supports(&self) -> Result<(), CouplingError> {
+        self.domain.supports(self.parts, &self.params)
     }
 
     /// After the DEM sub-steps: the conversion states, their outputs and the deferred heat take
@@ -1122,7 +1257,8 @@ where
             Vec::new()
         };
         let mut located = Vec::new();
-        self.locator.locate_all(
+        self.domain.locate(
+            &self.locator,
             self.fluid.mesh(),
             self.dem.particles.positions(),
             self.dem.particles.ids(),
@@ -1133,8 +1269,8 @@ where
         Ok(())
     }
 
-    fn compute_void_fraction(&self) -> Result<VoidFractionField, CouplingError> {
-        compute_void_fraction(
+    fn compute_void_fraction(&mut self) -> Result<VoidFractionField, CouplingError> {
+        self.domain.void_fraction(
             self.fluid.mesh(),
             &self.locator,
             &self.params.void_fraction,

@@ -51,6 +51,27 @@ impl<M: ContactModel> DemWorld<M> {
         })
     }
 
+    /// Keeps the particles whose `keep` entry is true (one entry per particle), in their order:
+    /// a rank's share of a world every rank read whole. The neighbour list and the contact
+    /// histories are discarded and built anew at the next step (as at the first).
+    ///
+    /// # Errors
+    /// [`xdem_core::CoreError::LengthMismatch`] if `keep` is not one entry per particle.
+    pub fn retain_particles(&mut self, keep: &[bool]) -> Result<(), DemError> {
+        if keep.len() != self.particles.len() {
+            return Err(xdem_core::CoreError::LengthMismatch {
+                name: "keep".into(),
+                expected: self.particles.len(),
+                actual: keep.len(),
+            }
+            .into());
+        }
+        self.particles.retain(keep);
+        self.contacts = ContactSet::new();
+        self.pipeline = DemPipeline::new();
+        Ok(())
+    }
+
     /// One step of `params.dt`.
     ///
     /// # Errors

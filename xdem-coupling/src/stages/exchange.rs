@@ -4,7 +4,8 @@
 
 use super::CouplingWorkspace;
 use crate::CouplingError;
-use crate::exchange::{ParticleExchange, assemble_exchange};
+use crate::domain::CouplingDomain;
+use crate::exchange::ParticleExchange;
 use crate::interpolation::SpeciesMap;
 use crate::ledger::{LEDGER_ELEMENTS, StepLedger};
 use crate::location::Located;
@@ -21,8 +22,9 @@ use xdem_core::Real;
 /// # Errors
 /// The exchange assembly's and the gas solver's errors.
 #[allow(clippy::too_many_arguments)]
-pub(crate) fn exchange_with_gas<F: FluidSolver + Sync, K: ReactionKinetics>(
+pub(crate) fn exchange_with_gas<F: FluidSolver, K: ReactionKinetics, P: CouplingDomain>(
     fluid: &mut F,
+    domain: &mut P,
     conversion: &ConversionModel<K>,
     void_fraction: &VoidFractionField,
     located: &[Located],
@@ -52,7 +54,7 @@ pub(crate) fn exchange_with_gas<F: FluidSolver + Sync, K: ReactionKinetics>(
     );
     ws.rotations.clear();
     ws.rotations.extend(located.iter().map(|l| l.rotation));
-    let (exchange, totals) = assemble_exchange(
+    let (exchange, totals) = domain.exchange(
         fluid.mesh(),
         void_fraction,
         &ws.rotations,
@@ -76,12 +78,12 @@ pub(crate) fn exchange_with_gas<F: FluidSolver + Sync, K: ReactionKinetics>(
         ledger.elements_to_gas = [0.0; 4];
     }
     let report = fluid.advance(dt, &exchange)?;
-    let shares = heat_withheld_by_particle(
+    let shares = domain.heat_withheld(
         void_fraction,
         &ws.exchange,
         &exchange.heat_implicit,
         &report.exchange_heat_withheld,
-    );
+    )?;
     let volumes = fluid.mesh().cell_volumes();
     ledger.heat_to_gas -= report
         .exchange_heat_withheld
@@ -98,31 +100,4 @@ pub(crate) fn exchange_with_gas<F: FluidSolver + Sync, K: ReactionKinetics>(
         }
     }
     Ok(report)
-}
-
-/// Shares the heat the gas held back per cell (J/m³, [`SolveReport::exchange_heat_withheld`])
-/// among the particles in proportion to their part w_pc G_p of the cell's conductance
-/// G_c V_c: particle p takes Σ_c w_pc G_p q_c / G_c (J). Returns (particle, J) in DEM order
-/// for the particles with a conductance (empty without the semi-implicit exchange).
-fn heat_withheld_by_particle(
-    void_fraction: &VoidFractionField,
-    particles: &[ParticleExchange],
-    cell_conductance: &[Real],
-    withheld: &[Real],
-) -> Vec<(usize, Real)> {
-    if withheld.is_empty() || cell_conductance.is_empty() {
-        return Vec::new();
-    }
-    particles
-        .iter()
-        .enumerate()
-        .filter(|(_, x)| x.heat_conductance != 0.0)
-        .map(|(p, x)| {
-            let share: Real = void_fraction
-                .weights_of(p)
-                .map(|(c, w)| w * x.heat_conductance * withheld[c] / cell_conductance[c])
-                .sum();
-            (p, share)
-        })
-        .collect()
 }
