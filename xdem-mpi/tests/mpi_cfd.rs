@@ -4,10 +4,17 @@
 //! the bit (across rotational cyclics too), a diffusion step assembled from the sub-domain's
 //! geometry and solved by `solve_decomposed` matches the serial solve of the global system
 //! to the solver tolerance and gives the same bits twice, bad input on one rank reaches every
-//! rank as an error without a hang, and the parallel VTK output holds each rank's piece. Rank 0
-//! prints one line per case, then the closing `mpi_cfd: N passed, N failed`.
+//! rank as an error without a hang, the parallel VTK output holds each rank's piece, and the
+//! decomposed porous reacting solver takes the Re = 100 lid-driven cavity to Ghia's profiles
+//! (rank 0 compares). Rank 0 prints one line per case, then the closing
+//! `mpi_cfd: N passed, N failed`; the exit code is nonzero if any case failed on any rank.
+
+#[path = "../../xdem-cfd/tests/ghia_case/mod.rs"]
+mod ghia_case;
 
 use std::path::PathBuf;
+use std::sync::Arc;
+use xdem_cfd::fluid::FluidSolver;
 use xdem_cfd::linear::{
     LduSystem, LinearSolverParams, Preconditioner, SolverKind, SolverWorkspace, solve,
 };
@@ -16,9 +23,10 @@ use xdem_cfd::parallel::linear::{DecomposedSystem, solve_decomposed};
 use xdem_cfd::parallel::{
     CellDecomposition, HaloExchange, HaloUpdate, LocalMesh, ParallelVtuSeries, write_pvtu,
 };
+use xdem_cfd::reacting::PorousReactingSolver;
 use xdem_cfd::vtk::{CellData, write_vtu};
 use xdem_cfd::{CfdError, CfdResult};
-use xdem_core::comm::{CommError, Communicator};
+use xdem_core::comm::{CommError, Communicator, decode, encode};
 use xdem_core::{CoreError, Real, Vec3};
 use xdem_mpi::MpiCommunicator;
 
@@ -437,6 +445,70 @@ fn parallel_vtk(comm: &MpiCommunicator, mesh: &Mesh) -> Outcome {
     outcome
 }
 
+/// The Re = 100 cavity of `xdem-cfd/tests/parallel_ghia.rs` (32², its bounds and figures)
+/// on the ranks of `d`, marched to the steady state; rank 0 gathers the velocity and checks
+/// it against Ghia's table (within `GHIA_BOUND`) and against its own serial run (the same
+/// steps, every cell within `SERIAL_BOUND`).
+fn cavity_ghia(comm: &MpiCommunicator, d: &CellDecomposition) -> Outcome {
+    use ghia_case::*;
+    let global = mesh().map_err(text)?;
+    let local = LocalMesh::new(&global, d, comm.rank()).map_err(text)?;
+    let cells = local.cell_to_global()[..local.n_owned()].to_vec();
+    let mut solver = PorousReactingSolver::decomposed(
+        local,
+        comm,
+        mixture().map_err(text)?,
+        initial(),
+        boundaries(LID),
+        params(),
+        1e-3,
+    )
+    .map_err(text)?;
+    let max = |x| Ok(comm.all_reduce_max(x)?);
+    let steps = march(&mut solver, &max).map_err(text)??;
+    let mine: Vec<(usize, [Real; 3])> = cells
+        .iter()
+        .zip(solver.state().velocity)
+        .map(|(&c, u)| (c, [u.x, u.y, u.z]))
+        .collect();
+    let all = comm
+        .all_gather(&encode(&mine, comm.rank()).map_err(text)?)
+        .map_err(text)?;
+    if comm.rank() != 0 {
+        return Ok(format!("{steps} steps"));
+    }
+    let mut velocity = vec![Vec3::repeat(Real::NAN); global.n_cells()];
+    for (rank, bytes) in all.iter().enumerate() {
+        for (c, u) in decode::<Vec<(usize, [Real; 3])>>(bytes, rank).map_err(text)? {
+            velocity[c] = Vec3::from(u);
+        }
+    }
+    let ghia = compare(&global, &velocity, LID, RE100).map_err(text)?;
+    let error = ghia_error(&ghia);
+    if error >= GHIA_BOUND {
+        return Err(format!("Ghia: max(|du|, |dv|) = {error:.5} ≥ {GHIA_BOUND}"));
+    }
+    let mut serial = PorousReactingSolver::new(
+        Arc::new(global.clone()),
+        mixture().map_err(text)?,
+        initial(),
+        boundaries(LID),
+        params(),
+        1e-3,
+    )
+    .map_err(text)?;
+    let serial_steps = march(&mut serial, &Ok).map_err(text)??;
+    let difference = cell_difference(&velocity, serial.state().velocity);
+    if serial_steps != steps || difference >= SERIAL_BOUND {
+        return Err(format!(
+            "against serial: {steps} steps (serial {serial_steps}), |ΔU| {difference:e} m/s"
+        ));
+    }
+    Ok(format!(
+        "{steps} steps, Ghia {error:.5} < {GHIA_BOUND}, |U − serial| {difference:.1e} m/s"
+    ))
+}
+
 fn main() {
     let comm = MpiCommunicator::initialize().expect("MPI initializes once");
     let n = comm.size();
@@ -506,6 +578,24 @@ fn main() {
         unwritable_output_refused(&comm, &mesh),
     ));
     cases.push(("parallel VTK".into(), parallel_vtk(&comm, &mesh)));
+    match ghia_case::mesh() {
+        Ok(cavity) => {
+            for (method, d) in [
+                (
+                    format!("bisection {n}"),
+                    CellDecomposition::bisection(&cavity, n),
+                ),
+                (
+                    format!("simple 1x{n}x1"),
+                    CellDecomposition::simple(&cavity, [1, n, 1]),
+                ),
+            ] {
+                let outcome = d.map_err(text).and_then(|d| cavity_ghia(&comm, &d));
+                cases.push((format!("Re = 100 cavity against Ghia, {method}"), outcome));
+            }
+        }
+        Err(e) => cases.push(("Re = 100 cavity against Ghia".into(), Err(text(e)))),
+    }
 
     let rank = comm.rank();
     let mut failed = 0;
