@@ -5,6 +5,9 @@
 //! - Schumann's heat front (the serial test `schumann_bed.rs`, semi-implicit exchange at 0.2 s
 //!   steps) on 2 and 3 ranks is within the serial bound of the analytic solution, and the
 //!   decomposed temperatures are the serial ones to the linear solvers' tolerance.
+//! - Ergun's packed column (the serial test `packed_column_ergun.rs` at Re = 100, drag only)
+//!   cut along the flow on 2 and 3 ranks: the serial pressure gradient (1.5 % from Ergun's
+//!   equation) to 1e-9.
 //! - A bed whose spheres straddle the cells and the cuts (divided void fraction, smoothing across
 //!   the processor faces, semi-implicit heat) gives on 2 and 3 ranks the serial ε_f to
 //!   round-off, the serial gas and particle temperatures to the solver tolerance, a ledger that
@@ -659,4 +662,134 @@ fn what_does_not_run_decomposed_is_refused_on_every_rank() {
         "{outcome:?}"
     );
     assert!(outcome.iter().all(|m| m != "built"), "{outcome:?}");
+}
+
+// ---------------------------------------------------------------------------------------------
+// Ergun's packed column.
+
+/// The column of `packed_column_ergun.rs` (2,000 fixed spheres, d = 5 mm, drag only) at
+/// Re = 100 on `ranks` ranks cut along the flow (`None`: serial): the steady pressure gradient
+/// (Pa/m) and the gas's pressure per global cell.
+fn ergun_column(ranks: Option<usize>) -> (Real, Vec<Real>) {
+    const DE: Real = 5e-3;
+    const LAYERS: usize = 20;
+    let mesh = BoxMesh::column(2, LAYERS as Real * DE, [10.0 * DE; 2], LAYERS)
+        .unwrap()
+        .build()
+        .unwrap();
+    let porosity = 1.0 - std::f64::consts::PI / 6.0 * (1.0 - 1e-9f64).powi(3);
+    let mixture = GasMixture::new(&species()).unwrap();
+    let rho = mixture.density(PRESSURE, T0, &air());
+    let superficial = 100.0 * mixture.viscosity(T0, &air()) / (rho * DE);
+    let mut bed = Bed {
+        mesh,
+        dem: common::fixed_cubic_bed(10, LAYERS, DE),
+        diameter: DE,
+        superficial,
+        porosity,
+        coupling: CouplingParams {
+            fluid_dt: 2.0 * DE / (superficial / porosity),
+            contact_heat: false,
+            ..CouplingParams::default()
+        },
+        steps: 0,
+    };
+    bed.coupling.semi_implicit_exchange = false;
+    // Marches until the drag handed to the gas (the whole run's, the same on every rank)
+    // settles, as the serial test marches until the pressure drop does.
+    fn settle<F: FluidSolver, P: CouplingDomain>(
+        world: &mut CoupledWorld<HertzMindlin, Ergun, RanzMarshall, NoReactions, F, P>,
+    ) {
+        let mut previous = Real::NAN;
+        for _ in 0..400 {
+            let report = world.step().unwrap();
+            assert!(report.ledger.momentum_imbalance() < 1e-12, "{}", report.ledger);
+            let drop = -report.ledger.impulse_on_gas.z;
+            if ((drop - previous) / drop).abs() < 1e-10 {
+                return;
+            }
+            previous = drop;
+        }
+        panic!("no steady state");
+    }
+    let build = |b: Builder<_>| b.without_conversion();
+    let pressure = match ranks {
+        None => {
+            let gas = PorousReactingSolver::new(
+                Arc::new(bed.mesh.clone()),
+                mixture.clone(),
+                initial(&bed),
+                boundaries(&bed),
+                gas_params(),
+                DE,
+            )
+            .unwrap();
+            let mut world = build(builder(&bed, gas)).build().unwrap();
+            settle(&mut world);
+            world.fluid.state().pressure.to_vec()
+        }
+        Some(ranks) => {
+            let decomposition = CellDecomposition::bisection(&bed.mesh, ranks).unwrap();
+            let parts = LocalRanks::run(ranks, |comm| {
+                let local = LocalMesh::new(&bed.mesh, &decomposition, comm.rank()).unwrap();
+                let gas = PorousReactingSolver::decomposed(
+                    local,
+                    comm,
+                    mixture.clone(),
+                    initial(&bed),
+                    boundaries(&bed),
+                    gas_params(),
+                    DE,
+                )
+                .unwrap();
+                let mut world = builder(&bed, gas)
+                    .without_conversion()
+                    .build_decomposed(&bed.mesh, &decomposition, comm)
+                    .unwrap();
+                settle(&mut world);
+                (
+                    world.domain().local().cell_to_global().to_vec(),
+                    world.fluid.state().pressure.to_vec(),
+                )
+            })
+            .unwrap();
+            let mut global = vec![Real::NAN; LAYERS];
+            for (cells, p) in parts {
+                for (i, &c) in cells.iter().enumerate() {
+                    global[c] = p[i];
+                }
+            }
+            global
+        }
+    };
+    let dz = (LAYERS - 1) as Real * DE;
+    ((pressure[0] - pressure[LAYERS - 1]) / dz, pressure)
+}
+
+#[test]
+fn ergun_column_on_two_and_three_ranks_is_the_serial_column() {
+    let (serial_gradient, serial_pressure) = ergun_column(None);
+    // Ergun's equation at the bed porosity and the inlet state (the pressure falls by 3e-4 of
+    // itself over the column), Re = 100.
+    let porosity = 1.0 - std::f64::consts::PI / 6.0 * (1.0 - 1e-9f64).powi(3);
+    let mixture = GasMixture::new(&species()).unwrap();
+    let (rho, mu) = (mixture.density(PRESSURE, T0, &air()), mixture.viscosity(T0, &air()));
+    let d = 5e-3;
+    let mass_flux = 100.0 * mu / d;
+    let solid = 1.0 - porosity;
+    let ergun = 150.0 * mu * solid * solid * mass_flux / (rho * porosity.powi(3) * d * d)
+        + 1.75 * solid * mass_flux * mass_flux / (rho * porosity.powi(3) * d);
+    let error = (serial_gradient - ergun).abs() / ergun;
+    println!("serial: dp/dz = {serial_gradient:.6e} Pa/m, Ergun {ergun:.6e} Pa/m, error {error:.4}");
+    assert!(error < 0.05, "serial: error {error} against Ergun");
+    for ranks in [2, 3] {
+        let (gradient, pressure) = ergun_column(Some(ranks));
+        let difference = (gradient - serial_gradient).abs() / serial_gradient;
+        let cells = largest_difference(&pressure, &serial_pressure, serial_gradient * 0.1);
+        println!(
+            "{ranks} ranks: dp/dz = {gradient:.9e} Pa/m (serial {serial_gradient:.9e}), relative {difference:.2e}, cells {cells:.2e}"
+        );
+        assert!(difference < 1e-9, "{ranks} ranks: gradient differs by {difference:e}");
+        assert!(cells < 1e-9, "{ranks} ranks: pressures differ by {cells:e}");
+    }
 }
