@@ -679,9 +679,11 @@ where
     /// ([`DecomposedCoupling`]). Collective: every rank calls it.
     ///
     /// A decomposed world is, for now, a static bed ([`CoupledWorldBuilder::static_bed`])
-    /// without contact heat between particles and with the cell-value gas sampling; its
-    /// reports and ledger are the whole run's on every rank, its particles, conversion states
-    /// and void fraction this rank's.
+    /// with the cell-value gas sampling. Its contact list is made from the whole bed; a pair
+    /// across the cut is evaluated by the rank owning its first particle, from the radius and
+    /// surface temperature the other rank sends, and its heat sent back. Its reports and
+    /// ledger are the whole run's on every rank; its particles, conversion states and void
+    /// fraction are this rank's.
     ///
     /// # Errors
     /// On every rank: [`CouplingError::NotDecomposed`] naming a part that does not run
@@ -703,7 +705,7 @@ where
             params,
             parts,
         } = self;
-        let domain = DecomposedCoupling::new(global, decomposition, comm, params.locator)?;
+        let mut domain = DecomposedCoupling::new(global, decomposition, comm, params.locator)?;
         let rank = comm.rank();
         // Every rank finds the same owners: each sees the whole world.
         let keep = (|| {
@@ -723,13 +725,33 @@ where
                 align_states(dem.particles.ids(), &mut states, None)?;
             }
             let located = domain.locate_globally(dem.particles.positions(), dem.particles.ids())?;
-            let keep: Vec<bool> = located
+            let owners: Vec<usize> = located
                 .iter()
-                .map(|l| domain.owner(l.cell) == Some(rank))
+                .map(|l| domain.owner(l.cell).unwrap_or(usize::MAX))
                 .collect();
-            Ok(keep)
+            // A static bed's contact list, from the whole bed: the pairs across the cut too.
+            let pairs = if parts.motion == Motion::StaticBed {
+                let images = ImageTable::new(dem.params.boundaries)?;
+                let has_images = dem.params.boundaries.has_images();
+                Some(fixed_pairs_of(
+                    &dem.particles,
+                    &images,
+                    has_images,
+                    params.static_neighbour_gap,
+                ))
+            } else {
+                None
+            };
+            Ok((owners, pairs))
         })();
-        let keep = agreed(&domain, keep)?;
+        let (owners, pairs) = agreed(&domain, keep)?;
+        if let Some(pairs) = pairs {
+            let p = &dem.particles;
+            let owner_of = p.ids().iter().copied().zip(owners.iter().copied()).collect();
+            let position_of = p.ids().iter().copied().zip(p.positions().iter().copied());
+            domain.set_contact_list(pairs, &owner_of, &position_of.collect());
+        }
+        let keep: Vec<bool> = owners.iter().map(|&r| r == rank).collect();
         if states.len() == keep.len() {
             for k in (0..keep.len()).rev().filter(|&k| !keep[k]) {
                 states.swap_remove(k);
@@ -917,7 +939,10 @@ where
             .interpolator
             .update(&world.fluid, world.species.as_ref());
         if world.parts.motion == Motion::StaticBed {
-            world.fixed_pairs = world.build_fixed_pairs();
+            world.fixed_pairs = match world.domain.take_fixed_pairs() {
+                Some(pairs) => pairs,
+                None => world.build_fixed_pairs(),
+            };
         }
         Ok(world)
     }
@@ -1071,7 +1096,7 @@ where
             .gas_sources
             .resize(n, ParticleGasSource::default());
         let mut shrunk = false;
-        if self.parts.conversion && !self.conversion_states.is_empty() {
+        if self.parts.conversion && self.domain.any(!self.conversion_states.is_empty())? {
             self.contact_pairs();
             let deferred = std::mem::take(&mut self.deferred_heat);
             let stage = ConversionStage {
@@ -1081,6 +1106,18 @@ where
                 ambient_mass_fractions: &self.ambient_mass_fractions,
                 images: &self.images,
             };
+            if self.params.contact_heat {
+                let ws = &mut self.workspace;
+                let states = &self.conversion_states;
+                let p = &self.dem.particles;
+                self.domain
+                    .exchange_partners(p.ids(), p.radii(), &states.surface_temperature)?;
+                let heat =
+                    stage.contact_heat(p, &states.surface_temperature, self.domain.partners(), ws);
+                agreed(&self.domain, heat)?;
+                self.domain
+                    .settle_pair_heat(&ws.pairs, &ws.pair_flows, p.ids(), &mut ws.contact)?;
+            }
             let freed = stage.convert_particles(
                 &mut self.dem.particles,
                 &mut self.conversion_states,
@@ -1231,11 +1268,20 @@ where
         if self.fixed_pairs_for != Some(layout) {
             let index_of: HashMap<u64, usize> =
                 p.ids().iter().enumerate().map(|(k, &id)| (id, k)).collect();
+            let n = p.len();
+            let domain = &self.domain;
+            // On ranks: a pair whose first particle is another rank's is that rank's to
+            // evaluate; a second particle of another rank is a partner, index n + slot.
             self.fixed_pair_index = self
                 .fixed_pairs
                 .iter()
                 .filter_map(|f| {
-                    Some((*index_of.get(&f.first)?, *index_of.get(&f.second)?, f.image))
+                    let i = *index_of.get(&f.first)?;
+                    let j = index_of
+                        .get(&f.second)
+                        .copied()
+                        .or_else(|| domain.partner_slot(f.second).map(|s| n + s))?;
+                    Some((i, j, f.image))
                 })
                 .collect();
             self.fixed_pairs_for = Some(layout);
@@ -1282,46 +1328,58 @@ where
 
     /// Pairs with a surface gap below `static_neighbour_gap` (ids; periodic images included).
     fn build_fixed_pairs(&self) -> Vec<FixedPair> {
-        let p = &self.dem.particles;
-        let n = p.len();
-        let gap = self.params.static_neighbour_gap;
-        let r_max = p.radii().iter().copied().fold(0.0, Real::max);
-        let cutoff = 2.0 * r_max + gap;
-        let mut codes = Vec::new();
-        let mut pairs = Vec::new();
-        // Sweep along x: sort by x, compare only within the cut-off (images: all codes).
-        let mut order: Vec<usize> = (0..n).collect();
-        order.sort_by(|&a, &b| p.positions()[a].x.total_cmp(&p.positions()[b].x));
-        let has_images = self.dem.params.boundaries.has_images();
-        for a in 0..n {
-            let i = order[a];
-            for &j in &order[a + 1..] {
-                if p.positions()[j].x - p.positions()[i].x > cutoff && !has_images {
-                    break;
-                }
-                codes.clear();
-                codes.push(0u16);
-                if has_images {
-                    self.images
-                        .ghost_codes(&p.positions()[j], cutoff, &mut codes);
-                }
-                for &code in &codes {
-                    let xj = self.images.apply_point(code, &p.positions()[j]);
-                    let d = (xj - p.positions()[i]).norm();
-                    if d - p.radii()[i] - p.radii()[j] < gap {
-                        let (first, second) = (p.ids()[i], p.ids()[j]);
-                        pairs.push(FixedPair {
-                            first,
-                            second,
-                            image: code,
-                        });
-                    }
+        fixed_pairs_of(
+            &self.dem.particles,
+            &self.images,
+            self.dem.params.boundaries.has_images(),
+            self.params.static_neighbour_gap,
+        )
+    }
+}
+
+/// The pairs of `p` with a surface gap below `gap` (m), by ids, periodic images (`images`,
+/// when `has_images`) included, sorted by (first, second, image).
+fn fixed_pairs_of(
+    p: &ParticleSet,
+    images: &ImageTable,
+    has_images: bool,
+    gap: Real,
+) -> Vec<FixedPair> {
+    let n = p.len();
+    let r_max = p.radii().iter().copied().fold(0.0, Real::max);
+    let cutoff = 2.0 * r_max + gap;
+    let mut codes = Vec::new();
+    let mut pairs = Vec::new();
+    // Sweep along x: sort by x, compare only within the cut-off (images: all codes).
+    let mut order: Vec<usize> = (0..n).collect();
+    order.sort_by(|&a, &b| p.positions()[a].x.total_cmp(&p.positions()[b].x));
+    for a in 0..n {
+        let i = order[a];
+        for &j in &order[a + 1..] {
+            if p.positions()[j].x - p.positions()[i].x > cutoff && !has_images {
+                break;
+            }
+            codes.clear();
+            codes.push(0u16);
+            if has_images {
+                images.ghost_codes(&p.positions()[j], cutoff, &mut codes);
+            }
+            for &code in &codes {
+                let xj = images.apply_point(code, &p.positions()[j]);
+                let d = (xj - p.positions()[i]).norm();
+                if d - p.radii()[i] - p.radii()[j] < gap {
+                    let (first, second) = (p.ids()[i], p.ids()[j]);
+                    pairs.push(FixedPair {
+                        first,
+                        second,
+                        image: code,
+                    });
                 }
             }
         }
-        pairs.sort_by_key(|f| (f.first, f.second, f.image));
-        pairs
     }
+    pairs.sort_by_key(|f| (f.first, f.second, f.image));
+    pairs
 }
 
 /// The coupling is for spheres: a non-spherical body is an error naming it.

@@ -9,7 +9,8 @@
 //!   cut along the flow on 2 and 3 ranks: the serial pressure gradient (1.5 % from Ergun's
 //!   equation) to 1e-9.
 //! - A bed whose spheres straddle the cells and the cuts (divided void fraction, smoothing across
-//!   the processor faces, semi-implicit heat) gives on 2 and 3 ranks the serial ε_f to
+//!   the processor faces, semi-implicit heat, contact heat between neighbours on two ranks)
+//!   gives on 2 and 3 ranks the serial ε_f to
 //!   round-off, the serial gas and particle temperatures to the solver tolerance, a ledger that
 //!   closes as in serial and is the same on every rank, and the same bits when run again.
 //! - What a decomposed world cannot do yet is refused on every rank, naming it.
@@ -187,6 +188,11 @@ fn advance<F: FluidSolver, P: CouplingDomain>(
     let mut ledgers = Vec::new();
     for step in 1..=steps {
         let report = world.step().unwrap();
+        let l = &report.ledger;
+        assert!(
+            l.contact_heat_sum.abs() <= 1e-12 * l.contact_heat_scale.max(1e-300),
+            "step {step}: pair heat does not cancel\n{l}"
+        );
         let imbalance = report.ledger.heat_exchange_imbalance();
         assert!(
             imbalance < 1e-12,
@@ -503,7 +509,8 @@ const D: Real = 0.01;
 
 /// 7 × 7 × 12 spheres (d = 1 cm, pitch d) offset by 0.3 d from the 2 d cells of a
 /// 4 × 4 × 8 box, so that every sphere straddles cell faces; divided void fraction smoothed
-/// over 2 cm; semi-implicit heat at 0.05 s steps.
+/// over 2 cm; semi-implicit heat at 0.05 s steps; contact heat between neighbours (through
+/// the gas lens: the spheres are a hair apart), across the cuts too.
 fn straddling_bed() -> Bed {
     let mut mesh = BoxMesh::column(2, 16.0 * D, [8.0 * D; 2], 8).unwrap();
     mesh.cells = [4, 4, 8];
@@ -540,7 +547,7 @@ fn straddling_bed() -> Bed {
         porosity: 1.0 - solid,
         coupling: CouplingParams {
             fluid_dt: 0.05,
-            contact_heat: false,
+            contact_heat: true,
             semi_implicit_exchange: true,
             void_fraction: VoidFractionParams {
                 method: VoidFractionMethod::divided(),
@@ -564,6 +571,10 @@ fn straddling_spheres_on_two_and_three_ranks_are_the_serial_bed() {
         .fold((1.0f64, 0.0f64), |(lo, hi), &e| (lo.min(e), hi.max(e)));
     println!("serial ε_f in [{lo:.4}, {hi:.4}]");
     assert!(hi - lo > 0.05, "ε_f in [{lo}, {hi}]");
+    let contact: Real = reference.ledgers.iter().map(|l| l.contact_heat_scale).sum();
+    let exchanged: Real = reference.ledgers.iter().map(|l| l.heat_into_particles.abs()).sum();
+    println!("serial: contact heat {contact:.3e} J against {exchanged:.3e} J from the gas");
+    assert!(contact > 1e-3 * exchanged, "the contact heat is negligible: {contact:e} J");
     let cases = [
         (
             "bisection 2",
@@ -642,9 +653,6 @@ fn what_does_not_run_decomposed_is_refused_on_every_rank() {
         }
     };
     expect(build_on_two_ranks(&bed, &bisection, true), "a moving DEM");
-    let mut hot = straddling_bed();
-    hot.coupling.contact_heat = true;
-    expect(build_on_two_ranks(&hot, &bisection, false), "contact heat");
     let mut sampled = straddling_bed();
     sampled.coupling.interpolation = InterpolationMethod::GradientCorrected;
     expect(

@@ -12,7 +12,8 @@
 //! gas's halo, and the heat the gas held back goes back to the particles the same way it came.
 
 use super::rows::{Rows, parse_words, send_to_owners, words};
-use super::{CouplingDomain, local_withheld_shares, sealed};
+use super::{CouplingDomain, PartnerParticle, local_withheld_shares, sealed};
+use std::collections::{BTreeMap, BTreeSet, HashMap};
 use crate::CouplingError;
 use crate::exchange::{ExchangeSums, ExchangeTotals, ParticleExchange, check_exchange_lengths};
 use crate::interpolation::{InterpolationMethod, SpeciesMap};
@@ -22,7 +23,7 @@ use crate::void_fraction::{
     SmoothingHalo, SmoothingLinks, VoidFractionField, VoidFractionParams, clamped_field,
     smooth_solid_volume, sphere_volume, split_particles,
 };
-use crate::world::{CouplingParams, CouplingParts, Motion};
+use crate::world::{CouplingParams, CouplingParts, FixedPair, Motion};
 use xdem_cfd::fluid::Exchange;
 use xdem_cfd::mesh::Mesh;
 use xdem_cfd::parallel::{CellDecomposition, HaloExchange, HaloUpdate, LocalMesh};
@@ -60,6 +61,19 @@ pub struct DecomposedCoupling<'c, C: Communicator + ?Sized> {
     sent: Vec<(usize, Vec<(usize, Real)>)>,
     /// The last exchange's rows received: per source rank, this rank's cell of each row.
     received: Vec<(usize, Vec<usize>)>,
+    /// The static bed's contact list made from the whole bed, until the world takes it.
+    fixed_pairs: Option<Vec<FixedPair>>,
+    /// The other ranks' particles in this rank's pairs, by (rank, id).
+    partners: Vec<PartnerParticle>,
+    partner_slots: HashMap<u64, usize>,
+    /// Per rank, the ids of this rank's particles whose radius and surface temperature it
+    /// needs (ascending).
+    partner_sends: Vec<(usize, Vec<u64>)>,
+    /// Per rank, the partner slots its values fill, in its order.
+    partner_receives: Vec<(usize, Vec<usize>)>,
+    /// Per rank, this rank's second particles of the pairs whose first particle is that
+    /// rank's, in the contact list's order: their heat arrives in that order.
+    heat_from: Vec<(usize, Vec<u64>)>,
 }
 
 impl<C: Communicator + ?Sized> std::fmt::Debug for DecomposedCoupling<'_, C> {
@@ -153,7 +167,73 @@ impl<'c, C: Communicator + ?Sized> DecomposedCoupling<'c, C> {
             remote_weights: Vec::new(),
             sent: Vec::new(),
             received: Vec::new(),
+            fixed_pairs: None,
+            partners: Vec::new(),
+            partner_slots: HashMap::new(),
+            partner_sends: Vec::new(),
+            partner_receives: Vec::new(),
+            heat_from: Vec::new(),
         })
+    }
+
+    /// Keeps the pairs of the whole bed's contact list `pairs` that hold one of this rank's
+    /// particles (`owner_of`: every particle's rank; `positions`: every particle's centre) and
+    /// sets up the partners: the other ranks' particles in them, whose radius and surface
+    /// temperature come each step, and the pairs whose heat comes from the rank owning their
+    /// first particle (which evaluates them).
+    pub(crate) fn set_contact_list(
+        &mut self,
+        pairs: Vec<FixedPair>,
+        owner_of: &HashMap<u64, usize>,
+        position_of: &HashMap<u64, Vec3>,
+    ) {
+        let me = self.local.rank();
+        let kept: Vec<FixedPair> = pairs
+            .into_iter()
+            .filter(|f| owner_of[&f.first] == me || owner_of[&f.second] == me)
+            .collect();
+        let mut partners: Vec<(usize, u64)> = Vec::new();
+        let mut sends: BTreeMap<usize, BTreeSet<u64>> = BTreeMap::new();
+        let mut heat_from: BTreeMap<usize, Vec<u64>> = BTreeMap::new();
+        for f in &kept {
+            let (first, second) = (owner_of[&f.first], owner_of[&f.second]);
+            if first == me && second != me {
+                partners.push((second, f.second));
+            } else if second == me && first != me {
+                sends.entry(first).or_default().insert(f.second);
+                heat_from.entry(first).or_default().push(f.second);
+            }
+        }
+        partners.sort_unstable();
+        partners.dedup();
+        self.partners = partners
+            .iter()
+            .map(|&(rank, id)| PartnerParticle {
+                id,
+                rank,
+                position: position_of[&id],
+                radius: 0.0,
+                surface_temperature: 0.0,
+            })
+            .collect();
+        self.partner_slots = partners
+            .iter()
+            .enumerate()
+            .map(|(s, &(_, id))| (id, s))
+            .collect();
+        self.partner_receives.clear();
+        for (s, &(rank, _)) in partners.iter().enumerate() {
+            match self.partner_receives.last_mut() {
+                Some((r, slots)) if *r == rank => slots.push(s),
+                _ => self.partner_receives.push((rank, vec![s])),
+            }
+        }
+        self.partner_sends = sends
+            .into_iter()
+            .map(|(rank, ids)| (rank, ids.into_iter().collect()))
+            .collect();
+        self.heat_from = heat_from.into_iter().collect();
+        self.fixed_pairs = Some(kept);
     }
 
     /// This rank's sub-domain of the gas mesh.
@@ -238,8 +318,6 @@ impl<C: Communicator + ?Sized> CouplingDomain for DecomposedCoupling<'_, C> {
     fn supports(&self, parts: CouplingParts, params: &CouplingParams) -> Result<(), CouplingError> {
         let missing = if parts.motion == Motion::Moving {
             Some("a moving DEM (the particles of a decomposed world are a static bed)")
-        } else if params.contact_heat && parts.conversion {
-            Some("the contact heat between particles (set CouplingParams::contact_heat off)")
         } else if params.interpolation != InterpolationMethod::CellValue {
             Some("the gradient-corrected gas sampling (use InterpolationMethod::CellValue)")
         } else {
@@ -502,6 +580,85 @@ impl<C: Communicator + ?Sized> CouplingDomain for DecomposedCoupling<'_, C> {
 
     fn agree(&self, local: Result<(), CouplingError>) -> Result<(), CouplingError> {
         agree(self.comm, local)
+    }
+
+    fn take_fixed_pairs(&mut self) -> Option<Vec<FixedPair>> {
+        self.fixed_pairs.take()
+    }
+
+    fn partners(&self) -> &[PartnerParticle] {
+        &self.partners
+    }
+
+    fn partner_slot(&self, id: u64) -> Option<usize> {
+        self.partner_slots.get(&id).copied()
+    }
+
+    fn exchange_partners(
+        &mut self,
+        ids: &[u64],
+        radii: &[Real],
+        surface: &[Real],
+    ) -> Result<(), CouplingError> {
+        let index_of: HashMap<u64, usize> =
+            ids.iter().enumerate().map(|(k, &id)| (id, k)).collect();
+        let outgoing: Vec<(usize, Vec<u8>)> = self
+            .partner_sends
+            .iter()
+            .map(|(rank, list)| {
+                let values: Vec<Real> = list
+                    .iter()
+                    .flat_map(|id| {
+                        // A particle of the list is this rank's (the lists are made from its
+                        // particles, which a static bed keeps).
+                        let k = index_of[id];
+                        [radii[k], surface[k]]
+                    })
+                    .collect();
+                (*rank, words(&values))
+            })
+            .collect();
+        let sources: Vec<usize> = self.partner_receives.iter().map(|(r, _)| *r).collect();
+        let received = self.comm.exchange(&outgoing, &sources)?;
+        for ((peer, slots), bytes) in self.partner_receives.iter().zip(received) {
+            let values = parse_words(&bytes, 2 * slots.len(), *peer)?;
+            for (&s, pair) in slots.iter().zip(values.chunks_exact(2)) {
+                self.partners[s].radius = pair[0];
+                self.partners[s].surface_temperature = pair[1];
+            }
+        }
+        Ok(())
+    }
+
+    fn settle_pair_heat(
+        &mut self,
+        pairs: &[(usize, usize, u16)],
+        flows: &[Real],
+        ids: &[u64],
+        contact: &mut [Real],
+    ) -> Result<(), CouplingError> {
+        let n = contact.len();
+        let mut by_rank: BTreeMap<usize, Vec<Real>> = BTreeMap::new();
+        for (&(_, j, _), &q) in pairs.iter().zip(flows) {
+            if let Some(s) = j.checked_sub(n) {
+                by_rank.entry(self.partners[s].rank).or_default().push(q);
+            }
+        }
+        let outgoing: Vec<(usize, Vec<u8>)> = by_rank
+            .into_iter()
+            .map(|(rank, q)| (rank, words(&q)))
+            .collect();
+        let sources: Vec<usize> = self.heat_from.iter().map(|(r, _)| *r).collect();
+        let received = self.comm.exchange(&outgoing, &sources)?;
+        let index_of: HashMap<u64, usize> =
+            ids.iter().enumerate().map(|(k, &id)| (id, k)).collect();
+        for ((peer, seconds), bytes) in self.heat_from.iter().zip(received) {
+            let flows = parse_words(&bytes, seconds.len(), *peer)?;
+            for (id, q) in seconds.iter().zip(flows) {
+                contact[index_of[id]] -= q;
+            }
+        }
+        Ok(())
     }
 
     fn sum_ledger(&self, ledger: StepLedger) -> Result<StepLedger, CouplingError> {

@@ -21,7 +21,7 @@ use crate::interpolation::SpeciesMap;
 use crate::ledger::StepLedger;
 use crate::location::{CellLocator, Located};
 use crate::void_fraction::{VoidFractionField, VoidFractionParams};
-use crate::world::{CouplingParams, CouplingParts};
+use crate::world::{CouplingParams, CouplingParts, FixedPair};
 use xdem_cfd::fluid::Exchange;
 use xdem_cfd::mesh::Mesh;
 use xdem_core::{Mat3, Real, Vec3};
@@ -125,6 +125,49 @@ pub trait CouplingDomain: sealed::Sealed {
     /// As described.
     #[doc(hidden)]
     fn agree(&self, local: Result<(), CouplingError>) -> Result<(), CouplingError>;
+
+    /// The fixed contact list of a static bed, when the domain made it (a decomposed world
+    /// makes it from the whole bed before it is split); taken once.
+    #[doc(hidden)]
+    fn take_fixed_pairs(&mut self) -> Option<Vec<FixedPair>>;
+
+    /// The other ranks' particles in the fixed contact list: slot `s` is pair index n + s of a
+    /// rank with n particles.
+    #[doc(hidden)]
+    fn partners(&self) -> &[PartnerParticle];
+
+    /// The slot of particle `id` among [`CouplingDomain::partners`].
+    #[doc(hidden)]
+    fn partner_slot(&self, id: u64) -> Option<usize>;
+
+    /// Sends this rank's particles' radii and surface temperatures (by `ids`) to the ranks
+    /// that hold them as partners, and takes the partners' from their owners. Collective.
+    ///
+    /// # Errors
+    /// [`CouplingError::Comm`] on ranks.
+    #[doc(hidden)]
+    fn exchange_partners(
+        &mut self,
+        ids: &[u64],
+        radii: &[Real],
+        surface: &[Real],
+    ) -> Result<(), CouplingError>;
+
+    /// Hands the heat of the pairs whose second particle is a partner (`pairs[k]` with its
+    /// second index at least `contact.len()`, flow `flows[k]`, W) to that particle's owner,
+    /// and takes −Q of the pairs whose first particle is another rank's into `contact` (this
+    /// rank's particles by `ids`). Collective.
+    ///
+    /// # Errors
+    /// [`CouplingError::Comm`] on ranks.
+    #[doc(hidden)]
+    fn settle_pair_heat(
+        &mut self,
+        pairs: &[(usize, usize, u16)],
+        flows: &[Real],
+        ids: &[u64],
+        contact: &mut [Real],
+    ) -> Result<(), CouplingError>;
 
     /// The ledger of the whole run from this rank's (summed over the ranks in rank order; the
     /// time is kept).
@@ -237,6 +280,53 @@ impl CouplingDomain for SerialCoupling {
     fn sum_ledger(&self, ledger: StepLedger) -> Result<StepLedger, CouplingError> {
         Ok(ledger)
     }
+
+    fn take_fixed_pairs(&mut self) -> Option<Vec<FixedPair>> {
+        None
+    }
+
+    fn partners(&self) -> &[PartnerParticle] {
+        &[]
+    }
+
+    fn partner_slot(&self, _id: u64) -> Option<usize> {
+        None
+    }
+
+    fn exchange_partners(
+        &mut self,
+        _ids: &[u64],
+        _radii: &[Real],
+        _surface: &[Real],
+    ) -> Result<(), CouplingError> {
+        Ok(())
+    }
+
+    fn settle_pair_heat(
+        &mut self,
+        _pairs: &[(usize, usize, u16)],
+        _flows: &[Real],
+        _ids: &[u64],
+        _contact: &mut [Real],
+    ) -> Result<(), CouplingError> {
+        Ok(())
+    }
+}
+
+/// Another rank's particle next to one of this rank's in a static bed's fixed contact list:
+/// what the contact heat of their pair needs of it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PartnerParticle {
+    /// Its id.
+    pub id: u64,
+    /// The rank owning it.
+    pub rank: usize,
+    /// Its centre, m (fixed: a static bed).
+    pub position: Vec3,
+    /// Its radius at the start of the step, m (it shrinks with its conversion).
+    pub radius: Real,
+    /// Its surface temperature at the start of the step, K.
+    pub surface_temperature: Real,
 }
 
 /// The shares of [`CouplingDomain::heat_withheld`] over the cells of `field`'s weights.

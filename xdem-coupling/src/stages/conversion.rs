@@ -5,6 +5,7 @@
 use super::{CouplingWorkspace, ParticleGasSource};
 use crate::CouplingError;
 use crate::contact_heat::{PairHeatParams, SurfaceState, pair_heat};
+use crate::domain::PartnerParticle;
 use crate::drag::particle_reynolds;
 use crate::heat_transfer::{
     HeatTransferCorrelation, HeatTransferInput, TransferGroups, heat_transfer_coefficient,
@@ -38,8 +39,9 @@ pub(crate) struct ConversionStage<'a, K: ReactionKinetics, H: HeatTransferCorrel
 
 impl<K: ReactionKinetics, H: HeatTransferCorrelation> ConversionStage<'_, K, H> {
     /// Steps every particle Δt (`states` and `outputs` in the DEM's order, as `particles`):
-    /// contact heat on `workspace.pairs` from the surface temperatures at the start of the
-    /// step, plus the heat `deferred` from the last step (J per particle, empty: none); the
+    /// the contact heat of `workspace.contact` (from [`ConversionStage::contact_heat`], when
+    /// the contact heat is on), plus the heat `deferred` from the last step (J per particle,
+    /// empty: none); the
     /// surroundings from `workspace.samples` (through `workspace.slot`); then fills
     /// `workspace.gas_sources` (gas on), adds its terms to `ledger`, and lets the DEM particle
     /// take the conversion's radius and mass. Returns the particle volume freed, m³.
@@ -58,15 +60,8 @@ impl<K: ReactionKinetics, H: HeatTransferCorrelation> ConversionStage<'_, K, H> 
         let ws = workspace;
         let dt = self.params.fluid_dt;
         let n = particles.len();
-        ws.contact.clear();
-        if self.params.contact_heat {
-            // Surface temperatures at the start of the step, in the DEM's order after its
-            // sub-steps (the states followed its re-sorts).
-            ws.surface_temperature.clear();
-            ws.surface_temperature
-                .extend_from_slice(&states.surface_temperature);
-            self.contact_heat(particles, ws)?;
-        } else {
+        if !self.params.contact_heat {
+            ws.contact.clear();
             ws.contact.resize(n, 0.0);
         }
         // What the gas did not take last step goes back into the particle (semi-implicit).
@@ -134,14 +129,23 @@ impl<K: ReactionKinetics, H: HeatTransferCorrelation> ConversionStage<'_, K, H> 
     }
 
     /// Net heat into every DEM particle (DEM order) from its neighbours on `workspace.pairs`,
-    /// W, into `workspace.contact`, from `workspace.surface_temperature`: each pair adds +Q to
-    /// one and −Q to the other.
-    fn contact_heat(
+    /// W, into `workspace.contact`, from the surface temperatures `surface` at the start of
+    /// the step (DEM order, after the sub-steps' re-sorts): each pair adds +Q to one and −Q to
+    /// the other. A pair's second index n + s (n particles) is the other rank's particle
+    /// `partners[s]`: its Q stays in `workspace.pair_flows` for its owner.
+    ///
+    /// # Errors
+    /// The contact-heat errors, naming the pair.
+    pub(crate) fn contact_heat(
         &self,
         p: &ParticleSet,
+        surface: &[Real],
+        partners: &[PartnerParticle],
         ws: &mut CouplingWorkspace,
     ) -> Result<(), CouplingError> {
         let n = p.len();
+        ws.surface_temperature.clear();
+        ws.surface_temperature.extend_from_slice(surface);
         let pair_params = PairHeatParams {
             fluid_lens: if self.heat_transfer.is_some() {
                 self.params.pair_heat.fluid_lens
@@ -156,16 +160,26 @@ impl<K: ReactionKinetics, H: HeatTransferCorrelation> ConversionStage<'_, K, H> 
         let surface = &ws.surface_temperature;
         let samples = &ws.samples;
         let slot = &ws.slot;
+        let position = |k: usize| match k.checked_sub(n) {
+            None => p.positions()[k],
+            Some(s) => partners[s].position,
+        };
         ws.pairs
             .par_iter()
             .map(|&(i, j, image)| {
-                let xj = self.images.apply_point(image, &p.positions()[j]);
+                let xj = self.images.apply_point(image, &position(j));
                 let distance = (xj - p.positions()[i]).norm();
-                let state = |k: usize| SurfaceState {
-                    radius: p.radii()[k],
-                    conductivity,
-                    emissivity: emissivity.max(Real::MIN_POSITIVE),
-                    temperature: surface[k],
+                let state = |k: usize| {
+                    let (radius, temperature) = match k.checked_sub(n) {
+                        None => (p.radii()[k], surface[k]),
+                        Some(s) => (partners[s].radius, partners[s].surface_temperature),
+                    };
+                    SurfaceState {
+                        radius,
+                        conductivity,
+                        emissivity: emissivity.max(Real::MIN_POSITIVE),
+                        temperature,
+                    }
                 };
                 let gas_conductivity = if pair_params.fluid_lens.is_some() {
                     let g = &samples[slot[i]];
@@ -190,11 +204,14 @@ impl<K: ReactionKinetics, H: HeatTransferCorrelation> ConversionStage<'_, K, H> 
         for r in ws.pair_results.drain(..) {
             ws.pair_flows.push(r?);
         }
+        ws.contact.clear();
         ws.contact.resize(n, 0.0);
         // Fixed pair order: same bits on any thread count.
         for (&(i, j, _), &q) in ws.pairs.iter().zip(&ws.pair_flows) {
             ws.contact[i] += q;
-            ws.contact[j] -= q;
+            if let Some(c) = ws.contact.get_mut(j) {
+                *c -= q;
+            }
         }
         Ok(())
     }
