@@ -458,6 +458,8 @@ impl SmoothingLinks {
 /// What the smoothing needs from the other ranks of a decomposed mesh: the far side of the
 /// processor faces and global minima ([`NoHalo`] on a whole mesh).
 pub(crate) trait SmoothingHalo {
+    /// Whether the mesh is a sub-domain (every rank then takes part in every sweep's update).
+    fn is_decomposed(&self) -> bool;
     /// Number of halo slots.
     fn halo_len(&self) -> usize;
     /// The smallest `value` over the ranks.
@@ -470,6 +472,9 @@ pub(crate) trait SmoothingHalo {
 pub(crate) struct NoHalo;
 
 impl SmoothingHalo for NoHalo {
+    fn is_decomposed(&self) -> bool {
+        false
+    }
     fn halo_len(&self) -> usize {
         0
     }
@@ -528,7 +533,8 @@ pub(crate) fn smooth_solid_volume(
     }
     let dtau = total / sweeps;
     let mut change = vec![0.0; n_cells];
-    let mut fraction = vec![0.0; if halo.halo_len() == 0 { 0 } else { n_cells }];
+    let decomposed = halo.is_decomposed();
+    let mut fraction = vec![0.0; if decomposed { n_cells } else { 0 }];
     let mut far = vec![0.0; halo.halo_len()];
     for _ in 0..sweeps as usize {
         change.iter_mut().for_each(|x| *x = 0.0);
@@ -537,12 +543,12 @@ pub(crate) fn smooth_solid_volume(
             change[a] -= moved;
             change[b] += moved;
         }
-        if halo.halo_len() > 0 {
+        if decomposed {
             for c in 0..n_cells {
                 fraction[c] = solid_volume[c] / volumes[c];
             }
+            halo.update(&fraction, &mut far)?;
         }
-        halo.update(&fraction, &mut far)?;
         for &(a, s, d) in &links.halo {
             change[a] -= d * dtau * (fraction[a] - far[s]);
         }

@@ -747,7 +747,12 @@ where
         let (owners, pairs) = agreed(&domain, keep)?;
         if let Some(pairs) = pairs {
             let p = &dem.particles;
-            let owner_of = p.ids().iter().copied().zip(owners.iter().copied()).collect();
+            let owner_of = p
+                .ids()
+                .iter()
+                .copied()
+                .zip(owners.iter().copied())
+                .collect();
             let position_of = p.ids().iter().copied().zip(p.positions().iter().copied());
             domain.set_contact_list(pairs, &owner_of, &position_of.collect());
         }
@@ -1115,8 +1120,12 @@ where
                 let heat =
                     stage.contact_heat(p, &states.surface_temperature, self.domain.partners(), ws);
                 agreed(&self.domain, heat)?;
-                self.domain
-                    .settle_pair_heat(&ws.pairs, &ws.pair_flows, p.ids(), &mut ws.contact)?;
+                self.domain.settle_pair_heat(
+                    &ws.pairs,
+                    &ws.pair_flows,
+                    p.ids(),
+                    &mut ws.contact,
+                )?;
             }
             let freed = stage.convert_particles(
                 &mut self.dem.particles,

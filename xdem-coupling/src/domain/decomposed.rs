@@ -13,7 +13,6 @@
 
 use super::rows::{Rows, parse_words, send_to_owners, words};
 use super::{CouplingDomain, PartnerParticle, local_withheld_shares, sealed};
-use std::collections::{BTreeMap, BTreeSet, HashMap};
 use crate::CouplingError;
 use crate::exchange::{ExchangeSums, ExchangeTotals, ParticleExchange, check_exchange_lengths};
 use crate::interpolation::{InterpolationMethod, SpeciesMap};
@@ -24,6 +23,7 @@ use crate::void_fraction::{
     smooth_solid_volume, sphere_volume, split_particles,
 };
 use crate::world::{CouplingParams, CouplingParts, FixedPair, Motion};
+use std::collections::{BTreeMap, BTreeSet, HashMap};
 use xdem_cfd::fluid::Exchange;
 use xdem_cfd::mesh::Mesh;
 use xdem_cfd::parallel::{CellDecomposition, HaloExchange, HaloUpdate, LocalMesh};
@@ -299,6 +299,10 @@ impl<'c, C: Communicator + ?Sized> DecomposedCoupling<'c, C> {
 }
 
 impl<C: Communicator + ?Sized> SmoothingHalo for DecomposedCoupling<'_, C> {
+    fn is_decomposed(&self) -> bool {
+        true
+    }
+
     fn halo_len(&self) -> usize {
         self.local.halo_len()
     }
