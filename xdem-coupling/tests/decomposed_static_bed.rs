@@ -25,12 +25,12 @@ use beds::{Bed, Outcome, compare, rank_part, serial};
 use xdem_cfd::fluid::FluidSolver;
 use xdem_cfd::mesh::block::BoxMesh;
 use xdem_cfd::parallel::CellDecomposition;
-use xdem_conversion::{ConversionParams, NoReactions};
+use xdem_conversion::NoReactions;
 use xdem_core::comm::{Communicator, LocalRanks};
 use xdem_core::{GasMixture, Real, Species};
 use xdem_coupling::domain::CouplingDomain;
 use xdem_coupling::drag::Ergun;
-use xdem_coupling::heat_transfer::{HeatTransferInput, RanzMarshall, heat_transfer_coefficient};
+use xdem_coupling::heat_transfer::RanzMarshall;
 use xdem_coupling::interpolation::InterpolationMethod;
 use xdem_coupling::{CoupledWorld, CouplingParams, CouplingParts};
 use xdem_dynamics::HertzMindlin;
@@ -56,90 +56,12 @@ fn check(name: &str, bed: &Bed, reference: &Outcome, run: &Outcome, tolerance: R
 // ---------------------------------------------------------------------------------------------
 // Schumann's heat front.
 
-/// I₀(x) by its power series.
-fn bessel_i0(x: Real) -> Real {
-    let q = 0.25 * x * x;
-    let (mut term, mut sum) = (1.0, 1.0);
-    for k in 1..400 {
-        term *= q / (k as Real * k as Real);
-        sum += term;
-        if term < 1e-17 * sum {
-            break;
-        }
-    }
-    sum
-}
-
-/// J(x, y) = 1 − ∫₀ˣ e^(−y−s) I₀(2√(y s)) ds (Simpson, 4000 intervals).
-fn schumann_j(x: Real, y: Real) -> Real {
-    let n = 4000;
-    let h = x / n as Real;
-    let f = |s: Real| (-y - s).exp() * bessel_i0(2.0 * (y * s).sqrt());
-    let mut sum = f(0.0) + f(x);
-    for i in 1..n {
-        sum += if i % 2 == 1 { 4.0 } else { 2.0 } * f(i as Real * h);
-    }
-    1.0 - sum * h / 3.0
-}
-
-/// The Ranz–Marshall coefficient of the Schumann bed at its initial state, W/(m² K), and the
-/// solid's inverse time constant h A / (m c), 1/s.
-fn schumann_coefficients(bed: &Bed) -> (Real, Real) {
-    let mixture = GasMixture::new(&bed.species).unwrap();
-    let (t0, y) = (bed.initial_temperature, bed.air());
-    let heat = heat_transfer_coefficient(
-        &RanzMarshall::default(),
-        &HeatTransferInput {
-            diameter: bed.diameter,
-            gas_volume_fraction: bed.porosity,
-            slip_speed: bed.superficial / bed.porosity,
-            gas_density: mixture.density(PRESSURE, t0, &y),
-            gas_viscosity: mixture.viscosity(t0, &y),
-            gas_conductivity: mixture.thermal_conductivity(t0, &y),
-            gas_heat_capacity: mixture.cp_mass(t0, &y),
-        },
-    )
-    .unwrap();
-    // The DEM density is the solid's apparent density: one mass.
-    let capacity =
-        bed.dem.particles.masses()[0] * ConversionParams::default().solid_phases[0].heat_capacity;
-    (heat.coefficient, heat.conductance / capacity)
-}
-
-/// Largest |θ − θ_Schumann| of gas and solid over four layers at the end of `run`.
-fn schumann_error(bed: &Bed, run: &Outcome) -> Real {
-    let mixture = GasMixture::new(&bed.species).unwrap();
-    let (t0, t_in, y) = (bed.initial_temperature, bed.inlet_temperature, bed.air());
-    let rho0 = mixture.density(PRESSURE, t0, &y);
-    let interstitial = bed.superficial / bed.porosity;
-    let (h, tau_per_second) = schumann_coefficients(bed);
-    let a_v = std::f64::consts::PI / bed.diameter;
-    let xi_per_metre = h * a_v / (rho0 * bed.superficial * mixture.cp_mass(t0, &y));
-    let t = bed.steps as Real * bed.coupling.fluid_dt;
-    let mut worst: Real = 0.0;
-    for layer in [9usize, 24, 49, 63] {
-        let z = (layer as Real + 0.5) * bed.diameter;
-        let xi = xi_per_metre * z;
-        let tau = tau_per_second * (t - z / interstitial);
-        let theta_f = (run.gas_temperature[layer] - t0) / (t_in - t0);
-        // The lattice is laid layer by layer: ids 9 layer .. 9 layer + 8.
-        let solid: Real = (0..9)
-            .map(|k| run.particle_temperature[&((layer * 9 + k) as u64)])
-            .sum::<Real>()
-            / 9.0;
-        let theta_s = (solid - t0) / (t_in - t0);
-        let (ef, es) = (schumann_j(xi, tau), 1.0 - schumann_j(tau, xi));
-        worst = worst.max((theta_f - ef).abs()).max((theta_s - es).abs());
-    }
-    worst
-}
-
 #[test]
 fn schumann_front_on_one_to_three_ranks_is_the_serial_one() {
-    let (_, tau_per_second) = schumann_coefficients(&beds::schumann_bed(0));
+    let (_, tau_per_second) = beds::schumann_coefficients(&beds::schumann_bed(0));
     let bed = beds::schumann_bed((5.0 / tau_per_second / 0.2).ceil() as usize);
     let reference = serial(&bed);
-    let serial_error = schumann_error(&bed, &reference);
+    let serial_error = beds::schumann_error(&bed, &reference);
     println!(
         "serial: worst |Δθ| = {serial_error:.4} over {} steps",
         bed.steps
@@ -148,7 +70,7 @@ fn schumann_front_on_one_to_three_ranks_is_the_serial_one() {
     for ranks in [1, 2, 3] {
         let decomposition = CellDecomposition::bisection(&bed.mesh, ranks).unwrap();
         let run = decomposed(&bed, &decomposition);
-        let error = schumann_error(&bed, &run);
+        let error = beds::schumann_error(&bed, &run);
         println!("{ranks} ranks: worst |Δθ| = {error:.4}");
         assert!(error < 0.04, "{ranks} ranks: worst |Δθ| = {error}");
         check(
