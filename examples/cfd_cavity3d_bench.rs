@@ -34,7 +34,9 @@
 //! sub-domains and runs the decomposed solver (`PorousReactingSolver::decomposed`); rank 0
 //! prints the steps, gathers the centre line and prints the same last lines (`ranks=N`; its
 //! process's CPU time, as OpenFOAM's `-parallel` `ExecutionTime` is the master's). Compare with
-//! `openfoam-cavity3d.sh WORKDIR 40 N`.
+//! `openfoam-cavity3d.sh WORKDIR 40 N`. Rank 0 also prints, per rank, the halo exchanges,
+//! bytes sent and collectives per step and the share of the loop's wall time spent in them
+//! (`communication_share`, waiting for the other ranks included), and the processor faces.
 //!
 //! Run: `cargo run --release --example cfd_cavity3d_bench [N] [CSV] [--p-solver pcg|gamg|gamg-pcg] [--scalar-solver bicgstab|smooth]`
 //! (defaults 40, `output/cfd_cavity3d_centreline.csv`, `pcg` and `bicgstab`).
@@ -60,6 +62,93 @@ use xdem_core::comm::{Communicator, decode, encode};
 use xdem_core::{GasMixture, Species, Vec3};
 
 const SIDE: f64 = 0.1;
+
+/// A communicator that counts what passes through it and the wall time spent in it (waiting
+/// for the other ranks included): the communication share of a decomposed run.
+#[cfg(feature = "mpi")]
+mod counted {
+    use std::cell::Cell;
+    use std::time::Instant;
+    use xdem_core::comm::{CommError, Communicator};
+
+    /// Counts of one rank.
+    #[derive(Debug, Clone, Copy, Default, serde::Serialize, serde::Deserialize)]
+    pub struct Counts {
+        /// Point-to-point exchanges (halo swaps and the like).
+        pub exchanges: u64,
+        /// Bytes this rank sent in them.
+        pub bytes: u64,
+        /// Collectives: gathers, maxima, agreements (global sums and decisions).
+        pub collectives: u64,
+        /// Wall time inside the calls, s.
+        pub seconds: f64,
+    }
+
+    /// `inner` with counts.
+    pub struct Counted<'a, C: Communicator> {
+        inner: &'a C,
+        counts: Cell<Counts>,
+    }
+
+    impl<'a, C: Communicator> Counted<'a, C> {
+        pub fn new(inner: &'a C) -> Self {
+            Self {
+                inner,
+                counts: Cell::new(Counts::default()),
+            }
+        }
+
+        pub fn counts(&self) -> Counts {
+            self.counts.get()
+        }
+
+        /// Zeroes the counts (after the set-up).
+        pub fn reset(&self) {
+            self.counts.set(Counts::default());
+        }
+
+        fn timed<T>(&self, collective: bool, bytes: u64, call: impl FnOnce() -> T) -> T {
+            let start = Instant::now();
+            let out = call();
+            let mut c = self.counts.get();
+            if collective {
+                c.collectives += 1;
+            } else {
+                c.exchanges += 1;
+                c.bytes += bytes;
+            }
+            c.seconds += start.elapsed().as_secs_f64();
+            self.counts.set(c);
+            out
+        }
+    }
+
+    impl<C: Communicator> Communicator for Counted<'_, C> {
+        fn rank(&self) -> usize {
+            self.inner.rank()
+        }
+        fn size(&self) -> usize {
+            self.inner.size()
+        }
+        fn exchange(
+            &self,
+            outgoing: &[(usize, Vec<u8>)],
+            sources: &[usize],
+        ) -> Result<Vec<Vec<u8>>, CommError> {
+            let bytes = outgoing.iter().map(|(_, b)| b.len() as u64).sum();
+            self.timed(false, bytes, || self.inner.exchange(outgoing, sources))
+        }
+        fn all_gather(&self, bytes: &[u8]) -> Result<Vec<Vec<u8>>, CommError> {
+            self.timed(true, 0, || self.inner.all_gather(bytes))
+        }
+        fn all_reduce_max(&self, value: f64) -> Result<f64, CommError> {
+            self.timed(true, 0, || self.inner.all_reduce_max(value))
+        }
+        fn agree(&self, local: Result<(), String>) -> Result<(), CommError> {
+            self.timed(true, 0, || self.inner.agree(local))
+        }
+    }
+}
 
 /// CPU time of this process so far (user + system, all threads), in seconds, from
 /// `/proc/self/stat` (Linux; clock ticks of 1/100 s, the fixed user-space `USER_HZ`).
@@ -247,8 +336,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     ];
     #[cfg(feature = "mpi")]
     {
-        let comm = xdem::mpi::MpiCommunicator::initialize()?;
-        if comm.size() > 1 {
+        let world = xdem::mpi::MpiCommunicator::initialize()?;
+        if world.size() > 1 {
+            let comm = counted::Counted::new(&world);
             let decomposition = CellDecomposition::bisection(&mesh, comm.size())?;
             let local = LocalMesh::new(&mesh, &decomposition, comm.rank())?;
             let cells = local.cell_to_global()[..local.n_owned()].to_vec();
@@ -256,7 +346,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 local, &comm, mixture, initial, boundaries, params, 1.0,
             )?;
             let leader = comm.rank() == 0;
+            comm.reset();
             let timing = stepping(&mut solver, dt, leader)?;
+            let counts = comm.counts();
+            let every = world.all_gather(&encode(&counts, comm.rank())?)?;
             // The centre line from every rank's own cells, gathered on rank 0.
             let mine: Vec<(usize, f64)> = cells
                 .iter()
@@ -272,6 +365,19 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                     }
                 }
                 write_centre_line(&mesh, n, &u, &csv)?;
+                // Per rank, over the 20 steps: the share of the loop's wall time spent in
+                // communication (waiting for the others included) and the halo traffic.
+                for (rank, bytes) in every.iter().enumerate() {
+                    let c: counted::Counts = decode(bytes, rank)?;
+                    println!(
+                        "rank {rank}: exchanges_per_step={:.1} bytes_sent_per_step={:.0} collectives_per_step={:.1} communication_share={:.3}",
+                        c.exchanges as f64 / STEPS as f64,
+                        c.bytes as f64 / STEPS as f64,
+                        c.collectives as f64 / STEPS as f64,
+                        c.seconds / timing.0
+                    );
+                }
+                println!("processor_faces={}", decomposition.processor_faces());
                 report(&mesh, &csv, timing, &format!("ranks={}", comm.size()));
             }
             return Ok(());
