@@ -12,7 +12,9 @@
 //! times the gas's), which makes the bed heat up in seconds; Schumann's solution holds for any
 //! capacity ratio.
 
+mod beds;
 mod common;
+use beds::schumann_j;
 use std::sync::Arc;
 use xdem_cfd::fluid::FluidSolver;
 use xdem_cfd::mesh::block::BoxMesh;
@@ -29,33 +31,6 @@ const LAYERS: usize = 64;
 const T0: f64 = 300.0;
 const T_IN: f64 = 310.0;
 const PRESSURE: f64 = 1.0e5;
-
-/// I₀(x) by its power series (x ≤ ~60 here).
-fn bessel_i0(x: f64) -> f64 {
-    let q = 0.25 * x * x;
-    let mut term = 1.0;
-    let mut sum = 1.0;
-    for k in 1..400 {
-        term *= q / (k as f64 * k as f64);
-        sum += term;
-        if term < 1e-17 * sum {
-            break;
-        }
-    }
-    sum
-}
-
-/// J(x, y) = 1 − ∫₀ˣ e^(−y−s) I₀(2√(y s)) ds (Simpson, 4000 intervals).
-fn schumann_j(x: f64, y: f64) -> f64 {
-    let n = 4000;
-    let h = x / n as f64;
-    let f = |s: f64| (-y - s).exp() * bessel_i0(2.0 * (y * s).sqrt());
-    let mut sum = f(0.0) + f(x);
-    for i in 1..n {
-        sum += if i % 2 == 1 { 4.0 } else { 2.0 } * f(i as f64 * h);
-    }
-    1.0 - sum * h / 3.0
-}
 
 #[test]
 fn schumann_j_reproduces_the_reference_table() {

@@ -9,6 +9,8 @@
 //! (rank 0 compares). Rank 0 prints one line per case, then the closing
 //! `mpi_cfd: N passed, N failed`; the exit code is nonzero if any case failed on any rank.
 
+mod report;
+
 #[path = "../../xdem-cfd/tests/ghia_case/mod.rs"]
 mod ghia_case;
 
@@ -597,27 +599,7 @@ fn main() {
         Err(e) => cases.push(("Re = 100 cavity against Ghia".into(), Err(text(e)))),
     }
 
-    let rank = comm.rank();
-    let mut failed = 0;
-    let mut lines = Vec::new();
-    for (name, outcome) in &cases {
-        // Every rank's outcome counts: a case fails if it failed anywhere.
-        let agreed = comm.agree(outcome.as_ref().map(|_| ()).map_err(Clone::clone));
-        if agreed.is_err() {
-            failed += 1;
-        }
-        lines.push(match (outcome, agreed) {
-            (Ok(detail), Ok(())) => format!("ok: {name} ({detail})"),
-            (_, Err(e)) => format!("FAILED: {name}: {e}"),
-            (Err(e), Ok(())) => format!("FAILED: {name}: {e}"),
-        });
-    }
-    if rank == 0 {
-        for l in &lines {
-            println!("{l}");
-        }
-        println!("mpi_cfd: {} passed, {failed} failed", cases.len() - failed);
-    }
+    let failed = report::agree_and_print(&comm, "mpi_cfd", &cases);
     drop(comm);
     if failed > 0 {
         std::process::exit(1);

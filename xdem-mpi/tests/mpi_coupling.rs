@@ -8,6 +8,8 @@
 //! case, then `mpi_coupling: N passed, N failed`. A moving DEM, which does not run decomposed
 //! yet, must be refused on every rank.
 
+mod report;
+
 #[path = "../../xdem-coupling/tests/beds/mod.rs"]
 mod beds;
 
@@ -106,30 +108,7 @@ fn main() {
         }
     }
     cases.push(("moving DEM refused".into(), moving_refused(&comm)));
-    let rank = comm.rank();
-    let mut failed = 0;
-    let mut lines = Vec::new();
-    for (name, outcome) in &cases {
-        // Every rank's outcome counts: a case fails if it failed anywhere.
-        let agreed = comm.agree(outcome.as_ref().map(|_| ()).map_err(Clone::clone));
-        if agreed.is_err() {
-            failed += 1;
-        }
-        lines.push(match (outcome, agreed) {
-            (Ok(detail), Ok(())) => format!("ok: {name} ({detail})"),
-            (_, Err(e)) => format!("FAILED: {name}: {e}"),
-            (Err(e), Ok(())) => format!("FAILED: {name}: {e}"),
-        });
-    }
-    if rank == 0 {
-        for l in &lines {
-            println!("{l}");
-        }
-        println!(
-            "mpi_coupling: {} passed, {failed} failed",
-            cases.len() - failed
-        );
-    }
+    let failed = report::agree_and_print(&comm, "mpi_coupling", &cases);
     drop(comm);
     if failed > 0 {
         std::process::exit(1);

@@ -5,6 +5,8 @@
 //! gathered particles with the serial run bit for bit and prints one line per case, then the
 //! closing `mpi_dem: N passed, N failed`. Bad input must reach every rank as an error.
 
+mod report;
+
 #[path = "../../xdem-dynamics/tests/worlds/mod.rs"]
 mod worlds;
 
@@ -284,27 +286,7 @@ fn main() {
             stopped_everywhere(&comm),
         ),
     ];
-    let rank = comm.rank();
-    let mut failed = 0;
-    let mut lines = Vec::new();
-    for (name, outcome) in &cases {
-        // Every rank's outcome counts: a case fails if it failed anywhere.
-        let agreed = comm.agree(outcome.as_ref().map(|_| ()).map_err(Clone::clone));
-        if agreed.is_err() {
-            failed += 1;
-        }
-        lines.push(match (outcome, agreed) {
-            (Ok(detail), Ok(())) => format!("ok: {name} ({detail})"),
-            (_, Err(e)) => format!("FAILED: {name}: {e}"),
-            (Err(e), Ok(())) => format!("FAILED: {name}: {e}"),
-        });
-    }
-    if rank == 0 {
-        for l in &lines {
-            println!("{l}");
-        }
-        println!("mpi_dem: {} passed, {failed} failed", cases.len() - failed);
-    }
+    let failed = report::agree_and_print(&comm, "mpi_dem", &cases);
     drop(comm);
     if failed > 0 {
         std::process::exit(1);

@@ -685,25 +685,14 @@ pub fn straddling_bed() -> Bed {
 /// the radiation between neighbours; 10 steps of 0.05 s.
 pub fn burning_bed() -> Bed {
     let d = 0.01;
-    let solid = 588.0 * std::f64::consts::PI / 6.0 / (8.0 * 8.0 * 16.0);
     Bed {
-        mesh: box_mesh(),
         dem: lattice(Vec3::repeat(0.3 * d), [7, 7, 12], d, 1050.0),
-        diameter: d,
-        superficial: 0.3,
-        porosity: 1.0 - solid,
         species: vec![Species::O2, Species::CO, Species::CO2, Species::N2],
         initial_temperature: 1000.0,
         inlet_temperature: 1200.0,
         particles: Particles::Char,
         gas_transport: true,
-        coupling: CouplingParams {
-            fluid_dt: 0.05,
-            contact_heat: true,
-            semi_implicit_exchange: true,
-            void_fraction: smoothed(),
-            ..CouplingParams::default()
-        },
         steps: 10,
+        ..straddling_bed()
     }
 }
