@@ -161,6 +161,40 @@ fn burning_bed_on_one_to_three_ranks_gives_the_serial_temperature_and_mass_loss(
     }
 }
 
+#[test]
+fn ranks_without_particles_take_part() {
+    // Three cuts along the flow: the two upper sub-domains are freeboard. Inert spheres, and
+    // burning coke (species and reactions on the ranks that have particles).
+    let inert = beds::bed_under_freeboard();
+    let mut burning = beds::burning_bed();
+    let low: Vec<bool> = burning
+        .dem
+        .particles
+        .positions()
+        .iter()
+        .map(|x| x.z < 0.053)
+        .collect();
+    burning.dem.retain_particles(&low).unwrap();
+    for (name, bed, tolerance) in [("inert", inert, 1e-9), ("burning", burning, 1e-8)] {
+        let reference = serial(&bed);
+        let decomposition = CellDecomposition::simple(&bed.mesh, [1, 1, 4]).unwrap();
+        let parts = LocalRanks::run(4, |comm| rank_part(&bed, &decomposition, comm)).unwrap();
+        let empty = parts
+            .iter()
+            .filter(|p| p.particle_temperature.is_empty())
+            .count();
+        assert_eq!(empty, 2, "{name}: two ranks hold no particle");
+        let run = beds::combine(parts);
+        check(
+            &format!("{name} bed under a freeboard on 4 ranks"),
+            &bed,
+            &reference,
+            &run,
+            tolerance,
+        );
+    }
+}
+
 // ---------------------------------------------------------------------------------------------
 // What is refused, on every rank.
 

@@ -696,3 +696,15 @@ pub fn burning_bed() -> Bed {
         ..straddling_bed()
     }
 }
+
+/// The straddling bed's lower half (7 × 7 × 5 spheres) under a freeboard: cut along the flow,
+/// the upper ranks hold gas and no particle.
+pub fn bed_under_freeboard() -> Bed {
+    let d = 0.01;
+    let solid = 245.0 * std::f64::consts::PI / 6.0 / (8.0 * 8.0 * 16.0);
+    Bed {
+        dem: lattice(Vec3::repeat(0.3 * d), [7, 7, 5], d, 12.0),
+        porosity: 1.0 - solid,
+        ..straddling_bed()
+    }
+}
