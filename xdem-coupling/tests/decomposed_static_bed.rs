@@ -21,13 +21,13 @@
 
 mod beds;
 mod common;
-use beds::{Bed, Outcome, compare, rank_part, serial};
+use beds::{Bed, Outcome, Tolerance, compare, rank_part, serial};
 use xdem_cfd::fluid::FluidSolver;
 use xdem_cfd::mesh::block::BoxMesh;
 use xdem_cfd::parallel::CellDecomposition;
 use xdem_conversion::NoReactions;
 use xdem_core::comm::{Communicator, LocalRanks};
-use xdem_core::{GasMixture, Real, Species};
+use xdem_core::{GasMixture, Real, Species, Vec3};
 use xdem_coupling::domain::CouplingDomain;
 use xdem_coupling::drag::Ergun;
 use xdem_coupling::heat_transfer::RanzMarshall;
@@ -46,7 +46,7 @@ fn decomposed(bed: &Bed, decomposition: &CellDecomposition) -> Outcome {
     beds::combine(parts)
 }
 
-fn check(name: &str, bed: &Bed, reference: &Outcome, run: &Outcome, tolerance: Real) {
+fn check(name: &str, bed: &Bed, reference: &Outcome, run: &Outcome, tolerance: Tolerance) {
     match compare(bed, reference, run, tolerance) {
         Ok(line) => println!("{name}: {line}"),
         Err(e) => panic!("{name}: {e}"),
@@ -78,7 +78,7 @@ fn schumann_front_on_one_to_three_ranks_is_the_serial_one() {
             &bed,
             &reference,
             &run,
-            1e-9,
+            Tolerance::all(1e-9),
         );
     }
 }
@@ -125,7 +125,7 @@ fn straddling_spheres_on_two_and_three_ranks_are_the_serial_bed() {
     ];
     for (name, decomposition) in &cases {
         let run = decomposed(&bed, decomposition);
-        check(name, &bed, &reference, &run, 1e-9);
+        check(name, &bed, &reference, &run, Tolerance::all(1e-9));
     }
     // The same bits when run again on the same ranks.
     let first = decomposed(&bed, &cases[1].1);
@@ -157,7 +157,34 @@ fn burning_bed_on_one_to_three_ranks_gives_the_serial_temperature_and_mass_loss(
         // The gas temperatures differ by up to 1.1e-9 of the 200 K rise (the solvers' absolute
         // tolerances at 1,000 K); T_max and the mass loss by 3e-13 and 1e-11.
         let name = format!("case 2 shortened on {ranks} ranks");
-        check(&name, &bed, &reference, &run, 1e-8);
+        check(&name, &bed, &reference, &run, Tolerance::all(1e-8));
+    }
+}
+
+#[test]
+fn case_2_on_the_papers_geometry_on_one_to_three_ranks_is_the_serial_run() {
+    // The quarter cylinder with its cyclic sides cut by the decomposition, the lateral jet.
+    let bed = beds::case2_bed();
+    let reference = serial(&bed);
+    let (hottest, loss) = beds::bed_figures(&bed, &reference);
+    println!("serial: largest particle temperature {hottest:.4} K, mass loss {loss:.4e}");
+    assert!(hottest > bed.initial_temperature, "T_max = {hottest} K");
+    assert!(loss > 0.0, "mass loss {loss}");
+    for ranks in [2, 3] {
+        let decomposition = CellDecomposition::bisection(&bed.mesh, ranks).unwrap();
+        assert!(decomposition.processor_faces() > 0);
+        let run = decomposed(&bed, &decomposition);
+        // The acceptance's figures to 1e-6 (measured 1.4e-12 and 1e-8 on 3 ranks). The fields
+        // differ by up to 1e-5 of the 600 K rise: the turbulent jet amplifies the round-off
+        // the solvers leave, as their tolerance shows — at tolerances 100 times looser (the
+        // other beds') 3.9e-3, at 100 times tighter 8.9e-7 (measured on 3 ranks) — so it is
+        // the solvers', not the decomposition's (a laminar jet agrees to 1e-11).
+        let name = format!("case 2 on geometry 1, {ranks} ranks");
+        let tolerance = Tolerance {
+            fields: 1e-4,
+            figures: 1e-6,
+        };
+        check(&name, &bed, &reference, &run, tolerance);
     }
 }
 
@@ -176,6 +203,7 @@ fn ranks_without_particles_take_part() {
         .collect();
     burning.dem.retain_particles(&low).unwrap();
     for (name, bed, tolerance) in [("inert", inert, 1e-9), ("burning", burning, 1e-8)] {
+        let tolerance = Tolerance::all(tolerance);
         let reference = serial(&bed);
         let decomposition = CellDecomposition::simple(&bed.mesh, [1, 1, 4]).unwrap();
         let parts = LocalRanks::run(4, |comm| rank_part(&bed, &decomposition, comm)).unwrap();
@@ -284,6 +312,10 @@ fn ergun_bed() -> Bed {
         inlet_temperature: 300.0,
         particles: beds::Particles::Inert,
         gas_transport: false,
+        solver_tolerance: (1e-12, 1e-13),
+        inlet_velocity: Vec3::new(0.0, 0.0, superficial / porosity),
+        initial_velocity: Vec3::new(0.0, 0.0, superficial / porosity),
+        turbulent: false,
         coupling: CouplingParams {
             fluid_dt: 2.0 * d / (superficial / porosity),
             contact_heat: false,

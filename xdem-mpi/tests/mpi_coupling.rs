@@ -1,6 +1,6 @@
 //! The coupled world on a decomposed gas under `mpirun -np N` (issue #20): Schumann's heat
-//! front, a bed of spheres straddling the cells and the cuts (contact heat across them), and
-//! the paper's case 2 shortened (burning coke) — the beds of
+//! front, a bed of spheres straddling the cells and the cuts (contact heat across them),
+//! burning coke in a box, and the paper's case 2 shortened on its geometry 1 — the beds of
 //! `xdem-coupling/tests/beds/mod.rs`. Every rank runs each bed serially for reference, then
 //! the first k ranks (k = 1 … N, a sub-communicator each) run it decomposed; rank 0 gathers
 //! the parts and compares them with the serial run (for case 2: the largest particle
@@ -31,7 +31,7 @@ fn on_ranks(
     bed: &Bed,
     ranks: usize,
     reference: &Outcome,
-    tolerance: f64,
+    tolerance: beds::Tolerance,
 ) -> Result<String, String> {
     let rank = comm.rank();
     let part = match comm.split((rank < ranks).then_some(0)) {
@@ -88,14 +88,26 @@ fn main() {
     let n = comm.size();
     let (_, tau_per_second) = beds::schumann_coefficients(&beds::schumann_bed(0));
     let schumann = beds::schumann_bed((5.0 / tau_per_second / 0.2).ceil() as usize);
+    let all = beds::Tolerance::all;
+    // Case 2 on its geometry: the figures to the acceptance's 1e-6, the fields as the
+    // turbulent jet leaves them at these solver tolerances (decomposed_static_bed.rs).
+    let case2 = beds::Tolerance {
+        fields: 1e-3,
+        figures: 1e-6,
+    };
     let beds = [
-        ("Schumann front", schumann, 1e-9),
+        ("Schumann front", schumann, all(1e-9)),
         (
             "straddling spheres with contact heat",
             beds::straddling_bed(),
-            1e-9,
+            all(1e-9),
         ),
-        ("case 2 shortened (burning coke)", beds::burning_bed(), 1e-8),
+        ("burning coke in a box", beds::burning_bed(), all(1e-8)),
+        (
+            "case 2 shortened on the paper's geometry 1",
+            beds::case2_bed(),
+            case2,
+        ),
     ];
     let mut cases: Vec<(String, Result<String, String>)> = Vec::new();
     for (name, bed, tolerance) in &beds {

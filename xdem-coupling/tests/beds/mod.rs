@@ -9,9 +9,13 @@ use std::sync::Arc;
 use xdem_cfd::fluid::FluidSolver;
 use xdem_cfd::linear::{LinearSolverParams, Preconditioner, SolverKind};
 use xdem_cfd::mesh::block::BoxMesh;
+use xdem_cfd::mesh::cylinder::CylinderSector;
 use xdem_cfd::mesh::{Mesh, PatchKind};
 use xdem_cfd::parallel::{CellDecomposition, LocalMesh};
-use xdem_cfd::reacting::{GasBoundary, InitialGas, PorousReactingParams, PorousReactingSolver};
+use xdem_cfd::reacting::{
+    GasBoundary, InitialGas, KEpsilonParams, PorousReactingParams, PorousReactingSolver,
+    TimeStepControl, TurbulenceModel,
+};
 use xdem_conversion::{
     CharKinetics, CharKineticsParams, ConversionModel, ConversionParams, NoReactions, ParticleInit,
     ReactionKinetics,
@@ -54,6 +58,13 @@ pub struct Bed {
     pub particles: Particles,
     /// Axial conduction and diffusion in the gas (off for Schumann).
     pub gas_transport: bool,
+    /// The inlet's gas velocity (m/s) and the gas's at the start.
+    pub inlet_velocity: Vec3,
+    pub initial_velocity: Vec3,
+    /// k–ε turbulence and Courant sub-steps below 10 (the paper's case 2), else laminar.
+    pub turbulent: bool,
+    /// Absolute tolerances of the pressure and of the other solves.
+    pub solver_tolerance: (Real, Real),
     pub coupling: CouplingParams,
     pub steps: usize,
 }
@@ -88,17 +99,18 @@ impl Bed {
         // the order of the sums, so the solutions agree to about the tolerance.
         let p_solver = LinearSolverParams {
             kind: SolverKind::Cg(Preconditioner::Incomplete),
-            tolerance: 1e-12,
+            tolerance: self.solver_tolerance.0,
             rel_tol: 0.0,
             ..LinearSolverParams::default()
         };
         let transport = LinearSolverParams {
             kind: SolverKind::BiCgStab,
             preconditioner: Preconditioner::Incomplete,
-            tolerance: 1e-13,
+            tolerance: self.solver_tolerance.1,
             rel_tol: 0.0,
             ..LinearSolverParams::default()
         };
+        let laminar = PorousReactingParams::default();
         PorousReactingParams {
             n_outer_correctors: 2,
             porous_resistance: false, // all resistance from the particles
@@ -108,7 +120,20 @@ impl Bed {
             p_solver,
             p_final_solver: p_solver,
             scalar_solver: transport,
-            ..PorousReactingParams::default()
+            turbulence: if self.turbulent {
+                TurbulenceModel::KEpsilon(KEpsilonParams {
+                    inlet_intensity: 0.03,
+                    ..KEpsilonParams::default()
+                })
+            } else {
+                laminar.turbulence
+            },
+            time_step: if self.turbulent {
+                TimeStepControl::Courant { max_courant: 10.0 }
+            } else {
+                laminar.time_step
+            },
+            ..laminar
         }
     }
 
@@ -116,7 +141,7 @@ impl Bed {
         InitialGas {
             pressure: PRESSURE,
             temperature: self.initial_temperature,
-            velocity: Vec3::new(0.0, 0.0, self.superficial / self.porosity),
+            velocity: self.initial_velocity,
             mass_fractions: self.air(),
         }
     }
@@ -126,19 +151,25 @@ impl Bed {
             (
                 "inlet",
                 GasBoundary::VelocityInlet {
-                    velocity: Vec3::new(0.0, 0.0, self.superficial / self.porosity),
+                    velocity: self.inlet_velocity,
                     temperature: self.inlet_temperature,
                     mass_fractions: self.air(),
                 },
             ),
             ("outlet", GasBoundary::PressureOutlet { pressure: PRESSURE }),
+            ("top", GasBoundary::PressureOutlet { pressure: PRESSURE }),
             ("sides", GasBoundary::SlipWall { temperature: None }),
+            ("bottom", GasBoundary::Wall { temperature: None }),
+            ("outer_wall", GasBoundary::Wall { temperature: None }),
         ]
         .into_iter()
         .filter(|(name, _)| {
-            self.mesh
-                .patch_index(name)
-                .is_some_and(|p| self.mesh.patches()[p].kind != PatchKind::Empty)
+            self.mesh.patch_index(name).is_some_and(|p| {
+                !matches!(
+                    self.mesh.patches()[p].kind,
+                    PatchKind::Empty | PatchKind::Cyclic { .. }
+                )
+            })
         })
         .collect()
     }
@@ -407,14 +438,34 @@ pub fn bed_figures(bed: &Bed, outcome: &Outcome) -> (Real, Real) {
     (hottest, (initial - now) / initial)
 }
 
-/// The decomposed run against the serial one: ε_f to round-off, temperatures (over the
-/// inlet–initial difference) and the ledger's heat and carbon to `tolerance`, every particle
-/// once. Returns a line of the differences.
+/// How close a decomposed run must be to the serial one.
+#[derive(Debug, Clone, Copy)]
+pub struct Tolerance {
+    /// Gas and particle temperatures (over the inlet–initial difference), the ledger's heat and
+    /// carbon (over each column's largest value), and ε_f where the particles shrink (inert
+    /// ones: ε_f to 1e-13, round-off).
+    pub fields: Real,
+    /// The largest particle temperature and the bed's mass loss (relative).
+    pub figures: Real,
+}
+
+impl Tolerance {
+    /// The same bound for both.
+    pub const fn all(bound: Real) -> Self {
+        Self {
+            fields: bound,
+            figures: bound,
+        }
+    }
+}
+
+/// The decomposed run against the serial one (see [`Tolerance`]), every particle once.
+/// Returns a line of the differences.
 pub fn compare(
     bed: &Bed,
     serial: &Outcome,
     run: &Outcome,
-    tolerance: Real,
+    tolerance: Tolerance,
 ) -> Result<String, String> {
     let scale = (bed.inlet_temperature - bed.initial_temperature).abs();
     let eps = largest_difference(&serial.gas_volume_fraction, &run.gas_volume_fraction, 1.0);
@@ -460,13 +511,17 @@ pub fn compare(
         "|Δε_f| {eps:.1e}, |ΔT_gas| {gas:.1e}, |ΔT_solid| {solid:.1e}, ledger {ledger:.1e}, \
          T_max {t_run:.6} K ({hottest:.1e}), mass loss {loss_run:.6e} ({loss:.1e})"
     );
+    let eps_bound = match bed.particles {
+        Particles::Inert => 1e-13,
+        Particles::Char => tolerance.fields,
+    };
     let checks = [
-        ("ε_f", eps, 1e-13),
-        ("gas temperature", gas, tolerance),
-        ("particle temperature", solid, tolerance),
-        ("ledger", ledger, tolerance),
-        ("largest particle temperature", hottest, tolerance),
-        ("mass loss", loss, tolerance),
+        ("ε_f", eps, eps_bound),
+        ("gas temperature", gas, tolerance.fields),
+        ("particle temperature", solid, tolerance.fields),
+        ("ledger", ledger, tolerance.fields),
+        ("largest particle temperature", hottest, tolerance.figures),
+        ("mass loss", loss, tolerance.figures),
     ];
     match checks
         .iter()
@@ -620,6 +675,10 @@ pub fn schumann_bed(steps: usize) -> Bed {
         inlet_temperature: 310.0,
         particles: Particles::Inert,
         gas_transport: false,
+        inlet_velocity: Vec3::new(0.0, 0.0, 0.5 / cubic_porosity()),
+        initial_velocity: Vec3::new(0.0, 0.0, 0.5 / cubic_porosity()),
+        turbulent: false,
+        solver_tolerance: (1e-12, 1e-13),
         coupling: CouplingParams {
             fluid_dt: 0.2,
             contact_heat: false,
@@ -668,6 +727,10 @@ pub fn straddling_bed() -> Bed {
         inlet_temperature: 310.0,
         particles: Particles::Inert,
         gas_transport: false,
+        inlet_velocity: Vec3::new(0.0, 0.0, 0.3 / (1.0 - solid)),
+        initial_velocity: Vec3::new(0.0, 0.0, 0.3 / (1.0 - solid)),
+        turbulent: false,
+        solver_tolerance: (1e-12, 1e-13),
         coupling: CouplingParams {
             fluid_dt: 0.05,
             contact_heat: true,
@@ -706,5 +769,73 @@ pub fn bed_under_freeboard() -> Bed {
         dem: lattice(Vec3::repeat(0.3 * d), [7, 7, 5], d, 12.0),
         porosity: 1.0 - solid,
         ..straddling_bed()
+    }
+}
+
+/// The paper's case 2 on its geometry 1 (the quarter cylinder of `CylinderSector::
+/// paper_geometry_1`, 3,168 cells, rotational cyclic sides, the inlet window on the outer wall
+/// one cell above the bottom), shortened: 300 coke spheres of 20 mm on the lowest sites of a
+/// simple cubic lattice (as `packed_bed_heatup --lattice`), air at 600 K, the jet of air at
+/// 1200 K and 20 m/s, k–ε, Courant sub-steps, contact heat with radiation across the cyclic
+/// seam, 10 steps of 0.01 s (the example's start-up steps).
+pub fn case2_bed() -> Bed {
+    let geometry = CylinderSector::paper_geometry_1();
+    let d = 0.02;
+    let materials = MaterialTable::single(SolidMaterial::coke_table1()).unwrap();
+    let params = DemParams {
+        boundaries: xdem_dynamics::Boundaries {
+            cyclic: Some(xdem_dynamics::CyclicSector {
+                angle: geometry.angle,
+            }),
+            ..xdem_dynamics::Boundaries::default()
+        },
+        ..DemParams::default()
+    };
+    let mut dem = DemWorld::new(HertzMindlin::default(), materials, params).unwrap();
+    let mut sites = lattice_spheres(
+        &InsertionRegion::Sector {
+            radius: geometry.radius,
+            angle: geometry.angle,
+            z_min: 0.0,
+            z_max: geometry.height,
+        },
+        &LatticeSpec {
+            diameter: d,
+            density: 1050.0,
+            fixed: true,
+            ..LatticeSpec::default()
+        },
+    )
+    .unwrap();
+    sites.sort_by(|a, b| a.position.z.total_cmp(&b.position.z));
+    sites.truncate(300);
+    dem.particles.add_spheres(&sites).unwrap();
+    let solid = 300.0 * std::f64::consts::PI / 6.0 * d * d * d
+        / (0.25 * std::f64::consts::PI * geometry.radius * geometry.radius * geometry.height);
+    // The window faces the axis at 45°: the jet blows inwards.
+    let inwards = -Vec3::new(1.0, 1.0, 0.0).normalize();
+    Bed {
+        mesh: geometry.build().unwrap(),
+        dem,
+        diameter: d,
+        superficial: 0.0,
+        porosity: 1.0 - solid,
+        species: vec![Species::O2, Species::CO, Species::CO2, Species::N2],
+        initial_temperature: 600.0,
+        inlet_temperature: 1200.0,
+        particles: Particles::Char,
+        gas_transport: true,
+        inlet_velocity: 20.0 * inwards,
+        initial_velocity: Vec3::zeros(),
+        turbulent: true,
+        // The turbulent jet amplifies what the solvers leave: 100 times tighter than the
+        // others' (decomposed_static_bed.rs measures it).
+        solver_tolerance: (1e-14, 1e-15),
+        coupling: CouplingParams {
+            fluid_dt: 0.01,
+            semi_implicit_exchange: true,
+            ..CouplingParams::default()
+        },
+        steps: 10,
     }
 }
