@@ -282,6 +282,38 @@ fn what_does_not_run_decomposed_is_refused_on_every_rank() {
     assert!(outcome.iter().all(|m| m != "built"), "{outcome:?}");
 }
 
+#[test]
+fn a_particle_removed_on_one_rank_stops_every_rank_with_an_error() {
+    let bed = beds::straddling_bed();
+    let decomposition = CellDecomposition::bisection(&bed.mesh, 2).unwrap();
+    let outcome = LocalRanks::run(2, |comm| {
+        let gas = bed.decomposed_gas(&decomposition, comm.rank(), comm);
+        let mut world = bed
+            .builder(gas, NoReactions)
+            .build_decomposed(&bed.mesh, &decomposition, comm)
+            .unwrap();
+        world.step().unwrap();
+        if comm.rank() == 1 {
+            // The DEM is public: drop this rank's first particle (its state stays).
+            let mut keep = vec![true; world.dem.particles.len()];
+            keep[0] = false;
+            world.dem.retain_particles(&keep).unwrap();
+        }
+        world.step().map(|_| ()).map_err(|e| e.to_string())
+    })
+    .unwrap();
+    assert!(
+        outcome[1]
+            .as_ref()
+            .is_err_and(|e| e.contains("conversion states")),
+        "{outcome:?}"
+    );
+    assert!(
+        outcome[0].as_ref().is_err_and(|e| e.contains("rank 1")),
+        "{outcome:?}"
+    );
+}
+
 // ---------------------------------------------------------------------------------------------
 // Ergun's packed column.
 

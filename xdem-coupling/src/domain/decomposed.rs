@@ -604,24 +604,20 @@ impl<C: Communicator + ?Sized> CouplingDomain for DecomposedCoupling<'_, C> {
         radii: &[Real],
         surface: &[Real],
     ) -> Result<(), CouplingError> {
-        let index_of: HashMap<u64, usize> =
-            ids.iter().enumerate().map(|(k, &id)| (id, k)).collect();
-        let outgoing: Vec<(usize, Vec<u8>)> = self
+        let index_of = index_by_id(ids);
+        let outgoing: Result<Vec<(usize, Vec<u8>)>, CouplingError> = self
             .partner_sends
             .iter()
             .map(|(rank, list)| {
-                let values: Vec<Real> = list
-                    .iter()
-                    .flat_map(|id| {
-                        // A particle of the list is this rank's (the lists are made from its
-                        // particles, which a static bed keeps).
-                        let k = index_of[id];
-                        [radii[k], surface[k]]
-                    })
-                    .collect();
-                (*rank, words(&values))
+                let mut values = Vec::with_capacity(2 * list.len());
+                for id in list {
+                    let k = own_particle(&index_of, *id)?;
+                    values.extend([radii[k], surface[k]]);
+                }
+                Ok((*rank, words(&values)))
             })
             .collect();
+        let outgoing = agreed(self.comm, outgoing)?;
         let sources: Vec<usize> = self.partner_receives.iter().map(|(r, _)| *r).collect();
         let received = self.comm.exchange(&outgoing, &sources)?;
         for ((peer, slots), bytes) in self.partner_receives.iter().zip(received) {
@@ -652,14 +648,20 @@ impl<C: Communicator + ?Sized> CouplingDomain for DecomposedCoupling<'_, C> {
             .into_iter()
             .map(|(rank, q)| (rank, words(&q)))
             .collect();
+        // Every second particle must still be here (the DEM is public: one may be removed).
+        let index_of = index_by_id(ids);
+        let present = self
+            .heat_from
+            .iter()
+            .flat_map(|(_, seconds)| seconds)
+            .try_for_each(|&id| own_particle(&index_of, id).map(|_| ()));
+        agree(self.comm, present)?;
         let sources: Vec<usize> = self.heat_from.iter().map(|(r, _)| *r).collect();
         let received = self.comm.exchange(&outgoing, &sources)?;
-        let index_of: HashMap<u64, usize> =
-            ids.iter().enumerate().map(|(k, &id)| (id, k)).collect();
         for ((peer, seconds), bytes) in self.heat_from.iter().zip(received) {
             let flows = parse_words(&bytes, seconds.len(), *peer)?;
-            for (id, q) in seconds.iter().zip(flows) {
-                contact[index_of[id]] -= q;
+            for (&id, q) in seconds.iter().zip(flows) {
+                contact[own_particle(&index_of, id)?] -= q;
             }
         }
         Ok(())
@@ -675,6 +677,28 @@ impl<C: Communicator + ?Sized> CouplingDomain for DecomposedCoupling<'_, C> {
         }
         Ok(ledger_from_words(ledger.time, &total))
     }
+}
+
+/// Storage index by particle id.
+fn index_by_id(ids: &[u64]) -> HashMap<u64, usize> {
+    ids.iter().enumerate().map(|(k, &id)| (id, k)).collect()
+}
+
+/// The storage index of this rank's particle `id` of the contact list.
+///
+/// # Errors
+/// [`CouplingError::ParticleMismatch`] if the particle is gone (removed since the world was
+/// built).
+fn own_particle(index_of: &HashMap<u64, usize>, id: u64) -> Result<usize, CouplingError> {
+    index_of
+        .get(&id)
+        .copied()
+        .ok_or_else(|| CouplingError::ParticleMismatch {
+            reason: format!(
+                "particle {id} of the decomposed contact list is gone (a static bed keeps its \
+                 particles)"
+            ),
+        })
 }
 
 /// The rows for `rank` in `rows` (made if new).
