@@ -552,30 +552,28 @@ impl<C: Communicator + ?Sized> CouplingDomain for DecomposedCoupling<'_, C> {
             .collect();
         let sources: Vec<usize> = self.sent.iter().map(|(rank, _)| *rank).collect();
         let replies = self.comm.exchange(&answers, &sources)?;
-        let mut shares = if here {
-            local_withheld_shares(field, particles, cell_conductance, withheld)
-        } else {
-            particles
-                .iter()
-                .enumerate()
-                .filter(|(_, x)| x.heat_conductance != 0.0)
-                .map(|(p, _)| (p, 0.0))
-                .collect()
-        };
-        let mut position = vec![usize::MAX; particles.len()];
-        for (i, &(p, _)) in shares.iter().enumerate() {
-            position[p] = i;
+        // Per particle: its own cells' share, then the other ranks' answers in row order.
+        let mut share = vec![0.0; particles.len()];
+        if here {
+            for (p, s) in local_withheld_shares(field, particles, cell_conductance, withheld) {
+                share[p] = s;
+            }
         }
         for ((peer, list), bytes) in self.sent.iter().zip(replies) {
             let pairs = parse_words(&bytes, 2 * list.len(), *peer)?;
             for (&(p, w), answer) in list.iter().zip(pairs.chunks_exact(2)) {
                 let g = particles[p].heat_conductance;
                 if g != 0.0 {
-                    shares[position[p]].1 += w * g * answer[0] / answer[1];
+                    share[p] += w * g * answer[0] / answer[1];
                 }
             }
         }
-        Ok(shares)
+        Ok(particles
+            .iter()
+            .enumerate()
+            .filter(|(_, x)| x.heat_conductance != 0.0)
+            .map(|(p, _)| (p, share[p]))
+            .collect())
     }
 
     fn any(&self, flag: bool) -> Result<bool, CouplingError> {
