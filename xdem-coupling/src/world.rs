@@ -65,7 +65,7 @@ use crate::location::{CellLocator, Located, LocatorParams};
 use crate::stages::conversion::ConversionStage;
 use crate::stages::{CouplingWorkspace, ParticleGasSource, exchange, motion, sample};
 use crate::void_fraction::{VoidFractionField, VoidFractionParams};
-use std::collections::HashMap;
+use std::collections::{HashMap, HashSet};
 use xdem_cfd::fluid::{FluidSolver, SolveReport};
 use xdem_cfd::mesh::Mesh;
 use xdem_cfd::parallel::CellDecomposition;
@@ -709,7 +709,6 @@ where
         let rank = comm.rank();
         // Every rank finds the same owners: each sees the whole world.
         let keep = (|| {
-            domain.supports(parts, &params)?;
             let local = domain.local().mesh();
             if fluid.mesh().cell_centres() != local.cell_centres() {
                 return Err(CouplingError::Decomposition {
@@ -720,9 +719,6 @@ where
                         local.n_cells()
                     ),
                 });
-            }
-            if parts.conversion {
-                align_states(dem.particles.ids(), &mut states, None)?;
             }
             let located = domain.locate_globally(dem.particles.positions(), dem.particles.ids())?;
             let owners: Vec<usize> = located
@@ -757,8 +753,14 @@ where
             domain.set_contact_list(pairs, &owner_of, &position_of.collect());
         }
         let keep: Vec<bool> = owners.iter().map(|&r| r == rank).collect();
-        if states.len() == keep.len() {
-            for k in (0..keep.len()).rev().filter(|&k| !keep[k]) {
+        // The other ranks' states go by id (`assemble` puts the rest in the DEM's order and
+        // checks that every particle has one).
+        let kept: HashSet<u64> = (0..keep.len())
+            .filter(|&k| keep[k])
+            .map(|k| dem.particles.ids()[k])
+            .collect();
+        for k in (0..states.len()).rev() {
+            if !kept.contains(&states.id[k]) {
                 states.swap_remove(k);
             }
         }
@@ -1054,7 +1056,8 @@ where
         self.prepare_particles()?;
         let moving = self.parts.motion == Motion::Moving;
         let substeps = if moving { self.dem_substeps()? } else { 1 };
-        let supported = self.check_domain_supports();
+        // The parameters are public: what the domain cannot do is checked per step.
+        let supported = self.domain.supports(self.parts, &self.params);
         self.domain.agree(supported)?;
 
         // 1. Gas at the particles (start-of-step order, held for the whole step).
@@ -1231,11 +1234,6 @@ where
             self.deferred_ids.extend_from_slice(ids);
         }
         Ok(())
-    }
-
-    /// What the domain cannot do yet, named (the parameters are public, so checked per step).
-    fn check_domain_supports(&self) -> Result<(), CouplingError> {
-        self.domain.supports(self.parts, &self.params)
     }
 
     /// After the DEM sub-steps: the conversion states, their outputs and the deferred heat take
