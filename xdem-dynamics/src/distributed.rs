@@ -43,7 +43,7 @@ use crate::world::DemWorld;
 use serde::de::DeserializeOwned;
 use serde::{Deserialize, Serialize};
 use std::collections::{HashMap, HashSet};
-use xdem_core::comm::{Communicator, decode, encode};
+use xdem_core::comm::{Communicator, agree_outcome as agree, decode, encode};
 use xdem_core::{Real, UnitQuat, Vec3};
 
 /// Contact histories keyed by particle ids: of sphere pairs, sphere–wall contacts, and the
@@ -980,17 +980,4 @@ fn wrapped_position(images: &ImageTable, x: &Vec3) -> Vec3 {
         x = images.apply_point(code, &x);
     }
     x
-}
-
-/// Every rank learns whether all succeeded; the failing rank keeps its own error, the others
-/// get [`DemError::Comm`] naming the lowest failing rank.
-fn agree<T>(comm: &impl Communicator, local: Result<T, DemError>) -> Result<T, DemError> {
-    let outcome = local.as_ref().map(|_| ()).map_err(ToString::to_string);
-    match comm.agree(outcome) {
-        Ok(()) => local,
-        Err(remote) => Err(match local {
-            Err(mine) => mine,
-            Ok(_) => remote.into(),
-        }),
-    }
 }

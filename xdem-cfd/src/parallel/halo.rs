@@ -9,7 +9,7 @@
 use super::{HaloUpdate, LocalMesh};
 use crate::error::{CfdError, CfdResult};
 use std::ops::Range;
-use xdem_core::comm::{CommError, Communicator};
+use xdem_core::comm::{CommError, Communicator, agree_outcome as agree};
 use xdem_core::{CoreError, Mat3, Real, Vec3};
 
 /// What this rank exchanges with one neighbour rank.
@@ -32,16 +32,6 @@ pub struct HaloExchange<'c, C: Communicator + ?Sized> {
     rotations: Vec<(usize, Mat3)>,
     n_owned: usize,
     halo_len: usize,
-}
-
-/// Every rank returns an error if any rank has one: its own where it has one, else the
-/// remote one naming the failed rank.
-fn agree<C: Communicator + ?Sized>(comm: &C, local: CfdResult<()>) -> CfdResult<()> {
-    let outcome = local.as_ref().map(|_| ()).map_err(ToString::to_string);
-    match comm.agree(outcome) {
-        Ok(()) => local,
-        Err(remote) => Err(local.err().unwrap_or(CfdError::Comm(remote))),
-    }
 }
 
 fn length(name: &str, expected: usize, actual: usize) -> CfdResult<()> {

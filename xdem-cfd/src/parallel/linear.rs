@@ -17,7 +17,7 @@ use crate::error::{CfdError, CfdResult};
 use crate::linear::krylov::{self, Coupling};
 use crate::linear::{self, LduSystem, LinearSolverParams, SolverKind, SolverPerformance};
 use xdem_core::Real;
-use xdem_core::comm::{CommError, Communicator};
+use xdem_core::comm::{CommError, Communicator, agree_outcome as agree};
 
 /// One rank's part of a decomposed linear system `A x = b`.
 #[derive(Clone, Copy)]
@@ -221,19 +221,6 @@ fn check(
         }
     }
     Ok(())
-}
-
-/// Every rank learns whether all succeeded; the failing rank keeps its own error, the others
-/// get [`CfdError::Comm`] naming the lowest failing rank.
-fn agree<C: Communicator + ?Sized, T>(comm: &C, local: CfdResult<T>) -> CfdResult<T> {
-    let outcome = local.as_ref().map(|_| ()).map_err(ToString::to_string);
-    match comm.agree(outcome) {
-        Ok(()) => local,
-        Err(remote) => Err(match local {
-            Err(mine) => mine,
-            Ok(_) => remote.into(),
-        }),
-    }
 }
 
 /// `K` global sums: each rank's partials gathered, then added in rank order (the same bits on

@@ -14,17 +14,7 @@ use crate::error::{CfdError, CfdResult};
 use crate::vtk::{CellData, PvdCollection, cell_arrays, parallel_vtk_xml, write_vtu};
 use std::path::{Path, PathBuf};
 use xdem_core::Real;
-use xdem_core::comm::Communicator;
-
-/// Every rank returns an error if any rank has one: its own where it has one, else the
-/// remote one naming the failed rank.
-fn agree<C: Communicator + ?Sized, T>(comm: &C, local: CfdResult<T>) -> CfdResult<T> {
-    let outcome = local.as_ref().map(|_| ()).map_err(ToString::to_string);
-    match comm.agree(outcome) {
-        Ok(()) => local,
-        Err(remote) => Err(local.err().unwrap_or(CfdError::Comm(remote))),
-    }
-}
+use xdem_core::comm::{Communicator, agree_outcome as agree};
 
 fn output_error(path: &Path, reason: impl Into<String>) -> CfdError {
     CfdError::Output {

@@ -188,6 +188,28 @@ impl Communicator for SingleRank {
     }
 }
 
+/// [`Communicator::agree`] on a computation's outcome, for any error type that can carry a
+/// [`CommError`]: the value where every rank succeeded; where this rank failed, its own error;
+/// elsewhere the error naming the lowest rank that failed. Collective: every rank calls it
+/// (the seam's rule that an error on one rank reaches every rank before the next collective).
+///
+/// # Errors
+/// As described.
+pub fn agree_outcome<T, E, C>(comm: &C, local: Result<T, E>) -> Result<T, E>
+where
+    E: std::fmt::Display + From<CommError>,
+    C: Communicator + ?Sized,
+{
+    let outcome = local.as_ref().map(|_| ()).map_err(ToString::to_string);
+    match comm.agree(outcome) {
+        Ok(()) => local,
+        Err(remote) => Err(match local {
+            Err(mine) => mine,
+            Ok(_) => remote.into(),
+        }),
+    }
+}
+
 /// A serde value as message bytes (CBOR).
 ///
 /// # Errors
@@ -219,6 +241,43 @@ mod tests {
     #[test]
     fn single_rank_passes_the_conformance_checks() {
         assert!(conformance::check(&SingleRank).unwrap() > 0);
+    }
+
+    #[test]
+    fn agreed_outcomes_keep_the_value_or_the_failing_ranks_error() {
+        #[derive(Debug, PartialEq)]
+        struct Failed(String);
+        impl std::fmt::Display for Failed {
+            fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+                f.write_str(&self.0)
+            }
+        }
+        impl From<CommError> for Failed {
+            fn from(e: CommError) -> Self {
+                Failed(format!("remote: {e}"))
+            }
+        }
+        assert_eq!(agree_outcome(&SingleRank, Ok::<_, Failed>(7)), Ok(7));
+        let mine = agree_outcome(&SingleRank, Err::<u8, _>(Failed("mine".into())));
+        assert_eq!(mine, Err(Failed("mine".into())));
+        // Two ranks, one failing: the other gets the failing rank's message.
+        let outcomes = LocalRanks::run(2, |comm| {
+            let local = if comm.rank() == 1 {
+                Err(Failed("rank one broke".into()))
+            } else {
+                Ok(comm.rank())
+            };
+            agree_outcome(comm, local)
+        })
+        .unwrap();
+        assert_eq!(outcomes[1], Err(Failed("rank one broke".into())));
+        let Err(Failed(remote)) = &outcomes[0] else {
+            panic!("rank 0 must fail too: {:?}", outcomes[0]);
+        };
+        assert!(
+            remote.starts_with("remote: ") && remote.contains("rank 1"),
+            "{remote}"
+        );
     }
 
     #[test]

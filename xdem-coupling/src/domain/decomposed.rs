@@ -27,7 +27,7 @@ use std::collections::{BTreeMap, BTreeSet, HashMap};
 use xdem_cfd::fluid::Exchange;
 use xdem_cfd::mesh::Mesh;
 use xdem_cfd::parallel::{CellDecomposition, HaloExchange, HaloUpdate, LocalMesh};
-use xdem_core::comm::{CommError, Communicator};
+use xdem_core::comm::{CommError, Communicator, agree_outcome as agree};
 use xdem_core::{Mat3, Real, Species, Vec3};
 
 /// Not a cell of this rank (in [`DecomposedCoupling`]'s global → local map).
@@ -87,19 +87,6 @@ impl<C: Communicator + ?Sized> std::fmt::Debug for DecomposedCoupling<'_, C> {
     }
 }
 
-/// Every rank returns an error if any rank has one: its own where it has one, else the
-/// remote one naming the failed rank.
-fn agree<C: Communicator + ?Sized>(
-    comm: &C,
-    local: Result<(), CouplingError>,
-) -> Result<(), CouplingError> {
-    let outcome = local.as_ref().map(|_| ()).map_err(ToString::to_string);
-    match comm.agree(outcome) {
-        Ok(()) => local,
-        Err(remote) => Err(local.err().unwrap_or(CouplingError::Comm(remote))),
-    }
-}
-
 impl<'c, C: Communicator + ?Sized> DecomposedCoupling<'c, C> {
     /// This rank's coupling on `global` decomposed by `decomposition` (the decomposition of
     /// the gas solver's sub-domains), with a particle locator of `locator` settings on the
@@ -139,7 +126,7 @@ impl<'c, C: Communicator + ?Sized> DecomposedCoupling<'c, C> {
         let built = LocalMesh::new(global, decomposition, rank)
             .map_err(CouplingError::from)
             .and_then(|local| Ok((local, CellLocator::new(global, locator)?)));
-        let (local, locator) = agreed(comm, built)?;
+        let (local, locator) = agree(comm, built)?;
         let halo = HaloExchange::new(&local, comm)?;
         let mut local_of = vec![ELSEWHERE; global.n_cells()];
         for (c, &g) in local.cell_to_global().iter().enumerate() {
@@ -390,7 +377,7 @@ impl<C: Communicator + ?Sized> CouplingDomain for DecomposedCoupling<'_, C> {
             &self.global_located,
             largest,
         );
-        let splits = agreed(self.comm, splits)?;
+        let splits = agree(self.comm, splits)?;
         let n = self.local.n_owned();
         let mut solid_volume = vec![0.0; n];
         let mut weight_offsets = vec![0];
@@ -615,7 +602,7 @@ impl<C: Communicator + ?Sized> CouplingDomain for DecomposedCoupling<'_, C> {
                 Ok((*rank, words(&values)))
             })
             .collect();
-        let outgoing = agreed(self.comm, outgoing)?;
+        let outgoing = agree(self.comm, outgoing)?;
         let sources: Vec<usize> = self.partner_receives.iter().map(|(r, _)| *r).collect();
         let received = self.comm.exchange(&outgoing, &sources)?;
         for ((peer, slots), bytes) in self.partner_receives.iter().zip(received) {
@@ -709,18 +696,6 @@ fn rows_for(rows: &mut Vec<(usize, Rows)>, rank: usize, width: usize) -> &mut Ro
         }
     };
     &mut rows[at].1
-}
-
-/// [`agree`] on the outcome of a computation: its value where every rank succeeded, this
-/// rank's error where it failed, the failed rank's ([`CouplingError::Comm`]) elsewhere.
-pub(crate) fn agreed<T, C: Communicator + ?Sized>(
-    comm: &C,
-    outcome: Result<T, CouplingError>,
-) -> Result<T, CouplingError> {
-    match outcome {
-        Ok(value) => agree(comm, Ok(())).map(|()| value),
-        Err(e) => Err(agree(comm, Err(e)).expect_err("an error stays an error")),
-    }
 }
 
 /// The ledger's sums as one row of words (all but the time).
